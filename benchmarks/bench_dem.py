@@ -27,10 +27,12 @@ import textwrap
 import time
 
 import numpy as np
+from numba import njit
 
 from sskt import Material
 from sskt.dem import case_from_dict, initial_state
 from sskt.dem.contact import ContactParams
+from sskt.dem import simulate
 from sskt.dem.engine import Engine, set_threads
 from sskt.dem.runner import T_k_for_tc_over_tf
 
@@ -58,6 +60,7 @@ def time_builtin(case, state, steps: int, threads: int, stats: bool = True, repe
         eng.advance(5)  # compile/warm (excluded)
         eng.measure()
         eng.take_events()
+        builds0 = eng.n_rebuilds
         t0 = time.perf_counter()
         c0 = time.process_time()
         done = 0
@@ -73,7 +76,132 @@ def time_builtin(case, state, steps: int, threads: int, stats: bool = True, repe
     # cpu_pps: particle-steps per CPU-second of this process (all threads): on a shared machine this
     # is what one uncontended core would give at 1 thread
     return {"pps": state.n * steps / best, "wall_s": best, "rebuilds": eng.n_rebuilds, "mem": eng.memory_bytes(),
-            "cpu_pps": state.n * steps / best_cpu}
+            "cpu_pps": state.n * steps / best_cpu, "entries": float(eng.off2[eng.cur, -1]) / state.n,
+            "steps_per_build": steps / max(1, eng.n_rebuilds - builds0), "step_bytes": step_bytes(eng)}
+
+
+@njit(cache=True)
+def _triad(a, b, c, s):
+    for i in range(a.size):
+        a[i] = b[i] + s * c[i]
+
+
+def stream_probe(nbytes: int, min_seconds: float = 0.3) -> float:
+    """Seconds to stream ``nbytes`` once (triad a = b + s c over three float64 arrays; best sweep)."""
+    m = max(64, int(nbytes) // 24)
+    a, b, c = np.zeros(m), np.ones(m), np.full(m, 2.0)
+    _triad(a, b, c, 0.5)
+    best, spent = math.inf, 0.0
+    while spent < min_seconds:
+        t0 = time.perf_counter()
+        _triad(a, b, c, 0.5)
+        dt = time.perf_counter() - t0
+        best, spent = min(best, dt), spent + dt
+    return best
+
+
+@njit(cache=True)
+def _gather(x, vp, radius, nbj, off, f):
+    """The pair loop's memory pattern without its physics: every listed neighbour's x, vp, radius."""
+    for i in range(x.shape[0]):
+        s0 = x[i, 0] + vp[i, 0] + radius[i]
+        s1 = x[i, 1] + vp[i, 1]
+        s2 = x[i, 2] + vp[i, 2]
+        for kk in range(off[i], off[i + 1]):
+            j = nbj[kk]
+            s0 += x[j, 0] + vp[j, 0] + radius[j]
+            s1 += x[j, 1] + vp[j, 1]
+            s2 += x[j, 2] + vp[j, 2]
+        f[i, 0] = s0
+        f[i, 1] = s1
+        f[i, 2] = s2
+
+
+def gather_probe(case, state, threads: int, sweeps: int = 5) -> float:
+    """ns per particle for the engine's per-step memory pattern stripped of all arithmetic.
+
+    One kick/drift pass (dt = 0, so nothing moves) plus :func:`_gather` over the engine's own
+    cell-sorted arrays and neighbour list: what the memory system charges for the step's accesses.
+    """
+    set_threads(threads)
+    eng = Engine(state, ContactParams.from_material(case.material_obj()), case.dt, case.neighbor.skin * MAT.d)
+    eng.advance(5)
+    c = eng.cur
+    f = np.zeros_like(eng.f)
+    args = (eng.x, eng.vp, eng.radius, eng.nbj2[c], eng.off2[c], f)
+    _gather(*args)
+    best = math.inf
+    for _ in range(sweeps):
+        t0 = time.perf_counter()
+        simulate.kick_drift(eng.x, eng.v, eng.vp, eng.f, eng.inv_mass, eng.box, 0.0, eng.chunk_lo, eng.vmax_chunk)
+        _gather(*args)
+        best = min(best, time.perf_counter() - t0)
+    return best / eng.n * 1e9
+
+
+def step_bytes(eng: Engine) -> float:
+    """Bytes per particle the step streams: what kick/drift and the pair loop read and write."""
+    n = eng.n
+    per_particle = 4 * 24 + 2 * 8 + 2 * 4 + 8  # x, v, vp, f; radius, inv_mass; touch (2 rows); off
+    entries = float(eng.off2[eng.cur, -1]) / n  # nbj (int32) + history per list entry
+    return per_particle + entries * (4 + eng.hist2.shape[2] * 8)
+
+
+def scaling_report(sizes: list[int], steps: int, threads: int, rounds: int, lammps: bool = True) -> None:
+    """Cost per particle-step from N = 10^3 upwards, with the work and the memory traffic behind it.
+
+    The rounds run interleaved over all N (a drift of the shared machine's speed hits every N alike);
+    min and median over rounds are printed. Beside each N: the work per particle-step that an O(N)
+    engine keeps constant (list entries per particle, steps per list build), the bytes the step
+    streams, and a probe of the machine — the time to stream those same bytes once (triad) — so a
+    rise of the cost with N can be read against the rise of the machine's own memory cost.
+    """
+    print(f"\n## cost per particle-step ({threads} thread, {steps} steps, stats ON, {rounds} interleaved rounds)")
+    states = {}
+    for n in sizes:
+        case = reference_case(n, steps)
+        states[n] = (case, initial_state(case))
+    runs = {n: [] for n in sizes}
+    info = {}
+    for _ in range(rounds):
+        for n in sizes:
+            case, state = states[n]
+            r = time_builtin(case, state, steps, threads)
+            runs[n].append(r)
+            info[n] = r
+    probe, gather = {}, {}
+    for n in sizes:
+        probe[n] = stream_probe(int(info[n]["step_bytes"] * n)) / n * 1e9
+        gather[n] = gather_probe(*states[n], threads)
+    base = sizes[0]
+    best_base = min(1e9 / r["pps"] for r in runs[base])
+    print(f"{'N':>9} {'min':>7} {'median':>7} {'rel':>5}  {'entries/p':>9} {'steps/build':>11} "
+          f"{'B/p-step':>8} {'stream ns/p':>11} {'rel':>5} {'gather ns/p':>11} {'rel':>5} {'rest':>6} {'engine B/p':>10}")
+    for n in sizes:
+        ns = sorted(1e9 / r["pps"] for r in runs[n])
+        r = info[n]
+        print(f"{n:>9d} {ns[0]:7.1f} {float(np.median(ns)):7.1f} {ns[0] / best_base:5.2f}  "
+              f"{r['entries'] :9.2f} {r['steps_per_build']:11.1f} {r['step_bytes']:8.0f} {probe[n]:11.2f} "
+              f"{probe[n] / probe[base]:5.2f} {gather[n]:11.2f} {gather[n] / gather[base]:5.2f} {ns[0] - gather[n]:6.1f} "
+              f"{r['mem'] / n:10.0f}")
+    print("(ns per particle-step, wall; rel = min / min at the smallest N. entries/p: neighbour-list entries per "
+          "particle; B/p-step: bytes the step streams per particle; stream ns/p: the machine's time to stream "
+          "those bytes once per particle (triad); gather ns/p: the step's own access pattern with no arithmetic (a "
+          "kick/drift pass plus every listed neighbour's x, vp, radius, on the engine's arrays); rest = min - gather: "
+          f"what the physics and the list builds add; load average {os.getloadavg()[0]:.2f})")
+    if not lammps:
+        return
+    lm = {}
+    for n in sizes:
+        r = time_lammps(*states[n], steps, 1)
+        if not r.get("available") or not r.get("pps"):
+            print(f"LAMMPS cost per particle-step: skipped ({r.get('reason')})")
+            return
+        lm[n] = 1e9 / r["pps"]
+    print("LAMMPS, 1 rank, same cases and initial states, one run each: "
+          + ", ".join(f"N = {n}: {lm[n]:.1f} ns ({lm[n] / lm[sizes[0]]:.2f})" for n in sizes)
+          + "; built-in/LAMMPS cost ratio " + ", ".join(f"{lm[n] / min(1e9 / r['pps'] for r in runs[n]):.2f}"
+                                                      for n in sizes))
 
 
 def time_lammps(case, state, steps: int, np_ranks: int) -> dict:
@@ -122,6 +250,8 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--scaling", default="1e3,1e4,1e5", help="N for cost per particle-step ('' to skip)")
     ap.add_argument("--scaling-steps", type=int, default=500)
+    ap.add_argument("--scaling-rounds", type=int, default=3,
+                    help="rounds over all N, interleaved (min and median reported)")
     ap.add_argument("--no-lammps", action="store_true")
     ap.add_argument("--no-compile", action="store_true", help="skip the cold-compile measurement")
     ap.add_argument("--no-shear", action="store_true", help="skip the Lees-Edwards / friction section")
@@ -173,13 +303,7 @@ def main(argv=None) -> int:
                   f"{b_cpu / l_cpu:.2f} per CPU-second ({b_cpu:.3g} vs {l_cpu:.3g})")
     scaling = [int(float(s)) for s in a.scaling.split(",") if s]
     if scaling:
-        print(f"\n## cost per particle-step ({threads[0]} thread, {a.scaling_steps} steps, stats ON)")
-        for n in scaling:
-            case = reference_case(n, a.scaling_steps)
-            state = initial_state(case)
-            r = time_builtin(case, state, a.scaling_steps, threads[0])
-            print(f"N = {n:>8d}: {1e9 / r['pps']:6.1f} ns/particle-step wall, {1e9 / r['cpu_pps']:6.1f} per CPU "
-                  f"({r['pps']:.3g} pps, {r['mem'] / n:.0f} bytes/particle engine, load {os.getloadavg()[0]:.1f})")
+        scaling_report(scaling, a.scaling_steps, threads[0], a.scaling_rounds, lammps=not a.no_lammps)
     # ---------------------------------------------------------------- shear and friction (issue 5)
     if not a.no_shear:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
