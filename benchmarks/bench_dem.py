@@ -133,7 +133,8 @@ def gather_probe(case, state, threads: int, sweeps: int = 5) -> float:
     best = math.inf
     for _ in range(sweeps):
         t0 = time.perf_counter()
-        simulate.kick_drift(eng.x, eng.v, eng.vp, eng.f, eng.inv_mass, eng.box, 0.0, eng.chunk_lo, eng.vmax_chunk)
+        simulate.kick_drift(eng.x, eng.v, eng.vp, eng.f, eng.inv_mass, eng.box, 0.0, eng.chunk_lo, eng.vmax_chunk,
+                            eng.touch[(eng.step + 1) % 2])
         _gather(*args)
         best = min(best, time.perf_counter() - t0)
     return best / eng.n * 1e9

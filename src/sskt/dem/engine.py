@@ -15,7 +15,7 @@ import numpy as np
 
 from . import quantity, simulate
 from .contact import ContactParams
-from .partition import ACTIVE_ABOVE, HIST_FIELDS, INACTIVE, cell_grid, initial_capacity
+from .partition import ACTIVE_ABOVE, HIST_FIELDS, INACTIVE, cell_grid, force_planes, initial_capacity
 from .state import State
 
 #: Contact-duration histogram: bins per t_c and number of bins (last bin: ≥ 3 t_c).
@@ -122,13 +122,17 @@ class Engine(EngineCommon):
         self.tmp1 = np.zeros(n)
         d_mean = 2.0 * float(self.radius.mean())
         cap = initial_capacity(state.phi, cutoff / d_mean)
-        self._alloc_list(cap, max(64, int(n * 8.0 * state.phi * (cutoff / d_mean) ** 3 * 1.5)), keep=False)
+        # a half list: each pair once (half the neighbours within the cutoff, with head-room)
+        self._alloc_list(cap, max(64, int(n * 8.0 * state.phi * (cutoff / d_mean) ** 3 * 0.75)), keep=False)
         self.cur = 0
         nchunk = _n_chunks(n)
         self.chunk_lo = np.linspace(0, n, nchunk + 1).round().astype(np.int64)
         self.vmax_chunk = np.zeros(nchunk)
-        self.acc = np.zeros((nchunk, simulate.EV_FIELDS))
-        self.dur_hist = np.zeros((nchunk, HIST_NBINS))
+        #: pair-loop chunks: z-plane boundaries (fixed by the cell grid) and their first particles
+        self.fplanes = force_planes(self.ncell, self.use_cells)
+        self.fclo = np.zeros(self.fplanes.size, dtype=np.int64)
+        self.acc = np.zeros((self.fplanes.size - 1, simulate.EV_FIELDS))
+        self.dur_hist = np.zeros((self.fplanes.size - 1, HIST_NBINS))
         self.bins_per_step = HIST_BINS_PER_TC / float(steps_per_contact)
         self.n_overflows = 0
         #: Contact history and event statistics on (always, except in benchmarks of their cost).
@@ -185,7 +189,7 @@ class Engine(EngineCommon):
                 self.x, self.v, self.vp, self.f, self.radius, self.mass, self.inv_mass, self.ids, self.touch,
                 self.rows, self.count, self.nbj2, self.off2, self.hist2, self.cur, self.box, self.ncell,
                 self.use_cells, self.skin, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3,
-                self.tmp1, self.track_contacts)
+                self.tmp1, self.fplanes, self.fclo, self.track_contacts)
             if status == simulate.OVERFLOW:
                 self._grow(mx, total)
                 continue
@@ -196,25 +200,29 @@ class Engine(EngineCommon):
         self.n_rebuilds += 1
 
     def _insert_history(self, ij: np.ndarray, values: np.ndarray) -> None:
-        """Put a State's pair history (indices of the state's order) into the current list."""
+        """Put a State's pair history (indices of the state's order) into the current (half) list."""
         a = self.inv_order[ij[:, 0]]
         b = self.inv_order[ij[:, 1]]
         nbj, off, hist = self.nbj2[self.cur], self.off2[self.cur], self.hist2[self.cur]
         nf = min(values.shape[1], HIST_FIELDS)
-        for p, q, val in ((a, b, values), (b, a, values)):
-            for m in range(p.size):
-                lo = off[p[m]]
-                hit = np.nonzero(nbj[lo: off[p[m] + 1]] == q[m])[0]
-                if hit.size == 0:
-                    raise EngineError("state contact history names a pair that is not within the list cutoff")
-                hist[lo + hit[0], :nf] = val[m, :nf]
+        for m in range(a.size):
+            for p, q in ((a[m], b[m]), (b[m], a[m])):  # the pair is listed in one of the two rows
+                lo = off[p]
+                hit = np.nonzero(nbj[lo: off[p + 1]] == q)[0]
+                if hit.size:
+                    hist[lo + hit[0], :nf] = values[m, :nf]
+                    break
+            else:
+                raise EngineError("state contact history names a pair that is not within the list cutoff")
 
     def _initial_force(self) -> None:
         c = self.cur
         s = self.step
+        self.f[:] = 0.0  # the pair loop accumulates into f and the contact counts
+        self.touch[s % 2] = 0
         simulate.force_step(self.x, self.vp, self.radius, self.box, self.nbj2[c], self.off2[c], self.hist2[c],
                             self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self.params.k, self.params.eta_n,
-                            self.params.clip_attractive, self.dt, s, self.chunk_lo, self.acc, self.dur_hist,
+                            self.params.clip_attractive, self.dt, s, self.fclo, self.acc, self.dur_hist,
                             self.bins_per_step, True)
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
         self.acc[:] = 0.0
@@ -231,7 +239,8 @@ class Engine(EngineCommon):
                 self.radius, self.mass, self.inv_mass, self.ids, self.touch, self.rows, self.count, self.nbj2,
                 self.off2, self.hist2,
                 self.box, self.ncell, self.use_cells, self.skin, self.cell_of, self.cell_start, self.order,
-                self.inv_order, self.tmp3, self.tmp1, p.k, p.eta_n, p.clip_attractive, self.dt, self.chunk_lo,
+                self.inv_order, self.tmp3, self.tmp1, self.fplanes, self.fclo, p.k, p.eta_n, p.clip_attractive,
+                self.dt, self.chunk_lo,
                 self.vmax_chunk, self.acc, self.dur_hist, self.bins_per_step, self.track_contacts)
             self.n_rebuilds += nreb
             left -= done
@@ -263,11 +272,13 @@ class Engine(EngineCommon):
         i = np.repeat(np.arange(self.n), np.diff(off))
         e = np.nonzero(hist[:total, 0] > ACTIVE_ABOVE)[0]
         i, j = i[e], nbj[e].astype(np.int64)
-        keep = i < j
-        return np.stack([i[keep], j[keep]], axis=1).astype(np.int64), hist[e[keep], :].copy()
+        return np.stack([np.minimum(i, j), np.maximum(i, j)], axis=1).astype(np.int64), hist[e, :].copy()
 
     def neighbors(self) -> tuple[np.ndarray, np.ndarray]:
-        """The current list as (offsets (N+1,), neighbour indices): row i is nbj[off[i]:off[i+1]]."""
+        """The current half list as (offsets (N+1,), neighbour indices): row i is nbj[off[i]:off[i+1]].
+
+        Each pair within the cutoff appears once, in the row of one of its two particles.
+        """
         c = self.cur
         return self.off2[c].copy(), self.nbj2[c, : self.off2[c, -1]].copy()
 

@@ -1,19 +1,21 @@
 """Neighbour search: counting-sort cell lists, spatial sorting and the Verlet list with contact history.
 
 Layout (all fixed capacity, allocated outside the hot loop, grown on overflow — never silent).
-The periodic engine keeps the list compact (CSR, see :func:`compact_rows`): row i is
-``nbj[off[i]:off[i+1]]`` and its history ``hist[off[i]:off[i+1], :]``. :func:`build_list` fills a
-fixed-stride scratch buffer first (also the layout the sheared engine uses directly):
 
-* ``nbj[i, :count[i]]`` (int32): the *full* Verlet list — every j with
-  |x_i − x_j| < r_i + r_j + skin, so each pair appears twice, (i, j) and (j, i). A full list lets
-  every thread write only its own particle's force (no atomics, deterministic sums).
-* ``hist[i, k, :]`` (float64, ``HIST_FIELDS`` wide): the history of the contact (i, nbj[i, k]).
-  Field ``HIST_START`` holds the (fractional) step at which the current overlap began, or
+* The periodic engine uses a *half* list, each pair once, compact (CSR, see :func:`compact_rows`):
+  row i is ``nbj[off[i]:off[i+1]]`` and its history ``hist[off[i]:off[i+1], :]``.
+  :func:`build_half_list` fills a fixed-stride scratch buffer ``rows[i, :count[i]]`` first with the
+  j of the forward half-stencil; :func:`build_half_brute` (j > i) serves boxes with fewer than 3
+  cells per side.
+* :func:`build_list` (the initialiser) and the sheared engine use the *full* fixed-stride list
+  ``nbj[i, :count[i]]`` (int32): every j with |x_i − x_j| < r_i + r_j + skin, so each pair appears
+  twice, (i, j) and (j, i).
+* ``hist[..., :]`` (float64, ``HIST_FIELDS`` wide): the history of the contact of an entry. Field
+  ``HIST_START`` holds the (fractional) step at which the current overlap began, or
   :data:`INACTIVE`; ``HIST_NONBINARY`` is 1.0 once either partner touched a third particle during
-  the contact. Both copies of a pair carry identical history. A frictional model adds fields (e.g.
-  a tangential spring displacement) by widening ``HIST_FIELDS``: :func:`transfer_history` copies
-  every field of a live contact across rebuilds, and :mod:`sskt.dem.state` saves all of them.
+  the contact. A frictional model adds fields (e.g. a tangential spring displacement) by widening
+  ``HIST_FIELDS``: the history transfer copies every field of a live contact across rebuilds, and
+  :mod:`sskt.dem.state` saves all of them.
 
 Rebuilds sort the particles by cell (a stable counting sort), so neighbours are close in memory.
 """
@@ -236,9 +238,9 @@ def initial_capacity(phi_local: float, cutoff_over_d: float) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
-# Compact (CSR) list used by the periodic engine: row i is nbj[off[i]:off[i+1]], history
-# hist[off[i]:off[i+1], :]. Rows are built into a fixed-stride scratch buffer by build_list, then
-# compacted, so the hot loop streams only the entries that exist.
+# Compact (CSR) half list used by the periodic engine: row i is nbj[off[i]:off[i+1]], history
+# hist[off[i]:off[i+1], :]. Rows are built into a fixed-stride scratch buffer by build_half_list,
+# then compacted, so the hot loop streams only the entries that exist.
 
 
 @njit(cache=True)
@@ -261,32 +263,41 @@ def compact_rows(rows, count, off, nbj):
 
 @njit(parallel=True, cache=True)
 def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
-    """CSR version of :func:`transfer_history`: carry every live contact's history to the new list.
+    """CSR half-list version of :func:`transfer_history`: carry every live contact's history over.
 
+    A pair listed in row i of the old list may be listed in the row of either partner in the new
+    one (the forward half-stencil depends on the cells), so both rows are searched. All new entries
+    are reset first; each live pair then writes its one new entry (no two writers).
     Returns the number of live contacts with no entry in the new list (must be 0).
     """
     n = order.shape[0]
     nf = new_hist.shape[1]
-    lost = 0
     for i in prange(n):
-        a, b = new_off[i], new_off[i + 1]
-        for e in range(a, b):
+        for e in range(new_off[i], new_off[i + 1]):
             new_hist[e, 0] = INACTIVE
             for f in range(1, nf):
                 new_hist[e, f] = 0.0
+    lost = 0
+    for i in prange(n):
         io = order[i]
         for eo in range(old_off[io], old_off[io + 1]):
             if old_hist[eo, 0] > ACTIVE_ABOVE:
                 jn = inv_order[old_nbj[eo]]
-                found = False
-                for e in range(a, b):
+                hit = -1
+                for e in range(new_off[i], new_off[i + 1]):
                     if new_nbj[e] == jn:
-                        for f in range(nf):
-                            new_hist[e, f] = old_hist[eo, f]
-                        found = True
+                        hit = e
                         break
-                if not found:
+                if hit < 0:
+                    for e in range(new_off[jn], new_off[jn + 1]):
+                        if new_nbj[e] == i:
+                            hit = e
+                            break
+                if hit < 0:
                     lost += 1
+                else:
+                    for f in range(nf):
+                        new_hist[hit, f] = old_hist[eo, f]
     return lost
 
 
@@ -359,39 +370,40 @@ def build_half_list(x, radius, box, ncell, cell_start, cell_of, skin, rows, coun
     return mx
 
 
-@njit(cache=True)
-def full_from_half(rows, hcount, off, nbj, fill):
-    """Full CSR list from the half rows: row i = its forward entries, then every k with i in row k.
-
-    Deterministic (the reverse entries are appended in increasing k). Returns the total number of
-    entries, or −total without writing if it exceeds ``nbj.shape[0]``.
-    """
-    n = hcount.shape[0]
-    for i in range(n):
-        fill[i] = hcount[i]
-    for k in range(n):
-        for m in range(hcount[k]):
-            fill[rows[k, m]] += 1
-    off[0] = 0
-    for i in range(n):
-        off[i + 1] = off[i] + fill[i]
-    total = off[n]
-    if total > nbj.shape[0]:
-        return -total
-    _copy_forward(rows, hcount, off, nbj)
-    for i in range(n):
-        fill[i] = off[i] + hcount[i]
-    for k in range(n):
-        for m in range(hcount[k]):
-            j = rows[k, m]
-            nbj[fill[j]] = k
-            fill[j] += 1
-    return total
-
-
 @njit(parallel=True, cache=True)
-def _copy_forward(rows, hcount, off, nbj):
-    for i in prange(hcount.shape[0]):
-        o = off[i]
-        for m in range(hcount[i]):
-            nbj[o + m] = rows[i, m]
+def build_half_brute(x, radius, box, skin, rows, count):
+    """O(N²) half list for boxes with fewer than 3 cells per side: row i holds every j > i within the cutoff."""
+    n = x.shape[0]
+    cap = rows.shape[1]
+    lx, ly, lz = box[0], box[1], box[2]
+    for i in prange(n):
+        m = 0
+        for j in range(i + 1, n):
+            d0 = min_image(x[i, 0] - x[j, 0], lx, 1.0 / lx)
+            d1 = min_image(x[i, 1] - x[j, 1], ly, 1.0 / ly)
+            d2 = min_image(x[i, 2] - x[j, 2], lz, 1.0 / lz)
+            rc = radius[i] + radius[j] + skin
+            if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc:
+                if m < cap:
+                    rows[i, m] = j
+                m += 1
+        count[i] = m
+    mx = 0
+    for i in range(n):
+        if count[i] > mx:
+            mx = count[i]
+    return mx
+
+
+def force_planes(ncell: np.ndarray, use_cells: bool, max_chunks: int = 64) -> np.ndarray:
+    """z-plane boundaries of the pair-loop chunks (see :mod:`sskt.dem.simulate`).
+
+    An even number of chunks of at least one plane each (at most ``max_chunks``), so the two
+    phases of the parallel pair loop never write the same particle; a brute-force list (fewer than
+    3 cells per side) is one chunk. Depends on the cell grid only, never on the thread count.
+    """
+    if not use_cells:
+        return np.array([0, 1], dtype=np.int64)
+    nz = int(ncell[2])
+    nchunk = max(2, min(nz, max_chunks) // 2 * 2)
+    return np.linspace(0, nz, nchunk + 1).round().astype(np.int64)

@@ -59,7 +59,10 @@ def kinetic_sums(v_half, f, inv_mass, mass, dt, chunk_lo):
 
 @njit(parallel=True, cache=True)
 def contact_sums(x, vp, radius, box, nbj, off, k, eta_n, clip, chunk_lo):
-    """Per-chunk [n_contacts, E_el, Σ r_a F_b (6)] over pairs i < j in contact (same law as the forces)."""
+    """Per-chunk [n_contacts, E_el, Σ r_a F_b (6)] over the pairs in contact (same law as the forces).
+
+    ``nbj``/``off`` is the engine's half list: each pair once.
+    """
     nchunk = chunk_lo.shape[0] - 1
     out = np.zeros((nchunk, 8))
     lx, ly, lz = box[0], box[1], box[2]
@@ -68,8 +71,6 @@ def contact_sums(x, vp, radius, box, nbj, off, k, eta_n, clip, chunk_lo):
         for i in range(chunk_lo[c], chunk_lo[c + 1]):
             for kk in range(off[i], off[i + 1]):
                 j = nbj[kk]
-                if j < i:
-                    continue
                 d0 = min_image(x[i, 0] - x[j, 0], lx, 1.0 / lx)
                 d1 = min_image(x[i, 1] - x[j, 1], ly, 1.0 / ly)
                 d2 = min_image(x[i, 2] - x[j, 2], lz, 1.0 / lz)

@@ -5,15 +5,22 @@ The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-V
 1. ``v ← v + Δt F/m`` (v holds v(t − Δt/2) on entry, v(t + Δt/2) after), ``x ← x + Δt v``, wrapped;
    ``vp ← v + ½Δt F/m`` is the predicted full-step velocity v(t + Δt) used by the dashpot (the
    force is velocity dependent; using the half-step velocity instead would shift e and t_c by
-   O(β ω₀ Δt), about 0.3 % at e = 0.7 and n = 50).
+   O(β ω₀ Δt), about 0.3 % at e = 0.7 and n = 50). The same pass zeroes F and the contact counts
+   the pair loop accumulates into.
 2. If the running bound Σ max|v|Δt since the last rebuild exceeds skin/2, rebuild the list
    (cell sort, list, history transfer). Every overlapping pair is then guaranteed to be listed.
-3. Pair loop (:func:`force_step`): forces by :func:`sskt.dem.contact.lsd_normal`, and the contact
+3. Pair loop (:func:`force_step`) over the half list (each pair once, Newton's third law): forces
+   by :func:`sskt.dem.contact.lsd_normal`, added to i and subtracted from j, and the contact
    events (begin, end, duration, binary flag) accumulated per chunk.
 
 The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when measuring.
-All reductions run over a fixed number of chunks, so results do not depend on the scheduling and
-are bit-identical for the same thread count (in practice for any thread count).
+
+Threads and determinism: the pair loop runs over chunks of whole z-planes of cells. A row of chunk
+c writes the force of its own particles and of their forward neighbours, which lie in the same or
+the next z-plane, so in chunk c or c + 1 (the last chunk's in chunk 0, across the periodic seam).
+With an even number of chunks, the even chunks run in parallel first, then the odd ones: no two
+running chunks write the same particle, and every sum is taken in an order fixed by the chunks
+alone. Results are therefore bit-identical for any thread count.
 """
 
 from __future__ import annotations
@@ -29,11 +36,10 @@ from .partition import (
     HIST_NONBINARY,
     HIST_START,
     INACTIVE,
+    build_half_brute,
     build_half_list,
-    build_list_brute,
     cell_sort,
     compact_rows,
-    full_from_half,
     row_offsets,
     transfer_history_csr,
 )
@@ -55,8 +61,12 @@ NOT_FINITE = 3
 
 
 @njit(parallel=True, cache=True)
-def kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk):
-    """Step 1: merged kick + drift + predicted velocity; returns max |v(t+Δt/2)| [m/s]."""
+def kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk, c_next):
+    """Step 1: merged kick + drift + predicted velocity; returns max |v(t+Δt/2)| [m/s].
+
+    Zeroes ``f`` and ``c_next`` (the contact counts of the coming step), which :func:`force_step`
+    accumulates into.
+    """
     nchunk = chunk_lo.shape[0] - 1
     lx, ly, lz = box[0], box[1], box[2]
     for c in prange(nchunk):
@@ -78,6 +88,10 @@ def kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk):
             x[i, 0] = wrap(x[i, 0] + dt * v0, lx)
             x[i, 1] = wrap(x[i, 1] + dt * v1, ly)
             x[i, 2] = wrap(x[i, 2] + dt * v2, lz)
+            f[i, 0] = 0.0
+            f[i, 1] = 0.0
+            f[i, 2] = 0.0
+            c_next[i] = 0
             s = v0 * v0 + v1 * v1 + v2 * v2
             if not s <= vm:  # also propagates NaN
                 vm = s
@@ -103,116 +117,137 @@ def _crossing(xi_prev, xi_now):
     return tau
 
 
+@njit(inline="always", cache=True)
+def _pair_rows(lo, hi, x, vp, radius, nbj, off, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, box, track,
+               acc_c, dur_c, bins_per_step):
+    """The pair loop over rows [lo, hi) of the half list; events into ``acc_c``, ``dur_c``."""
+    nb = dur_c.shape[0]
+    lx, ly, lz = box[0], box[1], box[2]
+    ilx, ily, ilz = 1.0 / lx, 1.0 / ly, 1.0 / lz
+    begun = 0.0
+    ended = 0.0
+    ended_bin = 0.0
+    dsum = 0.0
+    dsum_bin = 0.0
+    for i in range(lo, hi):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        ntouch = 0
+        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+        vi0, vi1, vi2 = vp[i, 0], vp[i, 1], vp[i, 2]
+        ri = radius[i]
+        # a live contact overlapped at the previous step, so both partners had c_prev > 0: with
+        # c_prev[i] == 0 no separating pair of row i needs its history read
+        live = track and c_prev[i] > 0
+        for kk in range(off[i], off[i + 1]):
+            j = nbj[kk]
+            d0 = min_image(xi0 - x[j, 0], lx, ilx)
+            d1 = min_image(xi1 - x[j, 1], ly, ily)
+            d2 = min_image(xi2 - x[j, 2], lz, ilz)
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            sig = ri + radius[j]
+            if r2 < sig * sig:
+                r = math.sqrt(r2)
+                inv_r = 1.0 / r
+                n0 = d0 * inv_r
+                n1 = d1 * inv_r
+                n2 = d2 * inv_r
+                w0 = vi0 - vp[j, 0]
+                w1 = vi1 - vp[j, 1]
+                w2 = vi2 - vp[j, 2]
+                xi = sig - r
+                xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
+                fn, _ = lsd_normal(xi, xi_dot, k, eta_n, clip)
+                g0 = fn * n0
+                g1 = fn * n1
+                g2 = fn * n2
+                fx += g0
+                fy += g1
+                fz += g2
+                f[j, 0] -= g0
+                f[j, 1] -= g1
+                f[j, 2] -= g2
+                ntouch += 1
+                c_now[j] += 1
+                if not track:
+                    continue
+                if hist[kk, HIST_START] > ACTIVE_ABOVE:
+                    if c_prev[i] > 1 or c_prev[j] > 1:
+                        hist[kk, HIST_NONBINARY] = 1.0
+                else:
+                    p0 = d0 - w0 * dt
+                    p1 = d1 - w1 * dt
+                    p2 = d2 - w2 * dt
+                    xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+                    hist[kk, HIST_START] = step - 1.0 + _crossing(xi_prev, xi)
+                    hist[kk, HIST_NONBINARY] = 0.0
+                    begun += 1.0
+            elif live and c_prev[j] > 0 and hist[kk, HIST_START] > ACTIVE_ABOVE:
+                t0 = hist[kk, HIST_START]
+                nonbinary = hist[kk, HIST_NONBINARY]
+                if c_prev[i] > 1 or c_prev[j] > 1:
+                    nonbinary = 1.0
+                w0 = vi0 - vp[j, 0]
+                w1 = vi1 - vp[j, 1]
+                w2 = vi2 - vp[j, 2]
+                p0 = d0 - w0 * dt
+                p1 = d1 - w1 * dt
+                p2 = d2 - w2 * dt
+                xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+                xi = sig - math.sqrt(r2)
+                dur = step - 1.0 + _crossing(xi_prev, xi) - t0
+                ended += 1.0
+                dsum += dur
+                if nonbinary == 0.0:
+                    ended_bin += 1.0
+                    dsum_bin += dur
+                b = int(dur * bins_per_step)
+                if b >= nb:
+                    b = nb - 1
+                elif b < 0:
+                    b = 0
+                dur_c[b] += 1.0
+                hist[kk, HIST_START] = INACTIVE
+                hist[kk, HIST_NONBINARY] = 0.0
+        f[i, 0] += fx
+        f[i, 1] += fy
+        f[i, 2] += fz
+        c_now[i] += ntouch
+    acc_c[EV_BEGUN] += begun
+    acc_c[EV_ENDED] += ended
+    acc_c[EV_ENDED_BINARY] += ended_bin
+    acc_c[EV_DURATION_SUM] += dsum
+    acc_c[EV_DURATION_BINARY_SUM] += dsum_bin
+
+
 @njit(parallel=True, cache=True)
 def force_step(x, vp, radius, box, nbj, off, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
-               chunk_lo, acc, dur_hist, bins_per_step, track):
+               fclo, acc, dur_hist, bins_per_step, track):
     """Step 3: the pair loop — forces and contact events at step ``step``.
 
-    For each listed pair (i, j): if overlapping, add the LSD force (:func:`lsd_normal`) to particle
-    i; a pair that was not in contact begins one (start time interpolated within the step), a live
-    contact is marked non-binary if either partner touched a third particle at the previous step
-    (``c_prev`` > 1). A live contact that no longer overlaps ends: its duration (interpolated ends)
-    and binary flag are accumulated for i < j, so each pair event counts once.
+    ``f`` and ``c_now`` must be zero on entry (:func:`kick_drift` zeroes them); each listed pair
+    (i, j) of the half list adds its LSD force (:func:`lsd_normal`) to i and subtracts it from j,
+    and counts one contact for each. A pair that was not in contact begins one (start time
+    interpolated within the step); a live contact is marked non-binary if either partner touched a
+    third particle at the previous step (``c_prev`` > 1); a live contact that no longer overlaps
+    ends, and its duration (interpolated ends) and binary flag are accumulated.
 
+    ``fclo`` are the chunk boundaries (whole z-planes, an even number of chunks, or one chunk for a
+    brute-force list); see the module docstring for why two phases of parallel chunks are safe.
     ``track = False`` computes forces only (no history, no events): for benchmarks of the cost of
     the contact statistics; a run always tracks.
     """
-    nchunk = chunk_lo.shape[0] - 1
-    nb = dur_hist.shape[1]
-    lx, ly, lz = box[0], box[1], box[2]
-    ilx, ily, ilz = 1.0 / lx, 1.0 / ly, 1.0 / lz
-    for c in prange(nchunk):
-        begun = 0.0
-        ended = 0.0
-        ended_bin = 0.0
-        dsum = 0.0
-        dsum_bin = 0.0
-        for i in range(chunk_lo[c], chunk_lo[c + 1]):
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            ntouch = 0
-            xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
-            vi0, vi1, vi2 = vp[i, 0], vp[i, 1], vp[i, 2]
-            ri = radius[i]
-            # live contacts of i are exactly its pairs that overlapped at the previous step, so
-            # with c_prev[i] == 0 no separating pair needs its history read
-            live = track and c_prev[i] > 0
-            for kk in range(off[i], off[i + 1]):
-                j = nbj[kk]
-                d0 = min_image(xi0 - x[j, 0], lx, ilx)
-                d1 = min_image(xi1 - x[j, 1], ly, ily)
-                d2 = min_image(xi2 - x[j, 2], lz, ilz)
-                r2 = d0 * d0 + d1 * d1 + d2 * d2
-                sig = ri + radius[j]
-                if r2 < sig * sig:
-                    r = math.sqrt(r2)
-                    inv_r = 1.0 / r
-                    n0 = d0 * inv_r
-                    n1 = d1 * inv_r
-                    n2 = d2 * inv_r
-                    w0 = vi0 - vp[j, 0]
-                    w1 = vi1 - vp[j, 1]
-                    w2 = vi2 - vp[j, 2]
-                    xi = sig - r
-                    xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
-                    fn, _ = lsd_normal(xi, xi_dot, k, eta_n, clip)
-                    fx += fn * n0
-                    fy += fn * n1
-                    fz += fn * n2
-                    ntouch += 1
-                    if not track:
-                        continue
-                    t0 = hist[kk, HIST_START]
-                    if t0 > ACTIVE_ABOVE:
-                        if c_prev[i] > 1 or c_prev[j] > 1:
-                            hist[kk, HIST_NONBINARY] = 1.0
-                    else:
-                        p0 = d0 - w0 * dt
-                        p1 = d1 - w1 * dt
-                        p2 = d2 - w2 * dt
-                        xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-                        hist[kk, HIST_START] = step - 1.0 + _crossing(xi_prev, xi)
-                        hist[kk, HIST_NONBINARY] = 0.0
-                        if i < j:
-                            begun += 1.0
-                elif live and hist[kk, HIST_START] > ACTIVE_ABOVE:
-                    t0 = hist[kk, HIST_START]
-                    nonbinary = hist[kk, HIST_NONBINARY]
-                    if c_prev[i] > 1 or c_prev[j] > 1:
-                        nonbinary = 1.0
-                    if i < j:
-                        w0 = vi0 - vp[j, 0]
-                        w1 = vi1 - vp[j, 1]
-                        w2 = vi2 - vp[j, 2]
-                        p0 = d0 - w0 * dt
-                        p1 = d1 - w1 * dt
-                        p2 = d2 - w2 * dt
-                        xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-                        xi = sig - math.sqrt(r2)
-                        dur = step - 1.0 + _crossing(xi_prev, xi) - t0
-                        ended += 1.0
-                        dsum += dur
-                        if nonbinary == 0.0:
-                            ended_bin += 1.0
-                            dsum_bin += dur
-                        b = int(dur * bins_per_step)
-                        if b >= nb:
-                            b = nb - 1
-                        elif b < 0:
-                            b = 0
-                        dur_hist[c, b] += 1.0
-                    hist[kk, HIST_START] = INACTIVE
-                    hist[kk, HIST_NONBINARY] = 0.0
-            f[i, 0] = fx
-            f[i, 1] = fy
-            f[i, 2] = fz
-            c_now[i] = ntouch
-        acc[c, EV_BEGUN] += begun
-        acc[c, EV_ENDED] += ended
-        acc[c, EV_ENDED_BINARY] += ended_bin
-        acc[c, EV_DURATION_SUM] += dsum
-        acc[c, EV_DURATION_BINARY_SUM] += dsum_bin
+    nchunk = fclo.shape[0] - 1
+    if nchunk == 1:
+        _pair_rows(fclo[0], fclo[1], x, vp, radius, nbj, off, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
+                   box, track, acc[0], dur_hist[0], bins_per_step)
+        return
+    for phase in range(2):
+        for h in prange(nchunk // 2):
+            c = 2 * h + phase
+            _pair_rows(fclo[c], fclo[c + 1], x, vp, radius, nbj, off, hist, c_prev, c_now, f, k, eta_n, clip, dt,
+                       step, box, track, acc[c], dur_hist[c], bins_per_step)
 
 
 @njit(parallel=True, cache=True)
@@ -255,8 +290,11 @@ def _permute_scalars(order, radius, mass, inv_mass, ids, touch, t1, t2, t3, ti, 
 
 @njit(cache=True)
 def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, off2, hist2, cur, box, ncell,
-            use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1, strict=True):
-    """Sort particles by cell, build the list into buffer 1 − cur, carry the history over.
+            use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes, fclo, strict=True):
+    """Sort particles by cell, build the half list into buffer 1 − cur, carry the history over.
+
+    Also sets the pair-loop chunk boundaries ``fclo`` (the first particle of z-plane ``fplanes[c]``;
+    with a brute-force list, the single chunk [0, N)).
 
     Returns (status, largest row, total entries). On OVERFLOW (a row longer than ``rows.shape[1]``
     or more entries than ``nbj2.shape[1]``) nothing has changed (particles unsorted, old list
@@ -270,24 +308,25 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
     for k in range(n):
         tmp1[k] = radius[order[k]]
     if use_cells:
-        # each pair once (half stencil), then the full CSR list by a deterministic transpose
-        mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, cell_of, skin, rows, count)
-        if mx > rows.shape[1]:
-            return OVERFLOW, mx, 0
-        total = full_from_half(rows, count, off2[new], nbj2[new], cell_of)  # cell_of: scratch from here on
-        if total < 0:
-            return OVERFLOW, mx, -total
+        mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, cell_of, skin, rows, count)  # each pair once
     else:
-        mx = build_list_brute(tmp3, tmp1, box, skin, rows, count)
-        if mx > rows.shape[1]:
-            return OVERFLOW, mx, 0
-        total = 0
-        for i in range(n):
-            total += count[i]
-        if total > nbj2.shape[1]:
-            return OVERFLOW, mx, total
-        row_offsets(count, off2[new])
-        compact_rows(rows, count, off2[new], nbj2[new])
+        mx = build_half_brute(tmp3, tmp1, box, skin, rows, count)
+    if mx > rows.shape[1]:
+        return OVERFLOW, mx, 0
+    total = 0
+    for i in range(n):
+        total += count[i]
+    if total > nbj2.shape[1]:
+        return OVERFLOW, mx, total
+    row_offsets(count, off2[new])
+    compact_rows(rows, count, off2[new], nbj2[new])
+    if use_cells:
+        plane = ncell[0] * ncell[1]
+        for c in range(fplanes.shape[0]):
+            fclo[c] = cell_start[fplanes[c] * plane]
+    else:
+        fclo[0] = 0
+        fclo[fclo.shape[0] - 1] = n
     for k in range(n):
         inv_order[order[k]] = k
     lost = transfer_history_csr(order, inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
@@ -309,7 +348,7 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
 @njit(cache=True)
 def advance(n_steps, step, bound, cur, pending, need, x, v, vp, f, radius, mass, inv_mass, ids, touch,
             rows, count, nbj2, off2, hist2, box, ncell, use_cells, skin, cell_of, cell_start, order, inv_order,
-            tmp3, tmp1, k, eta_n, clip, dt, chunk_lo, vmax_chunk, acc, dur_hist, bins_per_step, track):
+            tmp3, tmp1, fplanes, fclo, k, eta_n, clip, dt, chunk_lo, vmax_chunk, acc, dur_hist, bins_per_step, track):
     """Advance up to ``n_steps`` velocity-Verlet steps; the whole loop runs compiled.
 
     Returns (status, steps_done, step, bound, cur, pending, need, largest_row, total_entries, n_rebuilds).
@@ -323,7 +362,7 @@ def advance(n_steps, step, bound, cur, pending, need, x, v, vp, f, radius, mass,
     total = 0
     while done < n_steps:
         if not pending:
-            vmax = kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk)
+            vmax = kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk, touch[(step + 1) % 2])
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, mx, total, rebuilds
             bound += vmax * dt
@@ -334,7 +373,7 @@ def advance(n_steps, step, bound, cur, pending, need, x, v, vp, f, radius, mass,
             status, mx, total = rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, off2,
                                         hist2, cur,
                                  box, ncell, use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1,
-                                 track)
+                                 fplanes, fclo, track)
             if status != OK:
                 return status, done, step, bound, cur, pending, need, mx, total, rebuilds
             cur = 1 - cur
@@ -342,7 +381,7 @@ def advance(n_steps, step, bound, cur, pending, need, x, v, vp, f, radius, mass,
             need = False
             rebuilds += 1
         force_step(x, vp, radius, box, nbj2[cur], off2[cur], hist2[cur], touch[(step - 1) % 2],
-                   touch[step % 2], f, k, eta_n, clip, dt, step, chunk_lo, acc, dur_hist, bins_per_step, track)
+                   touch[step % 2], f, k, eta_n, clip, dt, step, fclo, acc, dur_hist, bins_per_step, track)
         pending = False
         done += 1
     return OK, done, step, bound, cur, pending, need, mx, total, rebuilds
