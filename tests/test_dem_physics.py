@@ -12,7 +12,7 @@ import pytest
 from sskt import Material
 from sskt.dem import case_from_dict, initial_state, run
 from sskt.dem.contact import ContactParams
-from sskt.dem.engine import Engine
+from sskt.dem.engine import Engine, set_threads
 from sskt.dem.partition import brute_force_contacts
 from sskt.dem.runner import T_k_for_tc_over_tf
 from sskt.dem.state import State
@@ -46,11 +46,11 @@ def test_elastic_energy_conserved_over_1e4_steps():
     assert np.allclose(s["T_g"], s["T_g"][0], rtol=1e-4)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_neighbour_list_contacts_equal_brute_force(seed):
+@pytest.mark.parametrize("seed,n,L_over_d,min_pairs", [(0, 400, 8.0, 50), (1, 400, 8.0, 50), (2, 400, 8.0, 50),
+                                                   (3, 24, 2.6, 8)])  # the last: < 3 cells per side
+def test_neighbour_list_contacts_equal_brute_force(seed, n, L_over_d, min_pairs):
     rng = np.random.default_rng(seed)
-    n = 400
-    L = 8.0 * D
+    L = L_over_d * D
     x = rng.uniform(0, L, size=(n, 3))  # random (overlapping) configuration
     radius = rng.uniform(0.35, 0.5, size=n) * D  # polydisperse on purpose
     v = rng.normal(size=(n, 3)) * 0.05
@@ -58,15 +58,43 @@ def test_neighbour_list_contacts_equal_brute_force(seed):
     st = State(x=x, v=v, radius=radius, mass=mass, box=np.full(3, L))
     mat = Material(d=D, rho=RHO, k=K, e=0.9)
     eng = Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 50, skin=0.1 * D)
+    assert eng.use_cells == (L_over_d > 3.3)
     for _ in range(6):
         ij, _ = eng.contacts()
         got = {tuple(sorted(p)) for p in eng.ids[ij].tolist()}
         ref_pairs = brute_force_contacts(eng.x, eng.radius, eng.box)
         want = {tuple(sorted(p)) for p in eng.ids[ref_pairs].tolist()}
         assert got == want
-        assert len(want) > 50
+        assert len(want) > min_pairs
+        # Newton's third law: the pair forces sum to zero (momentum is conserved)
+        assert np.abs(eng.f.sum(axis=0)).max() < 1e-12 * np.abs(eng.f).sum()
         eng.advance(7)
     assert eng.n_rebuilds > 1
+
+
+def test_bit_identical_for_any_thread_count():
+    """The pair loop's two phases of z-plane chunks fix every sum's order: 1 and 2 threads agree bitwise."""
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 Numba threads")
+    case = make_case(n=3000, phi=0.3, e=0.9, tc_over_tf=0.1)
+    st = initial_state(case)
+    mat = case.material_obj()
+    out = []
+    try:
+        for threads in (1, 2):
+            set_threads(threads)
+            eng = Engine(st, ContactParams.from_material(mat), dt=case.dt, skin=0.1 * D)
+            assert eng.fplanes.size - 1 >= 4  # several chunks, so both phases run in parallel
+            eng.advance(300)
+            out.append((eng.x.copy(), eng.v.copy(), eng.f.copy(), eng.take_events(), eng.n_rebuilds))
+    finally:
+        set_threads(None)
+    (x1, v1, f1, ev1, nb1), (x2, v2, f2, ev2, nb2) = out
+    assert nb1 == nb2 > 2 and ev1[0] > 100  # rebuilds and contacts actually happened
+    assert np.array_equal(x1, x2) and np.array_equal(v1, v2) and np.array_equal(f1, f2)
+    assert np.array_equal(ev1, ev2)
 
 
 def test_identities_and_small_tc_limits():
