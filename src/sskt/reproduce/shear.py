@@ -184,8 +184,10 @@ def fig6(ctx: Context) -> dict:
                                   s=60, edgecolors="k", zorder=3, vmin=1.0, vmax=2.5)
             fig.colorbar(sc, ax=ax[0, j], label="DEM t_DEM/t_c")
             for g in got:
-                ax[0, j].annotate(f"{g.get('tDEM_tc', math.nan):.2f} (T_e/T_k {g['Te_Tk']:.2f})", (g["phi"], g["k_star"]),
-                                  fontsize=6, xytext=(3, 3), textcoords="offset points")
+                # two short lines, so the labels of neighbouring φ do not run into each other
+                ax[0, j].annotate(f"{g.get('tDEM_tc', math.nan):.2f}\nT_e/T_k {g['Te_Tk']:.2f}", (g["phi"], g["k_star"]),
+                                  fontsize=5.5, xytext=(5, -3), textcoords="offset points", va="center",
+                                  linespacing=1.0)
             metrics[f"{mu:g}"]["dem"] = got
         elif pts:
             unavailable_note(ax[0, j], "DEM t_DEM/t_c: shear not available yet")
