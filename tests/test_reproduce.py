@@ -79,6 +79,24 @@ def test_fake_engine_plumbing_and_cache(tmp_path):
     assert len(calls) == n  # DEM runs come from the cache
 
 
+def test_cached_runs_are_not_reused_by_another_engine_version(tmp_path, monkeypatch):
+    import sskt.reproduce.core as core
+
+    calls = []
+
+    def engine(case, out=None, progress=False):
+        calls.append(case)
+        return _fake_engine(case)
+
+    assert len(core._engine_version()) == 12  # from the DEM package's source digest
+    run_recipe("fig1", tmp_path, "tiny", engine=engine, log=lambda m: None)
+    n = len(calls)
+    assert n > 0
+    monkeypatch.setattr(core, "_engine_version", lambda: "0123456789ab")  # an edited or upgraded engine
+    run_recipe("fig1", tmp_path, "tiny", engine=engine, force=True, log=lambda m: None)
+    assert len(calls) == 2 * n  # every run made again, none taken from the old cache
+
+
 def test_missing_engine_is_reported_not_faked(tmp_path, monkeypatch):
     import sskt.reproduce.core as core
 

@@ -16,15 +16,21 @@ from pathlib import Path
 _STAMP = "sskt-dem-source.sha256"
 
 
-def refresh(package_dir: Path | None = None) -> bool:
-    """Drop cached kernels under ``package_dir/__pycache__`` if the sources changed; True if dropped."""
+def source_digest(package_dir: Path | None = None) -> str:
+    """SHA-256 over every source file of the DEM package (paths and contents): the engine's version."""
     pkg = Path(package_dir or Path(__file__).parent)
-    cache = pkg / "__pycache__"
     digest = hashlib.sha256()
     for src in sorted(pkg.rglob("*.py")):
         digest.update(src.relative_to(pkg).as_posix().encode())
         digest.update(src.read_bytes())
-    current = digest.hexdigest()
+    return digest.hexdigest()
+
+
+def refresh(package_dir: Path | None = None) -> bool:
+    """Drop cached kernels under ``package_dir/__pycache__`` if the sources changed; True if dropped."""
+    pkg = Path(package_dir or Path(__file__).parent)
+    cache = pkg / "__pycache__"
+    current = source_digest(pkg)
     stamp = cache / _STAMP
     try:
         if stamp.read_text().strip() == current:

@@ -7,8 +7,8 @@ the keys of :data:`RESULT_KEYS`; ``claims`` holds one row per claim of the paper
 
 DEM runs go through :meth:`Context.dem`, which calls the built-in engine ``sskt.dem.run`` (contract:
 ``run(case, *, out, progress) -> Result`` with ``Result.series`` holding the columns of
-:data:`SERIES_COLUMNS`, SI units) and caches each run by the hash of its resolved case, so recipes
-that share a run (figs 2–5 share the e = 1 gases) do it once and ``all`` is resumable. When the engine
+:data:`SERIES_COLUMNS`, SI units) and caches each run by the hash of its resolved case, its backend
+and the DEM engine's source digest (an upgraded engine re-runs), so recipes that share a run (figs 2–5 share the e = 1 gases) do it once and ``all`` is resumable. When the engine
 or a feature it needs (Lees–Edwards shear) is missing, :class:`Unavailable` is raised and the recipe
 reports what it could not measure instead of faking it.
 
@@ -19,6 +19,7 @@ it through :func:`flows_function`, which raises :class:`Unavailable` while that 
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import importlib
 import json
@@ -234,7 +235,9 @@ class Context:
         shear = case_dict.get("flow", {}).get("kind") == "shear"
         backend = "injected" if self.engine is not None else (
             "lammps" if shear and not _engine_supports_shear() else "builtin")
-        key = case_hash({**case_dict, "_backend": backend})  # the same case on another engine is another run
+        # the same case on another engine, or on another version of the engine, is another run: an
+        # upgraded or edited DEM never silently reuses series made by the old one
+        key = case_hash({**case_dict, "_backend": backend, "_engine": _engine_version()})
         folder = self.cache / key
         case_dict.setdefault("output", {})["folder"] = str(folder)
         case = case_from_dict(case_dict, source=tag)
@@ -263,6 +266,14 @@ class Context:
             self.dem_seconds += wall
         self.dem_runs.append({"tag": tag, "hash": key, **meta})
         return data
+
+
+@functools.lru_cache(maxsize=1)
+def _engine_version() -> str:
+    """First 12 hex digits of the DEM package's source digest (:func:`sskt.dem._numba_cache.source_digest`)."""
+    from ..dem._numba_cache import source_digest
+
+    return source_digest()[:12]
 
 
 def _lammps_shear_runner(events: bool):
