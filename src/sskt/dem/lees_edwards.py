@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .partition import _scan
 from .space import min_image, wrap
 
 
@@ -82,21 +83,6 @@ def le_wrap_particle(x0, x1, x2, v0, lx, ly, lz, offset, jump):
     x0 = wrap(x0, lx)  # δ ∈ [0, L_x) and one step's drift: one box length at most
     x2 = wrap(x2, lz)
     return x0, x1, x2, v0, crossed
-
-
-@njit(inline="always", cache=True)
-def _scan_le(x, radius, nbj, cap, i, m, lo, hi, xi0, xi1, xi2, ri, s0, s1, s2, skin):
-    """Append to row i every j in the sorted range [lo, hi) whose image x_j + s is within the cutoff."""
-    for j in range(lo, hi):
-        d0 = xi0 - (x[j, 0] + s0)
-        d1 = xi1 - (x[j, 1] + s1)
-        d2 = xi2 - (x[j, 2] + s2)
-        rc = ri + radius[j] + skin
-        if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc and j != i:
-            if m < cap:
-                nbj[i, m] = j
-            m += 1
-    return m
 
 
 @njit(parallel=True, cache=True)
@@ -156,18 +142,18 @@ def build_list_le(x, radius, box, ncell, cell_start, cell_of, skin, offset, nbj,
                 # cells are numbered x-fastest and particles sorted by cell: the three x cells of a
                 # row are one contiguous range of particles, split in two at the periodic x seam
                 if cxs == 0:
-                    m = _scan_le(x, radius, nbj, cap, i, m, cell_start[rb + nx - 1], cell_start[rb + nx],
-                                 xi0, xi1, xi2, ri, sh - lx, s1, s2, skin)
-                    m = _scan_le(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 2],
-                                 xi0, xi1, xi2, ri, sh, s1, s2, skin)
+                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 1], cell_start[rb + nx],
+                              xi0, xi1, xi2, ri, sh - lx, s1, s2, skin)
+                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 2],
+                              xi0, xi1, xi2, ri, sh, s1, s2, skin)
                 elif cxs == nx - 1:
-                    m = _scan_le(x, radius, nbj, cap, i, m, cell_start[rb + nx - 2], cell_start[rb + nx],
-                                 xi0, xi1, xi2, ri, sh, s1, s2, skin)
-                    m = _scan_le(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 1],
-                                 xi0, xi1, xi2, ri, sh + lx, s1, s2, skin)
+                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 2], cell_start[rb + nx],
+                              xi0, xi1, xi2, ri, sh, s1, s2, skin)
+                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 1],
+                              xi0, xi1, xi2, ri, sh + lx, s1, s2, skin)
                 else:
-                    m = _scan_le(x, radius, nbj, cap, i, m, cell_start[rb + cxs - 1], cell_start[rb + cxs + 2],
-                                 xi0, xi1, xi2, ri, sh, s1, s2, skin)
+                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + cxs - 1], cell_start[rb + cxs + 2],
+                              xi0, xi1, xi2, ri, sh, s1, s2, skin)
         count[i] = m
     mx = 0
     for i in range(n):
