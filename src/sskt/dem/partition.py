@@ -5,8 +5,8 @@ Layout (all fixed capacity, allocated outside the hot loop, grown on overflow �
 * The periodic engine uses a *half* list, each pair once, compact (CSR, see :func:`compact_rows`):
   row i is ``nbj[off[i]:off[i+1]]`` and its history ``hist[off[i]:off[i+1], :]``.
   :func:`build_half_list` fills a fixed-stride scratch buffer ``rows[i, :count[i]]`` first with the
-  j of the forward half-stencil; :func:`build_half_brute` (j > i) serves boxes with fewer than 3
-  cells per side.
+  j of the forward half-stencil; :func:`build_list_brute` with ``half=True`` (j > i) serves boxes
+  with fewer than 3 cells per side.
 * :func:`build_list` (the initialiser) and the sheared engine use the *full* fixed-stride list
   ``nbj[i, :count[i]]`` (int32): every j with |x_i − x_j| < r_i + r_j + skin, so each pair appears
   twice, (i, j) and (j, i).
@@ -154,14 +154,17 @@ def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
 
 
 @njit(parallel=True, cache=True)
-def build_list_brute(x, radius, box, skin, nbj, count):
-    """O(N²) version of :func:`build_list` for boxes with fewer than 3 cells per side."""
+def build_list_brute(x, radius, box, skin, nbj, count, half=False):
+    """O(N²) version of :func:`build_list` for boxes with fewer than 3 cells per side.
+
+    ``half``: list only the j > i, each pair once (the periodic engine's half list).
+    """
     n = x.shape[0]
     cap = nbj.shape[1]
     lx, ly, lz = box[0], box[1], box[2]
     for i in prange(n):
         m = 0
-        for j in range(n):
+        for j in range(i + 1 if half else 0, n):
             if j == i:
                 continue
             d0 = min_image(x[i, 0] - x[j, 0], lx, 1.0 / lx)
@@ -362,31 +365,6 @@ def build_half_list(x, radius, box, ncell, cell_start, cell_of, skin, rows, coun
                 else:
                     m = _scan(x, radius, rows, cap, i, m, cell_start[rb + cx - 1], cell_start[rb + cx + 2],
                               xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
-        count[i] = m
-    mx = 0
-    for i in range(n):
-        if count[i] > mx:
-            mx = count[i]
-    return mx
-
-
-@njit(parallel=True, cache=True)
-def build_half_brute(x, radius, box, skin, rows, count):
-    """O(N²) half list for boxes with fewer than 3 cells per side: row i holds every j > i within the cutoff."""
-    n = x.shape[0]
-    cap = rows.shape[1]
-    lx, ly, lz = box[0], box[1], box[2]
-    for i in prange(n):
-        m = 0
-        for j in range(i + 1, n):
-            d0 = min_image(x[i, 0] - x[j, 0], lx, 1.0 / lx)
-            d1 = min_image(x[i, 1] - x[j, 1], ly, 1.0 / ly)
-            d2 = min_image(x[i, 2] - x[j, 2], lz, 1.0 / lz)
-            rc = radius[i] + radius[j] + skin
-            if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc:
-                if m < cap:
-                    rows[i, m] = j
-                m += 1
         count[i] = m
     mx = 0
     for i in range(n):

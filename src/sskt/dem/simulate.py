@@ -36,8 +36,8 @@ from .partition import (
     HIST_NONBINARY,
     HIST_START,
     INACTIVE,
-    build_half_brute,
     build_half_list,
+    build_list_brute,
     cell_sort,
     compact_rows,
     row_offsets,
@@ -310,7 +310,7 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
     if use_cells:
         mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, cell_of, skin, rows, count)  # each pair once
     else:
-        mx = build_half_brute(tmp3, tmp1, box, skin, rows, count)
+        mx = build_list_brute(tmp3, tmp1, box, skin, rows, count, True)
     if mx > rows.shape[1]:
         return OVERFLOW, mx, 0
     total = 0
