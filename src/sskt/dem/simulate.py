@@ -118,6 +118,31 @@ def _crossing(xi_prev, xi_now):
 
 
 @njit(inline="always", cache=True)
+def _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step):
+    """Fractional step at which the overlap of a pair crossed zero during step ``step``.
+
+    d is the separation now, w the relative velocity, so d − wΔt is the separation a step ago and
+    the overlap is interpolated linearly between the two (:func:`_crossing`); ``xi`` is the overlap now.
+    """
+    p0 = d0 - w0 * dt
+    p1 = d1 - w1 * dt
+    p2 = d2 - w2 * dt
+    xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+    return step - 1.0 + _crossing(xi_prev, xi)
+
+
+@njit(inline="always", cache=True)
+def _duration_bin(dur, bins_per_step, nb):
+    """Bin of the contact-duration histogram for a duration ``dur`` [steps] (last bin open)."""
+    b = int(dur * bins_per_step)
+    if b >= nb:
+        return nb - 1
+    if b < 0:
+        return 0
+    return b
+
+
+@njit(inline="always", cache=True)
 def _pair_rows(lo, hi, x, vp, radius, nbj, off, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, box, track,
                acc_c, dur_c, bins_per_step):
     """The pair loop over rows [lo, hi) of the half list; events into ``acc_c``, ``dur_c``."""
@@ -176,11 +201,7 @@ def _pair_rows(lo, hi, x, vp, radius, nbj, off, hist, c_prev, c_now, f, k, eta_n
                     if c_prev[i] > 1 or c_prev[j] > 1:
                         hist[kk, HIST_NONBINARY] = 1.0
                 else:
-                    p0 = d0 - w0 * dt
-                    p1 = d1 - w1 * dt
-                    p2 = d2 - w2 * dt
-                    xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-                    hist[kk, HIST_START] = step - 1.0 + _crossing(xi_prev, xi)
+                    hist[kk, HIST_START] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
                     hist[kk, HIST_NONBINARY] = 0.0
                     begun += 1.0
             elif live and c_prev[j] > 0 and hist[kk, HIST_START] > ACTIVE_ABOVE:
@@ -191,23 +212,13 @@ def _pair_rows(lo, hi, x, vp, radius, nbj, off, hist, c_prev, c_now, f, k, eta_n
                 w0 = vi0 - vp[j, 0]
                 w1 = vi1 - vp[j, 1]
                 w2 = vi2 - vp[j, 2]
-                p0 = d0 - w0 * dt
-                p1 = d1 - w1 * dt
-                p2 = d2 - w2 * dt
-                xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-                xi = sig - math.sqrt(r2)
-                dur = step - 1.0 + _crossing(xi_prev, xi) - t0
+                dur = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, sig - math.sqrt(r2), step) - t0
                 ended += 1.0
                 dsum += dur
                 if nonbinary == 0.0:
                     ended_bin += 1.0
                     dsum_bin += dur
-                b = int(dur * bins_per_step)
-                if b >= nb:
-                    b = nb - 1
-                elif b < 0:
-                    b = 0
-                dur_c[b] += 1.0
+                dur_c[_duration_bin(dur, bins_per_step, nb)] += 1.0
                 hist[kk, HIST_START] = INACTIVE
                 hist[kk, HIST_NONBINARY] = 0.0
         f[i, 0] += fx

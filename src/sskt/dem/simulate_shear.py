@@ -30,7 +30,7 @@ from .friction import tangential_force
 from .lees_edwards import build_list_le, build_list_le_brute, le_min_image, le_wrap_particle, offset_at
 from .partition import ACTIVE_ABOVE, HIST_NONBINARY, HIST_START, INACTIVE, cell_sort, transfer_history
 from .simulate import (EV_BEGUN, EV_DURATION_BINARY_SUM, EV_DURATION_SUM, EV_ENDED, EV_ENDED_BINARY,
-                       LOST_CONTACT, NOT_FINITE, OK, OVERFLOW, _crossing)
+                       LOST_CONTACT, NOT_FINITE, OK, OVERFLOW, _crossing_step, _duration_bin)
 
 #: History fields of the frictional model, after the periodic ones (start, nonbinary).
 HIST_SPRING = 2
@@ -200,11 +200,7 @@ def force_step_le(x, vp, wp, radius, box, nbj, count, hist, c_prev, c_now, f, tq
                         if c_prev[i] > 1 or c_prev[j] > 1:
                             hist[i, kk, HIST_NONBINARY] = 1.0
                     else:
-                        p0 = d0 - w0 * dt
-                        p1 = d1 - w1 * dt
-                        p2 = d2 - w2 * dt
-                        xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-                        hist[i, kk, HIST_START] = step - 1.0 + _crossing(xi_prev, xi)
+                        hist[i, kk, HIST_START] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
                         hist[i, kk, HIST_NONBINARY] = 0.0
                         if i < j:
                             begun += 1.0
@@ -219,23 +215,13 @@ def force_step_le(x, vp, wp, radius, box, nbj, count, hist, c_prev, c_now, f, tq
                         w0 = vi0 - vp[j, 0] - ny * jump
                         w1 = vi1 - vp[j, 1]
                         w2 = vi2 - vp[j, 2]
-                        p0 = d0 - w0 * dt
-                        p1 = d1 - w1 * dt
-                        p2 = d2 - w2 * dt
-                        xi_prev = sig - math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-                        xi = sig - math.sqrt(r2)
-                        dur = step - 1.0 + _crossing(xi_prev, xi) - t0
+                        dur = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, sig - math.sqrt(r2), step) - t0
                         ended += 1.0
                         dsum += dur
                         if nonbinary == 0.0:
                             ended_bin += 1.0
                             dsum_bin += dur
-                        b = int(dur * bins_per_step)
-                        if b >= nb:
-                            b = nb - 1
-                        elif b < 0:
-                            b = 0
-                        dur_hist[c, b] += 1.0
+                        dur_hist[c, _duration_bin(dur, bins_per_step, nb)] += 1.0
                     hist[i, kk, HIST_START] = INACTIVE
                     hist[i, kk, HIST_NONBINARY] = 0.0
                     if frictional:
