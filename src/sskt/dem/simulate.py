@@ -16,8 +16,9 @@ The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-V
 The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when measuring.
 
 Threads and determinism: the pair loop runs over chunks of whole z-planes of cells. A row of chunk
-c writes the force of its own particles and of their forward neighbours, which lie in the same or
-the next z-plane, so in chunk c or c + 1 (the last chunk's in chunk 0, across the periodic seam).
+c writes the force of its own particles and of their neighbours in the (backward) half-stencil,
+which lie in the same or the previous z-plane, so in chunk c or c − 1 (chunk 0's in the last chunk,
+across the periodic seam).
 With an even number of chunks, the even chunks run in parallel first, then the odd ones: no two
 running chunks write the same particle, and every sum is taken in an order fixed by the chunks
 alone. Results are therefore bit-identical for any thread count.
