@@ -101,34 +101,35 @@ def stream_probe(nbytes: int, min_seconds: float = 0.3) -> float:
 
 
 @njit(cache=True)
-def _gather(x, vp, radius, nbj, off, f):
-    """The pair loop's memory pattern without its physics: every listed neighbour's x, vp, radius."""
-    for i in range(x.shape[0]):
-        s0 = x[i, 0] + vp[i, 0] + radius[i]
-        s1 = x[i, 1] + vp[i, 1]
-        s2 = x[i, 2] + vp[i, 2]
-        for kk in range(off[i], off[i + 1]):
-            j = nbj[kk]
-            s0 += x[j, 0] + vp[j, 0] + radius[j]
-            s1 += x[j, 1] + vp[j, 1]
-            s2 += x[j, 2] + vp[j, 2]
-        f[i, 0] = s0
-        f[i, 1] = s1
-        f[i, 2] = s2
+def _gather(x, radius, nbj, rowid, e1, f):
+    """The pair loop's memory pattern without its physics: both partners' x and radius for every entry."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for kk in range(e1):
+        i = rowid[kk]
+        j = nbj[kk]
+        s0 += x[i, 0] + x[j, 0] + radius[i] + radius[j]
+        s1 += x[i, 1] + x[j, 1]
+        s2 += x[i, 2] + x[j, 2]
+    f[0, 0] = s0
+    f[0, 1] = s1
+    f[0, 2] = s2
 
 
 def gather_probe(case, state, threads: int, sweeps: int = 5) -> float:
     """ns per particle for the engine's per-step memory pattern stripped of all arithmetic.
 
     One kick/drift pass (dt = 0, so nothing moves) plus :func:`_gather` over the engine's own
-    cell-sorted arrays and neighbour list: what the memory system charges for the step's accesses.
+    cell-sorted arrays and neighbour list: what the memory system charges for the step's accesses
+    (those of the pairs not in contact; a contact also reads and writes both partners' vp and F).
     """
     set_threads(threads)
     eng = Engine(state, ContactParams.from_material(case.material_obj()), case.dt, case.neighbor.skin * MAT.d)
     eng.advance(5)
     c = eng.cur
     f = np.zeros_like(eng.f)
-    args = (eng.x, eng.vp, eng.radius, eng.nbj2[c], eng.off2[c], f)
+    args = (eng.x, eng.radius, eng.nbj2[c], eng.rowid, int(eng.off2[c, -1]), f)
     _gather(*args)
     best = math.inf
     for _ in range(sweeps):
@@ -143,9 +144,9 @@ def gather_probe(case, state, threads: int, sweeps: int = 5) -> float:
 def step_bytes(eng: Engine) -> float:
     """Bytes per particle the step streams: what kick/drift and the pair loop read and write."""
     n = eng.n
-    per_particle = 4 * 24 + 2 * 8 + 2 * 4 + 8  # x, v, vp, f; radius, inv_mass; touch (2 rows); off
-    entries = float(eng.off2[eng.cur, -1]) / n  # nbj (int32) + history per list entry
-    return per_particle + entries * (4 + eng.hist2.shape[2] * 8)
+    per_particle = 4 * 24 + 2 * 8 + 2 * 4  # x, v, vp, f; radius, inv_mass; touch (2 rows)
+    entries = float(eng.off2[eng.cur, -1]) / n  # nbj, rowid (int32) + history per list entry
+    return per_particle + entries * (4 + 4 + eng.hist2.shape[2] * 8)
 
 
 def scaling_report(sizes: list[int], steps: int, threads: int, rounds: int, lammps: bool = True) -> None:
@@ -188,7 +189,7 @@ def scaling_report(sizes: list[int], steps: int, threads: int, rounds: int, lamm
     print("(ns per particle-step, wall; rel = min / min at the smallest N. entries/p: neighbour-list entries per "
           "particle; B/p-step: bytes the step streams per particle; stream ns/p: the machine's time to stream "
           "those bytes once per particle (triad); gather ns/p: the step's own access pattern with no arithmetic (a "
-          "kick/drift pass plus every listed neighbour's x, vp, radius, on the engine's arrays); rest = min - gather: "
+          "kick/drift pass plus both partners' x and radius for every list entry, on the engine's arrays); rest = min - gather: "
           f"what the physics and the list builds add; load average {os.getloadavg()[0]:.2f})")
     if not lammps:
         return

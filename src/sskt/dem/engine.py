@@ -154,15 +154,17 @@ class Engine(EngineCommon):
         self.rows = np.zeros((n, capacity), dtype=np.int32)
         self.count = np.zeros(n, dtype=np.int32)
         nbj2 = np.zeros((2, entries), dtype=np.int32)
+        rowid = np.zeros(entries, dtype=np.int32)  # row of each entry of the current list
         hist2 = np.zeros((2, entries, HIST_FIELDS))
         hist2[..., 0] = INACTIVE
         if keep:
             old = self.nbj2.shape[1]
             nbj2[:, :old] = self.nbj2
+            rowid[:old] = self.rowid
             hist2[:, :old, :] = self.hist2
         else:
             self.off2 = np.zeros((2, n + 1), dtype=np.int64)
-        self.nbj2, self.hist2 = nbj2, hist2
+        self.nbj2, self.rowid, self.hist2 = nbj2, rowid, hist2
         self.capacity = capacity
         self.entries = entries
 
@@ -187,7 +189,7 @@ class Engine(EngineCommon):
         while True:
             status, mx, total = simulate.rebuild(
                 self.x, self.v, self.vp, self.f, self.radius, self.mass, self.inv_mass, self.ids, self.touch,
-                self.rows, self.count, self.nbj2, self.off2, self.hist2, self.cur, self.box, self.ncell,
+                self.rows, self.count, self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.ncell,
                 self.use_cells, self.skin, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3,
                 self.tmp1, self.fplanes, self.fclo, self.track_contacts)
             if status == simulate.OVERFLOW:
@@ -220,10 +222,10 @@ class Engine(EngineCommon):
         s = self.step
         self.f[:] = 0.0  # the pair loop accumulates into f and the contact counts
         self.touch[s % 2] = 0
-        simulate.force_step(self.x, self.vp, self.radius, self.box, self.nbj2[c], self.off2[c], self.hist2[c],
-                            self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self.params.k, self.params.eta_n,
-                            self.params.clip_attractive, self.dt, s, self.fclo, self.acc, self.dur_hist,
-                            self.bins_per_step, True)
+        simulate.force_step(self.x, self.vp, self.radius, self.box, self.nbj2[c], self.off2[c], self.rowid,
+                            self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self.params.k,
+                            self.params.eta_n, self.params.clip_attractive, self.dt, s, self.fclo, self.acc,
+                            self.dur_hist, self.bins_per_step, True)
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
         self.acc[:] = 0.0
 
@@ -237,7 +239,7 @@ class Engine(EngineCommon):
              nreb) = simulate.advance(
                 left, self.step, self.bound, self.cur, self.pending, self.need, self.x, self.v, self.vp, self.f,
                 self.radius, self.mass, self.inv_mass, self.ids, self.touch, self.rows, self.count, self.nbj2,
-                self.off2, self.hist2,
+                self.off2, self.rowid, self.hist2,
                 self.box, self.ncell, self.use_cells, self.skin, self.cell_of, self.cell_start, self.order,
                 self.inv_order, self.tmp3, self.tmp1, self.fplanes, self.fclo, p.k, p.eta_n, p.clip_attractive,
                 self.dt, self.chunk_lo,

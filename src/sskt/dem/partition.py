@@ -3,7 +3,8 @@
 Layout (all fixed capacity, allocated outside the hot loop, grown on overflow — never silent).
 
 * The periodic engine uses a *half* list, each pair once, compact (CSR, see :func:`compact_rows`):
-  row i is ``nbj[off[i]:off[i+1]]`` and its history ``hist[off[i]:off[i+1], :]``.
+  row i is ``nbj[off[i]:off[i+1]]`` and its history ``hist[off[i]:off[i+1], :]``; ``rowid[e]``
+  names the row of entry e (the pair loop runs over entries).
   :func:`build_half_list` fills a fixed-stride scratch buffer ``rows[i, :count[i]]`` first with the
   j of the backward half-stencil (the j that precede i in cell order); :func:`build_list_brute`
   with ``half=True`` (j < i) serves boxes with fewer than 3 cells per side.
@@ -256,12 +257,14 @@ def row_offsets(count, off):
 
 
 @njit(parallel=True, cache=True)
-def compact_rows(rows, count, off, nbj):
-    """Copy the fixed-stride rows into the CSR array ``nbj`` at offsets ``off``."""
+def compact_rows(rows, count, off, nbj, rowid):
+    """Copy the fixed-stride rows into the CSR array ``nbj`` at offsets ``off``; ``rowid[e]`` is the
+    row (the particle i) of entry e, so the pair loop can run over entries instead of rows."""
     for i in prange(count.shape[0]):
         o = off[i]
         for k in range(count[i]):
             nbj[o + k] = rows[i, k]
+            rowid[o + k] = i
 
 
 @njit(parallel=True, cache=True)
