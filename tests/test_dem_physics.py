@@ -72,6 +72,36 @@ def test_neighbour_list_contacts_equal_brute_force(seed, n, L_over_d, min_pairs)
     assert eng.n_rebuilds > 1
 
 
+@pytest.mark.parametrize("seed,n,L_over_d", [(0, 300, 3.4), (1, 500, 4.5), (2, 2000, 9.0), (3, 60, 2.6)])
+def test_half_list_lists_every_pair_within_the_cutoff_exactly_once(seed, n, L_over_d):
+    """The half list (3, 4 and 8 cells per side; and the brute-force path below 3) against an O(N²)
+    search over all periodic pairs: each pair within r_i + r_j + skin once, in the row of the later
+    particle (backward stencil, or j < i for the brute-force list) except across the periodic seams."""
+    rng = np.random.default_rng(seed)
+    L = L_over_d * D
+    x = rng.uniform(0, L, size=(n, 3))
+    radius = rng.uniform(0.35, 0.5, size=n) * D
+    mass = RHO * 4.0 / 3.0 * np.pi * radius**3
+    st = State(x=x, v=np.zeros((n, 3)), radius=radius, mass=mass, box=np.full(3, L))
+    mat = Material(d=D, rho=RHO, k=K, e=0.9)
+    skin = 0.1 * D
+    eng = Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 50, skin=skin)
+    off, nbj = eng.neighbors()
+    rows = np.repeat(np.arange(n), np.diff(off))
+    assert np.array_equal(eng.rowid[: off[-1]], rows)
+    pairs = [(min(i, j), max(i, j)) for i, j in zip(rows.tolist(), nbj.tolist())]
+    assert len(pairs) == len(set(pairs)), "a pair is listed twice"
+    d = eng.x[:, None, :] - eng.x[None, :, :]
+    d -= eng.box * np.rint(d / eng.box)
+    r = np.sqrt((d**2).sum(axis=2))
+    cut = eng.radius[:, None] + eng.radius[None, :] + skin
+    iu, ju = np.nonzero(np.triu(r < cut, k=1))
+    assert set(pairs) == set(zip(iu.tolist(), ju.tolist()))
+    assert len(pairs) > n // 4
+    # backward: all but the seam-crossing entries point to earlier particles
+    assert np.mean(nbj < rows) > (0.99 if not eng.use_cells else 0.5)
+
+
 def test_bit_identical_for_any_thread_count():
     """The pair loop's two phases of z-plane chunks fix every sum's order: 1 and 2 threads agree bitwise."""
     import numba

@@ -316,64 +316,104 @@ def build_half_list(x, radius, box, ncell, cell_start, cell_of, skin, rows, coun
     unordered pair of cells is visited from one side only (this holds for ≥ 3 cells per side).
     Cells are numbered x-fastest and particles sorted by cell, so away from the periodic seams every
     j of row i precedes i in memory: the pair loop, sweeping i upwards, re-reads neighbour data it
-    touched as rows a moment ago (still in cache) instead of making its first touch of the next
-    z-plane by scattered reads. (Measured at N = 10⁶, 1 thread: the pair pass costs 13 ns per particle
-    with this stencil against 19 ns with the mirror-image forward stencil.)
+    touched a moment before (still in cache) instead of making its first touch of the next z-plane
+    by scattered reads (measured at N = 10⁶, 1 thread: 13 ns per particle for the pair pass with
+    this stencil against 19 ns with the mirror-image forward stencil).
+
+    The work is organised by cell (z-planes in parallel): the candidate ranges of a cell — each
+    three-cell run of one row of cells is one contiguous range of particles, split in two at the
+    periodic x seam — and their periodic shifts are found once and scanned for every particle of
+    the cell. ``cell_of`` is not needed (kept for a uniform signature).
     Returns the largest row length (rows longer than ``rows.shape[1]`` are counted, not written).
     """
     n = x.shape[0]
     cap = rows.shape[1]
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     lx, ly, lz = box[0], box[1], box[2]
-    for i in prange(n):
-        c = cell_of[i]
-        cx = c % nx
-        cy = (c // nx) % ny
-        cz = c // (nx * ny)
-        xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
-        m = 0
-        for dz in range(-1, 1):
-            z = cz + dz
-            s2 = 0.0
-            if z < 0:
-                z += nz
-                s2 = -lz
-            for dy in range(-1, 2):
-                if dz == 0 and dy > 0:
+    for cz in prange(nz):
+        # at most 4 rows × 2 pieces + the cell cx − 1: 9 ranges
+        rlo = np.empty(9, dtype=np.int64)
+        rhi = np.empty(9, dtype=np.int64)
+        sx = np.empty(9)
+        sy = np.empty(9)
+        sz = np.empty(9)
+        for cy in range(ny):
+            for cx in range(nx):
+                c = (cz * ny + cy) * nx + cx
+                lo = cell_start[c]
+                hi = cell_start[c + 1]
+                if lo == hi:
                     continue
-                y = cy + dy
-                s1 = 0.0
-                if y < 0:
-                    y += ny
-                    s1 = -ly
-                elif y >= ny:
-                    y -= ny
-                    s1 = ly
-                rb = (z * ny + y) * nx
-                if dz == 0 and dy == 0:
-                    # cell cx − 1, then the own cell before i
+                nr = 0
+                for t in range(4):  # rows (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1)
+                    dz = -1
+                    dy = t - 1
+                    if t == 3:
+                        dz = 0
+                        dy = -1
+                    z = cz + dz
+                    y = cy + dy
+                    s2 = 0.0
+                    if z < 0:
+                        z += nz
+                        s2 = -lz
+                    s1 = 0.0
+                    if y < 0:
+                        y += ny
+                        s1 = -ly
+                    elif y >= ny:
+                        y -= ny
+                        s1 = ly
+                    rb = (z * ny + y) * nx
                     if cx == 0:
-                        m = _scan(x, radius, rows, cap, i, m, cell_start[rb + nx - 1], cell_start[rb + nx],
-                                  xi0, xi1, xi2, ri, -lx, 0.0, 0.0, skin)
+                        rlo[nr] = cell_start[rb]
+                        rhi[nr] = cell_start[rb + 2]
+                        sx[nr] = 0.0
+                        sy[nr] = s1
+                        sz[nr] = s2
+                        nr += 1
+                        rlo[nr] = cell_start[rb + nx - 1]
+                        rhi[nr] = cell_start[rb + nx]
+                        sx[nr] = -lx
+                    elif cx == nx - 1:
+                        rlo[nr] = cell_start[rb + nx - 2]
+                        rhi[nr] = cell_start[rb + nx]
+                        sx[nr] = 0.0
+                        sy[nr] = s1
+                        sz[nr] = s2
+                        nr += 1
+                        rlo[nr] = cell_start[rb]
+                        rhi[nr] = cell_start[rb + 1]
+                        sx[nr] = lx
                     else:
-                        m = _scan(x, radius, rows, cap, i, m, cell_start[c - 1], cell_start[c],
-                                  xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
-                    m = _scan(x, radius, rows, cap, i, m, cell_start[c], i, xi0, xi1, xi2, ri,
-                              0.0, 0.0, 0.0, skin)
-                elif cx == 0:
-                    m = _scan(x, radius, rows, cap, i, m, cell_start[rb], cell_start[rb + 2],
-                              xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
-                    m = _scan(x, radius, rows, cap, i, m, cell_start[rb + nx - 1], cell_start[rb + nx],
-                              xi0, xi1, xi2, ri, -lx, s1, s2, skin)
-                elif cx == nx - 1:
-                    m = _scan(x, radius, rows, cap, i, m, cell_start[rb + nx - 2], cell_start[rb + nx],
-                              xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
-                    m = _scan(x, radius, rows, cap, i, m, cell_start[rb], cell_start[rb + 1],
-                              xi0, xi1, xi2, ri, lx, s1, s2, skin)
+                        rlo[nr] = cell_start[rb + cx - 1]
+                        rhi[nr] = cell_start[rb + cx + 2]
+                        sx[nr] = 0.0
+                    sy[nr] = s1
+                    sz[nr] = s2
+                    nr += 1
+                # the cell cx − 1 of the own row
+                if cx == 0:
+                    rb = (cz * ny + cy) * nx
+                    rlo[nr] = cell_start[rb + nx - 1]
+                    rhi[nr] = cell_start[rb + nx]
+                    sx[nr] = -lx
                 else:
-                    m = _scan(x, radius, rows, cap, i, m, cell_start[rb + cx - 1], cell_start[rb + cx + 2],
-                              xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
-        count[i] = m
+                    rlo[nr] = cell_start[c - 1]
+                    rhi[nr] = cell_start[c]
+                    sx[nr] = 0.0
+                sy[nr] = 0.0
+                sz[nr] = 0.0
+                nr += 1
+                for i in range(lo, hi):
+                    xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
+                    m = 0
+                    for r in range(nr):
+                        m = _scan(x, radius, rows, cap, i, m, rlo[r], rhi[r], xi0, xi1, xi2, ri, sx[r], sy[r], sz[r],
+                                  skin)
+                    # the own cell before i
+                    m = _scan(x, radius, rows, cap, i, m, lo, i, xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
+                    count[i] = m
     mx = 0
     for i in range(n):
         if count[i] > mx:
