@@ -74,6 +74,10 @@ def test_run_writes_the_contract_files(tmp_path):
         ({"system": {**BASE["system"], "colour": 1}}, "unknown key"),
         ({"run": {"duration": 0.01, "dt_per_contact": 0.5}}, "[run] dt_per_contact"),
         ({"initial": {}}, "[initial] T_k"),
+        # a box narrower than twice the list cutoff; the message names the smallest N that fits
+        ({"system": {**BASE["system"], "n_particles": 6, "phi": 0.3}}, "use n_particles >= 7"),
+        # a box so small that the packing jams below phi_J: a clear error, not a traceback
+        ({"system": {**BASE["system"], "n_particles": 14, "phi": 0.62, "seed": 4}}, "could not pack n_particles = 14"),
     ],
 )
 def test_invalid_case_gives_one_line_error(tmp_path, capsys, patch, words):
@@ -85,9 +89,14 @@ def test_invalid_case_gives_one_line_error(tmp_path, capsys, patch, words):
     assert len(err.strip().splitlines()) == 1
 
 
-def test_coarse_time_step_warns():
+def test_coarse_time_step_warns(tmp_path, capsys):
     with pytest.warns(UserWarning, match="dt_per_contact"):
         case_from_dict({**BASE, "run": {"duration": 0.01, "dt_per_contact": 10}})
+    # the CLI shows it as one line, without a source path or code line
+    case_file = write_case(tmp_path / "coarse.toml", {**BASE, "run": {"duration": 1e-4, "dt_per_contact": 10}})
+    assert main(["dem", "run", str(case_file), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "dt_per_contact" in line]
+    assert len(err) == 1 and err[0].startswith("sskt: warning:") and ".py:" not in err[0]
 
 
 def test_cli_errors_for_missing_file_and_resume(tmp_path, capsys):

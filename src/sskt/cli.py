@@ -8,6 +8,7 @@ exit code (2 for bad input), never a traceback.
 from __future__ import annotations
 
 import sys
+import warnings
 
 import click
 
@@ -52,9 +53,16 @@ _OPTIONAL_COMMANDS: list[tuple[str, list[str]]] = [
 ]
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings as one line on stderr (no source path or code line, which mean nothing to a user)."""
+    click.echo(f"sskt: warning: {message}", err=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sskt`` console script; returns the exit code."""
     _register()
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         cli.main(args=argv, prog_name="sskt", standalone_mode=False)
     except click.exceptions.Exit as exc:
@@ -71,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         click.echo("sskt: interrupted", err=True)
         return 130
+    finally:
+        warnings.showwarning = shown
     return 0
 
 

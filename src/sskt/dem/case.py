@@ -145,6 +145,14 @@ class Case(_Section):
             raise ValueError("[run] give exactly one of duration [s] or strain [-]")
         if self.run.sample_every is not None and self.run.sample_every_steps is not None:
             raise ValueError("[run] give either sample_every [s] or sample_every_steps, not both")
+        # the periodic cube must hold the neighbour list's cutoff d (1 + skin) twice (one image per pair)
+        edge = self.box_length / self.material.d
+        need = 2.0 * (1.0 + self.neighbor.skin)
+        if edge <= need:
+            n_min = math.floor(need**3 * 6.0 * self.system.phi / math.pi) + 1
+            raise ValueError(
+                f"[system] n_particles = {self.system.n_particles} at phi = {self.system.phi:g} makes a periodic box "
+                f"of edge {edge:.3g} d; it must exceed 2 (1 + skin) d = {need:.3g} d: use n_particles >= {n_min}")
         return self
 
     # ------------------------------------------------------------------ derived

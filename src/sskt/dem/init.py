@@ -27,6 +27,10 @@ from .state import State
 DELTA = 2.0e-3
 
 
+class PackingStalled(RuntimeError):
+    """The FIRE relaxation did not remove the overlaps (a small box jams below the bulk φ_J)."""
+
+
 @njit(parallel=True, cache=True)
 def _overlap_forces(x, sigma, box, nbj, count, f):
     """Harmonic overlap forces (unit stiffness) of spheres of diameter sigma; returns the max overlap."""
@@ -151,7 +155,7 @@ def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_
         if worst < tol:
             return x
         moved += 2.0 * _fire_step(x, v, f, box, fire, 0.05 * sigma)
-    raise RuntimeError(f"packing did not relax within {max_iter} iterations (max overlap {worst:.3g} sigma)")
+    raise PackingStalled(f"packing did not relax within {max_iter} iterations (max overlap {worst:.3g} sigma)")
 
 
 @njit(cache=True)
@@ -238,7 +242,13 @@ def random_packing(n: int, phi: float, seed: int = 0, d: float = 1.0) -> tuple[n
     stages = [p for p in (0.3, 0.45, 0.55, 0.6) if p < phi] + [phi]
     for p in stages:
         sigma = (p / phi) ** (1.0 / 3.0) * (1.0 + DELTA)
-        x = relax_packing(x, box, sigma, tol=0.5 * DELTA * sigma)
+        try:
+            x = relax_packing(x, box, sigma, tol=0.5 * DELTA * sigma)
+        except PackingStalled as exc:
+            raise ParameterError(
+                f"[system] the initialiser could not pack n_particles = {n} at phi = {phi:g} without overlaps "
+                f"(stalled at phi = {p:g}: {exc}); a periodic box only {L:.3g} d wide can jam below the bulk "
+                "phi_J = 0.64: use more particles, a lower phi or another seed") from None
     return x * d, box * d
 
 
