@@ -93,6 +93,17 @@ def _scan(x, radius, nbj, cap, i, m, lo, hi, xi0, xi1, xi2, ri, s0, s1, s2, skin
     return m
 
 
+@njit(inline="always", cache=True)
+def _cell_image(c, nc, length):
+    """Cell index c ∈ [−1, nc] wrapped into [0, nc) and the shift [m] that puts its particles beside the
+    unwrapped position (−L below 0, +L at nc, 0 inside)."""
+    if c < 0:
+        return c + nc, -length
+    if c >= nc:
+        return c - nc, length
+    return c, 0.0
+
+
 @njit(parallel=True, cache=True)
 def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
     """Fill the full Verlet list of the (cell-sorted) positions; return the largest row length.
@@ -115,23 +126,9 @@ def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
         xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
         m = 0
         for dz in range(-1, 2):
-            z = cz + dz
-            s2 = 0.0
-            if z < 0:
-                z += nz
-                s2 = -lz
-            elif z >= nz:
-                z -= nz
-                s2 = lz
+            z, s2 = _cell_image(cz + dz, nz, lz)
             for dy in range(-1, 2):
-                y = cy + dy
-                s1 = 0.0
-                if y < 0:
-                    y += ny
-                    s1 = -ly
-                elif y >= ny:
-                    y -= ny
-                    s1 = ly
+                y, s1 = _cell_image(cy + dy, ny, ly)
                 rb = (z * ny + y) * nx
                 if cx == 0:
                     m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 2],
@@ -351,19 +348,8 @@ def build_half_list(x, radius, box, ncell, cell_start, cell_of, skin, rows, coun
                     if t == 3:
                         dz = 0
                         dy = -1
-                    z = cz + dz
-                    y = cy + dy
-                    s2 = 0.0
-                    if z < 0:
-                        z += nz
-                        s2 = -lz
-                    s1 = 0.0
-                    if y < 0:
-                        y += ny
-                        s1 = -ly
-                    elif y >= ny:
-                        y -= ny
-                        s1 = ly
+                    z, s2 = _cell_image(cz + dz, nz, lz)
+                    y, s1 = _cell_image(cy + dy, ny, ly)
                     rb = (z * ny + y) * nx
                     if cx == 0:
                         rlo[nr] = cell_start[rb]
