@@ -99,6 +99,17 @@ def test_coarse_time_step_warns(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("sskt: warning:") and ".py:" not in err[0]
 
 
+def test_a_too_coarse_step_for_the_speeds_is_a_one_line_error(tmp_path, capsys):
+    """Particles that cross the skin between two list builds lose contacts: the run stops with a
+    message that says so and what to change (exit 1), not with a traceback."""
+    case_file = write_case(tmp_path / "hot.toml", {**BASE, "initial": {"T_k": 1e5}})
+    rc = main(["dem", "run", str(case_file), "--out", str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1
+    assert len(err) == 1 and err[0].startswith("sskt: error:")
+    assert "time step is too coarse" in err[0] and "dt_per_contact" in err[0]
+
+
 def test_cli_errors_for_missing_file_and_resume(tmp_path, capsys):
     assert main(["dem", "run", str(tmp_path / "nope.toml")]) == 2
     assert main(["dem", "run", "--resume", str(tmp_path)]) == 2

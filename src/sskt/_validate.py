@@ -15,6 +15,11 @@ class ParameterError(ValueError):
     """A parameter is outside its allowed range; the message names it and the range."""
 
 
+class RunError(RuntimeError):
+    """A run cannot go on (e.g. the time step is too coarse for the speeds reached); the message says
+    why and what to change, so the CLI prints it as one line and exits with 1."""
+
+
 def _fmt(value) -> str:
     arr = np.asarray(value)
     if arr.ndim == 0:

@@ -12,7 +12,7 @@ import warnings
 
 import click
 
-from ._validate import ParameterError
+from ._validate import ParameterError, RunError
 
 
 class SsktGroup(click.Group):
@@ -76,6 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ParameterError, ValueError, FileNotFoundError) as exc:
         click.echo(f"sskt: error: {exc}", err=True)
         return 2
+    except RunError as exc:  # the input was valid but the run cannot go on (the message says why)
+        click.echo(f"sskt: error: {exc}", err=True)
+        return 1
     except KeyboardInterrupt:
         click.echo("sskt: interrupted", err=True)
         return 130

@@ -13,6 +13,7 @@ from typing import Callable
 import numba
 import numpy as np
 
+from .._validate import RunError
 from . import quantity, simulate
 from .contact import ContactParams
 from .partition import ACTIVE_ABOVE, HIST_FIELDS, INACTIVE, cell_grid, force_planes, initial_capacity
@@ -23,7 +24,7 @@ HIST_BINS_PER_TC = 20
 HIST_NBINS = 61
 
 
-class EngineError(RuntimeError):
+class EngineError(RunError):
     """The simulation cannot continue (non-finite values, a contact lost by the neighbour list)."""
 
 
@@ -61,9 +62,21 @@ class EngineCommon:
 
     def _check(self, status: int) -> None:
         if status == simulate.LOST_CONTACT:
-            raise EngineError(f"step {self.step}: a live contact is missing from the rebuilt neighbour list")
+            msg = f"step {self.step}: a live contact is missing from the rebuilt neighbour list"
+            if self.bound > self.skin:
+                # a pair that touched at the last step is now more than a skin apart: it moved
+                # through the skin between two builds, which only a too coarse step allows
+                d = 2.0 * float(np.mean(self.radius))
+                raise EngineError(
+                    f"{msg}: particles moved up to {self.bound / d:.3g} d since the last list build, more than the "
+                    f"skin of {self.skin / d:.3g} d. The time step is too coarse for these speeds (the initial T_k is "
+                    "too high for the stiffness k, or the run went unstable): raise [run] dt_per_contact or "
+                    "[neighbor] skin, or lower [initial] T_k")
+            raise EngineError(f"{msg} (particles moved {self.bound:.3g} m since the last build, skin "
+                              f"{self.skin:.3g} m): please report this as a bug")
         if status == simulate.NOT_FINITE:
-            raise EngineError(f"step {self.step}: non-finite velocity (time step too large or bad state?)")
+            raise EngineError(f"step {self.step}: non-finite velocity (time step too large or bad state?): raise "
+                              "[run] dt_per_contact or lower [initial] T_k")
 
 
 class Engine(EngineCommon):
