@@ -53,6 +53,18 @@ def test_shear(tmp_path, capsys):
     assert "DEM" in out and "chialvo-sundaresan" in out
 
 
+def test_printed_tables_have_no_nan(tmp_path, capsys):
+    """A model that has not cooled to half by tau_max says "> tau_max"; a k* without a DEM reference
+    says "n/a" in the columns at the DEM's T* (never a bare NaN on screen)."""
+    rc, out, err = _run(capsys, "cooling", "--d", "1e-3", "--rho", "2500", "--k", "10", "--e", "0.3", "--phi", "0.6",
+                        "--T-k0", "1.0", "--n-points", "21", "--out", str(tmp_path / "c"))
+    assert rc == 0, err
+    assert "> 20" in out and "nan" not in out.lower()
+    rc, out, err = _run(capsys, "shear", "--e", "0.99", "--k-star", "10,1e9", "--n-phi", "5", "--out", str(tmp_path / "s"))
+    assert rc == 0, err
+    assert "n/a" in out and "nan" not in out.lower()
+
+
 def test_regime_map(tmp_path, capsys):
     rc, out, err = _run(capsys, "regime-map", "--n-phi", "12", "--n-k-star", "20", "--out", str(tmp_path))
     assert rc == 0, err

@@ -172,14 +172,15 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
     paths = plotting.write_figure(Path(out), "cooling", fig, cols, params)
     rows = []
     for lab, r in zip(labels, results):
-        half = np.interp(0.5, r.theta[::-1], r.tau[::-1]) if r.theta[-1] < 0.5 else float("nan")
+        # tau at which theta = 1/2; a model that has not cooled to half by tau_max says so
+        half = f"{np.interp(0.5, r.theta[::-1], r.tau[::-1]):.4g}" if r.theta[-1] < 0.5 else f"> {tau_max:g}"
         rows.append(
             [
                 lab,
                 f"{r.tc_over_tf[0]:.4g}",
                 f"{r.T_e[0] / r.T_k0:.4g}",
                 f"{r.theta[-1]:.5g}",
-                f"{half:.4g}",
+                half,
             ]
         )
     click.echo(f"homogeneous cooling: phi = {phi:g}, e = {e:g}, T_k0 = {T_k0:g} m^2/s^2, g0 = {results[0].g0:.5g} ({rdf})")

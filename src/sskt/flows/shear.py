@@ -393,8 +393,9 @@ def format_table2(rows: list[dict], g0_note: str) -> str:
                 f"{r['tau_star']:.2f}",
                 f"{r['tau_over_p']:.4f}",
                 f"{r['f_over_f_KT']:.3f}",
-                f"{r.get('p_star_at_dem_T', float('nan')):.2f}",
-                f"{r.get('tau_star_at_dem_T', float('nan')):.2f}",
+                # no DEM reference at this (k*, phi, e): the columns say so instead of printing NaN
+                f"{r['p_star_at_dem_T']:.2f}" if "p_star_at_dem_T" in r else "n/a",
+                f"{r['tau_star_at_dem_T']:.2f}" if "tau_star_at_dem_T" in r else "n/a",
             ]
         )
     seen = set()
