@@ -314,8 +314,8 @@ def build_half_list(x, radius, box, ncell, cell_start, cell_of, skin, rows, coun
     Cells are numbered x-fastest and particles sorted by cell, so away from the periodic seams every
     j of row i precedes i in memory: the pair loop, sweeping i upwards, re-reads neighbour data it
     touched a moment before (still in cache) instead of making its first touch of the next z-plane
-    by scattered reads (measured at N = 10⁶, 1 thread: 13 ns per particle for the pair pass with
-    this stencil against 19 ns with the mirror-image forward stencil).
+    by scattered reads (measured at N = 10⁶, 1 thread, on the same fresh state: 13 ns per particle
+    for the pair pass with this stencil against 19 ns with the mirror-image forward stencil).
 
     The work is organised by cell (z-planes in parallel): the candidate ranges of a cell — each
     three-cell run of one row of cells is one contiguous range of particles, split in two at the

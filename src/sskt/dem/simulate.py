@@ -152,8 +152,9 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
     One flat loop over the entries rather than a loop over rows with an inner loop over each row's
     0–3 entries: a row's length is unpredictable, so the inner loop's exit costs a branch miss per
     particle, and the per-row loads and force updates are paid even by the many rows without a
-    contact. Here a particle's force is touched only by the pairs in contact (measured at N = 10⁵,
-    1 thread: 6.7 ns per particle against 15.8 ns for the row loop).
+    contact. Here a particle's force is touched only by the pairs in contact. Measured at N = 10⁵,
+    1 thread: the pair pass alone, on a fresh state, 6.7 ns per particle against 15.8 ns for the row
+    loop; whole runs of the benchmark case, 19.6 against 27.9 ns per particle-step.
     """
     nb = dur_c.shape[0]
     lx, ly, lz = box[0], box[1], box[2]
