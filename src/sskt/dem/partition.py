@@ -305,7 +305,7 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
 
 
 @njit(parallel=True, cache=True)
-def build_half_list(x, radius, box, ncell, cell_start, cell_of, skin, rows, count):
+def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count):
     """Each pair within the cutoff once: row i holds the j of the *backward* half-stencil.
 
     The backward half of the 27 neighbour cells is the 9 cells at dz = −1, the 3 at (dz, dy) = (0, −1),
@@ -320,7 +320,7 @@ def build_half_list(x, radius, box, ncell, cell_start, cell_of, skin, rows, coun
     The work is organised by cell (z-planes in parallel): the candidate ranges of a cell — each
     three-cell run of one row of cells is one contiguous range of particles, split in two at the
     periodic x seam — and their periodic shifts are found once and scanned for every particle of
-    the cell. ``cell_of`` is not needed (kept for a uniform signature).
+    the cell.
     Returns the largest row length (rows longer than ``rows.shape[1]`` are counted, not written).
     """
     n = x.shape[0]

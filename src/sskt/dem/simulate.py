@@ -308,17 +308,14 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
     for k in range(n):
         tmp1[k] = radius[order[k]]
     if use_cells:
-        mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, cell_of, skin, rows, count)  # each pair once
+        mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, skin, rows, count)  # each pair once
     else:
         mx = build_list_brute(tmp3, tmp1, box, skin, rows, count, True)
     if mx > rows.shape[1]:
         return OVERFLOW, mx, 0
-    total = 0
-    for i in range(n):
-        total += count[i]
+    total = row_offsets(count, off2[new])  # writes only the new buffer: the current list stays intact
     if total > nbj2.shape[1]:
         return OVERFLOW, mx, total
-    row_offsets(count, off2[new])
     compact_rows(rows, count, off2[new], nbj2[new], rowid)
     if use_cells:
         plane = ncell[0] * ncell[1]
