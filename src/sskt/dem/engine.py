@@ -143,17 +143,30 @@ class Engine(EngineCommon):
         self.vmax_chunk = np.zeros(nchunk)
         #: pair-loop chunks: z-plane boundaries (fixed by the cell grid) and their first particles
         self.fplanes = force_planes(self.ncell, self.use_cells)
-        self.fclo = np.zeros(self.fplanes.size, dtype=np.int64)
+        nplanes = int(self.ncell[2]) if self.use_cells else 1
+        self.pstart = np.zeros(nplanes + 1, dtype=np.int64)  # first particle of each z-plane (set by rebuild)
+        #: per pair-loop chunk: max |v|² after the kick [m²/s²], max |F_n| [N], largest contact count
+        self.fbound = np.zeros((self.fplanes.size - 1, 3))
+        self.inv_mass_max = float(self.inv_mass.max())
+        #: max |v| after the last kick [m/s] and a bound of max |F|/m after the last pair loop
+        #: [m/s²] (inf: unknown, the next step is not fused; see simulate.advance)
+        self.vmax = math.inf
+        self.amax = math.inf
         self.acc = np.zeros((self.fplanes.size - 1, simulate.EV_FIELDS))
         self.dur_hist = np.zeros((self.fplanes.size - 1, HIST_NBINS))
         self.bins_per_step = HIST_BINS_PER_TC / float(steps_per_contact)
         self.n_overflows = 0
         #: Contact history and event statistics on (always, except in benchmarks of their cost).
         self.track_contacts = True
+        #: Fuse the kick/drift into the pair sweep where no rebuild can fall (bitwise the same
+        #: result; off only in benchmarks and tests of the fused step).
+        self.fuse_steps = True
         self.bound = 0.0
         self.pending = False
         self.need = False
         self.n_rebuilds = 0
+        #: steps taken fused (kick/drift inside the pair sweep; all but those that rebuild, ideally)
+        self.n_fused = 0
         self.rebuild()
         if state.contacts_ij.shape[0]:
             self._insert_history(state.contacts_ij, state.contacts_hist)
@@ -204,7 +217,7 @@ class Engine(EngineCommon):
                 self.x, self.v, self.vp, self.f, self.radius, self.mass, self.inv_mass, self.ids, self.touch,
                 self.rows, self.count, self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.ncell,
                 self.use_cells, self.skin, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3,
-                self.tmp1, self.fplanes, self.fclo, self.track_contacts)
+                self.tmp1, self.pstart, self.track_contacts)
             if status == simulate.OVERFLOW:
                 self._grow(mx, total)
                 continue
@@ -237,8 +250,8 @@ class Engine(EngineCommon):
         self.touch[s % 2] = 0
         simulate.force_step(self.x, self.vp, self.radius, self.box, self.nbj2[c], self.off2[c], self.rowid,
                             self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self.params.k,
-                            self.params.eta_n, self.params.clip_attractive, self.dt, s, self.fclo, self.acc,
-                            self.dur_hist, self.bins_per_step, True)
+                            self.params.eta_n, self.params.clip_attractive, self.dt, s, self.fplanes, self.pstart,
+                            self.acc, self.dur_hist, self.bins_per_step, True, self.fbound, numba.get_num_threads())
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
         self.acc[:] = 0.0
 
@@ -248,16 +261,20 @@ class Engine(EngineCommon):
         left = int(n_steps)
         p = self.params
         while left > 0:
-            (status, done, self.step, self.bound, self.cur, self.pending, self.need, mx, total,
-             nreb) = simulate.advance(
-                left, self.step, self.bound, self.cur, self.pending, self.need, self.x, self.v, self.vp, self.f,
+            (status, done, self.step, self.bound, self.cur, self.pending, self.need, self.vmax, self.amax, mx, total,
+             nreb, nfused) = simulate.advance(
+                left, self.step, self.bound, self.cur, self.pending, self.need, self.vmax, self.amax, self.x, self.v,
+                self.vp, self.f,
                 self.radius, self.mass, self.inv_mass, self.ids, self.touch, self.rows, self.count, self.nbj2,
                 self.off2, self.rowid, self.hist2,
                 self.box, self.ncell, self.use_cells, self.skin, self.cell_of, self.cell_start, self.order,
-                self.inv_order, self.tmp3, self.tmp1, self.fplanes, self.fclo, p.k, p.eta_n, p.clip_attractive,
+                self.inv_order, self.tmp3, self.tmp1, self.fplanes, self.pstart, self.fbound, self.inv_mass_max, p.k,
+                p.eta_n, p.clip_attractive,
                 self.dt, self.chunk_lo,
-                self.vmax_chunk, self.acc, self.dur_hist, self.bins_per_step, self.track_contacts)
+                self.vmax_chunk, self.acc, self.dur_hist, self.bins_per_step, self.track_contacts,
+                numba.get_num_threads(), self.fuse_steps)
             self.n_rebuilds += nreb
+            self.n_fused += nfused
             left -= done
             if status == simulate.OVERFLOW:
                 self._grow(mx, total)

@@ -36,6 +36,8 @@ HIST_START = 0
 HIST_NONBINARY = 1
 #: Number of history fields per neighbour-list entry.
 HIST_FIELDS = 2
+#: Fewest z-planes of cells in a pair-loop chunk (:func:`force_planes`).
+MIN_CHUNK_PLANES = 2
 #: Sentinel of HIST_START for a pair that is not in contact.
 INACTIVE = -1.0e300
 #: Test for an active contact: ``hist[i, k, HIST_START] > ACTIVE_ABOVE``.
@@ -410,12 +412,18 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count):
 def force_planes(ncell: np.ndarray, use_cells: bool, max_chunks: int = 64) -> np.ndarray:
     """z-plane boundaries of the pair-loop chunks (see :mod:`sskt.dem.simulate`).
 
-    An even number of chunks of at least one plane each (at most ``max_chunks``), so the two
-    phases of the parallel pair loop never write the same particle; a brute-force list (fewer than
-    3 cells per side) is one chunk. Depends on the cell grid only, never on the thread count.
+    A power-of-two number of chunks (at most ``max_chunks``, so that 1, 2, 4, … threads share them
+    evenly) of at least :data:`MIN_CHUNK_PLANES` planes each, or one chunk when there are fewer
+    than 2 × MIN_CHUNK_PLANES planes; a brute-force list (fewer than 3 cells per side) is one chunk
+    of one "plane". Two planes per chunk keep the two parts of the pair loop free of write
+    conflicts. Depends on the cell grid only, never on the thread count, so that every sum's order
+    is fixed.
     """
     if not use_cells:
         return np.array([0, 1], dtype=np.int64)
     nz = int(ncell[2])
-    nchunk = max(2, min(nz, max_chunks) // 2 * 2)
+    most = min(nz // MIN_CHUNK_PLANES, max_chunks)
+    nchunk = 1
+    while 2 * nchunk <= most:
+        nchunk *= 2
     return np.linspace(0, nz, nchunk + 1).round().astype(np.int64)

@@ -9,19 +9,36 @@ The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-V
    the pair loop accumulates into.
 2. If the running bound Σ max|v|Δt since the last rebuild exceeds skin/2, rebuild the list
    (cell sort, list, history transfer). Every overlapping pair is then guaranteed to be listed.
-3. Pair loop (:func:`force_step`) over the half list (each pair once, Newton's third law): forces
-   by :func:`sskt.dem.contact.lsd_normal`, added to i and subtracted from j, and the contact
-   events (begin, end, duration, binary flag) accumulated per chunk.
+3. Pair loop over the half list (each pair once, Newton's third law): forces by
+   :func:`sskt.dem.contact.lsd_normal`, added to i and subtracted from j, and the contact events
+   (begin, end, duration, binary flag) accumulated per chunk.
 
 The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when measuring.
 
-Threads and determinism: the pair loop runs over chunks of whole z-planes of cells. A row of chunk
-c writes the force of its own particles and of their neighbours in the (backward) half-stencil,
-which lie in the same or the previous z-plane, so in chunk c or c − 1 (chunk 0's in the last chunk,
-across the periodic seam).
-With an even number of chunks, the even chunks run in parallel first, then the odd ones: no two
-running chunks write the same particle, and every sum is taken in an order fixed by the chunks
-alone. Results are therefore bit-identical for any thread count.
+Chunks, threads and determinism. Particles are sorted by cell, z-plane by z-plane, and the
+(backward) half-stencil puts the partners of a row of plane q in plane q or q − 1 (plane 0's in
+the last plane, across the periodic seam). The pair loop runs over chunks of at least
+:data:`sskt.dem.partition.MIN_CHUNK_PLANES` consecutive planes, in two phases:
+
+* phase 1, all chunks in parallel: the rows of every plane of the chunk but its first. They write
+  forces of the chunk's own planes only, so no two running chunks write the same particle;
+* phase 2, all chunks in parallel: the rows of the chunk's first plane, which write that plane
+  and the last plane of the chunk before. With at least two planes per chunk, no two of these
+  write the same plane.
+
+Every sum is then taken in an order fixed by the chunks, which depend on the cell grid alone:
+results are bit-identical for any thread count.
+
+The fused step. Between two list builds (all but the step that rebuilds), phase 1 does the
+kick/drift of step 1 as well, plane by plane just ahead of the rows that need it: kick plane q,
+then the rows of plane q, which read planes q and q − 1, both just kicked (:func:`fused_step`).
+A plane's force from the previous step is complete before it is kicked, since the rows that add
+to it (planes q and q + 1) all ran in the previous step. The particles' data are then read from
+cache by the pair loop instead of from memory a second time, which is what keeps the cost per
+particle-step flat once the arrays outgrow the last-level cache. The arithmetic and the order of
+every sum are those of the unfused step (kick pass, then :func:`force_step`), so the two agree
+bitwise. A step may be fused only if it cannot trigger a rebuild, which is known beforehand from a
+rigorous bound on max|v| (see :func:`advance`).
 """
 
 from __future__ import annotations
@@ -61,6 +78,36 @@ LOST_CONTACT = 2
 NOT_FINITE = 3
 
 
+@njit(inline="always", cache=True)
+def _kick_range(lo, hi, x, v, vp, f, inv_mass, lx, ly, lz, dt, c_next, vm):
+    """Kick/drift particles [lo, hi) (step 1 of the module docstring); returns max(vm, max |v|²)."""
+    for i in range(lo, hi):
+        h = dt * inv_mass[i]
+        a0 = h * f[i, 0]
+        a1 = h * f[i, 1]
+        a2 = h * f[i, 2]
+        v0 = v[i, 0] + a0
+        v1 = v[i, 1] + a1
+        v2 = v[i, 2] + a2
+        v[i, 0] = v0
+        v[i, 1] = v1
+        v[i, 2] = v2
+        vp[i, 0] = v0 + 0.5 * a0
+        vp[i, 1] = v1 + 0.5 * a1
+        vp[i, 2] = v2 + 0.5 * a2
+        x[i, 0] = wrap(x[i, 0] + dt * v0, lx)
+        x[i, 1] = wrap(x[i, 1] + dt * v1, ly)
+        x[i, 2] = wrap(x[i, 2] + dt * v2, lz)
+        f[i, 0] = 0.0
+        f[i, 1] = 0.0
+        f[i, 2] = 0.0
+        c_next[i] = 0
+        s = v0 * v0 + v1 * v1 + v2 * v2
+        if not s <= vm:  # also propagates NaN
+            vm = s
+    return vm
+
+
 @njit(parallel=True, cache=True)
 def kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk, c_next):
     """Step 1: merged kick + drift + predicted velocity; returns max |v(t+Δt/2)| [m/s].
@@ -71,32 +118,7 @@ def kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk, c_next):
     nchunk = chunk_lo.shape[0] - 1
     lx, ly, lz = box[0], box[1], box[2]
     for c in prange(nchunk):
-        vm = 0.0
-        for i in range(chunk_lo[c], chunk_lo[c + 1]):
-            h = dt * inv_mass[i]
-            a0 = h * f[i, 0]
-            a1 = h * f[i, 1]
-            a2 = h * f[i, 2]
-            v0 = v[i, 0] + a0
-            v1 = v[i, 1] + a1
-            v2 = v[i, 2] + a2
-            v[i, 0] = v0
-            v[i, 1] = v1
-            v[i, 2] = v2
-            vp[i, 0] = v0 + 0.5 * a0
-            vp[i, 1] = v1 + 0.5 * a1
-            vp[i, 2] = v2 + 0.5 * a2
-            x[i, 0] = wrap(x[i, 0] + dt * v0, lx)
-            x[i, 1] = wrap(x[i, 1] + dt * v1, ly)
-            x[i, 2] = wrap(x[i, 2] + dt * v2, lz)
-            f[i, 0] = 0.0
-            f[i, 1] = 0.0
-            f[i, 2] = 0.0
-            c_next[i] = 0
-            s = v0 * v0 + v1 * v1 + v2 * v2
-            if not s <= vm:  # also propagates NaN
-                vm = s
-        vmax_chunk[c] = vm
+        vmax_chunk[c] = _kick_range(chunk_lo[c], chunk_lo[c + 1], x, v, vp, f, inv_mass, lx, ly, lz, dt, c_next, 0.0)
     m = 0.0
     for c in range(nchunk):
         if not vmax_chunk[c] <= m:
@@ -145,9 +167,12 @@ def _duration_bin(dur, bins_per_step, nb):
 
 @njit(inline="always", cache=True)
 def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, box, track,
-                  acc_c, dur_c, bins_per_step):
+                  acc_c, dur_c, bins_per_step, fnm, cm):
     """The pair loop over entries [e0, e1) of the half list (entry e is the pair (rowid[e], nbj[e]));
     events into ``acc_c``, ``dur_c``.
+
+    Returns (max(fnm, max |F_n| over the contacts) [N], max(cm, largest contact count reached)),
+    from which :func:`advance` bounds the next step's max|v|.
 
     One flat loop over the entries rather than a loop over rows with an inner loop over each row's
     0–3 entries: a row's length is unpredictable, so the inner loop's exit costs a branch miss per
@@ -188,8 +213,17 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
             f[j, 0] -= g0
             f[j, 1] -= g1
             f[j, 2] -= g2
-            c_now[i] += 1
-            c_now[j] += 1
+            afn = abs(fn)
+            if not afn <= fnm:  # also propagates NaN
+                fnm = afn
+            ci = c_now[i] + 1
+            cj = c_now[j] + 1
+            c_now[i] = ci
+            c_now[j] = cj
+            if ci > cm:
+                cm = ci
+            if cj > cm:
+                cm = cj
             if not track:
                 continue
             if hist[kk, HIST_START] > ACTIVE_ABOVE:
@@ -218,11 +252,76 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
             dur_c[_duration_bin(dur, bins_per_step, nb)] += 1.0
             hist[kk, HIST_START] = INACTIVE
             hist[kk, HIST_NONBINARY] = 0.0
+    return fnm, cm
+
+
+@njit(inline="always", cache=True)
+def _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, fplanes,
+                 pstart, acc, dur_hist, bins_per_step, track, fbound):
+    """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
+    q = fplanes[c]
+    fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k,
+                            eta_n, clip, dt, step, box, track, acc[c], dur_hist[c], bins_per_step, fbound[c, 1],
+                            int(fbound[c, 2]))
+    fbound[c, 1] = fnm
+    fbound[c, 2] = cm
+
+
+@njit(inline="always", cache=True)
+def _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip,
+                dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound):
+    """First part of chunk c: the rows of all its planes but the first, which write the chunk's own
+    planes only. ``fuse``: kick/drift each plane just before its rows (:func:`fused_step`)."""
+    q0 = fplanes[c]
+    q1 = fplanes[c + 1]
+    fnm = 0.0
+    cm = 0
+    if fuse:
+        lx, ly, lz = box[0], box[1], box[2]
+        vm = 0.0
+        for q in range(q0, q1):
+            vm = _kick_range(pstart[q], pstart[q + 1], x, v, vp, f, inv_mass, lx, ly, lz, dt, c_now, vm)
+            if q > q0:
+                fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], rowid, x, vp, radius, nbj, hist, c_prev,
+                                        c_now, f, k, eta_n, clip, dt, step, box, track, acc[c], dur_hist[c],
+                                        bins_per_step, fnm, cm)
+        fbound[c, 0] = vm
+    else:
+        fnm, cm = _pair_entries(off[pstart[q0 + 1]], off[pstart[q1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now, f,
+                                k, eta_n, clip, dt, step, box, track, acc[c], dur_hist[c], bins_per_step, fnm, cm)
+    fbound[c, 1] = fnm
+    fbound[c, 2] = cm
 
 
 @njit(parallel=True, cache=True)
+def _sweep(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
+           fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock):
+    """The pair loop (and with ``fuse`` the kick/drift) over all chunks, on ``nblock`` threads.
+
+    Chunk c is done in two parts (see the module docstring): its rows but the first plane's, then
+    the first plane's, which must wait for chunk c − 1's first part. Each thread takes a contiguous
+    block of chunks and does both parts of each chunk in turn, so that the second part finds its
+    data still in cache; only the first chunk of a block waits for its second part until all
+    blocks are done. Every force still receives its terms in the same order (first part, then
+    second part, chunk by chunk), whatever ``nblock`` is.
+    """
+    nchunk = fplanes.shape[0] - 1
+    for t in prange(nblock):
+        c0 = t * nchunk // nblock
+        for c in range(c0, (t + 1) * nchunk // nblock):
+            _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n,
+                        clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+            if c > c0:
+                _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
+                             fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+    for t in prange(nblock):
+        _first_plane(t * nchunk // nblock, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip,
+                     dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+
+
+@njit(cache=True)
 def force_step(x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
-               fclo, acc, dur_hist, bins_per_step, track):
+               fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads):
     """Step 3: the pair loop — forces and contact events at step ``step``.
 
     ``f`` and ``c_now`` must be zero on entry (:func:`kick_drift` zeroes them); each listed pair
@@ -232,22 +331,52 @@ def force_step(x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, e
     third particle at the previous step (``c_prev`` > 1); a live contact that no longer overlaps
     ends, and its duration (interpolated ends) and binary flag are accumulated.
 
-    ``fclo`` are the chunk boundaries (whole z-planes, an even number of chunks, or one chunk for a
-    brute-force list); see the module docstring for why two phases of parallel chunks are safe.
-    Chunk c is the entries of its rows, ``off[fclo[c]]:off[fclo[c + 1]]`` (:func:`_pair_entries`).
+    ``fplanes`` are the chunks' z-plane boundaries and ``pstart`` the first particle of each plane
+    (a brute-force list is one chunk of one plane); the rows of plane q are the entries
+    ``off[pstart[q]]:off[pstart[q + 1]]`` (:func:`_pair_entries`), done in the order of
+    :func:`_sweep`. ``fbound[c, 1:3]`` receive chunk c's largest |F_n| [N] and contact count.
     ``track = False`` computes forces only (no history, no events): for benchmarks of the cost of
-    the contact statistics; a run always tracks.
+    the contact statistics; a run always tracks. ``nthreads``: the Numba thread count (it sets how
+    the chunks are shared out, never the result).
     """
-    nchunk = fclo.shape[0] - 1
-    if nchunk == 1:
-        _pair_entries(off[fclo[0]], off[fclo[1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, eta_n, clip,
-                      dt, step, box, track, acc[0], dur_hist[0], bins_per_step)
-        return
-    for phase in range(2):
-        for h in prange(nchunk // 2):
-            c = 2 * h + phase
-            _pair_entries(off[fclo[c]], off[fclo[c + 1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k,
-                          eta_n, clip, dt, step, box, track, acc[c], dur_hist[c], bins_per_step)
+    nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
+    # v and inv_mass are not used unfused: vp and radius stand in (same types, one compilation)
+    _sweep(False, x, vp, vp, f, radius, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
+           fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock)
+
+
+@njit(cache=True)
+def fused_step(x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
+               fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads):
+    """Steps 1 and 3 in one sweep (no rebuild): bitwise the same as :func:`kick_drift` then
+    :func:`force_step`; returns max |v(t+Δt/2)| [m/s].
+
+    ``c_now`` is zeroed plane by plane by the kick (it is the ``c_next`` of :func:`kick_drift`).
+    """
+    nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
+    _sweep(True, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
+           fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock)
+    m = 0.0
+    for c in range(fbound.shape[0]):
+        if not fbound[c, 0] <= m:
+            m = fbound[c, 0]
+    return math.sqrt(m)
+
+
+@njit(cache=True)
+def accel_bound(fbound, inv_mass_max):
+    """Upper bound of max_i |F_i|/m_i [m/s²] after a pair loop: largest contact count × largest |F_n| / m_min.
+
+    |F_i| ≤ Σ_j |F_n,ij| ≤ c_i max |F_n|; NaN if a force was not finite.
+    """
+    fnm = 0.0
+    cm = 0.0
+    for c in range(fbound.shape[0]):
+        if not fbound[c, 1] <= fnm:
+            fnm = fbound[c, 1]
+        if fbound[c, 2] > cm:
+            cm = fbound[c, 2]
+    return cm * fnm * inv_mass_max
 
 
 @njit(parallel=True, cache=True)
@@ -290,11 +419,11 @@ def _permute_scalars(order, radius, mass, inv_mass, ids, touch, t1, t2, t3, ti, 
 
 @njit(cache=True)
 def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, off2, rowid, hist2, cur, box, ncell,
-            use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes, fclo, strict=True):
+            use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1, pstart, strict=True):
     """Sort particles by cell, build the half list into buffer 1 − cur, carry the history over.
 
-    Also sets the pair-loop chunk boundaries ``fclo`` (the first particle of z-plane ``fplanes[c]``;
-    with a brute-force list, the single chunk [0, N)).
+    Also sets ``pstart``, the first particle of each z-plane of cells (with a brute-force list, the
+    single "plane" [0, N)).
 
     Returns (status, largest row, total entries). On OVERFLOW (a row longer than ``rows.shape[1]``
     or more entries than ``nbj2.shape[1]``) nothing has changed (particles unsorted, old list
@@ -319,11 +448,11 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
     compact_rows(rows, count, off2[new], nbj2[new], rowid)
     if use_cells:
         plane = ncell[0] * ncell[1]
-        for c in range(fplanes.shape[0]):
-            fclo[c] = cell_start[fplanes[c] * plane]
+        for q in range(pstart.shape[0]):
+            pstart[q] = cell_start[q * plane]
     else:
-        fclo[0] = 0
-        fclo[fclo.shape[0] - 1] = n
+        pstart[0] = 0
+        pstart[1] = n
     for k in range(n):
         inv_order[order[k]] = k
     lost = transfer_history_csr(order, inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
@@ -343,42 +472,68 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
 
 
 @njit(cache=True)
-def advance(n_steps, step, bound, cur, pending, need, x, v, vp, f, radius, mass, inv_mass, ids, touch,
+def advance(n_steps, step, bound, cur, pending, need, vmax, amax, x, v, vp, f, radius, mass, inv_mass, ids, touch,
             rows, count, nbj2, off2, rowid, hist2, box, ncell, use_cells, skin, cell_of, cell_start, order, inv_order,
-            tmp3, tmp1, fplanes, fclo, k, eta_n, clip, dt, chunk_lo, vmax_chunk, acc, dur_hist, bins_per_step, track):
+            tmp3, tmp1, fplanes, pstart, fbound, inv_mass_max, k, eta_n, clip, dt, chunk_lo, vmax_chunk, acc, dur_hist,
+            bins_per_step, track, nthreads, fuse=True):
     """Advance up to ``n_steps`` velocity-Verlet steps; the whole loop runs compiled.
 
-    Returns (status, steps_done, step, bound, cur, pending, need, largest_row, total_entries, n_rebuilds).
-    ``pending``/``need`` describe a step interrupted by a list overflow (drift done, rebuild and
-    forces not): after growing the capacity the caller passes them back and the step is redone.
+    Returns (status, steps_done, step, bound, cur, pending, need, vmax, amax, largest_row,
+    total_entries, n_rebuilds, n_fused). ``pending``/``need`` describe a step interrupted by a list overflow
+    (drift done, rebuild and forces not): after growing the capacity the caller passes them back
+    and the step is redone. ``vmax`` [m/s] is max|v| after the last kick and ``amax`` [m/s²] an upper
+    bound of max|F|/m after the last pair loop (:func:`accel_bound`); pass ``inf`` when unknown.
+
+    The next kick gives |v| ≤ vmax + Δt·amax, so when bound + (vmax + Δt·amax)Δt ≤ skin/2 the
+    step cannot trigger a rebuild and is fused (:func:`fused_step`); otherwise it is taken
+    unfused, and the rebuild rule decides on the exact max|v| as always. Fusing therefore never
+    changes when the list is rebuilt, and the trajectory is bitwise that of unfused steps.
+    ``fuse = False`` takes every step unfused (for benchmarks and tests); ``nthreads`` is the Numba
+    thread count, which shares out the chunks (:func:`_sweep`) but never changes a result.
     """
     half_skin = 0.5 * skin
     done = 0
     rebuilds = 0
+    fused = 0
     mx = 0
     total = 0
     while done < n_steps:
+        # the relative margin covers the rounding of the bound (a few ulps)
+        if fuse and not pending and bound + (vmax + dt * amax) * dt * (1.0 + 1e-9) <= half_skin:
+            s = step + 1
+            vmax = fused_step(x, v, vp, f, inv_mass, radius, box, nbj2[cur], off2[cur], rowid, hist2[cur],
+                              touch[(s - 1) % 2], touch[s % 2], k, eta_n, clip, dt, s, fplanes, pstart, acc,
+                              dur_hist, bins_per_step, track, fbound, nthreads)
+            step = s
+            if not math.isfinite(vmax):
+                return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
+            bound += vmax * dt
+            amax = accel_bound(fbound, inv_mass_max)
+            done += 1
+            fused += 1
+            continue
         if not pending:
             vmax = kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk, touch[(step + 1) % 2])
             if not math.isfinite(vmax):
-                return NOT_FINITE, done, step, bound, cur, pending, need, mx, total, rebuilds
+                return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             bound += vmax * dt
             step += 1
             pending = True
             need = bound > half_skin
         if need:
             status, mx, total = rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, off2,
-                                        rowid, hist2, cur,
-                                 box, ncell, use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1,
-                                 fplanes, fclo, track)
+                                        rowid, hist2, cur, box, ncell, use_cells, skin, cell_of, cell_start, order,
+                                        inv_order, tmp3, tmp1, pstart, track)
             if status != OK:
-                return status, done, step, bound, cur, pending, need, mx, total, rebuilds
+                return status, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             cur = 1 - cur
             bound = 0.0
             need = False
             rebuilds += 1
         force_step(x, vp, radius, box, nbj2[cur], off2[cur], rowid, hist2[cur], touch[(step - 1) % 2],
-                   touch[step % 2], f, k, eta_n, clip, dt, step, fclo, acc, dur_hist, bins_per_step, track)
+                   touch[step % 2], f, k, eta_n, clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track,
+                   fbound, nthreads)
+        amax = accel_bound(fbound, inv_mass_max)
         pending = False
         done += 1
-    return OK, done, step, bound, cur, pending, need, mx, total, rebuilds
+    return OK, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
