@@ -192,6 +192,9 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
         d2 = min_image(x[i, 2] - x[j, 2], lz, ilz)
         r2 = d0 * d0 + d1 * d1 + d2 * d2
         sig = radius[i] + radius[j]
+        # read for every entry (when tracking): a sequential stream, where reads of the contacts'
+        # entries alone would be scattered misses once the list outgrows the cache
+        live = track and hist[kk, HIST_START] > ACTIVE_ABOVE
         if r2 < sig * sig:
             r = math.sqrt(r2)
             inv_r = 1.0 / r
@@ -226,16 +229,14 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
                 cm = cj
             if not track:
                 continue
-            if hist[kk, HIST_START] > ACTIVE_ABOVE:
+            if live:
                 if c_prev[i] > 1 or c_prev[j] > 1:
                     hist[kk, HIST_NONBINARY] = 1.0
             else:
                 hist[kk, HIST_START] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
                 hist[kk, HIST_NONBINARY] = 0.0
                 acc_c[EV_BEGUN] += 1.0
-        # a live contact overlapped at the previous step, so both partners had c_prev > 0: only
-        # then can a separated pair have a history to close (and only then is it read)
-        elif track and c_prev[i] > 0 and c_prev[j] > 0 and hist[kk, HIST_START] > ACTIVE_ABOVE:
+        elif live:  # a live contact that no longer overlaps has ended
             t0 = hist[kk, HIST_START]
             nonbinary = hist[kk, HIST_NONBINARY]
             if c_prev[i] > 1 or c_prev[j] > 1:
