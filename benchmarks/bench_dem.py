@@ -61,6 +61,7 @@ def time_builtin(case, state, steps: int, threads: int, stats: bool = True, repe
         eng.measure()
         eng.take_events()
         builds0 = eng.n_rebuilds
+        fused0 = eng.n_fused
         t0 = time.perf_counter()
         c0 = time.process_time()
         done = 0
@@ -77,7 +78,8 @@ def time_builtin(case, state, steps: int, threads: int, stats: bool = True, repe
     # is what one uncontended core would give at 1 thread
     return {"pps": state.n * steps / best, "wall_s": best, "rebuilds": eng.n_rebuilds, "mem": eng.memory_bytes(),
             "cpu_pps": state.n * steps / best_cpu, "entries": float(eng.off2[eng.cur, -1]) / state.n,
-            "steps_per_build": steps / max(1, eng.n_rebuilds - builds0), "step_bytes": step_bytes(eng)}
+            "steps_per_build": steps / max(1, eng.n_rebuilds - builds0), "step_bytes": step_bytes(eng),
+            "fused": (eng.n_fused - fused0) / steps}
 
 
 @njit(cache=True)
@@ -276,8 +278,9 @@ def main(argv=None) -> int:
             r = time_builtin(case, state, a.steps, th, repeat=a.repeat)
             res[th] = r
             print(f"builtin  {th} thread{'s' if th > 1 else ' '}: {r['pps']:.3g} particle-steps/s "
-                  f"({r['wall_s']:.2f} s, {r['rebuilds']} list builds, stats ON; per CPU-second of all "
-                  f"threads {r['cpu_pps']:.3g}; load average {os.getloadavg()[0]:.2f})")
+                  f"({r['wall_s']:.2f} s, {r['rebuilds']} list builds, {100 * r['fused']:.0f} % of steps fused, "
+                  f"stats ON; per CPU-second of all threads {r['cpu_pps']:.3g}; load average "
+                  f"{os.getloadavg()[0]:.2f})")
         if 1 in res and 2 in res:
             print(f"builtin  2 threads / 1 thread = {res[2]['pps'] / res[1]['pps']:.2f}")
         lean = time_builtin(case, state, a.steps, threads[0], stats=False, repeat=a.repeat)

@@ -18,27 +18,29 @@ The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when
 Chunks, threads and determinism. Particles are sorted by cell, z-plane by z-plane, and the
 (backward) half-stencil puts the partners of a row of plane q in plane q or q − 1 (plane 0's in
 the last plane, across the periodic seam). The pair loop runs over chunks of at least
-:data:`sskt.dem.partition.MIN_CHUNK_PLANES` consecutive planes, in two phases:
+:data:`sskt.dem.partition.MIN_CHUNK_PLANES` consecutive planes, each in two parts:
 
-* phase 1, all chunks in parallel: the rows of every plane of the chunk but its first. They write
-  forces of the chunk's own planes only, so no two running chunks write the same particle;
-* phase 2, all chunks in parallel: the rows of the chunk's first plane, which write that plane
-  and the last plane of the chunk before. With at least two planes per chunk, no two of these
-  write the same plane.
+* first part: the rows of every plane of the chunk but its first. They write forces of the
+  chunk's own planes only;
+* second part: the rows of the chunk's first plane, which write that plane and the last plane of
+  the chunk before, so it must follow the first part of both chunks. With at least two planes per
+  chunk, no two second parts write the same plane.
 
-Every sum is then taken in an order fixed by the chunks, which depend on the cell grid alone:
-results are bit-identical for any thread count.
+Each thread takes a contiguous block of chunks and does both parts of each chunk in turn, while
+its data are still in cache; the second part of a block's first chunk waits until every block is
+done (:func:`_sweep`). A force therefore receives its terms in an order fixed by the chunks, which
+depend on the cell grid alone: results are bit-identical for any thread count.
 
-The fused step. Between two list builds (all but the step that rebuilds), phase 1 does the
-kick/drift of step 1 as well, plane by plane just ahead of the rows that need it: kick plane q,
-then the rows of plane q, which read planes q and q − 1, both just kicked (:func:`fused_step`).
-A plane's force from the previous step is complete before it is kicked, since the rows that add
-to it (planes q and q + 1) all ran in the previous step. The particles' data are then read from
-cache by the pair loop instead of from memory a second time, which is what keeps the cost per
-particle-step flat once the arrays outgrow the last-level cache. The arithmetic and the order of
-every sum are those of the unfused step (kick pass, then :func:`force_step`), so the two agree
-bitwise. A step may be fused only if it cannot trigger a rebuild, which is known beforehand from a
-rigorous bound on max|v| (see :func:`advance`).
+The fused step. Between two list builds (all but the step that rebuilds), the first part of a
+chunk does the kick/drift of step 1 as well, plane by plane just ahead of the rows that need it:
+kick plane q, then the rows of plane q, which read planes q and q − 1, both just kicked
+(:func:`fused_step`). A plane's force from the previous step is complete before it is kicked,
+since the rows that add to it (planes q and q + 1) all ran in the previous step. The pair loop
+then reads from cache what the kick has just written, instead of from memory a second time, which
+keeps the cost per particle-step nearly flat once the arrays outgrow the last-level cache. The
+arithmetic and the order of every sum are those of the unfused step (kick pass, then
+:func:`force_step`), so the two agree bitwise. A step may be fused only if it cannot trigger a
+rebuild, which is known beforehand from a rigorous bound on max|v| (see :func:`advance`).
 """
 
 from __future__ import annotations
@@ -165,7 +167,7 @@ def _duration_bin(dur, bins_per_step, nb):
     return b
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, box, track,
                   acc_c, dur_c, bins_per_step, fnm, cm):
     """The pair loop over entries [e0, e1) of the half list (entry e is the pair (rowid[e], nbj[e]));
@@ -256,7 +258,7 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
     return fnm, cm
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, fplanes,
                  pstart, acc, dur_hist, bins_per_step, track, fbound):
     """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
@@ -268,28 +270,24 @@ def _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f,
     fbound[c, 2] = cm
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip,
                 dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound):
     """First part of chunk c: the rows of all its planes but the first, which write the chunk's own
     planes only. ``fuse``: kick/drift each plane just before its rows (:func:`fused_step`)."""
     q0 = fplanes[c]
-    q1 = fplanes[c + 1]
+    lx, ly, lz = box[0], box[1], box[2]
+    vm = 0.0
     fnm = 0.0
     cm = 0
-    if fuse:
-        lx, ly, lz = box[0], box[1], box[2]
-        vm = 0.0
-        for q in range(q0, q1):
+    for q in range(q0, fplanes[c + 1]):
+        if fuse:
             vm = _kick_range(pstart[q], pstart[q + 1], x, v, vp, f, inv_mass, lx, ly, lz, dt, c_now, vm)
-            if q > q0:
-                fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], rowid, x, vp, radius, nbj, hist, c_prev,
-                                        c_now, f, k, eta_n, clip, dt, step, box, track, acc[c], dur_hist[c],
-                                        bins_per_step, fnm, cm)
+        if q > q0:
+            fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now,
+                                    f, k, eta_n, clip, dt, step, box, track, acc[c], dur_hist[c], bins_per_step, fnm, cm)
+    if fuse:
         fbound[c, 0] = vm
-    else:
-        fnm, cm = _pair_entries(off[pstart[q0 + 1]], off[pstart[q1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now, f,
-                                k, eta_n, clip, dt, step, box, track, acc[c], dur_hist[c], bins_per_step, fnm, cm)
     fbound[c, 1] = fnm
     fbound[c, 2] = cm
 
