@@ -259,7 +259,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-lammps", action="store_true")
     ap.add_argument("--no-compile", action="store_true", help="skip the cold-compile measurement")
     ap.add_argument("--no-shear", action="store_true", help="skip the Lees-Edwards / friction section")
-    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="interleaved rounds of the built-in runs of the reference case (best reported)")
     a = ap.parse_args(argv)
     threads = [int(t) for t in a.threads.split(",") if t]
     print(f"# sskt DEM benchmark  (python {sys.version.split()[0]}, {os.cpu_count()} CPUs visible, "
@@ -273,17 +274,26 @@ def main(argv=None) -> int:
         state = initial_state(case)
         print(f"\n## reference case N = {n}: {a.steps} steps, dt = t_c/50, t_c/t_f(0) = 0.1, skin 0.1 d "
               f"(initial state {time.perf_counter() - t0:.1f} s)")
-        res = {}
+        # interleaved rounds (1 thread, 2 threads, no statistics, again ...), best of each: a drift of
+        # the shared machine's speed then hits all three alike
+        res, lean = {}, None
+        for _ in range(max(1, a.repeat)):
+            for th in threads:
+                r = time_builtin(case, state, a.steps, th)
+                if th not in res or r["pps"] > res[th]["pps"]:
+                    res[th] = r
+            r = time_builtin(case, state, a.steps, threads[0], stats=False)
+            if lean is None or r["pps"] > lean["pps"]:
+                lean = r
+        print(f"(built-in: best of {max(1, a.repeat)} interleaved rounds; LAMMPS: one run each)")
         for th in threads:
-            r = time_builtin(case, state, a.steps, th, repeat=a.repeat)
-            res[th] = r
+            r = res[th]
             print(f"builtin  {th} thread{'s' if th > 1 else ' '}: {r['pps']:.3g} particle-steps/s "
                   f"({r['wall_s']:.2f} s, {r['rebuilds']} list builds, {100 * r['fused']:.0f} % of steps fused, "
                   f"stats ON; per CPU-second of all threads {r['cpu_pps']:.3g}; load average "
                   f"{os.getloadavg()[0]:.2f})")
         if 1 in res and 2 in res:
             print(f"builtin  2 threads / 1 thread = {res[2]['pps'] / res[1]['pps']:.2f}")
-        lean = time_builtin(case, state, a.steps, threads[0], stats=False, repeat=a.repeat)
         with_ = res[threads[0]]
         print(f"contact statistics cost ({threads[0]} thread, per CPU-second): {with_['cpu_pps']:.3g} pps with, "
               f"{lean['cpu_pps']:.3g} without -> {100 * (lean['cpu_pps'] / with_['cpu_pps'] - 1):.1f} % "
