@@ -163,6 +163,29 @@ def test_fused_steps_equal_unfused_steps_bitwise(n, phi):
     assert np.array_equal(fused.hist2[fused.cur], plain.hist2[plain.cur])
 
 
+def test_fused_steps_equal_unfused_steps_polydisperse_and_clipped():
+    """The same bitwise equality with unequal radii and masses (the bound on max|F|/m uses the
+    smallest mass) and with the attractive dashpot force clipped, dense and dissipative."""
+    import dataclasses
+
+    case = make_case(n=2500, phi=0.45, e=0.5, tc_over_tf=0.3)
+    st = initial_state(case)
+    s = np.random.default_rng(3).uniform(0.8, 1.0, st.n)
+    st = State(x=st.x, v=st.v, radius=st.radius * s, mass=st.mass * s**3, box=st.box)
+    params = dataclasses.replace(ContactParams.from_material(case.material_obj()), clip_attractive=True)
+    steps = 300
+    fused = Engine(st, params, dt=case.dt, skin=0.1 * D)
+    fused.advance(steps)
+    plain = Engine(st, params, dt=case.dt, skin=0.1 * D)
+    for _ in range(steps):
+        plain.vmax = math.inf
+        plain.advance(1)
+    assert fused.n_rebuilds == plain.n_rebuilds > 1
+    assert fused.n_fused >= steps - 1 - 3 * fused.n_rebuilds
+    assert np.array_equal(fused.x, plain.x) and np.array_equal(fused.v, plain.v)
+    assert np.array_equal(fused.take_events(), plain.take_events())
+
+
 def test_identities_and_small_tc_limits():
     """e = 1, φ = 0.3, t_c/t_f = 0.05: T_e/T_k → H t_c/t_f and contacts/particle → t_c/t_f within 5 %."""
     # 40 t_f after 4 t_f of equilibration: the expected ratio is ~0.966 (physics-notes §11: the
