@@ -49,35 +49,32 @@ def reference_case(n: int, steps: int):
     })
 
 
-def time_builtin(case, state, steps: int, threads: int, stats: bool = True, repeat: int = 1) -> dict:
-    """pps of ``steps`` steps from ``state`` (engine setup excluded), best of ``repeat``."""
+def time_builtin(case, state, steps: int, threads: int, stats: bool = True) -> dict:
+    """pps of ``steps`` steps from ``state`` (engine setup excluded); one run (callers interleave rounds)."""
     set_threads(threads)
-    best = math.inf
-    best_cpu = math.inf
-    for _ in range(repeat):
-        eng = Engine(state, ContactParams.from_material(case.material_obj()), case.dt, case.neighbor.skin * MAT.d)
-        eng.track_contacts = stats
-        eng.advance(5)  # compile/warm (excluded)
-        eng.measure()
-        eng.take_events()
-        builds0 = eng.n_rebuilds
-        fused0 = eng.n_fused
-        t0 = time.perf_counter()
-        c0 = time.process_time()
-        done = 0
-        while done < steps:
-            k = min(100, steps - done)
-            eng.advance(k)
-            done += k
-            if stats:
-                eng.measure()
-                eng.take_events()
-        best = min(best, time.perf_counter() - t0)
-        best_cpu = min(best_cpu, time.process_time() - c0)
+    eng = Engine(state, ContactParams.from_material(case.material_obj()), case.dt, case.neighbor.skin * MAT.d)
+    eng.track_contacts = stats
+    eng.advance(5)  # compile/warm (excluded)
+    eng.measure()
+    eng.take_events()
+    builds0 = eng.n_rebuilds
+    fused0 = eng.n_fused
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    done = 0
+    while done < steps:
+        k = min(100, steps - done)
+        eng.advance(k)
+        done += k
+        if stats:
+            eng.measure()
+            eng.take_events()
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     # cpu_pps: particle-steps per CPU-second of this process (all threads): on a shared machine this
     # is what one uncontended core would give at 1 thread
-    return {"pps": state.n * steps / best, "wall_s": best, "rebuilds": eng.n_rebuilds, "mem": eng.memory_bytes(),
-            "cpu_pps": state.n * steps / best_cpu, "entries": float(eng.off2[eng.cur, -1]) / state.n,
+    return {"pps": state.n * steps / wall, "wall_s": wall, "rebuilds": eng.n_rebuilds, "mem": eng.memory_bytes(),
+            "cpu_pps": state.n * steps / cpu, "entries": float(eng.off2[eng.cur, -1]) / state.n,
             "steps_per_build": steps / max(1, eng.n_rebuilds - builds0), "step_bytes": step_bytes(eng),
             "fused": (eng.n_fused - fused0) / steps}
 

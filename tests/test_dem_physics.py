@@ -116,7 +116,7 @@ def test_bit_identical_for_any_thread_count():
         for threads in (1, 2):
             set_threads(threads)
             eng = Engine(st, ContactParams.from_material(mat), dt=case.dt, skin=0.1 * D)
-            assert eng.fplanes.size - 1 >= 2  # several chunks, so both phases run in parallel
+            assert eng.fplanes.size - 1 >= 2  # several chunks, so both parts run in parallel
             eng.advance(300)
             out.append((eng.x.copy(), eng.v.copy(), eng.f.copy(), eng.take_events(), eng.n_rebuilds))
     finally:
@@ -127,6 +127,29 @@ def test_bit_identical_for_any_thread_count():
     assert np.array_equal(ev1, ev2)
 
 
+def _fused_and_plain(st, params, dt, steps=300):
+    """The same run with fused steps (on up to 2 threads) and with every step unfused (1 thread)."""
+    import numba
+
+    try:
+        set_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        fused = Engine(st, params, dt=dt, skin=0.1 * D)
+        fused.advance(steps)
+        set_threads(1)
+        plain = Engine(st, params, dt=dt, skin=0.1 * D)
+        plain.fuse_steps = False
+        plain.advance(steps)
+    finally:
+        set_threads(None)
+    assert plain.n_fused == 0
+    assert fused.n_rebuilds == plain.n_rebuilds > 1
+    # all steps are fused but the first (no bound yet) and, per rebuild, at most a few before it
+    assert fused.n_fused >= steps - 1 - 3 * fused.n_rebuilds
+    assert np.array_equal(fused.x, plain.x) and np.array_equal(fused.v, plain.v)
+    assert np.array_equal(fused.take_events(), plain.take_events())
+    return fused, plain
+
+
 @pytest.mark.parametrize("n, phi", [(3000, 0.3), (1500, 0.55), (60, 0.3)])
 def test_fused_steps_equal_unfused_steps_bitwise(n, phi):
     """A fused step (kick/drift inside the pair sweep) is bitwise an unfused one (kick pass, then
@@ -135,30 +158,9 @@ def test_fused_steps_equal_unfused_steps_bitwise(n, phi):
     (n, phi): several chunks; dense (many contacts, larger forces, so the bound on max|v| that
     decides fusing is tight); a box of under 3 cells per side (brute-force list, one chunk).
     """
-    import numba
-
     case = make_case(n=n, phi=phi, e=0.9, tc_over_tf=0.1)
-    st = initial_state(case)
-    params = ContactParams.from_material(case.material_obj())
-    steps = 300
-    try:
-        set_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        fused = Engine(st, params, dt=case.dt, skin=0.1 * D)
-        fused.advance(steps)
-        set_threads(1)
-        plain = Engine(st, params, dt=case.dt, skin=0.1 * D)
-        for _ in range(steps):
-            plain.vmax = math.inf  # unknown bound on max|v|: the step is not fused
-            plain.advance(1)
-    finally:
-        set_threads(None)
-    assert plain.n_fused == 0
-    assert fused.n_rebuilds == plain.n_rebuilds > 1
-    # all steps are fused but the first (no bound yet) and, per rebuild, at most a few before it
-    assert fused.n_fused >= steps - 1 - 3 * fused.n_rebuilds
-    assert np.array_equal(fused.x, plain.x) and np.array_equal(fused.v, plain.v)
+    fused, plain = _fused_and_plain(initial_state(case), ContactParams.from_material(case.material_obj()), case.dt)
     assert np.array_equal(fused.f, plain.f) and np.array_equal(fused.vp, plain.vp)
-    assert np.array_equal(fused.take_events(), plain.take_events())
     assert np.array_equal(fused.duration_histogram()[0], plain.duration_histogram()[0])
     assert np.array_equal(fused.hist2[fused.cur], plain.hist2[plain.cur])
 
@@ -173,17 +175,7 @@ def test_fused_steps_equal_unfused_steps_polydisperse_and_clipped():
     s = np.random.default_rng(3).uniform(0.8, 1.0, st.n)
     st = State(x=st.x, v=st.v, radius=st.radius * s, mass=st.mass * s**3, box=st.box)
     params = dataclasses.replace(ContactParams.from_material(case.material_obj()), clip_attractive=True)
-    steps = 300
-    fused = Engine(st, params, dt=case.dt, skin=0.1 * D)
-    fused.advance(steps)
-    plain = Engine(st, params, dt=case.dt, skin=0.1 * D)
-    for _ in range(steps):
-        plain.vmax = math.inf
-        plain.advance(1)
-    assert fused.n_rebuilds == plain.n_rebuilds > 1
-    assert fused.n_fused >= steps - 1 - 3 * fused.n_rebuilds
-    assert np.array_equal(fused.x, plain.x) and np.array_equal(fused.v, plain.v)
-    assert np.array_equal(fused.take_events(), plain.take_events())
+    _fused_and_plain(st, params, case.dt)
 
 
 def test_identities_and_small_tc_limits():

@@ -141,7 +141,7 @@ class Engine(EngineCommon):
         nchunk = _n_chunks(n)
         self.chunk_lo = np.linspace(0, n, nchunk + 1).round().astype(np.int64)
         self.vmax_chunk = np.zeros(nchunk)
-        #: pair-loop chunks: z-plane boundaries (fixed by the cell grid) and their first particles
+        #: pair-loop chunks: z-plane boundaries (fixed by the cell grid)
         self.fplanes = force_planes(self.ncell, self.use_cells)
         nplanes = int(self.ncell[2]) if self.use_cells else 1
         self.pstart = np.zeros(nplanes + 1, dtype=np.int64)  # first particle of each z-plane (set by rebuild)
