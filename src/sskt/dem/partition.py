@@ -88,10 +88,11 @@ def _scan(x, radius, nbj, cap, i, m, lo, hi, xi0, xi1, xi2, ri, s0, s1, s2, skin
         d1 = xi1 - (x[j, 1] + s1)
         d2 = xi2 - (x[j, 2] + s2)
         rc = ri + radius[j] + skin
-        if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc and j != i:
-            if m < cap:
-                nbj[i, m] = j
-            m += 1
+        # branch-free append: j always goes into the next free slot, which only a hit keeps (about one
+        # candidate in six is a hit, so a branch on it would mispredict often)
+        if m < cap:
+            nbj[i, m] = j
+        m += (d0 * d0 + d1 * d1 + d2 * d2 < rc * rc) & (j != i)
     return m
 
 
@@ -380,27 +381,28 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count):
                     sy[nr] = s1
                     sz[nr] = s2
                     nr += 1
-                # the cell cx − 1 of the own row
+                # the cell cx − 1 of the own row: at the periodic seam a shifted range of its own;
+                # otherwise it ends where the own cell begins, so it and the own cell's j < i are one
+                # range [cell_start[c − 1], i) (one short loop fewer per particle, same order)
+                own = lo
                 if cx == 0:
                     rb = (cz * ny + cy) * nx
                     rlo[nr] = cell_start[rb + nx - 1]
                     rhi[nr] = cell_start[rb + nx]
                     sx[nr] = -lx
+                    sy[nr] = 0.0
+                    sz[nr] = 0.0
+                    nr += 1
                 else:
-                    rlo[nr] = cell_start[c - 1]
-                    rhi[nr] = cell_start[c]
-                    sx[nr] = 0.0
-                sy[nr] = 0.0
-                sz[nr] = 0.0
-                nr += 1
+                    own = cell_start[c - 1]
                 for i in range(lo, hi):
                     xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
                     m = 0
                     for r in range(nr):
                         m = _scan(x, radius, rows, cap, i, m, rlo[r], rhi[r], xi0, xi1, xi2, ri, sx[r], sy[r], sz[r],
                                   skin)
-                    # the own cell before i
-                    m = _scan(x, radius, rows, cap, i, m, lo, i, xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
+                    # the own row's cell cx − 1 (unless at the seam) and the own cell before i
+                    m = _scan(x, radius, rows, cap, i, m, own, i, xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
                     count[i] = m
     mx = 0
     for i in range(n):
