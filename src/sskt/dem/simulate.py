@@ -292,6 +292,21 @@ def _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hi
     fbound[c, 2] = cm
 
 
+@njit(cache=True)
+def _block(t, nblock, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip,
+           dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound):
+    """Block t of ``nblock`` (:func:`_sweep`): both parts of each of its chunks, but the second part
+    of its first chunk."""
+    nchunk = fplanes.shape[0] - 1
+    c0 = t * nchunk // nblock
+    for c in range(c0, (t + 1) * nchunk // nblock):
+        _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n,
+                    clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+        if c > c0:
+            _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
+                         fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+
+
 @njit(parallel=True, cache=True)
 def _sweep(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
            fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock):
@@ -306,16 +321,27 @@ def _sweep(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_pr
     """
     nchunk = fplanes.shape[0] - 1
     for t in prange(nblock):
-        c0 = t * nchunk // nblock
-        for c in range(c0, (t + 1) * nchunk // nblock):
-            _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n,
-                        clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
-            if c > c0:
-                _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
-                             fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+        _block(t, nblock, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n,
+               clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
     for t in prange(nblock):
         _first_plane(t * nchunk // nblock, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip,
                      dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+
+
+@njit(cache=True)
+def _sweep_any(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt,
+               step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads):
+    """:func:`_sweep` on ``min(nthreads, chunks)`` threads; on one, the same two calls without a
+    parallel region (its launch, about 1 µs each, is a few ns per particle-step at N = 10³)."""
+    nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
+    if nblock == 1:
+        _block(0, 1, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip,
+               dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+        _first_plane(0, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
+                     fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+    else:
+        _sweep(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt,
+               step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock)
 
 
 @njit(cache=True)
@@ -338,10 +364,9 @@ def force_step(x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, e
     the contact statistics; a run always tracks. ``nthreads``: the Numba thread count (it sets how
     the chunks are shared out, never the result).
     """
-    nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
     # v and inv_mass are not used unfused: vp and radius stand in (same types, one compilation)
-    _sweep(False, x, vp, vp, f, radius, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
-           fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock)
+    _sweep_any(False, x, vp, vp, f, radius, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
+               fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads)
 
 
 @njit(cache=True)
@@ -352,9 +377,8 @@ def fused_step(x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev
 
     ``c_now`` is zeroed plane by plane by the kick (it is the ``c_next`` of :func:`kick_drift`).
     """
-    nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
-    _sweep(True, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
-           fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock)
+    _sweep_any(True, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt,
+               step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads)
     m = 0.0
     for c in range(fbound.shape[0]):
         if not fbound[c, 0] <= m:
