@@ -148,14 +148,40 @@ def step_bytes(eng: Engine) -> float:
     return per_particle + entries * (4 + 4 + eng.hist2.shape[2] * 8)
 
 
-def scaling_report(sizes: list[int], steps: int, threads: int, rounds: int, lammps: bool = True) -> None:
+def build_probe(case, state, threads: int, builds: int = 3) -> float:
+    """ns per particle for one list build of the engine (cell sort, list, history transfer,
+    permutation of the particle arrays), best of ``builds``, each after 10 steps of motion."""
+    set_threads(threads)
+    eng = Engine(state, ContactParams.from_material(case.material_obj()), case.dt, case.neighbor.skin * MAT.d)
+    eng.advance(5)
+    best = math.inf
+    for _ in range(builds):
+        eng.advance(10)
+        t0 = time.perf_counter()
+        eng.rebuild()
+        best = min(best, time.perf_counter() - t0)
+    return best / eng.n * 1e9
+
+
+def power_law_exponent(n, cost) -> float:
+    """Least-squares slope α of log(cost) against log(N): cost ∝ N^α (α = 0 is flat, 1 would be O(N²))."""
+    return float(np.polyfit(np.log(np.asarray(n, dtype=float)), np.log(np.asarray(cost, dtype=float)), 1)[0])
+
+
+def scaling_report(sizes: list[int], steps: int, threads: int, rounds: int, lammps: bool = True,
+                   out: str | None = None) -> dict:
     """Cost per particle-step from N = 10^3 upwards, with the work and the memory traffic behind it.
 
     The rounds run interleaved over all N (a drift of the shared machine's speed hits every N alike);
     min and median over rounds are printed. Beside each N: the work per particle-step that an O(N)
-    engine keeps constant (list entries per particle, steps per list build), the bytes the step
-    streams, and a probe of the machine — the time to stream those same bytes once (triad) — so a
-    rise of the cost with N can be read against the rise of the machine's own memory cost.
+    engine keeps constant (list entries per particle, the cost of one list build per particle), the
+    one rate that grows with N (list builds per step: the fastest of N Maxwellian particles sets the
+    running bound, and its speed grows like √(ln N)), the cost split into list builds and the steps
+    between them, and a probe of the machine — the time to stream the step's bytes once (triad) — so a
+    rise of the cost with N can be read against the rise of the machine's own memory cost. The
+    exponent α of a fit cost ∝ N^α sums it up (for LAMMPS too, on the same cases). With ``out``, the
+    table goes to ``out/scaling.csv`` (parameters in its header) and a log-log plot to
+    ``out/scaling.png``.
     """
     print(f"\n## cost per particle-step ({threads} thread, {steps} steps, stats ON, {rounds} interleaved rounds)")
     states = {}
@@ -170,39 +196,93 @@ def scaling_report(sizes: list[int], steps: int, threads: int, rounds: int, lamm
             r = time_builtin(case, state, steps, threads)
             runs[n].append(r)
             info[n] = r
-    probe, gather = {}, {}
+    probe, gather, build = {}, {}, {}
     for n in sizes:
         probe[n] = stream_probe(int(info[n]["step_bytes"] * n)) / n * 1e9
         gather[n] = gather_probe(*states[n], threads)
+        build[n] = build_probe(*states[n], threads)
+    best = {n: min(1e9 / r["pps"] for r in runs[n]) for n in sizes}
+    median = {n: float(np.median([1e9 / r["pps"] for r in runs[n]])) for n in sizes}
     base = sizes[0]
-    best_base = min(1e9 / r["pps"] for r in runs[base])
-    print(f"{'N':>9} {'min':>7} {'median':>7} {'rel':>5}  {'entries/p':>9} {'steps/build':>11} "
-          f"{'B/p-step':>8} {'stream ns/p':>11} {'rel':>5} {'gather ns/p':>11} {'rel':>5} {'rest':>6} {'engine B/p':>10}")
+    share = {n: build[n] / info[n]["steps_per_build"] for n in sizes}
+    between = {n: best[n] - share[n] for n in sizes}
+    print(f"{'N':>9} {'min':>7} {'median':>7} {'rel':>5}  {'entries/p':>9} {'build ns/p':>10} {'steps/build':>11} "
+          f"{'builds':>6} {'steps':>6} {'rel':>5}  {'B/p-step':>8} {'stream ns/p':>11} {'rel':>5} "
+          f"{'gather ns/p':>11} {'engine B/p':>10}")
     for n in sizes:
-        ns = sorted(1e9 / r["pps"] for r in runs[n])
         r = info[n]
-        print(f"{n:>9d} {ns[0]:7.1f} {float(np.median(ns)):7.1f} {ns[0] / best_base:5.2f}  "
-              f"{r['entries'] :9.2f} {r['steps_per_build']:11.1f} {r['step_bytes']:8.0f} {probe[n]:11.2f} "
-              f"{probe[n] / probe[base]:5.2f} {gather[n]:11.2f} {gather[n] / gather[base]:5.2f} {ns[0] - gather[n]:6.1f} "
-              f"{r['mem'] / n:10.0f}")
-    print("(ns per particle-step, wall; rel = min / min at the smallest N. entries/p: neighbour-list entries per "
-          "particle; B/p-step: bytes the step streams per particle; stream ns/p: the machine's time to stream "
-          "those bytes once per particle (triad); gather ns/p: the step's own access pattern with no arithmetic (a "
-          "kick/drift pass plus both partners' x and radius for every list entry, on the engine's arrays); rest = min - gather: "
-          f"what the physics and the list builds add; load average {os.getloadavg()[0]:.2f})")
-    if not lammps:
-        return
-    lm = {}
-    for n in sizes:
-        r = time_lammps(*states[n], steps, 1)
-        if not r.get("available") or not r.get("pps"):
-            print(f"LAMMPS cost per particle-step: skipped ({r.get('reason')})")
-            return
-        lm[n] = 1e9 / r["pps"]
-    print("LAMMPS, 1 rank, same cases and initial states, one run each: "
-          + ", ".join(f"N = {n}: {lm[n]:.1f} ns ({lm[n] / lm[sizes[0]]:.2f})" for n in sizes)
-          + "; built-in/LAMMPS cost ratio " + ", ".join(f"{lm[n] / min(1e9 / r['pps'] for r in runs[n]):.2f}"
-                                                      for n in sizes))
+        print(f"{n:>9d} {best[n]:7.1f} {median[n]:7.1f} {best[n] / best[base]:5.2f}  {r['entries']:9.2f} "
+              f"{build[n]:10.0f} {r['steps_per_build']:11.1f} {share[n]:6.1f} {between[n]:6.1f} "
+              f"{between[n] / between[base]:5.2f}  {r['step_bytes']:8.0f} {probe[n]:11.2f} {probe[n] / probe[base]:5.2f} "
+              f"{gather[n]:11.2f} {r['mem'] / n:10.0f}")
+    alpha = power_law_exponent(sizes, [best[n] for n in sizes]) if len(sizes) > 1 else math.nan
+    print("(ns per particle-step, wall; rel = relative to the smallest N. entries/p: neighbour-list entries per "
+          "particle; build ns/p: one list build, per particle (best of 3); steps/build: steps between builds; "
+          "builds = build ns/p / steps/build and steps = min - builds: the cost per particle-step of the list builds "
+          "and of the steps between them; B/p-step: bytes the step streams per particle; stream ns/p: the machine's "
+          "time to stream those bytes once per particle (triad); gather ns/p: the step's own access pattern with no "
+          "arithmetic (a kick/drift pass plus both partners' x and radius for every list entry, on the engine's "
+          f"arrays); load average {os.getloadavg()[0]:.2f})")
+    print(f"built-in: cost ∝ N^α with α = {alpha:.3f} (least squares over N = {sizes[0]:.0e} … {sizes[-1]:.0e}; "
+          f"α = 0 is flat, 1 would be O(N²)); dearest / cheapest N = {max(best.values()) / min(best.values()):.2f}")
+    lm: dict[int, float] = {}
+    if lammps:
+        for n in sizes:
+            r = time_lammps(*states[n], steps, 1)
+            if not r.get("available") or not r.get("pps"):
+                print(f"LAMMPS cost per particle-step: skipped ({r.get('reason')})")
+                lm = {}
+                break
+            lm[n] = 1e9 / r["pps"]
+    if lm:
+        lalpha = power_law_exponent(sizes, [lm[n] for n in sizes]) if len(sizes) > 1 else math.nan
+        print("LAMMPS, 1 rank, same cases and initial states, one run each: "
+              + ", ".join(f"N = {n}: {lm[n]:.1f} ns ({lm[n] / lm[sizes[0]]:.2f})" for n in sizes)
+              + "; built-in/LAMMPS cost ratio " + ", ".join(f"{lm[n] / best[n]:.2f}" for n in sizes)
+              + f"; LAMMPS α = {lalpha:.3f}, dearest / cheapest N = {max(lm.values()) / min(lm.values()):.2f}")
+    if out:
+        _save_scaling(out, sizes, steps, threads, rounds, best, median, info, build, share, between, probe, lm)
+    return {"best": best, "median": median, "alpha": alpha, "lammps": lm}
+
+
+def _save_scaling(out, sizes, steps, threads, rounds, best, median, info, build, share, between, probe, lm) -> None:
+    """scaling.csv (the table, parameters in the header) and scaling.png (log-log cost against N)."""
+    from sskt.reproduce.core import figure, save_figure, write_csv
+
+    os.makedirs(out, exist_ok=True)
+    nan = math.nan
+    cols = {
+        "N": sizes,
+        "ns_per_particle_step_min": [best[n] for n in sizes],
+        "ns_per_particle_step_median": [median[n] for n in sizes],
+        "list_build_ns_per_particle": [build[n] for n in sizes],
+        "steps_per_build": [info[n]["steps_per_build"] for n in sizes],
+        "builds_ns_per_particle_step": [share[n] for n in sizes],
+        "steps_ns_per_particle_step": [between[n] for n in sizes],
+        "entries_per_particle": [info[n]["entries"] for n in sizes],
+        "stream_ns_per_particle": [probe[n] for n in sizes],
+        "lammps_ns_per_particle_step": [lm.get(n, nan) for n in sizes],
+    }
+    header = {"case": "phi = 0.3, e = 0.9, frictionless LSD, t_c/t_f(0) = 0.1, dt = t_c/50, skin 0.1 d, stats every "
+                      "100 steps", "steps": steps, "threads": threads, "rounds": rounds,
+              "alpha_builtin": f"{power_law_exponent(sizes, cols['ns_per_particle_step_min']):.4f}",
+              "date": time.strftime("%Y-%m-%d %H:%M"), "command": " ".join(sys.argv)}
+    if lm:
+        header["alpha_lammps"] = f"{power_law_exponent(sizes, cols['lammps_ns_per_particle_step']):.4f}"
+    write_csv(os.path.join(out, "scaling.csv"), cols, header)
+    fig, axes = figure()
+    ax = axes[0][0]
+    ax.loglog(sizes, cols["ns_per_particle_step_min"], "o-", label="built-in (min over rounds)")
+    ax.loglog(sizes, cols["steps_ns_per_particle_step"], "s--", ms=4, label="built-in: steps between list builds")
+    ax.loglog(sizes, cols["builds_ns_per_particle_step"], "^--", ms=4, label="built-in: list builds")
+    if lm:
+        ax.loglog(sizes, cols["lammps_ns_per_particle_step"], "D-", label="LAMMPS, 1 rank")
+    ax.set_xlabel("N")
+    ax.set_ylabel("cost per particle-step [ns]")
+    ax.set_title(f"{threads} thread, {steps} steps, stats on", fontsize=9)
+    ax.legend(fontsize=7)
+    save_figure(fig, os.path.join(out, "scaling.png"))
+    print(f"scaling table and plot: {os.path.join(out, 'scaling.csv')}, {os.path.join(out, 'scaling.png')}")
 
 
 def time_lammps(case, state, steps: int, np_ranks: int) -> dict:
@@ -254,6 +334,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scaling-rounds", type=int, default=3,
                     help="rounds over all N, interleaved (min and median reported)")
     ap.add_argument("--no-lammps", action="store_true")
+    ap.add_argument("--out", default=None, help="folder for scaling.csv and scaling.png (cost per particle-step)")
     ap.add_argument("--no-compile", action="store_true", help="skip the cold-compile measurement")
     ap.add_argument("--no-shear", action="store_true", help="skip the Lees-Edwards / friction section")
     ap.add_argument("--repeat", type=int, default=3,
@@ -315,7 +396,7 @@ def main(argv=None) -> int:
                   f"{b_cpu / l_cpu:.2f} per CPU-second ({b_cpu:.3g} vs {l_cpu:.3g})")
     scaling = [int(float(s)) for s in a.scaling.split(",") if s]
     if scaling:
-        scaling_report(scaling, a.scaling_steps, threads[0], a.scaling_rounds, lammps=not a.no_lammps)
+        scaling_report(scaling, a.scaling_steps, threads[0], a.scaling_rounds, lammps=not a.no_lammps, out=a.out)
     # ---------------------------------------------------------------- shear and friction (issue 5)
     if not a.no_shear:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
