@@ -125,3 +125,30 @@ def test_example_cases_load():
     for f in files:
         case = load_case(f)
         assert case.n_steps > 0
+
+
+def test_skin_hint_thresholds():
+    from sskt.dem.runner import skin_hint
+
+    assert "larger [neighbor] skin" in skin_hint(300, 100, 0.1)  # 3 steps per build
+    assert skin_hint(300, 10, 0.1) is None  # 30 steps per build: fine
+    assert "smaller [neighbor] skin" in skin_hint(2000, 4, 0.5)  # 500 steps per build at 0.5 d
+    assert skin_hint(2000, 4, 0.1) is None  # the default skin is never called too large
+    assert skin_hint(100, 50, 0.1) is None  # too short a run to judge
+
+
+def test_run_log_suggests_a_larger_skin_when_list_builds_dominate():
+    """A dilute, hot gas rebuilds its list every few steps at the default skin: the log says so;
+    the moderate case (about 30 steps per build) gets no note."""
+    from sskt import Material
+    from sskt.dem.runner import T_k_for_tc_over_tf
+
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=0.75)
+    hot = {**BASE, "material": mat.as_dict(), "system": {"n_particles": 800, "phi": 0.076, "seed": 2},
+           "initial": {"T_k": T_k_for_tc_over_tf(mat, 0.076, 0.18)},
+           "run": {"duration": 300 * mat.contact_time / 50, "sample_every_steps": 100}}
+    res = run(case_from_dict(hot), progress=False)
+    assert res.summary["run"]["steps"] / res.summary["run"]["list_builds"] < 12
+    assert any("larger [neighbor] skin" in line for line in res.log)
+    calm = {**BASE, "run": {"duration": 300 * mat.contact_time / 50, "sample_every_steps": 100}}
+    assert not any("skin" in line for line in run(case_from_dict(calm), progress=False).log)

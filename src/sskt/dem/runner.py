@@ -337,6 +337,7 @@ def drive(engine, n_total: int, S: int, *, Tr: int = 0, C: int = 0, sample, dump
 
     n = engine.n
     start_step = engine.step
+    builds0 = engine.n_rebuilds
     bar = tqdm(total=n_total, initial=start_step, unit="step", disable=not progress, dynamic_ncols=True,
                bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}] {postfix}")
     wall0 = time.perf_counter()
@@ -370,7 +371,30 @@ def drive(engine, n_total: int, S: int, *, Tr: int = 0, C: int = 0, sample, dump
     pps = n * (engine.step - start_step) / wall if wall > 0 else math.nan
     log(f"{engine.step - start_step} steps in {wall:.3f} s: {pps:.4g} particle-steps/s; "
         f"{engine.n_rebuilds} list builds, {engine.n_overflows} capacity overflows handled")
+    d_mean = 2.0 * float(np.mean(engine.radius))
+    hint = skin_hint(engine.step - start_step, engine.n_rebuilds - builds0, engine.skin / d_mean)
+    if hint:
+        log(hint)
     return start_step, wall, pps, stopped
+
+
+def skin_hint(steps: int, builds: int, skin_d: float) -> str | None:
+    """A note for the run log when the Verlet skin ``skin_d`` [d] is far from its best, judged from
+    the steps per list build of the run (``benchmarks/bench_skin.py`` measures the trade-off: in
+    dilute gases rebuilt every 2.5–11 steps at 0.1 d, a skin of 0.5 d ran 1.5–1.9× faster; at
+    φ = 0.3–0.5 and 27–60 steps per build, 0.1 d was the fastest). None otherwise.
+    """
+    if steps < 200 or builds < 1:
+        return None
+    per_build = steps / builds
+    if per_build < 12:
+        return (f"note: the neighbour list was rebuilt every {per_build:.1f} steps (skin {skin_d:g} d): the "
+                "particles move far per step, and a larger [neighbor] skin is likely faster (about 0.5 d in dilute "
+                "gases; see 'Choosing the skin' in the README)")
+    if per_build > 300 and skin_d > 0.15:
+        return (f"note: the neighbour list was rebuilt only every {per_build:.0f} steps (skin {skin_d:g} d): a "
+                "smaller [neighbor] skin (0.1-0.2 d) is likely faster (see 'Choosing the skin' in the README)")
+    return None
 
 
 def _dump(fh, engine: Engine, case: Case) -> None:
