@@ -4,7 +4,8 @@ Reference case (issue 4): φ = 0.3, e = 0.9, frictionless LSD, initial t_c/t_f =
 2000 steps, statistics sampled every 100 steps, skin 0.1 d. Prints particle-steps per second (pps)
 for the built-in engine at 1 and 2 threads and for LAMMPS at 1 and 2 MPI ranks (when
 ``sskt.dem.lammps.benchmark`` is available), their ratios, the cost of the contact statistics, the
-cost per particle-step from N = 10³ to 10⁶, memory per particle and the Numba compile time.
+cost per particle-step from N = 10³ to 10⁶, memory per particle (the engine's arrays, and the peak
+resident memory of a whole run) and the Numba compile time.
 
 Machines here are shared: only ratios taken in one invocation are meaningful.
 
@@ -324,6 +325,39 @@ def compile_times() -> tuple[float, float]:
     return out[0], out[1]
 
 
+_PEAK_CODE = """
+import resource, sys
+sys.path.insert(0, {here!r})
+import bench_dem as b
+from sskt.dem.engine import Engine
+from sskt.dem.contact import ContactParams
+from sskt.dem import initial_state
+n = int(sys.argv[1])
+case = b.reference_case(n, 200)
+state = initial_state(case)
+eng = Engine(state, ContactParams.from_material(case.material_obj()), case.dt, case.neighbor.skin * b.MAT.d)
+eng.advance(200)
+eng.measure()
+try:  # this process's own high-water mark (ru_maxrss would include the parent's, inherited at fork)
+    hwm = [ln for ln in open("/proc/self/status") if ln.startswith("VmHWM:")][0]
+    print(int(hwm.split()[1]) * 1024)
+except (OSError, IndexError):
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+"""
+
+
+def peak_memory_per_particle(n: int, base_n: int = 1000) -> float:
+    """Peak resident memory per particle [bytes] of a whole run at N = ``n`` (initial packing, engine
+    setup, 200 steps, one measurement), in a fresh process each, less that of the same run at
+    ``base_n`` (the interpreter, the libraries and the compiled code)."""
+    code = _PEAK_CODE.format(here=os.path.dirname(os.path.abspath(__file__)))
+    peaks = []
+    for m in (base_n, n):
+        r = subprocess.run([sys.executable, "-c", code, str(m)], capture_output=True, text=True, check=True)
+        peaks.append(int(r.stdout.strip().splitlines()[-1]))
+    return (peaks[1] - peaks[0]) / (n - base_n)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default="1e4,1e5", help="N for the reference comparison")
@@ -376,7 +410,9 @@ def main(argv=None) -> int:
         print(f"contact statistics cost ({threads[0]} thread, per CPU-second): {with_['cpu_pps']:.3g} pps with, "
               f"{lean['cpu_pps']:.3g} without -> {100 * (lean['cpu_pps'] / with_['cpu_pps'] - 1):.1f} % "
               f"(wall: {with_['pps']:.3g} vs {lean['pps']:.3g})")
-        print(f"engine memory: {res[threads[0]]['mem'] / n:.0f} bytes/particle")
+        print(f"engine memory: {res[threads[0]]['mem'] / n:.0f} bytes/particle in the engine's arrays; peak "
+              f"resident memory of a whole run (packing, setup, steps): {peak_memory_per_particle(n):.0f} "
+              "bytes/particle (fresh processes, less a run of N = 1000)")
         if a.no_lammps:
             print("LAMMPS: skipped (--no-lammps)")
             continue
