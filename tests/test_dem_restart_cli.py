@@ -137,9 +137,11 @@ def test_skin_hint_thresholds():
     assert skin_hint(100, 50, 0.1) is None  # too short a run to judge
 
 
-def test_run_log_suggests_a_larger_skin_when_list_builds_dominate():
-    """A dilute, hot gas rebuilds its list every few steps at the default skin: the log says so;
-    the moderate case (about 30 steps per build) gets no note."""
+def test_run_log_suggests_a_larger_skin_when_list_builds_dominate(tmp_path, capsys):
+    """A dilute, hot gas rebuilds its list every few steps at the default skin: run.log and the
+    CLI (one line on stderr) say so; the moderate case (about 30 steps per build) gets no note."""
+    import json
+
     from sskt import Material
     from sskt.dem.runner import T_k_for_tc_over_tf
 
@@ -147,8 +149,12 @@ def test_run_log_suggests_a_larger_skin_when_list_builds_dominate():
     hot = {**BASE, "material": mat.as_dict(), "system": {"n_particles": 800, "phi": 0.076, "seed": 2},
            "initial": {"T_k": T_k_for_tc_over_tf(mat, 0.076, 0.18)},
            "run": {"duration": 300 * mat.contact_time / 50, "sample_every_steps": 100}}
-    res = run(case_from_dict(hot), progress=False)
-    assert res.summary["run"]["steps"] / res.summary["run"]["list_builds"] < 12
-    assert any("larger [neighbor] skin" in line for line in res.log)
+    out = tmp_path / "hot"
+    assert main(["dem", "run", str(write_case(tmp_path / "hot.toml", hot)), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["run"]["steps"] / summary["run"]["list_builds"] < 12
+    notes = [ln for ln in capsys.readouterr().err.splitlines() if "larger [neighbor] skin" in ln]
+    assert len(notes) == 1 and notes[0].startswith("sskt: note:")
+    assert "larger [neighbor] skin" in (out / "run.log").read_text()
     calm = {**BASE, "run": {"duration": 300 * mat.contact_time / 50, "sample_every_steps": 100}}
     assert not any("skin" in line for line in run(case_from_dict(calm), progress=False).log)

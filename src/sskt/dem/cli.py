@@ -57,6 +57,9 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
         click.echo("steady shear: " + ", ".join(f"{c} = {m[c]:.4g} ± {e[c]:.2g}" for c in
                                                 ("T_star", "p_star", "tau_star", "tau_over_p", "tDEM_over_tc"))
                    + ("" if s["shear"].get("profile", {}).get("linear", True) else "; WARNING: velocity profile not linear"))
+    for line in res.log:  # advice from the run (e.g. on the neighbour skin), also in run.log
+        if isinstance(line, str) and line.startswith("note: "):
+            click.echo(f"sskt: {line}", err=True)
 
 
 run_cmd.name = "run"
