@@ -89,7 +89,7 @@ def _scan(x, radius, nbj, cap, i, m, lo, hi, xi0, xi1, xi2, ri, s0, s1, s2, skin
         d2 = xi2 - (x[j, 2] + s2)
         rc = ri + radius[j] + skin
         # branch-free append: j always goes into the next free slot, which only a hit keeps (about one
-        # candidate in six is a hit, so a branch on it would mispredict often)
+        # candidate in ten is a hit, so a branch on it would mispredict often)
         if m < cap:
             nbj[i, m] = j
         m += (d0 * d0 + d1 * d1 + d2 * d2 < rc * rc) & (j != i)
