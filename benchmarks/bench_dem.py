@@ -50,6 +50,22 @@ def reference_case(n: int, steps: int):
     })
 
 
+def timed_steps(eng, steps: int, measure=None) -> tuple[float, float]:
+    """Wall and CPU seconds of ``steps`` steps of ``eng`` in blocks of 100 (the reference case's sampling
+    interval), calling ``measure(eng)`` and taking the events after each block unless ``measure`` is None."""
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    done = 0
+    while done < steps:
+        k = min(100, steps - done)
+        eng.advance(k)
+        done += k
+        if measure is not None:
+            measure(eng)
+            eng.take_events()
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
 def time_builtin(case, state, steps: int, threads: int, stats: bool = True) -> dict:
     """pps of ``steps`` steps from ``state`` (engine setup excluded); one run (callers interleave rounds)."""
     set_threads(threads)
@@ -60,18 +76,7 @@ def time_builtin(case, state, steps: int, threads: int, stats: bool = True) -> d
     eng.take_events()
     builds0 = eng.n_rebuilds
     fused0 = eng.n_fused
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    done = 0
-    while done < steps:
-        k = min(100, steps - done)
-        eng.advance(k)
-        done += k
-        if stats:
-            eng.measure()
-            eng.take_events()
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    wall, cpu = timed_steps(eng, steps, (lambda e: e.measure()) if stats else None)
     # cpu_pps: particle-steps per CPU-second of this process (all threads): on a shared machine this
     # is what one uncontended core would give at 1 thread
     return {"pps": state.n * steps / wall, "wall_s": wall, "rebuilds": eng.n_rebuilds, "mem": eng.memory_bytes(),

@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import time
 
 import numpy as np
 
@@ -37,6 +36,8 @@ from sskt.dem.friction import FrictionParams
 from sskt.dem.lees_edwards import streaming_velocity
 from sskt.dem.runner import T_k_for_tc_over_tf
 from sskt.flows import steady_shear
+
+from bench_dem import timed_steps  # noqa: E402  (benchmarks/ is on sys.path when run or imported from there)
 
 MAT = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
 PHI = 0.3
@@ -62,17 +63,7 @@ def time_engine(make, steps: int, threads: int, measure) -> dict:
     eng = make()
     eng.advance(5)  # compile / warm (excluded)
     measure(eng)
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    done = 0
-    while done < steps:
-        k = min(100, steps - done)
-        eng.advance(k)
-        done += k
-        measure(eng)
-        eng.take_events()
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    wall, cpu = timed_steps(eng, steps, measure)
     # cpu_pps: particle-steps per CPU-second of all threads (what one uncontended core would give at
     # 1 thread); on a shared machine the wall-clock pps of 2 threads is not meaningful
     return {"pps": eng.n * steps / wall, "cpu_pps": eng.n * steps / cpu, "wall_s": wall,
