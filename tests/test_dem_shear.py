@@ -263,7 +263,7 @@ def test_examples_load_and_cli_runs_a_small_shear_case(tmp_path):
 
 
 def test_banding_criterion_flags_a_nonlinear_profile():
-    from sskt.dem.runner_shear import profile_test
+    from sskt.dem.sheared import profile_test
 
     rng = np.random.default_rng(0)
     L, nb = 0.01, 8

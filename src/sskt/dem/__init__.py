@@ -7,7 +7,7 @@ Modules, one per concern: :mod:`~sskt.dem.space` (periodic box), :mod:`~sskt.dem
 :mod:`~sskt.dem.runner` (:func:`run`), :mod:`~sskt.dem.io`. Shear and friction (``[flow] kind =
 "shear"`` or ``mu > 0``): :mod:`~sskt.dem.lees_edwards` (sliding-brick geometry),
 :mod:`~sskt.dem.friction` (tangential law), :mod:`~sskt.dem.simulate_shear` (kernels),
-:mod:`~sskt.dem.engine_shear`, :mod:`~sskt.dem.quantity_shear`, :mod:`~sskt.dem.runner_shear`.
+:mod:`~sskt.dem.engine_shear`, :mod:`~sskt.dem.quantity_shear`, :mod:`~sskt.dem.sheared`.
 """
 
 import os as _os

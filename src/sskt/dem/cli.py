@@ -34,9 +34,13 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
     from .runner import run
 
     if resume is not None:
-        if not (resume / "checkpoint.npz").is_file() or not (resume / "case.resolved.toml").is_file():
-            raise ParameterError(f"--resume {resume}: no checkpoint.npz and case.resolved.toml there")
-        res = run(None, resume=resume, out=out, progress=not quiet, threads=threads, backend=backend)
+        if not (resume / "case.resolved.toml").is_file():
+            raise ParameterError(f"--resume {resume}: no case.resolved.toml there (not the folder of a run)")
+        res = run(case_file, resume=resume, out=out, progress=not quiet, threads=threads, backend=backend)
+        if res.already_finished:
+            click.echo(f"{out or resume}: the run is finished ({res.summary['run']['steps']} steps); nothing to "
+                       "resume, its files are as they were")
+            return
     else:
         if case_file is None:
             raise ParameterError("give a CASE_FILE (or --resume DIR)")

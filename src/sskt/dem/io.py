@@ -1,4 +1,10 @@
-"""Output: the time-series table, trajectory dumps (LAMMPS dump text / extended XYZ) and run logs."""
+"""Output: the time-series table, trajectory dumps (LAMMPS dump text / extended XYZ) and run logs.
+
+``series.csv`` is a header row of column names, a comment line with the unit of each column
+(:func:`sskt.dem.columns.units_line`), then one row per sample with floats written losslessly
+(17 significant digits). It reads with ``pandas.read_csv(path, comment="#")``,
+``numpy.genfromtxt(path, delimiter=",", names=True)`` or :meth:`Series.read_csv`.
+"""
 
 from __future__ import annotations
 
@@ -8,16 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .quantity import TENSOR_ORDER
+from .columns import EXTRA_COLUMNS, SERIES_COLUMNS, UNITS, parse_units_line, units_line
+from .files import write_atomic
 
-#: The series columns (a contract, SI units), then the extra pressure-tensor components.
-SERIES_COLUMNS = ("t", "T_k", "T_e", "T_g", "E_kin", "E_el", "n_contacts", "contacts_per_particle",
-                  "collision_rate", "binary_fraction", "mean_contact_duration", "p_kin", "p_col", "p", "tau_xy")
-EXTRA_COLUMNS = tuple("P_" + c for c in TENSOR_ORDER)
-UNITS = {"t": "s", "T_k": "m^2/s^2", "T_e": "m^2/s^2", "T_g": "m^2/s^2", "E_kin": "J", "E_el": "J",
-         "n_contacts": "-", "contacts_per_particle": "-", "collision_rate": "1/s", "binary_fraction": "-",
-         "mean_contact_duration": "s", "p_kin": "Pa", "p_col": "Pa", "p": "Pa", "tau_xy": "Pa",
-         **{c: "Pa" for c in EXTRA_COLUMNS}}
+__all__ = ["EXTRA_COLUMNS", "SERIES_COLUMNS", "UNITS", "Series", "write_json", "write_lammps_dump", "write_xyz"]
 
 
 class Series:
@@ -26,6 +26,8 @@ class Series:
     def __init__(self, columns=SERIES_COLUMNS + EXTRA_COLUMNS, data: dict | None = None):
         self._cols = tuple(columns)
         self._data = {c: [float(v) for v in data[c]] if data else [] for c in self._cols}
+        #: unit of each column
+        self.units = {c: UNITS.get(c, "?") for c in self._cols}
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -50,23 +52,39 @@ class Series:
         """Columns as a dict of arrays."""
         return {c: self[c] for c in self._cols}
 
+    def header_text(self) -> str:
+        """The header of ``series.csv``: column names, then the units line."""
+        return ",".join(self._cols) + "\n" + units_line(self._cols) + "\n"
+
+    def row_text(self, r: int) -> str:
+        """Row ``r`` as a CSV line (floats with 17 significant digits: lossless)."""
+        return ",".join(repr(float(self._data[c][r])) for c in self._cols) + "\n"
+
+    def csv_text(self) -> str:
+        """The whole table as ``series.csv`` holds it."""
+        return self.header_text() + "".join(self.row_text(r) for r in range(len(self)))
+
     def to_csv(self, path: str | Path) -> None:
-        """Write a CSV with a header row; floats with 17 significant digits (lossless)."""
-        lines = [",".join(self._cols)]
-        for r in range(len(self)):
-            lines.append(",".join(repr(float(self._data[c][r])) for c in self._cols))
-        Path(path).write_text("\n".join(lines) + "\n")
+        """Write ``series.csv`` (header row, units line, rows; see the module docstring), atomically."""
+        write_atomic(Path(path), self.csv_text())
 
     @classmethod
     def read_csv(cls, path: str | Path) -> "Series":
-        """Read a CSV written by :meth:`to_csv`."""
+        """Read a CSV written by :meth:`to_csv` (comment lines skipped; units in ``series.units``)."""
         text = Path(path).read_text().splitlines()
         cols = text[0].split(",")
         data = {c: [] for c in cols}
+        units = None
         for line in text[1:]:
+            if line.startswith("#"):
+                units = units or parse_units_line(line, cols)
+                continue
             for c, v in zip(cols, line.split(",")):
                 data[c].append(float(v))
-        return cls(cols, data)
+        out = cls(cols, data)
+        if units:
+            out.units = units
+        return out
 
 
 def write_lammps_dump(fh, step: int, state) -> None:
@@ -91,7 +109,7 @@ def write_xyz(fh, step: int, state) -> None:
 
 
 def write_json(path: str | Path, data: dict) -> None:
-    """JSON with NaN written as null."""
+    """JSON with NaN written as null, written atomically."""
     def clean(o):
         if isinstance(o, dict):
             return {k: clean(v) for k, v in o.items()}
@@ -103,4 +121,4 @@ def write_json(path: str | Path, data: dict) -> None:
             return int(o)
         return o
 
-    Path(path).write_text(json.dumps(clean(data), indent=2) + "\n")
+    write_atomic(Path(path), json.dumps(clean(data), indent=2) + "\n")

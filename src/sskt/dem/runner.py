@@ -1,33 +1,52 @@
 """``sskt.dem.run``: a case → time series, summary and final state (and files, if asked).
 
-Files written to ``out`` (all optional in Python, always with the CLI):
-``case.resolved.toml`` (every default filled in), ``series.csv`` (see :data:`sskt.dem.io.SERIES_COLUMNS`),
-``summary.json`` (window means ± block-averaging standard errors), ``run.log``,
-``checkpoint.npz`` + ``checkpoint_run.npz`` (resume with ``resume=out``), ``trajectory.dump`` or
-``trajectory.xyz`` and ``contact_durations.csv`` on request.
+One loop runs every case; a sheared or frictional case adds its columns, statistics and files
+through :class:`sskt.dem.sheared.ShearAdditions`, and the engine is reached only through
+:class:`sskt.dem.stepper.Stepper`.
+
+Files written to ``out`` (all optional in Python, always with the CLI): ``case.resolved.toml``
+(every default filled in), ``series.csv`` (columns and units in :mod:`sskt.dem.columns`),
+``summary.json`` (window means ± block-averaging standard errors, units, provenance), ``run.log``,
+``checkpoint.npz`` and ``checkpoint.prev.npz`` (resume with ``resume=out``), ``trajectory.dump`` or
+``trajectory.xyz``, ``contact_durations.csv`` and ``velocity_profile.csv`` on request.
+
+What a crash costs: ``series.csv`` and the trajectory are appended as they are sampled, one whole
+row or frame per write; checkpoints (:mod:`sskt.dem.checkpoint`) are single files replaced
+atomically, the previous one kept; ``summary.json`` is written last, so its presence means the
+run's files are complete. A run killed at any moment resumes from its newest good checkpoint, cuts
+``series.csv`` and the trajectory back to it, and ends with the files of the uninterrupted run.
+While a run writes to a folder it holds a lock there (:class:`sskt.dem.files.FolderLock`).
 
 Checkpoints fall on sampling steps and force a neighbour-list rebuild, so a resumed run repeats
-the uninterrupted one bit for bit (same thread count; the engine's sums do not depend on it).
+the uninterrupted one bit for bit (the engine's sums do not depend on the thread count).
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import io
+import json
 import math
 import platform
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numba
 import numpy as np
 
+from .._validate import ParameterError
+from . import checkpoint as ckpt
 from .case import Case, load_case
-from .contact import ContactParams
-from .engine import Engine, set_threads
+from .columns import columns_for, summary_units
+from .engine import HIST_BINS_PER_TC, HIST_NBINS, set_threads
+from .files import AppendFile, FolderLock, OutputError, os_error, truncate, write_atomic
 from .init import initial_state
-from .io import SERIES_COLUMNS, Series, write_json, write_lammps_dump, write_xyz
+from .io import Series, write_json, write_lammps_dump, write_xyz
+from .sheared import PeriodicAdditions, ShearAdditions
 from .state import State
+from .stepper import Stepper, extended
 
 
 @dataclass
@@ -46,6 +65,7 @@ class Result:
     histogram : dict
         Contact-duration histogram over the whole run (``counts``, ``edges_over_tc``).
     log : list of str
+    already_finished : bool
     """
 
     series: Series
@@ -54,6 +74,8 @@ class Result:
     case: Case
     histogram: dict = field(default_factory=dict)
     log: list = field(default_factory=list)
+    #: True when ``resume`` found the run already finished (its files were left as they were)
+    already_finished: bool = False
 
 
 def _tc_over_tf_kt(case: Case, T_k: float) -> float:
@@ -120,65 +142,103 @@ def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | No
     return out
 
 
-def _truncate_trajectory(path: Path, fmt: str, last_step: int) -> None:
-    """Drop the frames after ``last_step`` (written by a run interrupted after its last checkpoint)."""
-    if not path.is_file():
-        return
-    lines = path.read_text().splitlines(keepends=True)
-    keep: list[str] = []
-    i = 0
-    while i < len(lines):
-        if fmt == "lammps":
-            step, n = int(lines[i + 1]), int(lines[i + 3])
-            size = 9 + n
-        else:
-            n = int(lines[i])
-            step = int(lines[i + 1].rsplit("Step=", 1)[1].split()[0])
-            size = n + 2
-        if step > last_step:
-            break
-        keep.extend(lines[i : i + size])
-        i += size
-    path.write_text("".join(keep))
+def finish_summary(summary: dict, case: Case, columns, *, backend: str = "builtin",
+                   backend_version: str | None = None) -> dict:
+    """Add the ``units`` block (every column, every other quantity) and the ``provenance`` block."""
+    from ..provenance import provenance
+
+    summary["units"] = summary_units(columns)
+    summary["provenance"] = provenance(case, backend=backend, backend_version=backend_version)
+    return summary
 
 
-class _Files:
-    def __init__(self, out: Path | None, case: Case, append: bool):
-        self.out = out
-        self.traj = None
-        if out is None:
-            return
-        out.mkdir(parents=True, exist_ok=True)
-        self.log_fh = open(out / "run.log", "a" if append else "w")
-        if case.output.trajectory_every > 0:
-            name = "trajectory.dump" if case.output.trajectory_format == "lammps" else "trajectory.xyz"
-            self.traj = open(out / name, "a" if append else "w")
+class _Log:
+    """``run.log`` (appended, one timestamped line per message) and the in-memory list of messages."""
 
-    def log(self, msg: str) -> None:
-        if self.out is not None:
-            stamp = _dt.datetime.now().isoformat(timespec="seconds")
-            self.log_fh.write(f"{stamp} {msg}\n")
-            self.log_fh.flush()
+    def __init__(self, out: Path | None, fresh: bool):
+        self.lines: list[str] = []
+        self.file = AppendFile(out / "run.log", label="run.log", fresh=fresh) if out is not None else None
+
+    def __call__(self, msg: str) -> None:
+        self.lines.append(msg)
+        if self.file is not None:
+            self.file.write(f"{_dt.datetime.now().isoformat(timespec='seconds')} {msg}\n")
 
     def close(self) -> None:
-        if self.out is not None:
-            self.log_fh.close()
-            if self.traj:
-                self.traj.close()
+        if self.file is not None:
+            self.file.close()
 
 
-def _save_checkpoint(out: Path, engine: Engine, case: Case, series: Series, events: list, last_sample: int) -> None:
-    engine.rebuild()  # a rebuilt list is reproducible from the saved state alone
-    engine.to_state().save(out / "checkpoint.npz")
-    counts, _ = engine.duration_histogram()
-    np.savez(out / "checkpoint_run.tmp.npz", events=np.array(events).reshape(-1, 5), dur_hist=counts,
-             last_sample=np.int64(last_sample), n_rebuilds=np.int64(engine.n_rebuilds),
-             **{"col_" + c: series[c] for c in series.columns})
-    (out / "checkpoint_run.tmp.npz").replace(out / "checkpoint_run.npz")
-    series.to_csv(out / "series.csv")
+def _ends_with(path: Path, size: int, text: str) -> bool:
+    """Whether the first ``size`` bytes of ``path`` end with ``text``."""
+    tail = text.encode()
+    if size < len(tail):
+        return False
+    with open(path, "rb") as fh:
+        fh.seek(size - len(tail))
+        return fh.read(len(tail)) == tail
 
 
-def run(case: Case | str | Path, *, state: State | None = None, out: str | Path | None = None,
+def _open_series(out: Path, series: Series, ck) -> AppendFile:
+    """``series.csv`` ready for appending: new, or cut back to the checkpoint it resumes from."""
+    path = out / "series.csv"
+    if ck is None:
+        return AppendFile(path, label="series", fresh=True, header=series.header_text())
+    size = int(ck.meta["series_bytes"])
+    last = series.row_text(len(series) - 1) if len(series) else series.header_text()
+    if path.is_file() and path.stat().st_size >= size and _ends_with(path, size, last):
+        truncate(path, size, "series")
+    else:  # missing, shorter than at the checkpoint, or another file: rebuilt from the checkpoint
+        write_atomic(path, series.csv_text(), label="series.rebuilt")
+    return AppendFile(path, label="series", fresh=False)
+
+
+def _open_trajectory(out: Path, case: Case, ck, log) -> AppendFile:
+    path = out / ("trajectory.dump" if case.output.trajectory_format == "lammps" else "trajectory.xyz")
+    if ck is None:
+        return AppendFile(path, label="trajectory", fresh=True)
+    size = ck.meta.get("trajectory_bytes")
+    if size is not None and path.is_file() and path.stat().st_size >= size:
+        truncate(path, int(size), "trajectory")
+        return AppendFile(path, label="trajectory", fresh=False)
+    log(f"WARNING {path} is shorter than at the checkpoint: frames up to step {ck.step} are missing from it")
+    return AppendFile(path, label="trajectory", fresh=not path.is_file())
+
+
+def _check_run_data(columns, extra_keys):
+    """The check of a checkpoint's run data against its header (for :func:`sskt.dem.checkpoint.load`)."""
+    def check(ck) -> None:
+        a, m = ck.arrays, ck.meta
+        missing = [k for k in ("events", "last_sample", "dur_hist", "n_rebuilds", "n_overflows", *extra_keys,
+                               *("col_" + c for c in columns)) if k not in a]
+        if missing or "series_bytes" not in m:
+            raise ckpt.CheckpointError(f"{ck.path} lacks {', '.join(missing) or 'series_bytes'} (another kind of run?)")
+        n = int(m.get("n_samples", -1))
+        lengths = {len(a["col_" + c]) for c in columns} | {len(a["events"])} | {len(a[k]) for k in extra_keys}
+        if lengths != {n} or int(a["last_sample"]) != ck.step:
+            raise ckpt.CheckpointError(f"{ck.path}: its parts disagree (samples {sorted(lengths)} vs {n}, last "
+                                       f"sample at step {int(a['last_sample'])} vs step {ck.step})")
+    return check
+
+
+def _remove(path: Path) -> None:
+    try:
+        path.unlink(missing_ok=True)
+    except OSError as exc:
+        raise os_error(path, exc) from None
+
+
+def _finished_summary(out: Path, n_total: int) -> dict | None:
+    """The summary of a finished run in ``out`` (None if there is none, or it is not of a finished run)."""
+    try:
+        summary = json.loads((out / "summary.json").read_text())
+        done = summary["run"]["steps"] == n_total and not summary["run"]["stopped_early"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return summary if done else None
+
+
+def run(case: Case | str | Path | None, *, state: State | None = None, out: str | Path | None = None,
         progress: bool = True, resume: str | Path | None = None, backend: str = "builtin",
         threads: int | None = None, stop_after_steps: int | None = None,
         backend_options: dict | None = None) -> Result:
@@ -186,16 +246,17 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
 
     Parameters
     ----------
-    case : Case or path to a TOML case file
+    case : Case or path to a TOML case file (None with ``resume``)
     state : State, optional
         Initial state (default :func:`sskt.dem.init.initial_state`).
     out : folder, optional
-        Write the output files there (none if omitted).
+        Write the output files there (none if omitted); the folder is locked while the run writes.
     progress : bool
         Show a progress bar (simulated time, ETA, particle-steps/s).
     resume : folder, optional
-        Continue the run whose checkpoint is in this folder (its case.resolved.toml is used;
-        output goes to ``out`` or, by default, the same folder).
+        Continue the run whose checkpoint is in this folder (its case.resolved.toml is used; a
+        ``case`` given too must be the same case; output goes to ``out`` or, by default, the same
+        folder). A finished run is left as it is (``Result.already_finished``).
     backend : "builtin" or "lammps"
     threads : int, optional
         Numba threads (default ``[neighbor] threads``, 0 = all).
@@ -207,38 +268,44 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     """
     if resume is not None:
         resume = Path(resume)
-        case = load_case(resume / "case.resolved.toml")
+        recorded = load_case(resume / "case.resolved.toml")
+        if case is not None:
+            given = case if isinstance(case, Case) else load_case(case)
+            diff = ckpt.case_difference(given, recorded)
+            if diff:
+                more = f" and {len(diff) - 4} more" if len(diff) > 4 else ""
+                raise ParameterError(f"resume {resume}: the case given is not the case of that run: "
+                                     f"{'; '.join(diff[:4])}{more}")
+        case = recorded
     elif not isinstance(case, Case):
         case = load_case(case)
-    if backend == "lammps":
-        from . import lammps  # owned by the LAMMPS backend
-
-        if resume is not None:
-            raise ValueError("the LAMMPS backend cannot resume a run (LAMMPS runs restart from the case)")
-        return lammps.run(case, state=state, out=out, progress=progress, **(backend_options or {}))
-    if backend != "builtin":
+    if backend not in ("builtin", "lammps"):
         raise ValueError(f"backend = {backend!r} is not known: use 'builtin' or 'lammps'")
-    if case.flow.kind == "shear" or case.material.mu > 0:
-        from .runner_shear import run_shear  # Lees–Edwards and/or frictional kernel
+    if backend == "lammps" and resume is not None:
+        raise ValueError("the LAMMPS backend cannot resume a run (LAMMPS runs restart from the case)")
+    folder = Path(out) if out is not None else resume
+    if backend == "lammps" and folder is None:
+        folder = Path(case.output.folder)
+    if folder is None:
+        return _run(case, state, None, None, threads, progress, stop_after_steps)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise os_error(folder, exc) from None
+    with FolderLock(folder):
+        if backend == "lammps":
+            from . import lammps  # owned by the LAMMPS backend
 
-        return run_shear(case, state=state, out=out, progress=progress, resume=resume, threads=threads,
-                         stop_after_steps=stop_after_steps)
+            return lammps.run(case, state=state, out=folder, progress=progress, **(backend_options or {}))
+        return _run(case, state, folder, resume, threads, progress, stop_after_steps)
 
-    out = Path(out) if out is not None else (resume if resume is not None else None)
-    nthreads = set_threads(threads if threads is not None else case.neighbor.threads)
-    if resume is not None and out is not None and case.output.trajectory_every > 0:
-        fmt = case.output.trajectory_format
-        with np.load(resume / "checkpoint.npz") as z:
-            _truncate_trajectory(out / ("trajectory.dump" if fmt == "lammps" else "trajectory.xyz"), fmt, int(z["step"]))
-    files = _Files(out, case, append=resume is not None)
-    log_lines: list[str] = []
 
-    def log(msg: str) -> None:
-        log_lines.append(msg)
-        files.log(msg)
-
-    mat = case.material_obj()
-    params = ContactParams.from_material(mat, case.contact.clip_attractive)
+def _run(case: Case, state: State | None, out: Path | None, resume: Path | None, threads: int | None,
+         progress: bool, stop_after_steps: int | None) -> Result:
+    """The built-in engine's run (``out`` locked by the caller)."""
+    ext = extended(case)
+    adds = ShearAdditions(case) if ext else PeriodicAdditions(case)
+    columns = columns_for(ext)
     dt = case.dt
     S = case.sample_every_steps
     n_total = case.n_steps
@@ -246,98 +313,153 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     if case.output.checkpoint_every > 0:
         C = max(1, int(math.ceil(round(case.output.checkpoint_every / dt) / S))) * S
     Tr = max(1, int(round(case.output.trajectory_every / dt))) if case.output.trajectory_every > 0 else 0
+    case_hash = ckpt.identity_hash(case)
 
+    ck = None
     if resume is not None:
-        state = State.load(resume / "checkpoint.npz")
-        with np.load(resume / "checkpoint_run.npz") as z:
-            series = Series(data={c: z["col_" + c] for c in Series().columns})
-            events = [row for row in z["events"]]
-            last_sample = int(z["last_sample"])
-            dur_hist0 = z["dur_hist"].copy()
-        log(f"resumed from {resume} at step {state.step}")
-    else:
-        if state is None:
-            t0 = time.perf_counter()
-            state = initial_state(case)
-            log(f"initial state: N = {state.n}, phi = {state.phi:.4f}, packing {time.perf_counter() - t0:.2f} s")
-        series = Series()
-        events = []
-        last_sample = state.step
-        dur_hist0 = None
-    if out is not None:
-        (out / "case.resolved.toml").write_text(case.to_toml())
-    log(f"sskt DEM builtin: N = {state.n}, dt = {dt:.6g} s (t_c/{case.run.dt_per_contact:g}), "
-        f"{n_total} steps, sample every {S}, threads = {nthreads}, "
-        f"python {platform.python_version()}, numba {numba.__version__}")
+        ck = ckpt.load(resume, case_hash, check=_check_run_data(columns, tuple(adds.save())))
+        done = _finished_summary(out, n_total) if ck.step >= n_total and out is not None else None
+        if done is not None:
+            series = Series(columns, {c: ck.arrays["col_" + c] for c in columns})
+            edges = np.arange(HIST_NBINS + 1) / HIST_BINS_PER_TC
+            return Result(series=series, summary=done, state=ck.state, case=case,
+                          histogram={"counts": ck.arrays["dur_hist"], "edges_over_tc": edges},
+                          log=[f"the run in {out} is finished ({ck.step} steps): nothing to resume"],
+                          already_finished=True)
+    nthreads = set_threads(threads if threads is not None else case.neighbor.threads)
+    files: list[AppendFile] = []
+    log = _Log(out, fresh=resume is None)
+    try:
+        if out is not None:
+            ckpt.remove_temporary(out)
+            # what a finished run leaves is stale now (summary.json is written again, last)
+            stale = ["summary.json", "contact_durations.csv", *adds.files_names()] + ([] if ck is not None else [ckpt.CURRENT, ckpt.PREVIOUS])
+            for name in stale:
+                _remove(out / name)
+            toml = case.to_toml()
+            path = out / "case.resolved.toml"
+            if not path.is_file() or path.read_text() != toml:
+                write_atomic(path, toml)
+        if ck is not None:
+            for w in ck.warnings:
+                warnings.warn(w, stacklevel=3)
+                log("WARNING " + w)
+            state = ck.state
+            series = Series(columns, {c: ck.arrays["col_" + c] for c in columns})
+            events = list(ck.arrays["events"])
+            last_sample = int(ck.arrays["last_sample"])
+            adds.restore(ck.arrays)
+            log(f"resumed from {ck.path} at step {state.step}")
+        else:
+            series = Series(columns)
+            events = []
+            if state is None:
+                t0 = time.perf_counter()
+                state = initial_state(case)
+                note = adds.prepare(state)
+                log(f"initial state: N = {state.n}, phi = {state.phi:.4f}, packing {time.perf_counter() - t0:.2f} s"
+                    + note)
+            last_sample = state.step
+        series_file = traj_file = None
+        if out is not None:
+            series_file = _open_series(out, series, ck)
+            files.append(series_file)
+            if Tr:
+                traj_file = _open_trajectory(out, case, ck, log)
+                files.append(traj_file)
+        log(f"sskt DEM builtin{adds.describe()}: N = {state.n}, dt = {dt:.6g} s (t_c/{case.run.dt_per_contact:g}), "
+            f"{n_total} steps, sample every {S}, threads = {nthreads}, "
+            f"python {platform.python_version()}, numba {numba.__version__}")
 
-    t_build = time.perf_counter()
-    engine = Engine(state, params, dt, case.neighbor.skin * mat.d, case.run.dt_per_contact, log=log)
-    if dur_hist0 is not None:
-        engine.dur_hist[0] += dur_hist0
-    log(f"engine ready in {time.perf_counter() - t_build:.2f} s (list capacity {engine.capacity})")
-    n = engine.n
+        t_build = time.perf_counter()
+        stp = Stepper(case, state, log)
+        if ck is not None:
+            stp.restore(ck.arrays)
+        log(f"engine ready in {time.perf_counter() - t_build:.2f} s (list capacity {stp.facts()['capacity']})")
+        n = stp.n
 
-    def sample() -> None:
-        nonlocal last_sample
-        row = engine.measure()
-        ev = engine.take_events()
-        row["t"] = engine.t
-        interval = (engine.step - last_sample) * dt
-        if interval > 0:
-            row["collision_rate"] = ev[0] / (n * interval)
-            row["binary_fraction"] = ev[2] / ev[1] if ev[1] else math.nan
-            row["mean_contact_duration"] = ev[3] / ev[1] * dt if ev[1] else math.nan
-        series.append(row)
-        events.append(ev)
-        last_sample = engine.step
+        def sample() -> None:
+            nonlocal last_sample
+            row = stp.measure()
+            ev = stp.take_events()
+            row["t"] = stp.t
+            interval = (stp.step - last_sample) * dt
+            if interval > 0:
+                row["collision_rate"] = ev[0] / (n * interval)
+                row["binary_fraction"] = ev[2] / ev[1] if ev[1] else math.nan
+                row["mean_contact_duration"] = ev[3] / ev[1] * dt if ev[1] else math.nan
+            adds.sample(row, stp, interval)
+            series.append(row)
+            events.append(ev)
+            last_sample = stp.step
+            if series_file is not None:
+                series_file.write(series.row_text(len(series) - 1))
 
-    if resume is None:
-        sample()
-        if files.traj and Tr:
-            _dump(files.traj, engine, case)
+        def dump() -> None:
+            buf = io.StringIO()
+            (write_lammps_dump if case.output.trajectory_format == "lammps" else write_xyz)(buf, stp.step, stp.state())
+            traj_file.write(buf.getvalue())
 
-    def checkpoint() -> None:
-        _save_checkpoint(out, engine, case, series, events, last_sample)
+        def checkpoint() -> None:
+            stp.settle()  # a rebuilt list is reproducible from the saved state alone
+            for f in files:
+                f.sync()
+            arrays = {"events": np.array(events).reshape(-1, 5), "last_sample": np.int64(last_sample),
+                      **stp.save(), **adds.save(), **{"col_" + c: series[c] for c in columns}}
+            meta = {"case_hash": case_hash, "n_samples": len(series), "series_bytes": series_file.size,
+                    "trajectory_bytes": traj_file.size if traj_file is not None else None}
+            ckpt.save(out, stp.state(), arrays, meta)
 
-    start_step, wall, pps, stopped = drive(
-        engine, n_total, S, Tr=Tr, C=C, sample=sample,
-        dump=(lambda: _dump(files.traj, engine, case)) if files.traj else None,
-        checkpoint=checkpoint if out is not None else None, log=log, progress=progress,
-        stop_after_steps=stop_after_steps, postfix=lambda: f"t = {engine.t:.4g} s")
+        if ck is None:
+            sample()
+            if traj_file is not None:
+                dump()
 
-    ev_arr = np.array(events).reshape(-1, 5)
-    summary = summarize(case, series, ev_arr, n_particles=n)
-    summary["run"] = {"n_particles": n, "steps": engine.step, "wall_s": wall, "particle_steps_per_s": pps,
-                      "threads": nthreads, "list_builds": engine.n_rebuilds, "overflows": engine.n_overflows,
-                      "stopped_early": stopped, "backend": "builtin"}
-    counts, edges = engine.duration_histogram()
-    hist = {"counts": counts, "edges_over_tc": edges}
-    if out is not None:
-        if not stopped:
-            _save_checkpoint(out, engine, case, series, events, last_sample)
-        series.to_csv(out / "series.csv")
-        write_json(out / "summary.json", summary)
-        if case.output.contact_histogram:
-            lines = ["duration_over_tc_low,duration_over_tc_high,count"]
-            lines += [f"{a!r},{b!r},{c!r}" for a, b, c in zip(edges[:-1], edges[1:], counts)]
-            (out / "contact_durations.csv").write_text("\n".join(lines) + "\n")
-    files.close()
-    return Result(series=series, summary=summary, state=engine.to_state(), case=case, histogram=hist, log=log_lines)
+        start_step, wall, pps, stopped = drive(
+            stp, n_total, S, Tr=Tr, C=C, sample=sample, dump=dump if traj_file is not None else None,
+            checkpoint=checkpoint if out is not None else None, log=log, progress=progress,
+            stop_after_steps=stop_after_steps, postfix=lambda: adds.postfix(stp))
+        if out is not None and not stopped and (ck is None or stp.step > ck.step):
+            checkpoint()  # the final state (before the summary, which counts its list build)
+
+        summary = summarize(case, series, np.array(events).reshape(-1, 5), t_from=adds.t_from(), n_particles=n)
+        adds.summarize(summary, stp, series, log)
+        facts = stp.facts()
+        summary["run"] = {"n_particles": n, "steps": stp.step, "wall_s": wall, "particle_steps_per_s": pps,
+                          "threads": nthreads, "list_builds": facts["list_builds"], "overflows": facts["overflows"],
+                          "stopped_early": stopped, "backend": "builtin"}
+        if adds.kernel:
+            summary["run"]["kernel"] = adds.kernel
+        finish_summary(summary, case, columns)
+        counts, edges = stp.duration_histogram()
+        if out is not None:
+            for name, text in adds.files(summary).items():
+                write_atomic(out / name, text)
+            if case.output.contact_histogram:
+                lines = ["duration_over_tc_low,duration_over_tc_high,count"]
+                lines += [f"{a!r},{b!r},{c!r}" for a, b, c in zip(edges[:-1], edges[1:], counts)]
+                write_atomic(out / "contact_durations.csv", "\n".join(lines) + "\n")
+            write_json(out / "summary.json", summary)  # last: the run's files are complete
+    finally:
+        for f in files:
+            f.close()
+        log.close()
+    return Result(series=series, summary=summary, state=stp.state(), case=case,
+                  histogram={"counts": counts, "edges_over_tc": edges}, log=log.lines)
 
 
 def drive(engine, n_total: int, S: int, *, Tr: int = 0, C: int = 0, sample, dump=None, checkpoint=None,
           log, progress: bool = True, stop_after_steps: int | None = None, postfix=lambda: ""):
-    """Advance ``engine`` to step ``n_total``, calling ``sample()`` every S steps (and at the end),
-    ``dump()`` every Tr steps and ``checkpoint()`` every C steps, with a progress bar.
-
-    Shared by the periodic and the Lees–Edwards runners. Returns
+    """Advance ``engine`` (a :class:`~sskt.dem.stepper.Stepper`) to step ``n_total``, calling ``sample()``
+    every S steps (and at the end), ``dump()`` every Tr steps and ``checkpoint()`` every C steps, with a
+    progress bar. Returns
     ``(start_step, wall_s, particle_steps_per_s, stopped_early)``.
     """
     from tqdm import tqdm
 
     n = engine.n
     start_step = engine.step
-    builds0 = engine.n_rebuilds
+    builds0 = engine.facts()["list_builds"]
     bar = tqdm(total=n_total, initial=start_step, unit="step", disable=not progress, dynamic_ncols=True,
                bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}] {postfix}")
     wall0 = time.perf_counter()
@@ -369,10 +491,10 @@ def drive(engine, n_total: int, S: int, *, Tr: int = 0, C: int = 0, sample, dump
         bar.close()
     wall = time.perf_counter() - wall0
     pps = n * (engine.step - start_step) / wall if wall > 0 else math.nan
+    facts = engine.facts()
     log(f"{engine.step - start_step} steps in {wall:.3f} s: {pps:.4g} particle-steps/s; "
-        f"{engine.n_rebuilds} list builds, {engine.n_overflows} capacity overflows handled")
-    d_mean = 2.0 * float(np.mean(engine.radius))
-    hint = skin_hint(engine.step - start_step, engine.n_rebuilds - builds0, engine.skin / d_mean)
+        f"{facts['list_builds']} list builds, {facts['overflows']} capacity overflows handled")
+    hint = skin_hint(engine.step - start_step, facts["list_builds"] - builds0, facts["skin"] / facts["d_mean"])
     if hint:
         log(hint)
     return start_step, wall, pps, stopped
@@ -395,12 +517,3 @@ def skin_hint(steps: int, builds: int, skin_d: float) -> str | None:
         return (f"note: the neighbour list was rebuilt only every {per_build:.0f} steps (skin {skin_d:g} d): a "
                 "smaller [neighbor] skin (0.1-0.2 d) is likely faster (see 'Choosing the skin' in the README)")
     return None
-
-
-def _dump(fh, engine: Engine, case: Case) -> None:
-    st = engine.to_state()
-    if case.output.trajectory_format == "lammps":
-        write_lammps_dump(fh, engine.step, st)
-    else:
-        write_xyz(fh, engine.step, st)
-    fh.flush()

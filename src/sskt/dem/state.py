@@ -122,33 +122,39 @@ class State:
         )
 
     # ------------------------------------------------------------------ I/O
-    def save(self, path: str | Path) -> None:
-        """Write the state (all fields, exact bits) to an ``.npz`` file."""
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every field as a NumPy array (exact bits; the optional ones only when set)."""
         arrays = {
             "x": self.x, "v": self.v, "radius": self.radius, "mass": self.mass, "box": self.box,
             "t": np.float64(self.t), "step": np.int64(self.step), "ids": self.ids,
             "contacts_ij": self.contacts_ij, "contacts_hist": self.contacts_hist, "n_touching": self.n_touching,
         }
-        if self.v_half is not None:
-            arrays["v_half"] = self.v_half
-        if self.force is not None:
-            arrays["force"] = self.force
-        for name in ("omega", "omega_half", "torque"):
+        for name in ("v_half", "force", "omega", "omega_half", "torque"):
             if getattr(self, name) is not None:
                 arrays[name] = getattr(self, name)
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, z) -> "State":
+        """The state of :meth:`arrays` (a dict or an open ``.npz``)."""
+        return cls(
+            x=z["x"], v=z["v"], radius=z["radius"], mass=z["mass"], box=z["box"], t=float(z["t"]),
+            step=int(z["step"]), ids=z["ids"], contacts_ij=z["contacts_ij"], contacts_hist=z["contacts_hist"],
+            n_touching=z["n_touching"],
+            **{name: z[name] for name in ("v_half", "force", "omega", "omega_half", "torque") if name in z},
+        )
+
+    def save(self, path: str | Path) -> None:
+        """Write the state (all fields, exact bits) to an ``.npz`` file."""
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, **arrays)
+        np.savez(tmp, **self.arrays())
         tmp.replace(path)
 
     @classmethod
     def load(cls, path: str | Path) -> "State":
-        """Read a state written by :meth:`save`."""
+        """Read a state written by :meth:`save`, or the state in a run's ``checkpoint.npz``."""
         with np.load(Path(path)) as z:
-            return cls(
-                x=z["x"], v=z["v"], radius=z["radius"], mass=z["mass"], box=z["box"], t=float(z["t"]),
-                step=int(z["step"]), ids=z["ids"], contacts_ij=z["contacts_ij"], contacts_hist=z["contacts_hist"],
-                n_touching=z["n_touching"], v_half=z["v_half"] if "v_half" in z else None,
-                force=z["force"] if "force" in z else None,
-                **{name: z[name] for name in ("omega", "omega_half", "torque") if name in z},
-            )
+            if "x" not in z and "state.x" in z:
+                return cls.from_arrays({k[6:]: z[k] for k in z.files if k.startswith("state.")})
+            return cls.from_arrays(z)
