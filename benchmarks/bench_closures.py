@@ -18,7 +18,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from sskt import Material, model  # noqa: E402
-from sskt.models import TABLE1  # noqa: E402
+from sskt.theory.models import TABLE1  # noqa: E402
 
 CLOSURES_2 = [
     "collision_frequency", "collision_frequency_kt", "frequency_ratio", "tc_over_tf", "elastic_temperature",

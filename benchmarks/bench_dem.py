@@ -32,10 +32,10 @@ from numba import njit
 
 from sskt import Material
 from sskt.dem import case_from_dict, initial_state
-from sskt.dem.contact import ContactParams
-from sskt.dem import simulate
-from sskt.dem.engine import Engine, set_threads
-from sskt.dem.runner import T_k_for_tc_over_tf
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine import simulate
+from sskt.dem.engine.engine import Engine, set_threads
+from sskt.dem.run.runner import T_k_for_tc_over_tf
 
 MAT = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
 
@@ -334,8 +334,8 @@ _PEAK_CODE = """
 import resource, sys
 sys.path.insert(0, {here!r})
 import bench_dem as b
-from sskt.dem.engine import Engine
-from sskt.dem.contact import ContactParams
+from sskt.dem.engine.engine import Engine
+from sskt.dem.engine.contact import ContactParams
 from sskt.dem import initial_state
 n = int(sys.argv[1])
 case = b.reference_case(n, 200)

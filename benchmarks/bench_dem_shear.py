@@ -6,7 +6,7 @@ T* = T_k/(dγ̇)² equals the initial T_k (classical model, Garzó–Dufty J, �
 its initial value; frictional with μ = 0.5 (k_t = 2/7 k, η_t = ½ η_n). Prints particle-steps per
 second (pps) of
 
-* the periodic engine (:class:`sskt.dem.engine.Engine`),
+* the periodic engine (:class:`sskt.dem.engine.engine.Engine`),
 * the Lees–Edwards kernel at γ̇ = 0 (same physics, its own code path),
 * the Lees–Edwards kernel sheared (μ = 0),
 * the sheared frictional kernel (μ = 0.5),
@@ -29,12 +29,12 @@ import numpy as np
 
 from sskt import Material, model
 from sskt.dem import case_from_dict, initial_state
-from sskt.dem.contact import ContactParams
-from sskt.dem.engine import Engine, set_threads
-from sskt.dem.engine_shear import ShearEngine
-from sskt.dem.friction import FrictionParams
-from sskt.dem.lees_edwards import streaming_velocity
-from sskt.dem.runner import T_k_for_tc_over_tf
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine.engine import Engine, set_threads
+from sskt.dem.engine.engine_shear import ShearEngine
+from sskt.dem.engine.friction import FrictionParams
+from sskt.dem.engine.lees_edwards import streaming_velocity
+from sskt.dem.run.runner import T_k_for_tc_over_tf
 from sskt.flows import steady_shear
 
 from bench_dem import timed_steps  # noqa: E402  (benchmarks/ is on sys.path when run or imported from there)

@@ -8,12 +8,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from sskt.dem.case import Case, case_from_dict
+from sskt.dem.run.case import Case, case_from_dict
 
 
 @dataclass
 class SimpleState:
-    """Same fields as ``sskt.dem.state.State`` (the built-in engine's contract)."""
+    """Same fields as ``sskt.dem.engine.state.State`` (the built-in engine's contract)."""
 
     x: np.ndarray
     v: np.ndarray

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from sskt import Material
-from sskt.dem.contact import ContactParams
-from sskt.dem.engine import Engine
-from sskt.dem.state import State
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine.engine import Engine
+from sskt.dem.engine.state import State
 
 
 def collide(e: float, n_per_tc: float = 50.0, clip: bool = False, impact_parameter: float = 0.0, V: float = 0.5):

@@ -7,13 +7,13 @@ import pytest
 
 from sskt import Material
 from sskt.dem import case_from_dict, run
-from sskt.dem.contact import ContactParams
-from sskt.dem.engine import Engine
-from sskt.dem.engine_shear import ShearEngine
-from sskt.dem.friction import FrictionParams, sphere_inertia
-from sskt.dem.init import maxwellian, random_packing
-from sskt.dem.lees_edwards import streaming_velocity
-from sskt.dem.state import State
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine.engine import Engine
+from sskt.dem.engine.engine_shear import ShearEngine
+from sskt.dem.engine.friction import FrictionParams, sphere_inertia
+from sskt.dem.run.init import maxwellian, random_packing
+from sskt.dem.engine.lees_edwards import streaming_velocity
+from sskt.dem.engine.state import State
 
 D, RHO, RATE = 1e-3, 2500.0, 10.0
 

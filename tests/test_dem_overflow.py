@@ -4,8 +4,8 @@ import numpy as np
 
 from sskt import Material
 from sskt.dem import case_from_dict, initial_state
-from sskt.dem.contact import ContactParams
-from sskt.dem.engine import Engine
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine.engine import Engine
 
 
 def test_overflow_regrows_and_redoes_the_step():

@@ -11,11 +11,11 @@ import pytest
 
 from sskt import Material
 from sskt.dem import case_from_dict, initial_state, run
-from sskt.dem.contact import ContactParams
-from sskt.dem.engine import Engine, set_threads
-from sskt.dem.partition import brute_force_contacts
-from sskt.dem.runner import T_k_for_tc_over_tf
-from sskt.dem.state import State
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine.engine import Engine, set_threads
+from sskt.dem.engine.partition import brute_force_contacts
+from sskt.dem.run.runner import T_k_for_tc_over_tf
+from sskt.dem.engine.state import State
 
 D, RHO, K = 1e-3, 2500.0, 1e3
 

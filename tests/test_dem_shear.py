@@ -7,12 +7,12 @@ import pytest
 
 from sskt import Material
 from sskt.dem import case_from_dict, run
-from sskt.dem.contact import ContactParams
-from sskt.dem.engine_shear import ShearEngine
-from sskt.dem.init import maxwellian, random_packing
-from sskt.dem.lees_edwards import (brute_force_contacts_le, explicit_image_distance, image_offset, le_min_image,
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine.engine_shear import ShearEngine
+from sskt.dem.run.init import maxwellian, random_packing
+from sskt.dem.engine.lees_edwards import (brute_force_contacts_le, explicit_image_distance, image_offset, le_min_image,
                                    peculiar, streaming_velocity)
-from sskt.dem.state import State
+from sskt.dem.engine.state import State
 
 D, RHO, RATE = 1e-3, 2500.0, 10.0
 
@@ -48,7 +48,7 @@ def test_le_min_image_equals_explicit_images():
 
 
 def test_le_min_image_reduces_to_periodic_at_zero_offset():
-    from sskt.dem.space import min_image
+    from sskt.dem.engine.space import min_image
 
     rng = np.random.default_rng(4)
     box = np.array([3.0, 3.0, 3.0])
@@ -263,7 +263,7 @@ def test_examples_load_and_cli_runs_a_small_shear_case(tmp_path):
 
 
 def test_banding_criterion_flags_a_nonlinear_profile():
-    from sskt.dem.runner_shear import profile_test
+    from sskt.dem.run.runner_shear import profile_test
 
     rng = np.random.default_rng(0)
     L, nb = 0.01, 8

@@ -66,7 +66,7 @@ def test_inelastic_Te_over_Tk_vs_H():
     res = run(case, progress=False)
     s = res.series
     mat = case.material_obj()
-    from sskt.dem.runner import _tc_over_tf_kt
+    from sskt.dem.run.runner import _tc_over_tf_kt
 
     sel = s["t"] > 0.5 * case.duration / 6.0
     tc_tf = np.array([_tc_over_tf_kt(case, T) for T in s["T_k"][sel]])

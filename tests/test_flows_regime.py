@@ -6,10 +6,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sskt import Material, ParameterError
-from sskt.closures import J_dense, effective_restitution
+from sskt.theory.closures import J_dense, effective_restitution
 from sskt.flows import PHI_C_DEFAULTS, regime_map
 from sskt.flows.regime import contour_closed_form, marching_squares_contour, phi_c_default, shear_temperature_cs
-from sskt.rdf import chialvo_sundaresan
+from sskt.theory.rdf import chialvo_sundaresan
 
 KS = np.logspace(0, 10, 81)
 

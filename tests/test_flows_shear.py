@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sskt import Material, ParameterError, model
-from sskt.closures import J_dense, steady_shear_temperature
+from sskt.theory.closures import J_dense, steady_shear_temperature
 from sskt.flows import CORRELATION_LENGTHS, correlation_length, steady_shear, table2
 from sskt.flows.shear import TABLE2_DEM, format_table2
 

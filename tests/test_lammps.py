@@ -216,7 +216,7 @@ def test_sheared_case_reaches_the_kinetic_theory_temperature(tmp_path):
 def test_prepared_folder_runs_with_lmp_and_collects(tmp_path):
     """The cluster path: `sskt dem deck` folder, plain `mpirun -np 2 lmp -in in.lammps`, `sskt dem collect`."""
     need_lammps(2)
-    pytest.importorskip("sskt.dem.runner", reason="the built-in engine is not in this tree")
+    pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
     from sskt.dem.lammps import collect, prepare
     from sskt.dem.lammps.run import _run_executable
 
@@ -235,7 +235,7 @@ def test_prepared_folder_runs_with_lmp_and_collects(tmp_path):
 def test_cli_runs_a_case_on_lammps_with_two_ranks(tmp_path):
     """`sskt dem run CASE --backend lammps --np 2` writes the built-in engine's files."""
     need_lammps(2)
-    pytest.importorskip("sskt.dem.runner", reason="the built-in engine is not in this tree")
+    pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
     import json
 
     from sskt.cli import main

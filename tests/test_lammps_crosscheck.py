@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from _lammps_helpers import need_lammps
-from sskt.dem.case import case_from_dict
+from sskt.dem.run.case import case_from_dict
 
 pytestmark = pytest.mark.lammps
 
@@ -52,8 +52,8 @@ def _blocks(series, q):
 @pytest.fixture(scope="module", params=[1.0, 0.9], ids=["e=1", "e=0.9"])
 def both(request):
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.runner", reason="the built-in engine is not in this tree")
-    from sskt.dem.init import initial_state
+    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
+    from sskt.dem.run.init import initial_state
     from sskt.dem.lammps import run as lammps_run
 
     case = _case(request.param)
@@ -101,10 +101,10 @@ def test_head_on_collision_same_on_both_engines(tmp_path, e, clip):
     With the attractive dashpot force clipped (``pair_style granular ... limit_damping`` on LAMMPS):
     e = 0.7: 1.0320, 1.0316; e = 0.9: 1.00057, 1.00072."""
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.runner", reason="the built-in engine is not in this tree")
+    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
     from _lammps_helpers import head_on_state, make_case
     from sskt.dem.lammps import run as lammps_run
-    from sskt.dem.state import State
+    from sskt.dem.engine.state import State
 
     case = make_case(material__e=e, system__n_particles=2, system__phi=0.01)
     V = 0.1
@@ -132,7 +132,7 @@ def test_sheared_case_agrees_on_both_engines():
     they are treated as independent). Measured at strain 20 (run here: strain 12) (window from strain 5): T* 0.264 ± 0.004
     vs 0.266 ± 0.003, p* 1.92 ± 0.04 vs 1.91 ± 0.02, τ* 0.82 ± 0.03 vs 0.84 ± 0.02 (built-in vs LAMMPS)."""
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.runner", reason="the built-in engine is not in this tree")
+    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
     from sskt.dem import FLOW_KINDS
     from sskt.dem.lammps import run as lammps_run
     from sskt.dem.lammps.run import _default_state
@@ -165,10 +165,10 @@ def test_oblique_frictional_collision_same_on_both_engines(mu, b):
     differ in how the stored tangential displacement is turned into the new tangent plane and in the
     half-step velocity LAMMPS' velocity Verlet puts into the dashpots."""
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.runner", reason="the built-in engine is not in this tree")
+    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
     from _lammps_helpers import make_case
     from sskt.dem.lammps import run as lammps_run
-    from sskt.dem.state import State
+    from sskt.dem.engine.state import State
 
     V, d = 0.1, 1e-3
     t_c = make_case().material_obj().contact_time

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from sskt._validate import ParameterError
-from sskt.dem.sweep import expand, is_finished, load_sweep, run_sweep, sweep_from_dict
+from sskt.dem.run.sweep import expand, is_finished, load_sweep, run_sweep, sweep_from_dict
 
 SWEEP = """
 [sweep]

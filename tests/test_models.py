@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sskt import BerziJenkins, ClassicalKT, Material, MODELS, ParameterError, SSKT, closures, model, rdf
+from sskt import BerziJenkins, ClassicalKT, Material, MODELS, ParameterError, SSKT, model, rdf
+from sskt.theory import closures
 
 MAT = Material(d=1e-3, rho=2500.0, k=1e3, e=0.7)
 METHODS_2 = [

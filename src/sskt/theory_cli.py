@@ -8,9 +8,9 @@ from pathlib import Path
 import click
 import numpy as np
 
-from .material import Material
-from .models import MODELS, TABLE1, model
-from .rdf import RDFS
+from .theory.material import Material
+from .theory.models import MODELS, TABLE1, model
+from .theory.rdf import RDFS
 
 #: (key in KineticModel.summary, label, unit) in table order.
 QUANTITIES = [

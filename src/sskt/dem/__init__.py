@@ -1,13 +1,10 @@
 """Soft-sphere DEM engine (Numba): periodic homogeneous gases, Lees–Edwards simple shear, friction.
 
-Modules, one per concern: :mod:`~sskt.dem.space` (periodic box), :mod:`~sskt.dem.partition`
-(cell and Verlet lists, contact history), :mod:`~sskt.dem.contact` (the LSD law),
-:mod:`~sskt.dem.simulate` (velocity-Verlet kernels), :mod:`~sskt.dem.quantity` (measurements),
-:mod:`~sskt.dem.state`, :mod:`~sskt.dem.init` (packings), :mod:`~sskt.dem.engine`,
-:mod:`~sskt.dem.runner` (:func:`run`), :mod:`~sskt.dem.io`. Shear and friction (``[flow] kind =
-"shear"`` or ``mu > 0``): :mod:`~sskt.dem.lees_edwards` (sliding-brick geometry),
-:mod:`~sskt.dem.friction` (tangential law), :mod:`~sskt.dem.simulate_shear` (kernels),
-:mod:`~sskt.dem.engine_shear`, :mod:`~sskt.dem.quantity_shear`, :mod:`~sskt.dem.runner_shear`.
+Three parts: :mod:`sskt.dem.engine` (boundary, neighbour list, contact laws, compiled kernels,
+measurements), :mod:`sskt.dem.run` (case files, initial state, runners, outputs, checkpoints,
+sweeps) and :mod:`sskt.dem.lammps` (the LAMMPS backend). The public names (:func:`run`,
+:class:`Case`, :func:`load_case`, :func:`initial_state`, :class:`State`, :class:`Result`) are
+importable from here.
 """
 
 import os as _os
@@ -23,10 +20,10 @@ from . import _numba_cache  # noqa: E402
 
 _numba_cache.refresh()  # before any kernel module is imported (see its docstring)
 
-from .case import Case, case_from_dict, load_case  # noqa: E402
-from .init import initial_state  # noqa: E402
-from .runner import Result, run  # noqa: E402
-from .state import State  # noqa: E402
+from .run.case import Case, case_from_dict, load_case  # noqa: E402
+from .run.init import initial_state  # noqa: E402
+from .run.runner import Result, run  # noqa: E402
+from .engine.state import State  # noqa: E402
 
 #: Flow kinds the built-in engine runs (``[flow] kind``); "shear" is Lees–Edwards simple shear.
 FLOW_KINDS = ("periodic", "shear")

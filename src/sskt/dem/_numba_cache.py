@@ -2,10 +2,11 @@
 
 Numba (``@njit(cache=True)``) invalidates a cached kernel only when the file that *defines* it
 changes, not when a function it inlines from another module does (e.g. ``contact.lsd_normal``
-inside the kernels of ``simulate.py``): after an edit or an upgrade such a kernel would silently run
-the old contact law. On import of :mod:`sskt.dem` we hash every source file of the package and, when
-the hash differs from the one recorded beside the cache, delete the cached kernels so that they are
-recompiled from the current source.
+inside the kernels of ``engine/simulate.py``): after an edit or an upgrade such a kernel would
+silently run the old contact law. On import of :mod:`sskt.dem` we hash every source file of the
+package (all its subpackages) and, when the hash differs from the one recorded beside the cache,
+delete the cached kernels in every ``__pycache__`` below the package so that they are recompiled
+from the current source.
 """
 
 from __future__ import annotations
@@ -27,7 +28,11 @@ def source_digest(package_dir: Path | None = None) -> str:
 
 
 def refresh(package_dir: Path | None = None) -> bool:
-    """Drop cached kernels under ``package_dir/__pycache__`` if the sources changed; True if dropped."""
+    """Drop cached kernels in every ``__pycache__`` below ``package_dir`` if the sources changed.
+
+    The stamp (the :func:`source_digest` the cache was built from) lives in
+    ``package_dir/__pycache__``. Returns True if any cached kernel was dropped.
+    """
     pkg = Path(package_dir or Path(__file__).parent)
     cache = pkg / "__pycache__"
     current = source_digest(pkg)
@@ -39,9 +44,10 @@ def refresh(package_dir: Path | None = None) -> bool:
         pass
     dropped = False
     try:
-        for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
-            f.unlink(missing_ok=True)
-            dropped = True
+        for sub in sorted(pkg.rglob("__pycache__")):
+            for f in list(sub.glob("*.nbi")) + list(sub.glob("*.nbc")):
+                f.unlink(missing_ok=True)
+                dropped = True
         cache.mkdir(exist_ok=True)
         stamp.write_text(current + "\n")
     except OSError:  # a read-only install: Numba then caches elsewhere or not at all

@@ -30,8 +30,8 @@ def dem() -> None:
 def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threads: int | None, backend: str,
             np_ranks: int, track_contacts: bool, quiet: bool) -> None:
     """Run CASE_FILE (TOML); write series.csv, summary.json, case.resolved.toml, run.log and checkpoints."""
-    from .case import load_case
-    from .runner import run
+    from .run.case import load_case
+    from .run.runner import run
 
     if resume is not None:
         if not (resume / "checkpoint.npz").is_file() or not (resume / "case.resolved.toml").is_file():
@@ -68,7 +68,7 @@ run_cmd.name = "run"
 def _register_optional() -> None:
     """Subcommands owned by other modules (sweeps, LAMMPS run folders)."""
     from .lammps.cli import collect, deck
-    from .sweep import sweep
+    from .run.sweep import sweep
 
     for cmd in (sweep, deck, collect):
         dem.add_command(cmd)

@@ -1,6 +1,6 @@
 """Flow solvers: homogeneous cooling, steady simple shear and frictional regime maps.
 
-Each solver takes any model of :data:`sskt.models.MODELS` (an object, or a name plus a
+Each solver takes any model of :data:`sskt.theory.models.MODELS` (an object, or a name plus a
 :class:`sskt.Material`), so the theories are compared on the same footing.
 
 - :func:`homogeneous_cooling` — (3/2)ρφ dT_g/dt = −Γ, T_g = T_k + T_e(T_k)/3 (physics-notes §5).

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validate as v
-from ..material import Material
-from ..models import KineticModel
-from ..models import model as make_model
+from ..theory.material import Material
+from ..theory.models import KineticModel
+from ..theory.models import model as make_model
 
 
 def resolve_model(model, material: Material | None, default_rdf: str, **model_kwargs) -> KineticModel:

@@ -17,8 +17,8 @@ import click
 import numpy as np
 
 from .. import _validate as v
-from ..material import Material
-from ..models import MODELS
+from ..theory.material import Material
+from ..theory.models import MODELS
 from ..theory_cli import build_models, material_options, model_options
 from . import plotting
 from .cooling import homogeneous_cooling, rescaled_time_rate

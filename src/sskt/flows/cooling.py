@@ -12,7 +12,7 @@ so that, with the model's own dT_e/dT_k,
 Erratum: the paper's printed ODE (between its Eqs. cooling2 and Fig. 8) lacks the minus sign;
 physics-notes §5 restores it, and this module follows the notes.
 
-Every model of :data:`sskt.models.MODELS` is integrated by the same code: classical KT gives
+Every model of :data:`sskt.theory.models.MODELS` is integrated by the same code: classical KT gives
 Haff's law, Berzi–Jenkins its reduced dissipation, "extended" Berzi–Jenkins and SSKT add the
 elastic heat capacity. The solver integrates u = θ^{-1/2} (θ = T_k/T_k0), for which Haff's law is
 the straight line u = 1 + τ/2 and every model has du/dτ = R/2 with 0 < R ≤ 1 (R the model's
@@ -30,7 +30,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from .. import _validate as v
-from ..models import KineticModel
+from ..theory.models import KineticModel
 from ._common import resolve_model, scalar_phi, times
 
 _METHODS = ("DOP853", "Radau", "LSODA", "RK45", "BDF")
@@ -197,7 +197,7 @@ def homogeneous_cooling(
     Parameters
     ----------
     model : str or KineticModel
-        A model object, or a name from :data:`sskt.models.MODELS` together with ``material``.
+        A model object, or a name from :data:`sskt.theory.models.MODELS` together with ``material``.
     phi : float [-]
         Solid fraction (constant: the gas is homogeneous).
     T_k0 : float [m^2/s^2]

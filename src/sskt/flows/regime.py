@@ -15,7 +15,7 @@ variables is (physics-notes §8)
           \\qquad\\text{so the contour } T_e/T_k = c \\text{ is }
           k^* = \\frac{12 H^2\\phi^2 g_0^2 T^*(\\pi^2+\\ln^2 e)}{c^2}.
 
-The grid is evaluated through :class:`sskt.models.SSKT` (one material per k*, d = ρ = γ̇ = 1), and
+The grid is evaluated through :class:`sskt.theory.models.SSKT` (one material per k*, d = ρ = γ̇ = 1), and
 the contours are found twice — from the grid (interpolation of ln(T_e/T_k) along ln k* at each φ,
 and, optionally, matplotlib's marching squares) and from the closed form above — so the two
 computations check each other.
@@ -36,10 +36,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _validate as v
-from .. import closures as c
-from .. import rdf as rdf_module
-from ..material import Material
-from ..models import SSKT
+from ..theory import closures as c
+from ..theory import rdf as rdf_module
+from ..theory.material import Material
+from ..theory.models import SSKT
 
 #: Friction coefficient μ → φ_c(μ) used by default (physics-notes §8: commonly quoted values,
 #: unverified here; φ_c(0) ≈ 0.634). Other μ are interpolated linearly in μ (constant beyond 1).

@@ -24,11 +24,11 @@ from typing import Callable
 import numpy as np
 
 from .. import _validate as v
-from .. import closures as c
-from ..material import Material
-from ..models import KineticModel
-from ..models import model as make_model
-from ..rdf import PHI_FREEZE
+from ..theory import closures as c
+from ..theory.material import Material
+from ..theory.models import KineticModel
+from ..theory.models import model as make_model
+from ..theory.rdf import PHI_FREEZE
 from ._common import resolve_model
 
 
@@ -212,7 +212,7 @@ def steady_shear(
     Parameters
     ----------
     model : str or KineticModel
-        A model object, or a name of :data:`sskt.models.MODELS` with ``material``; g0 is the
+        A model object, or a name of :data:`sskt.theory.models.MODELS` with ``material``; g0 is the
         model's (``rdf="torquato", rdf_params={"phi_c": 0.64}`` by default with a name).
     phi : float or array [-]
     shear_rate : float [1/s]

@@ -184,7 +184,7 @@ def case_hash(case_dict: dict) -> str:
 
 
 def _series_to_arrays(series) -> dict[str, np.ndarray]:
-    if not isinstance(series, dict) and hasattr(series, "columns"):  # sskt.dem.io.Series or a DataFrame
+    if not isinstance(series, dict) and hasattr(series, "columns"):  # sskt.dem.run.io.Series or a DataFrame
         series = {c: series[c] for c in series.columns}
     return {str(k): np.asarray(v, dtype=float) for k, v in dict(series).items()}
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from ..case import Case
+from ..run.case import Case
 from . import deck as _deck
 from . import parse as _parse
 from .env import find_lammps

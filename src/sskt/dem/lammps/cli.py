@@ -15,7 +15,7 @@ import click
 def deck(case_file: Path, out: Path, np_ranks: int, walltime: str) -> None:
     """Write a LAMMPS run folder for CASE_FILE (in.lammps, data.lammps, case.resolved.toml, run.slurm)
     without running it; run it with `mpirun -np N lmp -in in.lammps` there, then `sskt dem collect`."""
-    from ..case import load_case
+    from ..run.case import load_case
     from .run import prepare
 
     folder = prepare(load_case(case_file), out, np=np_ranks, walltime=walltime)

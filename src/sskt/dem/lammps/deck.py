@@ -16,7 +16,7 @@ Physics mapping (also written into every generated deck as comments):
   ``gamma_t = etat_over_etan · η_n / m_eff`` (default ½), ``xmu = μ``, tangential damping on. LAMMPS
   caps the *total* tangential force (spring + dashpot) at μ|F_n| and rescales the stored tangential
   displacement accordingly; the normal force in that cap includes the dashpot term. sskt's
-  tangential law (:mod:`sskt.dem.friction`) follows the same scheme; the two differ in how the
+  tangential law (:mod:`sskt.dem.engine.friction`) follows the same scheme; the two differ in how the
   stored displacement follows the rotating tangent plane and in the half-step velocity LAMMPS puts
   into the dashpots: after one sticking oblique collision the spins differ by about 2 %
   (``tests/test_lammps_crosscheck.py``).
@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..case import Case
+from ..run.case import Case
 
 __all__ = ["ContactParameters", "contact_parameters", "read_data", "write_data", "write_deck", "write_slurm", "SERIES_FILE", "DATA_FILE", "DECK_FILE"]
 
@@ -97,7 +97,7 @@ def contact_parameters(case: Case) -> ContactParameters:
 
     Examples
     --------
-    >>> from sskt.dem.case import case_from_dict
+    >>> from sskt.dem.run.case import case_from_dict
     >>> c = case_from_dict({"material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9},
     ...                     "system": {"n_particles": 2, "phi": 0.01}, "initial": {"T_k": 1e-2},
     ...                     "run": {"duration": 1e-3}})
@@ -142,7 +142,7 @@ def write_data(path: str | Path, case: Case, state) -> Path:
     Atom IDs are 1 + the state's particle ids (``state.ids``, default the index), so per-particle
     results map back one to one. Under shear the
     state's velocities are lab-frame velocities in sskt's convention (streaming profile
-    u_x = γ̇ (y − L_y/2), zero mean momentum, :mod:`sskt.dem.lees_edwards`); LAMMPS' ``fix deform ...
+    u_x = γ̇ (y − L_y/2), zero mean momentum, :mod:`sskt.dem.engine.lees_edwards`); LAMMPS' ``fix deform ...
     remap v`` and ``compute temp/deform`` assume u_x = γ̇ y, so the file gets v + ½ γ̇ L_y ê_x (a
     Galilean shift: the same peculiar velocities). Numbers are written
     with 17 significant digits: LAMMPS reads back exactly the same doubles.
@@ -201,7 +201,7 @@ def write_deck(
     ----------
     folder : output folder (created)
     case : resolved :class:`sskt.dem.Case`
-    state : initial state (``x, v, radius, mass, box``), e.g. ``sskt.dem.init.initial_state(case)``
+    state : initial state (``x, v, radius, mass, box``), e.g. ``sskt.dem.run.init.initial_state(case)``
     n_steps : steps to run (default ``case.n_steps``)
     sample_every_steps : sampling interval (default ``case.sample_every_steps``)
     thermo_every : thermo output interval (default: the sampling interval)

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..material import Material
+from ...theory.material import Material
 
 
 def sphere_inertia(mass: np.ndarray, radius: np.ndarray) -> np.ndarray:

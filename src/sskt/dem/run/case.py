@@ -46,8 +46,8 @@ from typing import Any, Literal
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .._validate import ParameterError
-from ..material import Material
+from ..._validate import ParameterError
+from ...theory.material import Material
 
 #: Highest solid fraction the initialiser can reach with a disordered packing.
 PHI_MAX_INIT = 0.62

@@ -10,7 +10,7 @@ The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-V
 2. If the running bound Σ max|v|Δt since the last rebuild exceeds skin/2, rebuild the list
    (cell sort, list, history transfer). Every overlapping pair is then guaranteed to be listed.
 3. Pair loop over the half list (each pair once, Newton's third law): forces by
-   :func:`sskt.dem.contact.lsd_normal`, added to i and subtracted from j, and the contact events
+   :func:`sskt.dem.engine.contact.lsd_normal`, added to i and subtracted from j, and the contact events
    (begin, end, duration, binary flag) accumulated per chunk.
 
 The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when measuring.
@@ -18,7 +18,7 @@ The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when
 Chunks, threads and determinism. Particles are sorted by cell, z-plane by z-plane, and the
 (backward) half-stencil puts the partners of a row of plane q in plane q or q − 1 (plane 0's in
 the last plane, across the periodic seam). The pair loop runs over chunks of at least
-:data:`sskt.dem.partition.MIN_CHUNK_PLANES` consecutive planes, each in two parts:
+:data:`sskt.dem.engine.partition.MIN_CHUNK_PLANES` consecutive planes, each in two parts:
 
 * first part: the rows of every plane of the chunk but its first. They write forces of the
   chunk's own planes only;

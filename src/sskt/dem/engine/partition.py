@@ -16,7 +16,7 @@ Layout (all fixed capacity, allocated outside the hot loop, grown on overflow â€
   :data:`INACTIVE`; ``HIST_NONBINARY`` is 1.0 once either partner touched a third particle during
   the contact. A frictional model adds fields (e.g. a tangential spring displacement) by widening
   ``HIST_FIELDS``: the history transfer copies every field of a live contact across rebuilds, and
-  :mod:`sskt.dem.state` saves all of them.
+  :mod:`sskt.dem.engine.state` saves all of them.
 
 Rebuilds sort the particles by cell (a stable counting sort), so neighbours are close in memory.
 """
@@ -412,7 +412,7 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count):
 
 
 def force_planes(ncell: np.ndarray, use_cells: bool, max_chunks: int = 64) -> np.ndarray:
-    """z-plane boundaries of the pair-loop chunks (see :mod:`sskt.dem.simulate`).
+    """z-plane boundaries of the pair-loop chunks (see :mod:`sskt.dem.engine.simulate`).
 
     A power-of-two number of chunks (at most ``max_chunks``, so that 1, 2, 4, â€¦ threads share them
     evenly) of at least :data:`MIN_CHUNK_PLANES` planes each, or one chunk when there are fewer

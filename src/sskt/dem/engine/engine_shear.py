@@ -1,13 +1,13 @@
 """The sheared / frictional engine: state arrays, Lees–Edwards list, spins and the kernels of simulate_shear.
 
-:class:`ShearEngine` has the interface of :class:`sskt.dem.engine.Engine` (``advance``, ``measure``,
+:class:`ShearEngine` has the interface of :class:`sskt.dem.engine.engine.Engine` (``advance``, ``measure``,
 ``take_events``, ``rebuild``, ``to_state``, ...) plus the shear facts (``offset``, ``net_crossings``,
 ``take_dissipation``, ``velocity_profile``). Overflow (grow and redo), lost contacts and non-finite
 values are handled as there, never silently.
 
-Contact history per pair (``hist`` fields: :data:`sskt.dem.simulate_shear.HIST_NAMES_FRICTION` when
-frictional, else the periodic two) is carried across rebuilds by :func:`sskt.dem.partition.transfer_history`
-and through a :class:`~sskt.dem.state.State` as i < j rows, the (i, j) copy's sign; on loading, the
+Contact history per pair (``hist`` fields: :data:`sskt.dem.engine.simulate_shear.HIST_NAMES_FRICTION` when
+frictional, else the periodic two) is carried across rebuilds by :func:`sskt.dem.engine.partition.transfer_history`
+and through a :class:`~sskt.dem.engine.state.State` as i < j rows, the (i, j) copy's sign; on loading, the
 (j, i) copy gets the spring negated.
 """
 
@@ -262,7 +262,7 @@ class ShearEngine(EngineCommon):
 
     # ------------------------------------------------------------------ measuring
     def measure(self, d: float | None = None, rho: float | None = None) -> dict:
-        """Instantaneous quantities (see :mod:`sskt.dem.quantity_shear`); reduced ones need d and ρ."""
+        """Instantaneous quantities (see :mod:`sskt.dem.engine.quantity_shear`); reduced ones need d and ρ."""
         c, p = self.cur, self.params
         mu, k_t, eta_t = self._fparams()
         kin = qs.kinetic_sums_le(self.x, self.vecs[0], self.vecs[2], self.scal[2], self.scal[1], self.dt,

@@ -1,7 +1,7 @@
 """``sskt.dem.run``: a case → time series, summary and final state (and files, if asked).
 
 Files written to ``out`` (all optional in Python, always with the CLI):
-``case.resolved.toml`` (every default filled in), ``series.csv`` (see :data:`sskt.dem.io.SERIES_COLUMNS`),
+``case.resolved.toml`` (every default filled in), ``series.csv`` (see :data:`sskt.dem.run.io.SERIES_COLUMNS`),
 ``summary.json`` (window means ± block-averaging standard errors), ``run.log``,
 ``checkpoint.npz`` + ``checkpoint_run.npz`` (resume with ``resume=out``), ``trajectory.dump`` or
 ``trajectory.xyz`` and ``contact_durations.csv`` on request.
@@ -23,11 +23,11 @@ import numba
 import numpy as np
 
 from .case import Case, load_case
-from .contact import ContactParams
-from .engine import Engine, set_threads
+from ..engine.contact import ContactParams
+from ..engine.engine import Engine, set_threads
 from .init import initial_state
 from .io import SERIES_COLUMNS, Series, write_json, write_lammps_dump, write_xyz
-from .state import State
+from ..engine.state import State
 
 
 @dataclass
@@ -84,7 +84,7 @@ def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | No
 
     The window is t > ``t_from`` (default ``[run] average_after``); the t = 0 row is never included.
     """
-    from .quantity import block_average
+    from ..engine.quantity import block_average
 
     t = series["t"]
     t_from = case.run.average_after if t_from is None else t_from
@@ -188,7 +188,7 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     ----------
     case : Case or path to a TOML case file
     state : State, optional
-        Initial state (default :func:`sskt.dem.init.initial_state`).
+        Initial state (default :func:`sskt.dem.run.init.initial_state`).
     out : folder, optional
         Write the output files there (none if omitted).
     progress : bool
@@ -211,7 +211,7 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     elif not isinstance(case, Case):
         case = load_case(case)
     if backend == "lammps":
-        from . import lammps  # owned by the LAMMPS backend
+        from .. import lammps  # owned by the LAMMPS backend
 
         if resume is not None:
             raise ValueError("the LAMMPS backend cannot resume a run (LAMMPS runs restart from the case)")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .quantity import TENSOR_ORDER
+from ..engine.quantity import TENSOR_ORDER
 
 #: The series columns (a contract, SI units), then the extra pressure-tensor components.
 SERIES_COLUMNS = ("t", "T_k", "T_e", "T_g", "E_kin", "E_el", "n_contacts", "contacts_per_particle",

@@ -1,12 +1,12 @@
 """``sskt.dem.run`` for simple shear (Lees–Edwards) and frictional cases: series, steady statistics, profile.
 
 :func:`sskt.dem.run` hands a case here when ``[flow] kind = "shear"`` or ``[material] mu > 0``.
-The files and :class:`~sskt.dem.runner.Result` are those of the periodic runner, with more columns
+The files and :class:`~sskt.dem.run.runner.Result` are those of the periodic runner, with more columns
 (:data:`SHEAR_COLUMNS`) and more in ``summary.json``:
 
 * ``window``: the steady-state window, t > max(``[run] average_after``, ``[flow] steady_after_strain``/γ̇);
   ``mean`` / ``stderr``: block-averaged means and standard errors of *every* series column in it
-  (:func:`sskt.dem.quantity.block_average`), including T*, p*, τ*, τ/p, coordination number,
+  (:func:`sskt.dem.engine.quantity.block_average`), including T*, p*, τ*, τ/p, coordination number,
   sliding fraction, T_r and t_DEM/t_c (mean contact duration of the contacts that ended in each
   sampling interval, over t_c);
 * ``shear``: shear rate, strain, the events' t_DEM/t_c over the window, and ``profile`` — the
@@ -17,7 +17,7 @@ y is compared with the imposed γ̇ (y − L_y/2). The flow is flagged *not line
 deviation exceeds both 5 % of the velocity difference across the box, 0.05 γ̇ L_y, and three
 standard errors of that slab's mean; a warning is then issued and logged (``linear = false``).
 
-Initial state (no ``state`` given): the periodic packing and Maxwellian of :func:`sskt.dem.init.initial_state`
+Initial state (no ``state`` given): the periodic packing and Maxwellian of :func:`sskt.dem.run.init.initial_state`
 plus the linear profile u_x = γ̇ (y − L_y/2); a given state is taken as lab-frame velocities.
 """
 
@@ -34,17 +34,17 @@ import numba
 import numpy as np
 
 from .case import Case, load_case
-from .contact import ContactParams
-from .engine import set_threads
-from .engine_shear import ShearEngine
-from .friction import FrictionParams
+from ..engine.contact import ContactParams
+from ..engine.engine import set_threads
+from ..engine.engine_shear import ShearEngine
+from ..engine.friction import FrictionParams
 from .init import initial_state
 from .io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
-from .lees_edwards import streaming_velocity
-from .quantity import block_average
-from .state import State
+from ..engine.lees_edwards import streaming_velocity
+from ..engine.quantity import block_average
+from ..engine.state import State
 
-#: Extra series columns of sheared/frictional runs (SI unless reduced; see sskt.dem.quantity_shear).
+#: Extra series columns of sheared/frictional runs (SI unless reduced; see sskt.dem.engine.quantity_shear).
 SHEAR_COLUMNS = ("strain", "T_star", "p_star", "tau_star", "tau_over_p", "P_xy_antisym", "coordination",
                  "sliding_fraction", "T_r", "E_rot", "E_el_t", "omega_z", "tDEM_over_tc",
                  "dissipation_normal", "dissipation_tangential", "dissipation_sliding")
@@ -122,7 +122,7 @@ def _checkpoint(out: Path, engine: ShearEngine, series: Series, events: list, di
 def run_shear(case: Case | str | Path, *, state: State | None = None, out: str | Path | None = None,
               progress: bool = True, resume: str | Path | None = None, threads: int | None = None,
               stop_after_steps: int | None = None):
-    """Run a sheared and/or frictional case; same contract as :func:`sskt.dem.runner.run` (builtin backend)."""
+    """Run a sheared and/or frictional case; same contract as :func:`sskt.dem.run.runner.run` (builtin backend)."""
     from .runner import Result, _dump, drive, summarize
 
     if resume is not None:

@@ -1,8 +1,8 @@
 """The built-in engine: owns the state arrays, the neighbour list and the event accumulators.
 
-:class:`Engine` wraps the compiled kernels of :mod:`sskt.dem.simulate`; it handles what must not
+:class:`Engine` wraps the compiled kernels of :mod:`sskt.dem.engine.simulate`; it handles what must not
 be silent — list-capacity overflow (grow, redo the interrupted step), lost contacts, non-finite
-values — and converts to and from :class:`sskt.dem.state.State`.
+values — and converts to and from :class:`sskt.dem.engine.state.State`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Callable
 import numba
 import numpy as np
 
-from .._validate import RunError
+from ..._validate import RunError
 from . import quantity, simulate
 from .contact import ContactParams
 from .partition import ACTIVE_ABOVE, HIST_FIELDS, INACTIVE, cell_grid, force_planes, initial_capacity
@@ -288,7 +288,7 @@ class Engine(EngineCommon):
 
     # ------------------------------------------------------------------ measuring
     def measure(self) -> dict:
-        """Instantaneous quantities at the current step (see :mod:`sskt.dem.quantity`)."""
+        """Instantaneous quantities at the current step (see :mod:`sskt.dem.engine.quantity`)."""
         c = self.cur
         p = self.params
         kin = quantity.kinetic_sums(self.v, self.f, self.inv_mass, self.mass, self.dt, self.chunk_lo).sum(axis=0)

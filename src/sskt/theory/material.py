@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from . import _validate as v
+from .. import _validate as v
 
 
 @dataclass(frozen=True)

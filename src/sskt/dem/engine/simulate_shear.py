@@ -1,18 +1,18 @@
 """Integration under Lees–Edwards shear, with optional friction and rotation (velocity-Verlet).
 
-The same step as :mod:`sskt.dem.simulate` (merged half-kicks; predicted full-step velocities vp and
+The same step as :mod:`sskt.dem.engine.simulate` (merged half-kicks; predicted full-step velocities vp and
 spins ωp for the velocity-dependent forces; rebuild past a running bound), with:
 
-* positions wrapped through the sliding boundary by :func:`sskt.dem.lees_edwards.le_wrap_particle`
+* positions wrapped through the sliding boundary by :func:`sskt.dem.engine.lees_edwards.le_wrap_particle`
   (x ∓ δ, v_x ∓ γ̇L_y) and pair separations and relative velocities from
-  :func:`~sskt.dem.lees_edwards.le_min_image` (the image row's velocity jump γ̇L_y included);
+  :func:`~sskt.dem.engine.lees_edwards.le_min_image` (the image row's velocity jump γ̇L_y included);
 * the rebuild bound Σ (max|c| + ½ γ̇ r_cut) Δt > skin/2 on peculiar speeds |c| (see
-  :mod:`sskt.dem.lees_edwards` for why this covers the sliding offset);
-* if ``frictional``: the tangential law :func:`sskt.dem.friction.tangential_force` per contact, its
+  :mod:`sskt.dem.engine.lees_edwards` for why this covers the sliding offset);
+* if ``frictional``: the tangential law :func:`sskt.dem.engine.friction.tangential_force` per contact, its
   spring in the contact history (fields :data:`HIST_SPRING` .. +2, :data:`HIST_SLIDING`), torques,
   and spins ω integrated like v with I = m d²/10.
 
-The normal law is :func:`sskt.dem.contact.lsd_normal` and the contact events are those of the
+The normal law is :func:`sskt.dem.engine.contact.lsd_normal` and the contact events are those of the
 periodic kernel. Energy dissipated by kind is accumulated per chunk (``acc_e``: normal dashpot,
 tangential dashpot, Coulomb sliding [J]). With γ̇ = 0 and μ = 0 every operation reduces to the
 periodic kernel's.
@@ -114,7 +114,7 @@ def force_step_le(x, vp, wp, radius, box, nbj, count, hist, c_prev, c_now, f, tq
                   bins_per_step):
     """The pair loop under Lees–Edwards: normal (+ tangential) forces, torques and contact events.
 
-    As :func:`sskt.dem.simulate.force_step` (events counted for i < j). Relative velocities of a
+    As :func:`sskt.dem.engine.simulate.force_step` (events counted for i < j). Relative velocities of a
     pair across the sliding boundary include the image's jump −n_y γ̇ L_y x̂. With ``frictional``
     the spring in ``hist[..., HIST_SPRING:HIST_SPRING+3]`` is advanced (each copy of a pair holds
     its own sign, the (j, i) copy the negative of the (i, j) one, to the bit) and reset when the
@@ -283,7 +283,7 @@ def rebuild_le(x, vecs, nvec, scal, ids, touch, nbj2, count2, hist2, cur, box, n
     ``vecs[:nvec]`` (N, 3 each) are the per-particle vectors to permute besides x (v, vp, f, and ω, ωp,
     torque when they are in use: nvec = 6, else 3),
     ``scal`` (S, N) the scalars (radius first, then mass, 1/m, 1/I, ...). Returns (status, largest
-    row); on OVERFLOW nothing has changed (see :func:`sskt.dem.simulate.rebuild`). ``vtmp``, ``stmp``,
+    row); on OVERFLOW nothing has changed (see :func:`sskt.dem.engine.simulate.rebuild`). ``vtmp``, ``stmp``,
     ``itmp``, ``ttmp`` are scratch arrays shaped like ``vecs``, ``scal``, ``ids`` and ``touch``.
     """
     n = x.shape[0]
@@ -320,7 +320,7 @@ def advance_le(n_steps, step, bound, cur, pending, need, t0, x, vecs, scal, ids,
                itmp, ttmp, k, eta_n,
                clip, frictional, mu, k_t, eta_t, shear_rate, dt, chunk_lo, vmax_chunk, cross_chunk, acc, acc_e,
                dur_hist, bins_per_step):
-    """Advance up to ``n_steps`` steps under Lees–Edwards; same contract as :func:`sskt.dem.simulate.advance`.
+    """Advance up to ``n_steps`` steps under Lees–Edwards; same contract as :func:`sskt.dem.engine.simulate.advance`.
 
     ``vecs`` = [v, vp, f, ω, ωp, torque] (views, permuted in place by rebuilds), ``scal`` =
     [radius, mass, 1/m, 1/I, I]. The offset at step s is δ(t0 + s Δt).

@@ -1,7 +1,7 @@
 """Closure functions of Table 1 of Duan & Feng, one small function per quantity.
 
 Each function uses the paper's symbols, broadcasts over NumPy arrays and does no validation
-(the model classes in :mod:`sskt.models` validate their inputs once and then call these).
+(the model classes in :mod:`sskt.theory.models` validate their inputs once and then call these).
 Conventions (physics-notes §3): f_KT is the number of *pair* collision events per second divided
 by the number of particles, t_f = 1/f_KT; the Enskog single-particle frequency is twice that.
 

@@ -14,7 +14,7 @@ Convention (stated once, used by every kernel and measurement):
   +δ, +γ̇L_y), so its peculiar velocity is unchanged (:func:`le_wrap_particle`).
 
 Neighbour lists stay correct while δ slides: a pair's separation changes at the rate
-:math:`c_i - c_j + \\dot\\gamma d_y \\hat x`, so the rebuild bound of :mod:`sskt.dem.simulate_shear`
+:math:`c_i - c_j + \\dot\\gamma d_y \\hat x`, so the rebuild bound of :mod:`sskt.dem.engine.simulate_shear`
 accumulates :math:`(\\max|c| + \\tfrac12\\dot\\gamma r_{cut})\\Delta t` and rebuilds past skin/2 — the
 offset's change enters through the :math:`\\dot\\gamma d_y` term. Cells across the y boundary are
 searched around the *shifted* x cell (:func:`build_list_le`).
@@ -53,7 +53,7 @@ def le_min_image(d0, d1, d2, lx, ly, lz, ilx, ily, ilz, offset):
     """Lees–Edwards minimum image of the raw separation (d0, d1, d2) = x_i − x_j [m].
 
     Returns (d0', d1', d2', n_y) with n_y the image row of j (0: same row). With offset = 0 the
-    result equals :func:`sskt.dem.space.min_image` in every component, bit for bit.
+    result equals :func:`sskt.dem.engine.space.min_image` in every component, bit for bit.
     """
     ny = np.rint(d1 * ily)
     d1 = d1 - ly * ny
@@ -89,7 +89,7 @@ def le_wrap_particle(x0, x1, x2, v0, lx, ly, lz, offset, jump):
 def build_list_le(x, radius, box, ncell, cell_start, cell_of, skin, offset, nbj, count):
     """Full Verlet list of cell-sorted positions under Lees–Edwards; returns the largest row length.
 
-    As :func:`sskt.dem.partition.build_list` (needs ≥ 3 cells per side): for neighbour cells across
+    As :func:`sskt.dem.engine.partition.build_list` (needs ≥ 3 cells per side): for neighbour cells across
     the y boundary the x cells are searched around the cell of x_i ∓ δ (the sliding image). Each
     neighbour cell is reached through one known image, so its shift (±L_x at the x seam, ±L_y with
     ±δ across the y boundary, ±L_z) is applied to the whole cell instead of a per-pair minimum image;

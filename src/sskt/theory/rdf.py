@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import _validate as v
+from .. import _validate as v
 
 #: Random close packing of monodisperse frictionless spheres, the usual φ_c default.
 PHI_RCP = 0.64

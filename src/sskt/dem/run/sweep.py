@@ -46,7 +46,7 @@ from typing import Any, Callable, Literal
 import click
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .._validate import ParameterError
+from ..._validate import ParameterError
 from .case import Case, case_from_dict
 
 __all__ = ["SweepSpec", "SweepPoint", "load_sweep", "expand", "run_sweep", "sweep"]
@@ -191,7 +191,7 @@ def _physics(case: Case) -> dict:
 
 def run_point(case_toml: str, folder: str, backend: str, np: int) -> dict:
     """Run one case in a worker process; returns its summary (default runner)."""
-    from . import run as dem_run  # the engine entry point (issue 4), imported in the worker
+    from .. import run as dem_run  # the engine entry point (issue 4), imported in the worker
 
     case = case_from_dict(tomllib.loads(case_toml))
     kwargs: dict[str, Any] = {"out": folder, "progress": False}

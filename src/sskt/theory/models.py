@@ -29,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import _validate as v
+from .. import _validate as v
 from . import closures as c
 from . import rdf as rdf_module
 from .material import Material
@@ -45,7 +45,7 @@ class KineticModel:
     material : Material
         Particle properties (SI).
     rdf : str or callable
-        Radial distribution function: a name from :data:`sskt.rdf.RDFS` or a callable g0(φ).
+        Radial distribution function: a name from :data:`sskt.theory.rdf.RDFS` or a callable g0(φ).
         Default ``"torquato"`` (equal to Carnahan–Starling below φ = 0.49).
     rdf_params : dict, optional
         Parameters of the named g0, e.g. ``{"phi_c": 0.634}``.

@@ -1,6 +1,6 @@
 """Measurements under Lees–Edwards shear: peculiar kinetics, spins, the full contact stress, velocity profile.
 
-Conventions (:mod:`sskt.dem.lees_edwards`): peculiar velocities c = v − γ̇ (y − L_y/2) x̂; pair
+Conventions (:mod:`sskt.dem.engine.lees_edwards`): peculiar velocities c = v − γ̇ (y − L_y/2) x̂; pair
 separations r_ij (i minus the nearest Lees–Edwards image of j) and F_ij the total (normal +
 tangential) contact force on i. Then
 

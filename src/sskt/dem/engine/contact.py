@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from ..material import Material
+from ...theory.material import Material
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ in the box (seeded), and the harmonic overlap energy U = Σ_{i<j} ½(σ − r_ij
 slightly enlarged diameter σ = d(1 + δ) is minimised with FIRE (Bitzek et al. 2006) while σ grows
 in stages up to the target. Below jamming (φ_J ≈ 0.64 for such quenches) the minimum has U = 0, so
 the relaxed packing has no overlaps at the true diameter d. Random sequential addition cannot reach
-φ > ~0.38; this reaches 0.62 (:data:`sskt.dem.case.PHI_MAX_INIT`). At φ ≤ 0.3 random sequential
+φ > ~0.38; this reaches 0.62 (:data:`sskt.dem.run.case.PHI_MAX_INIT`). At φ ≤ 0.3 random sequential
 addition is used instead: relaxed packings carry many pairs at exactly touching distance, which
 start a dilute gas with a burst of collisions.
 """
@@ -17,11 +17,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .._validate import ParameterError
+from ..._validate import ParameterError
 from .case import PHI_MAX_INIT, Case
-from .partition import brute_force_contacts, build_list, build_list_brute, cell_grid, cell_sort
-from .space import min_image, wrap
-from .state import State
+from ..engine.partition import brute_force_contacts, build_list, build_list_brute, cell_grid, cell_sort
+from ..engine.space import min_image, wrap
+from ..engine.state import State
 
 #: Relative enlargement δ of the diameter during relaxation (real gaps ≥ 0 once overlaps < δ d).
 DELTA = 2.0e-3
