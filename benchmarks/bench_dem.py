@@ -35,7 +35,9 @@ from sskt.dem import case_from_dict, initial_state
 from sskt.dem.engine.contact import ContactParams
 from sskt.dem.engine import simulate
 from sskt.dem.engine.engine import Engine, set_threads
-from sskt.dem.run.runner import T_k_for_tc_over_tf
+from sskt.theory.scales import T_k_for_tc_over_tf
+
+from _timing import timed_steps  # noqa: E402  (benchmarks/ is on sys.path when run from there)
 
 MAT = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
 
@@ -48,22 +50,6 @@ def reference_case(n: int, steps: int):
         "run": {"dt_per_contact": 50, "duration": steps * dt, "sample_every_steps": 100},
         "neighbor": {"skin": 0.1},
     })
-
-
-def timed_steps(eng, steps: int, measure=None) -> tuple[float, float]:
-    """Wall and CPU seconds of ``steps`` steps of ``eng`` in blocks of 100 (the reference case's sampling
-    interval), calling ``measure(eng)`` and taking the events after each block unless ``measure`` is None."""
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    done = 0
-    while done < steps:
-        k = min(100, steps - done)
-        eng.advance(k)
-        done += k
-        if measure is not None:
-            measure(eng)
-            eng.take_events()
-    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def time_builtin(case, state, steps: int, threads: int, stats: bool = True) -> dict:

@@ -34,10 +34,10 @@ from sskt.dem.engine.engine import Engine, set_threads
 from sskt.dem.engine.engine_shear import ShearEngine
 from sskt.dem.engine.friction import FrictionParams
 from sskt.dem.engine.lees_edwards import streaming_velocity
-from sskt.dem.run.runner import T_k_for_tc_over_tf
+from sskt.theory.scales import T_k_for_tc_over_tf
 from sskt.flows import steady_shear
 
-from bench_dem import timed_steps  # noqa: E402  (benchmarks/ is on sys.path when run or imported from there)
+from _timing import timed_steps  # noqa: E402  (benchmarks/ is on sys.path when run or imported from there)
 
 MAT = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
 PHI = 0.3

@@ -23,7 +23,7 @@ from sskt import Material
 from sskt.dem import case_from_dict, initial_state
 from sskt.dem.engine.contact import ContactParams
 from sskt.dem.engine.engine import Engine, set_threads
-from sskt.dem.run.runner import T_k_for_tc_over_tf
+from sskt.theory.scales import T_k_for_tc_over_tf
 
 #: (φ, initial t_c/t_f): dilute hot, dilute cold, moderate (the speed benchmark's case), dense hot
 CASES = ((0.076, 0.18), (0.05, 0.02), (0.3, 0.1), (0.5, 0.2))

@@ -14,7 +14,7 @@ from sskt.dem import case_from_dict, initial_state, run
 from sskt.dem.engine.contact import ContactParams
 from sskt.dem.engine.engine import Engine, set_threads
 from sskt.dem.engine.partition import brute_force_contacts
-from sskt.dem.run.runner import T_k_for_tc_over_tf
+from sskt.theory.scales import T_k_for_tc_over_tf
 from sskt.dem.engine.state import State
 
 D, RHO, K = 1e-3, 2500.0, 1e3

@@ -128,7 +128,7 @@ def test_example_cases_load():
 
 
 def test_skin_hint_thresholds():
-    from sskt.dem.run.runner import skin_hint
+    from sskt.dem.run.common import skin_hint
 
     assert "larger [neighbor] skin" in skin_hint(300, 100, 0.1)  # 3 steps per build
     assert skin_hint(300, 10, 0.1) is None  # 30 steps per build: fine
@@ -143,7 +143,7 @@ def test_run_log_suggests_a_larger_skin_when_list_builds_dominate(tmp_path, caps
     import json
 
     from sskt import Material
-    from sskt.dem.run.runner import T_k_for_tc_over_tf
+    from sskt.theory.scales import T_k_for_tc_over_tf
 
     mat = Material(d=1e-3, rho=2500.0, k=1e3, e=0.75)
     hot = {**BASE, "material": mat.as_dict(), "system": {"n_particles": 800, "phi": 0.076, "seed": 2},

@@ -66,10 +66,10 @@ def test_inelastic_Te_over_Tk_vs_H():
     res = run(case, progress=False)
     s = res.series
     mat = case.material_obj()
-    from sskt.dem.run.runner import _tc_over_tf_kt
+    from sskt.theory.scales import tc_over_tf
 
     sel = s["t"] > 0.5 * case.duration / 6.0
-    tc_tf = np.array([_tc_over_tf_kt(case, T) for T in s["T_k"][sel]])
+    tc_tf = np.array([tc_over_tf(mat, case.system.phi, T) for T in s["T_k"][sel]])
     ratio = float(np.mean(s["T_e"][sel] / s["T_k"][sel] / tc_tf))
     print(f"\n e = 0.7: (T_e/T_k)/(t_c/t_f) = {ratio:.4f}; H printed {mat.H:.4f}, H_exact {mat.H_exact:.4f}")
     assert abs(ratio - mat.H_exact) < abs(ratio - mat.H)

@@ -22,7 +22,8 @@ _numba_cache.refresh()  # before any kernel module is imported (see its docstrin
 
 from .run.case import Case, case_from_dict, load_case  # noqa: E402
 from .run.init import initial_state  # noqa: E402
-from .run.runner import Result, run  # noqa: E402
+from .run.common import Result  # noqa: E402
+from .run.runner import run  # noqa: E402
 from .engine.state import State  # noqa: E402
 
 #: Flow kinds the built-in engine runs (``[flow] kind``); "shear" is Lees–Edwards simple shear.

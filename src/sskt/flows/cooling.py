@@ -22,7 +22,6 @@ dissipation relative to Haff's, divided by dT_g/dT_k): the problem is smooth, no
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,13 +30,14 @@ from scipy.optimize import brentq
 
 from .. import _validate as v
 from ..theory.models import KineticModel
+from ..theory.scales import haff_rate
 from ._common import resolve_model, scalar_phi, times
 
 _METHODS = ("DOP853", "Radau", "LSODA", "RK45", "BDF")
 
 
 def rescaled_time_rate(model: KineticModel, phi: float, T_k0: float) -> float:
-    """Rate of the paper's rescaled time, dτ/dt [1/s] (caption of Fig. 8).
+    """Rate of the paper's rescaled time, dτ/dt [1/s] (caption of Fig. 8; :func:`sskt.theory.scales.haff_rate`).
 
     .. math:: \\frac{d\\tau}{dt} = \\frac{8}{d}(1-e^2)\\,\\phi\\, g_0 \\sqrt{T_{k0}/\\pi}
 
@@ -50,9 +50,8 @@ def rescaled_time_rate(model: KineticModel, phi: float, T_k0: float) -> float:
     >>> round(rescaled_time_rate(kt, 0.2, 2e-2), 5)
     4.46566
     """
-    m = model.material
     T_k0 = float(v.non_negative("T_k0", T_k0, "[m^2/s^2]"))
-    return float((8.0 / m.d) * (1.0 - m.e**2) * phi * model.g0(phi) * math.sqrt(T_k0 / math.pi))
+    return float(haff_rate(model.material, phi, T_k0, g0=model.g0(phi)))
 
 
 def haff_theta(tau):

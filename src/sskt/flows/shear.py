@@ -29,6 +29,7 @@ from ..theory.material import Material
 from ..theory.models import KineticModel
 from ..theory.models import model as make_model
 from ..theory.rdf import PHI_FREEZE
+from ..theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature, temperature_from_reduced
 from ._common import resolve_model
 
 
@@ -253,14 +254,13 @@ def steady_shear(
     g0 = np.asarray(model.g0(phi_arr), dtype=float)  # validates φ
     J = np.asarray(model.J(phi_arr), dtype=float)
     ell = _correlation_length(correlation_length, model, phi_arr, g0_f)
-    scale = (mat.d * rate) ** 2
     if T_k is None:
         if mat.e == 1.0:
             raise v.ParameterError(
                 "e = 1: elastic particles dissipate nothing, so simple shear has no steady state "
                 "(Gamma/ell = tau*shear_rate has no solution); give a measured T_k to evaluate the closures"
             )
-        Tk = np.asarray(c.steady_shear_temperature(J, mat.e, ell) * scale, dtype=float)
+        Tk = np.asarray(temperature_from_reduced(c.steady_shear_temperature(J, mat.e, ell), mat.d, rate), dtype=float)
         # Newton in ln T_k on the model's own balance (no-op when f/f_KT cancels, as in Table 1)
         for _ in range(50):
             res = np.asarray(_balance(model, phi_arr, Tk, ell, rate), dtype=float)
@@ -276,7 +276,6 @@ def steady_shear(
         Tk = np.asarray(v.positive("T_k", T_k, "[m^2/s^2]"), dtype=float) * np.ones_like(phi_arr)
         given = True
     res = np.asarray(_balance(model, phi_arr, Tk, ell, rate), dtype=float)
-    stress_scale = mat.rho * mat.d**2 * rate**2
     p = np.asarray(model.pressure(phi_arr, Tk), dtype=float)
     tau = np.asarray(model.shear_stress(phi_arr, Tk, rate), dtype=float)
     return ShearResult(
@@ -297,9 +296,9 @@ def steady_shear(
         p=p,
         tau=tau,
         balance_residual=res,
-        T_star=Tk / scale,
-        p_star=p / stress_scale,
-        tau_star=tau / stress_scale,
+        T_star=reduced_temperature(Tk, mat.d, rate),
+        p_star=reduced_pressure(p, mat.rho, mat.d, rate),
+        tau_star=reduced_shear_stress(tau, mat.rho, mat.d, rate),
         given_T_k=given,
     )
 

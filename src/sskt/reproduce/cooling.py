@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import Material, model
+from ..theory.scales import haff_rate
 from .core import FAILS, HOLDS, UNTESTED, Context, Unavailable, block_mean, claim, figure, flows_function, fnum, \
     recipe, rms_rel_err, save_figure, seed_mean, unavailable_note, write_csv
 from .gas import STYLE, stiffness_for
@@ -52,7 +53,7 @@ def _model(name: str, mat: Material):
 
 
 def cooling_case(mat: Material, phi: float, T_k0: float, tau_max: float, n: int, seed: int, samples: int = 60) -> dict:
-    rate = (8.0 / mat.d) * (1 - mat.e**2) * phi * _model("classical", mat).g0(phi) * math.sqrt(T_k0 / math.pi)
+    rate = haff_rate(mat, phi, T_k0, g0=_model("classical", mat).g0(phi))
     duration = tau_max / rate
     return {
         "material": {"d": mat.d, "rho": mat.rho, "k": mat.k, "e": mat.e, "mu": 0.0},
@@ -74,7 +75,7 @@ def dem_cooling(ctx: Context, mat: Material, phi: float, T_k0: float, tau_max: f
     T0 = np.mean([r["T_k"][0] for r in runs])
     th, th_se = seed_mean([r["T_k"][:m] / T0 for r in runs])
     te, te_se = seed_mean([r["T_e"][:m] / T0 for r in runs])
-    rate = (8.0 / mat.d) * (1 - mat.e**2) * phi * _model("classical", mat).g0(phi) * math.sqrt(T0 / math.pi)
+    rate = haff_rate(mat, phi, T0, g0=_model("classical", mat).g0(phi))
     return {"t": t, "tau": rate * t, "theta": th, "theta_se": th_se, "Te": te, "Te_se": te_se, "T_k0": T0,
             "kappa0": _model("classical", mat).tc_over_tf(phi, T0), "n_seeds": len(runs)}
 
@@ -340,7 +341,7 @@ def h_exact(ctx: Context) -> dict:
             corr = model("sskt-corrected", mat)
             f0 = kt.collision_frequency_kt(phi, T0)
             # cool until T_k ≈ 0.3 T_k0 (Haff: tau ≈ 1.65), average from 5 t_c on
-            rate = (8.0 / d) * (1 - e**2) * phi * kt.g0(phi) * math.sqrt(T0 / math.pi)
+            rate = haff_rate(mat, phi, T0, g0=kt.g0(phi))
             dur = 1.65 / rate
             R, Rc = [], []
             for s in seeds:

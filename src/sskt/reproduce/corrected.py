@@ -3,7 +3,7 @@
 Wherever the paper compares SSKT with DEM (figs. 2b, 4, 5, 9, plus ``h-exact``), the recipes already
 evaluate "sskt-corrected" (H_exact, T_e from the reduced f) beside the paper's models; this recipe
 gathers their RMS relative errors so a user sees which closure to trust where. It reads the other
-recipes' result.json (running them first if needed), and runs no DEM of its own.
+recipes' result.json (the runner runs them first where missing: ``needs``), and runs no DEM of its own.
 """
 
 from __future__ import annotations
@@ -20,11 +20,8 @@ SOURCES = ("fig2b", "fig4", "fig5", "fig9", "h-exact")
 
 
 def _load(ctx: Context, rid: str) -> dict | None:
+    """The result of recipe ``rid`` (the runner has run it first if it was missing), or None."""
     path = ctx.out.parent / rid / "result.json"
-    if not path.exists():
-        from .runner import run_recipe
-
-        run_recipe(rid, ctx.out.parent, ctx.size, log=ctx.log, engine=ctx.engine)
     return json.loads(path.read_text()) if path.exists() else None
 
 

@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from .. import Material, model
+from ..theory.scales import k_for_tc_over_tf
 from .core import FAILS, HOLDS, UNTESTED, Context, block_mean, claim, figure, fnum, pm, recipe, rms_rel_err, \
     save_figure, write_csv
 
@@ -36,11 +37,9 @@ STYLE = {
 
 
 def stiffness_for(kappa: float, phi: float, T_k0: float, e: float = 1.0, d: float = D, rho: float = RHO) -> float:
-    """k [N/m] such that t_c f_KT(φ, T_k0) = κ, with t_c = √(m_eff(π² + ln²e)/k) (Eq. 3.5)."""
+    """k [N/m] such that t_c f_KT(φ, T_k0) = κ, with the classical model's g0 (Eq. 3.5; :mod:`sskt.theory.scales`)."""
     probe = Material(d=d, rho=rho, k=1.0, e=e)
-    f_kt = model("classical", probe).collision_frequency_kt(phi, T_k0)
-    t_c = kappa / f_kt
-    return probe.m_eff * (math.pi**2 + math.log(e) ** 2) / t_c**2
+    return k_for_tc_over_tf(probe, phi, T_k0, kappa, g0=model("classical", probe).g0(phi))
 
 
 def gas_case(ctx: Context, phi: float, kappa: float, *, e: float = 1.0, T_k0: float = T0, k: float | None = None,

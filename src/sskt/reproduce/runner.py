@@ -46,6 +46,9 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
             log(f"{rid}: done already ({path}), skipped")
             return old
     rec = RECIPES[rid]
+    for need in rec.needs:  # the recipes whose result.json this one reads, run first where missing
+        if not result_path(out, need).exists():
+            run_recipe(need, out, size, log=log, engine=engine)
     ctx = Context(out=out / rid, size=size, cache=out / "_dem", progress=progress, log=log, engine=engine)
     log(f"{rid}: {rec.title} [{size}]")
     t0 = time.perf_counter()

@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from .. import Material, model
+from ..theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature, temperature_from_reduced
 from .core import FAILS, HOLDS, UNTESTED, Context, Unavailable, block_mean, claim, figure, flows_function, \
     recipe, save_figure, unavailable_note, write_csv
 from .gas import STYLE
@@ -28,7 +29,7 @@ def shear_case(phi: float, k_star: float, e: float, mu: float, n: int, strain: f
     return {
         "material": {"d": D, "rho": RHO, "k_star": float(k_star), "e": float(e), "mu": float(mu)},
         "system": {"n_particles": int(n), "phi": float(phi), "seed": int(seed)},
-        "initial": {"T_k": float(0.5 * (D * RATE) ** 2)},
+        "initial": {"T_k": float(temperature_from_reduced(0.5, D, RATE))},
         "run": {"dt_per_contact": 50.0, "strain": float(strain), "sample_every": float(strain / 100 / RATE)},
         "flow": {"kind": "shear", "shear_rate": RATE, "steady_after_strain": float(strain / 3)},
     }
@@ -41,12 +42,11 @@ def dem_shear_point(ctx: Context, phi, k_star, e, mu, n, strain, tag, events: bo
     out_backend = ctx.dem_runs[-1].get("backend", "?")
     t0 = case["flow"]["steady_after_strain"] / RATE
     sel = s["t"] >= t0
-    scale_p = RHO * D**2 * RATE**2
     mat = Material.from_k_star(d=D, rho=RHO, k_star=k_star, shear_rate=RATE, e=e, mu=mu)
     out = {"phi": phi, "k_star": k_star, "e": e, "mu": mu, "backend": out_backend, "n_particles": n, "strain": strain}
-    out["T_star"], out["T_star_se"] = block_mean(s["T_k"][sel] / (D * RATE) ** 2)
-    out["p_star"], out["p_star_se"] = block_mean(s["p"][sel] / scale_p)
-    out["tau_star"], out["tau_star_se"] = block_mean(s["tau_xy"][sel] / scale_p)
+    out["T_star"], out["T_star_se"] = block_mean(reduced_temperature(s["T_k"][sel], D, RATE))
+    out["p_star"], out["p_star_se"] = block_mean(reduced_pressure(s["p"][sel], RHO, D, RATE))
+    out["tau_star"], out["tau_star_se"] = block_mean(reduced_shear_stress(s["tau_xy"][sel], RHO, D, RATE))
     out["tau_over_p"], out["tau_over_p_se"] = block_mean(s["tau_xy"][sel] / s["p"][sel])
     out["Te_Tk"], out["Te_Tk_se"] = block_mean(s["T_e"][sel] / s["T_k"][sel])
     if "mean_contact_duration" in s:
@@ -75,7 +75,7 @@ def table2(ctx: Context) -> dict:
         mat = Material.from_k_star(d=D, rho=RHO, k_star=ks, shear_rate=RATE, e=0.7)
         pt["models"] = {}
         for name in SHEAR_MODELS:
-            m = flows_function("steady_shear")(model(name, mat, rdf="torquato"), 0.6, RATE, T_k=pt["T_star"] * (D * RATE) ** 2)
+            m = flows_function("steady_shear")(model(name, mat, rdf="torquato"), 0.6, RATE, T_k=temperature_from_reduced(pt["T_star"], D, RATE))
             pt["models"][name] = {"p_star": float(m.p_star), "tau_star": float(m.tau_star)}
     cols = {k: [r.get(k, math.nan) for r in rows] for k in rows[0]}
     write_csv(ctx.out / "table2.csv", cols, {"source": "models: sskt.flows.table2 (Torquato g0, phi_c default); "
@@ -255,7 +255,7 @@ def fig7(ctx: Context) -> dict:
             except Unavailable as exc:
                 missing.append(f"DEM shear not available yet: {exc}")
                 break
-            T_k = pt["T_star"] * (D * RATE) ** 2
+            T_k = temperature_from_reduced(pt["T_star"], D, RATE)
             pt["models"] = {}
             for name in SHEAR_MODELS:
                 m = shear(model(name, mat, rdf="torquato"), ph, RATE, T_k=T_k)

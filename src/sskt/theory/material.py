@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 
 from .. import _validate as v
+from . import scales
 
 
 @dataclass(frozen=True)
@@ -126,7 +127,7 @@ class Material:
     def k_star(self, shear_rate: float) -> float:
         """Reduced stiffness k* = k/(ρ d³ γ̇²) [-] at shear rate γ̇ [1/s]."""
         g = float(v.positive("shear_rate", shear_rate, "[1/s]"))
-        return self.k / (self.rho * self.d**3 * g**2)
+        return scales.reduced_stiffness(self.k, self.rho, self.d, g)
 
     @classmethod
     def from_k_star(cls, d: float, rho: float, k_star: float, shear_rate: float, e: float, mu: float = 0.0) -> "Material":
@@ -135,7 +136,7 @@ class Material:
         g = float(v.positive("shear_rate", shear_rate, "[1/s]"))
         d = float(v.positive("d", d, "[m]"))
         rho = float(v.positive("rho", rho, "[kg/m^3]"))
-        return cls(d=d, rho=rho, k=ks * rho * d**3 * g**2, e=e, mu=mu)
+        return cls(d=d, rho=rho, k=scales.stiffness_from_reduced(ks, rho, d, g), e=e, mu=mu)
 
     def as_dict(self) -> dict:
         """The defining parameters (SI) as a plain dict."""

@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ...theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature
 from .contact import lsd_normal
 from .lees_edwards import le_min_image
 from .quantity import TENSOR_ORDER, instantaneous
@@ -168,7 +169,7 @@ def instantaneous_shear(kin: np.ndarray, con: np.ndarray, spin: np.ndarray | Non
     """All instantaneous quantities of a sheared (and/or frictional) state, SI and reduced.
 
     ``kin``, ``con``, ``spin``: the summed :func:`kinetic_sums_le`, :func:`contact_sums_le`,
-    :func:`spin_sums`. Reduced forms (physics-notes conventions) if γ̇ > 0:
+    :func:`spin_sums`. Reduced forms (:mod:`sskt.theory.scales`) if γ̇ > 0:
     T* = T_k/(dγ̇)², p* = p/(ρd²γ̇²), τ* = τ/(ρd²γ̇²).
     """
     V = con[2:11].reshape(3, 3)
@@ -192,10 +193,9 @@ def instantaneous_shear(kin: np.ndarray, con: np.ndarray, spin: np.ndarray | Non
         row["omega_z"] = 0.0
     row["tau_over_p"] = row["tau_xy"] / row["p"] if row["p"] != 0 else math.nan
     if shear_rate > 0:
-        scale = rho * d * d * shear_rate * shear_rate
-        row["T_star"] = row["T_k"] / (d * shear_rate) ** 2
-        row["p_star"] = row["p"] / scale
-        row["tau_star"] = row["tau_xy"] / scale
+        row["T_star"] = reduced_temperature(row["T_k"], d, shear_rate)
+        row["p_star"] = reduced_pressure(row["p"], rho, d, shear_rate)
+        row["tau_star"] = reduced_shear_stress(row["tau_xy"], rho, d, shear_rate)
     return row
 
 

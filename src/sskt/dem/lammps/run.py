@@ -63,7 +63,7 @@ def _cwd(path: Path):
 
 def _default_state(case: Case):
     """The built-in engine's initial state: packing + Maxwellian (+ u_x = γ̇ (y − L_y/2) under shear)."""
-    from ..run.init import initial_state  # the built-in engine's initialiser (issue 4)
+    from ..run.init import initial_state  # the built-in engine's initialiser
 
     state = initial_state(case)
     if case.flow.kind == "shear":
@@ -328,10 +328,10 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
 def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, track_contacts: bool,
             write: bool):
     """The built-in engine's Result (and files) from a parsed LAMMPS run."""
-    from ..run.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
-    from ..run.runner import Result
-    from ..run.runner import summarize as builtin_summarize
     from ..engine.state import State
+    from ..run.common import Result
+    from ..run.common import summarize as builtin_summarize
+    from ..run.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 
     cols = [c for c in SERIES_COLUMNS + EXTRA_COLUMNS if c in r.series]
     series = Series(cols, {c: r.series[c] for c in cols})
@@ -361,7 +361,7 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
 
 def run(case: Case, *, state=None, out: str | Path | None = None, progress: bool = False, np: int = 1,
         track_contacts: bool = False, via: str = "auto", timeout: float | None = None):
-    """``sskt.dem.run(case, backend="lammps")``: the built-in engine's :class:`~sskt.dem.run.runner.Result`.
+    """``sskt.dem.run(case, backend="lammps")``: the built-in engine's :class:`~sskt.dem.run.common.Result`.
 
     Same series columns and summary layout as the built-in engine, except that without
     ``track_contacts`` the contact-event columns (``collision_rate``, ``binary_fraction``,

@@ -48,6 +48,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..._validate import ParameterError
 from ...theory.material import Material
+from ...theory.scales import stiffness_from_reduced
 
 #: Highest solid fraction the initialiser can reach with a disordered packing.
 PHI_MAX_INIT = 0.62
@@ -162,7 +163,7 @@ class Case(_Section):
         m = self.material
         if m.k is not None:
             return m.k
-        return m.k_star * m.rho * m.d**3 * self.flow.shear_rate**2
+        return stiffness_from_reduced(m.k_star, m.rho, m.d, self.flow.shear_rate)
 
     def material_obj(self) -> Material:
         """The :class:`sskt.Material` of this case."""

@@ -16,108 +16,19 @@ import datetime as _dt
 import math
 import platform
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numba
 import numpy as np
 
-from .case import Case, load_case
 from ..engine.contact import ContactParams
 from ..engine.engine import Engine, set_threads
-from .init import initial_state
-from .io import SERIES_COLUMNS, Series, write_json, write_lammps_dump, write_xyz
 from ..engine.state import State
-
-
-@dataclass
-class Result:
-    """What a run returns.
-
-    Attributes
-    ----------
-    series : Series
-        The sampled time series (``series["T_k"]``, ``series.columns``, ``series.to_csv(path)``).
-    summary : dict
-        Window means with standard errors, event totals over the window, run facts.
-    state : State
-        The final state (engine particle order; ``state.sorted_by_id()`` for id order).
-    case : Case
-    histogram : dict
-        Contact-duration histogram over the whole run (``counts``, ``edges_over_tc``).
-    log : list of str
-    """
-
-    series: Series
-    summary: dict
-    state: State
-    case: Case
-    histogram: dict = field(default_factory=dict)
-    log: list = field(default_factory=list)
-
-
-def _tc_over_tf_kt(case: Case, T_k: float) -> float:
-    """The paper's t_c/t_f with f_KT = (12/d) φ g0 √(T_k/π) and Carnahan–Starling g0 (physics-notes §3)."""
-    phi, d = case.system.phi, case.material.d
-    g0 = (1.0 - 0.5 * phi) / (1.0 - phi) ** 3
-    return case.material_obj().contact_time * 12.0 / d * phi * g0 * math.sqrt(T_k / math.pi)
-
-
-def T_k_for_tc_over_tf(material, phi: float, tc_over_tf: float) -> float:
-    """Kinetic temperature [m^2/s^2] at which the paper's t_c/t_f (f_KT, Carnahan–Starling g0) has a given value.
-
-    .. math:: T_k = \\pi \\left(\\frac{t_c/t_f}{t_c\\,(12/d)\\,\\phi\\, g_0}\\right)^2
-
-    Examples
-    --------
-    >>> from sskt import Material
-    >>> round(T_k_for_tc_over_tf(Material(d=1e-3, rho=2500.0, k=1e3, e=1.0), 0.3, 0.05), 6)
-    0.015277
-    """
-    g0 = (1.0 - 0.5 * phi) / (1.0 - phi) ** 3
-    return math.pi * (tc_over_tf / (material.contact_time * 12.0 / material.d * phi * g0)) ** 2
-
-
-def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | None = None,
-              n_particles: int | None = None) -> dict:
-    """Window means ± standard errors of every column, and event totals over the window.
-
-    The window is t > ``t_from`` (default ``[run] average_after``); the t = 0 row is never included.
-    """
-    from ..engine.quantity import block_average
-
-    t = series["t"]
-    t_from = case.run.average_after if t_from is None else t_from
-    sel = (t > t_from) & (np.arange(len(t)) > 0)
-    out: dict = {"window": {"t_from": float(t_from), "t_to": float(t[-1]) if len(t) else math.nan,
-                            "n_samples": int(sel.sum())}, "mean": {}, "stderr": {}}
-    for c in series.columns:
-        if c == "t":
-            continue
-        m, se, _ = block_average(series[c][sel])
-        out["mean"][c] = m
-        out["stderr"][c] = se
-    ev = events[sel].sum(axis=0) if len(events) else np.zeros(5)
-    dt = case.dt
-    n = case.system.n_particles if n_particles is None else n_particles
-    span = float(t[sel][-1] - t[np.nonzero(sel)[0][0] - 1]) if sel.any() else math.nan
-    out["events"] = {
-        "begun": float(ev[0]),
-        "ended": float(ev[1]),
-        "ended_binary": float(ev[2]),
-        "collision_rate": ev[0] / (n * span) if span > 0 else math.nan,
-        "binary_fraction": ev[2] / ev[1] if ev[1] else math.nan,
-        "mean_contact_duration": ev[3] / ev[1] * dt if ev[1] else math.nan,
-        "mean_binary_contact_duration": ev[4] / ev[2] * dt if ev[2] else math.nan,
-    }
-    mat = case.material_obj()
-    T_k = out["mean"].get("T_k", math.nan)
-    out["reference"] = {
-        "t_c": mat.contact_time, "dt": dt, "H": mat.H, "H_exact": mat.H_exact,
-        "tc_over_tf_KT": _tc_over_tf_kt(case, T_k) if T_k == T_k else math.nan,
-        "tc_over_tf_KT_initial": _tc_over_tf_kt(case, case.initial.T_k),
-    }
-    return out
+from .case import Case, load_case
+from .common import Result, drive, dump_frame, summarize
+from .init import initial_state
+from .io import SERIES_COLUMNS, Series, write_json
+from .runner_shear import run_shear
 
 
 def _truncate_trajectory(path: Path, fmt: str, last_step: int) -> None:
@@ -219,8 +130,6 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     if backend != "builtin":
         raise ValueError(f"backend = {backend!r} is not known: use 'builtin' or 'lammps'")
     if case.flow.kind == "shear" or case.material.mu > 0:
-        from .runner_shear import run_shear  # Lees–Edwards and/or frictional kernel
-
         return run_shear(case, state=state, out=out, progress=progress, resume=resume, threads=threads,
                          stop_after_steps=stop_after_steps)
 
@@ -294,14 +203,14 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     if resume is None:
         sample()
         if files.traj and Tr:
-            _dump(files.traj, engine, case)
+            dump_frame(files.traj, engine, case)
 
     def checkpoint() -> None:
         _save_checkpoint(out, engine, case, series, events, last_sample)
 
     start_step, wall, pps, stopped = drive(
         engine, n_total, S, Tr=Tr, C=C, sample=sample,
-        dump=(lambda: _dump(files.traj, engine, case)) if files.traj else None,
+        dump=(lambda: dump_frame(files.traj, engine, case)) if files.traj else None,
         checkpoint=checkpoint if out is not None else None, log=log, progress=progress,
         stop_after_steps=stop_after_steps, postfix=lambda: f"t = {engine.t:.4g} s")
 
@@ -325,82 +234,3 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     return Result(series=series, summary=summary, state=engine.to_state(), case=case, histogram=hist, log=log_lines)
 
 
-def drive(engine, n_total: int, S: int, *, Tr: int = 0, C: int = 0, sample, dump=None, checkpoint=None,
-          log, progress: bool = True, stop_after_steps: int | None = None, postfix=lambda: ""):
-    """Advance ``engine`` to step ``n_total``, calling ``sample()`` every S steps (and at the end),
-    ``dump()`` every Tr steps and ``checkpoint()`` every C steps, with a progress bar.
-
-    Shared by the periodic and the Lees–Edwards runners. Returns
-    ``(start_step, wall_s, particle_steps_per_s, stopped_early)``.
-    """
-    from tqdm import tqdm
-
-    n = engine.n
-    start_step = engine.step
-    builds0 = engine.n_rebuilds
-    bar = tqdm(total=n_total, initial=start_step, unit="step", disable=not progress, dynamic_ncols=True,
-               bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}] {postfix}")
-    wall0 = time.perf_counter()
-    stopped = False
-    try:
-        while engine.step < n_total:
-            s = engine.step
-            nxt = min((s // S + 1) * S, n_total)
-            if Tr:
-                nxt = min(nxt, (s // Tr + 1) * Tr)
-            engine.advance(nxt - s)
-            s = engine.step
-            if s % S == 0 or s == n_total:
-                sample()
-            if dump is not None and Tr and s % Tr == 0:
-                dump()
-            if C and checkpoint is not None and s % C == 0 and s < n_total:
-                checkpoint()
-                log(f"checkpoint at step {s}")
-            wall = time.perf_counter() - wall0
-            bar.update(s - bar.n)
-            if wall > 0:
-                bar.set_postfix_str(f"{postfix()}, {n * (s - start_step) / wall:.3g} particle-steps/s", refresh=False)
-            if stop_after_steps is not None and s >= stop_after_steps and s % S == 0 and s < n_total:
-                stopped = True
-                log(f"stopped at step {s} (stop_after_steps)")
-                break
-    finally:
-        bar.close()
-    wall = time.perf_counter() - wall0
-    pps = n * (engine.step - start_step) / wall if wall > 0 else math.nan
-    log(f"{engine.step - start_step} steps in {wall:.3f} s: {pps:.4g} particle-steps/s; "
-        f"{engine.n_rebuilds} list builds, {engine.n_overflows} capacity overflows handled")
-    d_mean = 2.0 * float(np.mean(engine.radius))
-    hint = skin_hint(engine.step - start_step, engine.n_rebuilds - builds0, engine.skin / d_mean)
-    if hint:
-        log(hint)
-    return start_step, wall, pps, stopped
-
-
-def skin_hint(steps: int, builds: int, skin_d: float) -> str | None:
-    """A note for the run log when the Verlet skin ``skin_d`` [d] is far from its best, judged from
-    the steps per list build of the run (``benchmarks/bench_skin.py`` measures the trade-off: in
-    dilute gases rebuilt every 2.5–11 steps at 0.1 d, a skin of 0.5 d ran 1.5–1.9× faster; at
-    φ = 0.3–0.5 and 27–60 steps per build, 0.1 d was the fastest). None otherwise.
-    """
-    if steps < 200 or builds < 1:
-        return None
-    per_build = steps / builds
-    if per_build < 12:
-        return (f"note: the neighbour list was rebuilt every {per_build:.1f} steps (skin {skin_d:g} d): the "
-                "particles move far per step, and a larger [neighbor] skin is likely faster (about 0.5 d in dilute "
-                "gases; see 'Choosing the skin' in the README)")
-    if per_build > 300 and skin_d > 0.15:
-        return (f"note: the neighbour list was rebuilt only every {per_build:.0f} steps (skin {skin_d:g} d): a "
-                "smaller [neighbor] skin (0.1-0.2 d) is likely faster (see 'Choosing the skin' in the README)")
-    return None
-
-
-def _dump(fh, engine: Engine, case: Case) -> None:
-    st = engine.to_state()
-    if case.output.trajectory_format == "lammps":
-        write_lammps_dump(fh, engine.step, st)
-    else:
-        write_xyz(fh, engine.step, st)
-    fh.flush()

@@ -1,7 +1,7 @@
 """``sskt.dem.run`` for simple shear (Lees–Edwards) and frictional cases: series, steady statistics, profile.
 
 :func:`sskt.dem.run` hands a case here when ``[flow] kind = "shear"`` or ``[material] mu > 0``.
-The files and :class:`~sskt.dem.run.runner.Result` are those of the periodic runner, with more columns
+The files and :class:`~sskt.dem.run.common.Result` are those of the periodic runner, with more columns
 (:data:`SHEAR_COLUMNS`) and more in ``summary.json``:
 
 * ``window``: the steady-state window, t > max(``[run] average_after``, ``[flow] steady_after_strain``/γ̇);
@@ -33,16 +33,18 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from .case import Case, load_case
+from ...theory.scales import reduced_stiffness
 from ..engine.contact import ContactParams
 from ..engine.engine import set_threads
 from ..engine.engine_shear import ShearEngine
 from ..engine.friction import FrictionParams
-from .init import initial_state
-from .io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 from ..engine.lees_edwards import streaming_velocity
 from ..engine.quantity import block_average
 from ..engine.state import State
+from .case import Case, load_case
+from .common import Result, drive, dump_frame, summarize
+from .init import initial_state
+from .io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 
 #: Extra series columns of sheared/frictional runs (SI unless reduced; see sskt.dem.engine.quantity_shear).
 SHEAR_COLUMNS = ("strain", "T_star", "p_star", "tau_star", "tau_over_p", "P_xy_antisym", "coordination",
@@ -123,8 +125,6 @@ def run_shear(case: Case | str | Path, *, state: State | None = None, out: str |
               progress: bool = True, resume: str | Path | None = None, threads: int | None = None,
               stop_after_steps: int | None = None):
     """Run a sheared and/or frictional case; same contract as :func:`sskt.dem.run.runner.run` (builtin backend)."""
-    from .runner import Result, _dump, drive, summarize
-
     if resume is not None:
         resume = Path(resume)
         case = load_case(resume / "case.resolved.toml")
@@ -224,14 +224,14 @@ def run_shear(case: Case | str | Path, *, state: State | None = None, out: str |
     if resume is None:
         sample()
         if traj:
-            _dump(traj, engine, case)
+            dump_frame(traj, engine, case)
 
     def checkpoint() -> None:
         _checkpoint(out, engine, series, events, diss, profiles, last_sample)
 
     start_step, wall, pps, stopped = drive(
         engine, n_total, S, Tr=Tr, C=C, sample=sample,
-        dump=(lambda: _dump(traj, engine, case)) if traj else None,
+        dump=(lambda: dump_frame(traj, engine, case)) if traj else None,
         checkpoint=checkpoint if out is not None else None, log=log, progress=progress,
         stop_after_steps=stop_after_steps, postfix=lambda: f"strain {shear_rate * engine.t:.3g}")
 
@@ -245,7 +245,7 @@ def run_shear(case: Case | str | Path, *, state: State | None = None, out: str |
     summary["shear"] = {
         "shear_rate": shear_rate, "strain": shear_rate * engine.t,
         "steady_after_strain": shear_rate * t_from, "mu": mat.mu,
-        "k_star": mat.k / (rho * d**3 * shear_rate**2) if shear_rate > 0 else math.nan,
+        "k_star": reduced_stiffness(mat.k, rho, d, shear_rate) if shear_rate > 0 else math.nan,
         "tDEM_over_tc": ev["mean_contact_duration"] / t_c,
         "net_crossings_up": engine.net_crossings,
         "stress_convention": "P_ab = (sum m c_a c_b + sum_{i<j} r_a F_b)/V, symmetric part stored; tau = -P_xy; "

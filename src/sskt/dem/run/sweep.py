@@ -191,7 +191,7 @@ def _physics(case: Case) -> dict:
 
 def run_point(case_toml: str, folder: str, backend: str, np: int) -> dict:
     """Run one case in a worker process; returns its summary (default runner)."""
-    from .. import run as dem_run  # the engine entry point (issue 4), imported in the worker
+    from .runner import run as dem_run  # the engine entry point, imported in the worker
 
     case = case_from_dict(tomllib.loads(case_toml))
     kwargs: dict[str, Any] = {"out": folder, "progress": False}
