@@ -1,7 +1,7 @@
 """Runs that lose nothing: kill -9 at every kind of moment and resume; locked folders; checked checkpoints.
 
 The kill tests drive the CLI in child processes. ``SSKT_TEST_IO=kill=LABEL#K`` makes a run SIGKILL
-itself right after the K-th file operation called LABEL (see :func:`sskt.dem.files.io_point`), so
+itself right after the K-th file operation called LABEL (see :func:`sskt.dem.run.files.io_point`), so
 each gap between two file operations of a checkpoint (temporary file written and fsynced → previous
 checkpoint kept → new one renamed into place → folder fsynced), of the series, of the trajectory and
 of the final files is hit on purpose, in the periodic, sheared and frictional runners. After the
@@ -27,8 +27,8 @@ import pytest
 
 from sskt.cli import main
 from sskt.dem import case_from_dict, run
-from sskt.dem import files as dem_files
-from sskt.dem.files import LOCK_NAME
+from sskt.dem.run import files as dem_files
+from sskt.dem.run.files import LOCK_NAME
 
 BASE = {
     "material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9},
@@ -248,7 +248,7 @@ def test_resume_checks_the_case_file_it_is_given(tmp_path, interrupted, capsys):
 
 
 # ---------------------------------------------------------------------------------------- folder lock
-HOLD = "import sys, time; from sskt.dem.files import FolderLock; FolderLock(sys.argv[1]); print('held', flush=True); time.sleep(120)"
+HOLD = "import sys, time; from sskt.dem.run.files import FolderLock; FolderLock(sys.argv[1]); print('held', flush=True); time.sleep(120)"
 
 
 def test_a_second_run_into_a_busy_folder_is_refused(tmp_path, capsys):
@@ -272,7 +272,7 @@ def test_a_second_run_into_a_busy_folder_is_refused(tmp_path, capsys):
 
 
 def test_nested_runs_into_one_folder_conflict_in_one_process(tmp_path):
-    from sskt.dem.files import FolderBusy, FolderLock
+    from sskt.dem.run.files import FolderBusy, FolderLock
 
     with FolderLock(tmp_path):
         with pytest.raises(FolderBusy, match=f"pid {os.getpid()}"):
@@ -310,7 +310,7 @@ def test_a_failed_series_write_cuts_the_file_back_to_whole_rows(tmp_path, monkey
 # ---------------------------------------------------------------------------------------- outputs
 def test_outputs_state_their_units_and_provenance(references):
     from sskt.dem import load_case
-    from sskt.dem.columns import UNITS
+    from sskt.dem.run.columns import UNITS
     from sskt.provenance import case_hash
 
     for name, (_, ref) in references.items():

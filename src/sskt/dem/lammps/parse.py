@@ -26,21 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..run.columns import EVENT_COLUMNS, EXTRA_COLUMNS, SERIES_COLUMNS
+
 __all__ = ["BASE_COLUMNS", "EVENT_COLUMNS", "read_ave_time", "series_from_lammps", "loop_time"]
 
 #: columns every LAMMPS run gives (the built-in engine's contract minus the contact-event columns)
-BASE_COLUMNS = (
-    "t", "T_k", "T_e", "T_g", "E_kin", "E_el", "n_contacts", "contacts_per_particle",
-    "p_kin", "p_col", "p", "tau_xy",
-    "P_xx", "P_yy", "P_zz", "P_xy", "P_xz", "P_yz",
-)
-#: columns that need contact-event tracking
-EVENT_COLUMNS = ("collision_rate", "binary_fraction", "mean_contact_duration")
-#: the built-in engine's column order (issue 4)
-CONTRACT_ORDER = (
-    "t", "T_k", "T_e", "T_g", "E_kin", "E_el", "n_contacts", "contacts_per_particle",
-    "collision_rate", "binary_fraction", "mean_contact_duration", "p_kin", "p_col", "p", "tau_xy",
-)
+BASE_COLUMNS = tuple(c for c in SERIES_COLUMNS if c not in EVENT_COLUMNS) + EXTRA_COLUMNS
+#: the built-in engine's column order
+CONTRACT_ORDER = SERIES_COLUMNS
 
 
 def read_ave_time(path: str | Path) -> np.ndarray:

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validate import RunError
+from ..._validate import RunError
 from .files import TMP_SUFFIX, fsync_dir, io_point, os_error
-from .state import State
+from ..engine.state import State
 
 FORMAT = "sskt-checkpoint"
 VERSION = 1
@@ -51,7 +51,7 @@ def identity(case) -> dict:
 
 def identity_hash(case) -> str:
     """SHA-256 of :func:`identity` (see :func:`sskt.provenance.case_hash`)."""
-    from ..provenance import case_hash
+    from ...provenance import case_hash
 
     return case_hash(identity(case))
 

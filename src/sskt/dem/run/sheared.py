@@ -1,12 +1,12 @@
 """What a sheared (Lees–Edwards) or frictional run adds to a periodic one: columns, statistics, profile.
 
 :func:`sskt.dem.run` uses :class:`ShearAdditions` when ``[flow] kind = "shear"`` or ``[material]
-mu > 0``. The files and :class:`~sskt.dem.runner.Result` are those of every run, with more columns
-(:data:`sskt.dem.columns.SHEAR_COLUMNS`) and more in ``summary.json``:
+mu > 0``. The files and :class:`~sskt.dem.run.common.Result` are those of every run, with more columns
+(:data:`sskt.dem.run.columns.SHEAR_COLUMNS`) and more in ``summary.json``:
 
 * ``window``: the steady-state window, t > max(``[run] average_after``, ``[flow] steady_after_strain``/γ̇);
   ``mean`` / ``stderr``: block-averaged means and standard errors of *every* series column in it
-  (:func:`sskt.dem.quantity.block_average`), including T*, p*, τ*, τ/p, coordination number,
+  (:func:`sskt.dem.engine.quantity.block_average`), including T*, p*, τ*, τ/p, coordination number,
   sliding fraction, T_r and t_DEM/t_c (mean contact duration of the contacts that ended in each
   sampling interval, over t_c);
 * ``shear``: shear rate, strain, the events' t_DEM/t_c over the window, and ``profile`` — the
@@ -17,7 +17,7 @@ y is compared with the imposed γ̇ (y − L_y/2). The flow is flagged *not line
 deviation exceeds both 5 % of the velocity difference across the box, 0.05 γ̇ L_y, and three
 standard errors of that slab's mean; a warning is then issued and logged (``linear = false``).
 
-Initial state (no ``state`` given): the periodic packing and Maxwellian of :func:`sskt.dem.init.initial_state`
+Initial state (no ``state`` given): the periodic packing and Maxwellian of :func:`sskt.dem.run.init.initial_state`
 plus the linear profile u_x = γ̇ (y − L_y/2); a given state is taken as lab-frame velocities.
 """
 
@@ -29,8 +29,9 @@ import warnings
 import numpy as np
 
 from .case import Case
-from .lees_edwards import streaming_velocity
-from .quantity import block_average
+from ...theory.scales import reduced_stiffness
+from ..engine.lees_edwards import streaming_velocity
+from ..engine.quantity import block_average
 
 #: Banding test thresholds: fraction of γ̇ L_y and number of standard errors.
 BANDING_FRACTION = 0.05
@@ -138,7 +139,7 @@ class ShearAdditions:
         summary["shear"] = {
             "shear_rate": rate, "strain": rate * stepper.t,
             "steady_after_strain": rate * t_from, "mu": self.mu,
-            "k_star": mat.k / (rho * d**3 * rate**2) if rate > 0 else math.nan,
+            "k_star": reduced_stiffness(mat.k, rho, d, rate) if rate > 0 else math.nan,
             "tDEM_over_tc": summary["events"]["mean_contact_duration"] / self.t_c,
             "net_crossings_up": stepper.net_crossings,
             "stress_convention": "P_ab = (sum m c_a c_b + sum_{i<j} r_a F_b)/V, symmetric part stored; tau = -P_xy; "

@@ -1,7 +1,7 @@
 """Output: the time-series table, trajectory dumps (LAMMPS dump text / extended XYZ) and run logs.
 
 ``series.csv`` is a header row of column names, a comment line with the unit of each column
-(:func:`sskt.dem.columns.units_line`), then one row per sample with floats written losslessly
+(:func:`sskt.dem.run.columns.units_line`), then one row per sample with floats written losslessly
 (17 significant digits). It reads with ``pandas.read_csv(path, comment="#")``,
 ``numpy.genfromtxt(path, delimiter=",", names=True)`` or :meth:`Series.read_csv`.
 """

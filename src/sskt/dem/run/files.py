@@ -25,7 +25,7 @@ import os
 import signal
 from pathlib import Path
 
-from .._validate import RunError
+from ..._validate import RunError
 
 #: Name of the lock file inside an output folder.
 LOCK_NAME = ".sskt.lock"

@@ -1,7 +1,7 @@
 """The runner's one interface to the engine: build it from a case and a state, advance, measure,
 save and restore what a checkpoint needs.
 
-:class:`Stepper` is all the runner (:mod:`sskt.dem.runner`) knows of the engine. The choice of
+:class:`Stepper` is all the runner (:mod:`sskt.dem.run.runner`) knows of the engine. The choice of
 engine for a case (periodic frictionless, or the Lees–Edwards/frictional one) is made here and
 nowhere else.
 """
@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contact import ContactParams
-from .engine import Engine
-from .engine_shear import ShearEngine
-from .friction import FrictionParams
-from .state import State
+from ..engine.contact import ContactParams
+from ..engine.engine import Engine
+from ..engine.engine_shear import ShearEngine
+from ..engine.friction import FrictionParams
+from ..engine.state import State
 
 
 def extended(case) -> bool:
