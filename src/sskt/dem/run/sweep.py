@@ -68,6 +68,7 @@ class SweepPoint:
     values: dict[str, Any]
     case: Case
     folder: Path
+    backend: str = "builtin"
 
 
 @dataclass
@@ -165,7 +166,8 @@ def expand(spec: SweepSpec) -> list[SweepPoint]:
         folder = spec.folder / cid
         data.setdefault("output", {})["folder"] = str(folder)
         case = case_from_dict(data, source=f"{spec.source} [grid] point {cid}")
-        points.append(SweepPoint(case_id=cid, values=values, case=case, folder=folder))
+        points.append(SweepPoint(case_id=cid, values=values, case=case, folder=folder,
+                                 backend=spec.settings.backend))
     return points
 
 
@@ -220,7 +222,8 @@ def _write_table(path: Path, points: list[SweepPoint], status: dict[str, dict]) 
         st = status.get(p.case_id, {"status": "pending"})
         row: dict[str, Any] = {"case_id": p.case_id, "status": st["status"]}
         row.update(p.values)
-        for k, v in _flatten(st.get("summary") or {}).items():
+        summary = {k: v for k, v in (st.get("summary") or {}).items() if k != "units"}  # units: in summary.json
+        for k, v in _flatten(summary).items():
             row.setdefault(k, v)
         if st.get("error"):
             row["error"] = st["error"]
@@ -236,6 +239,35 @@ def _write_table(path: Path, points: list[SweepPoint], status: dict[str, dict]) 
         w.writeheader()
         w.writerows(rows)
     os.replace(tmp, path)
+    _write_meta(path.with_suffix(".json"), points, status, cols)
+
+
+def _case_unit(key: str) -> str | None:
+    """Unit of a case key ``section.name`` from the case schema's description ("... [m]")."""
+    sec, _, name = key.partition(".")
+    model = Case.model_fields.get(sec)
+    fields = getattr(model.annotation, "model_fields", {}) if model is not None else {}
+    desc = fields[name].description if name in fields else None
+    m = re.search(r"\[([^\]]+)\]", desc or "")
+    return m.group(1) if m else None
+
+
+def _write_meta(path: Path, points: list[SweepPoint], status: dict[str, dict], cols: list[str]) -> None:
+    """``summary.json`` beside ``summary.csv``: the provenance of the sweep, the unit of every column of
+    the table, and each case's status and case hash."""
+    from ...provenance import case_hash, provenance
+    from .columns import unit_of_key
+    from .io import write_json
+
+    units = {}
+    for c in cols:
+        u = unit_of_key(c) or _case_unit(c)
+        if u is not None:
+            units[c] = u
+    cases = {p.case_id: {"status": status.get(p.case_id, {}).get("status", "pending"), "case_hash": case_hash(p.case)}
+             for p in points}
+    write_json(path, {"provenance": provenance(backend=points[0].backend if points else "builtin"),
+                      "units": units, "cases": cases})
 
 
 def _ignore_sigint() -> None:
