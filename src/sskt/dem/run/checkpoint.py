@@ -3,10 +3,10 @@
 A checkpoint is one ``.npz`` file (``checkpoint.npz``) holding the engine state (``state.*``), the
 run's accumulated data (``run.*``: the series, event counts, ...) and a JSON header (``meta``):
 format and version, the case hash (:func:`identity_hash`), N, the step, the number of samples and
-the byte length of ``series.csv`` at that step. It is written to a temporary file, fsynced, and
-then takes the place of the previous one, which is kept as ``checkpoint.prev.npz``; the folder is
-fsynced last. At every moment the folder holds at least one complete checkpoint once the first
-has been written (between the two renames only the previous one).
+the byte lengths of ``series.csv`` and of the trajectory at that step. It is written to a temporary
+file, which is fsynced with its folder before it takes the place of the previous one (kept as
+``checkpoint.prev.npz``); the folder is fsynced again after the renames. Once the first checkpoint
+is written, the folder holds a complete one at every moment (between the two renames, the previous).
 
 :func:`load` checks what it reads: a file that is not a complete checkpoint (torn, corrupt, another
 format), one that belongs to another case, or one whose parts disagree (N, step, sample counts) is
@@ -99,6 +99,7 @@ def save(folder: Path, state: State, arrays: dict, meta: dict) -> None:
                 np.savez(fh, **payload)
                 fh.flush()
                 os.fsync(fh.fileno())
+            fsync_dir(folder)
             io_point("checkpoint:written")
             if path.exists():
                 os.replace(path, folder / PREVIOUS)
