@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 OUT    ?= out
 
-.PHONY: run test venv lammps bench reproduce-all clean
+.PHONY: run test venv lammps bench reproduce-all docs clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -35,5 +35,9 @@ bench: venv
 reproduce-all: venv
 	$(BIN)/sskt reproduce all --quick --out $(OUT)/reproduce
 
+# the documentation site (Sphinx, warnings as errors) into site/
+docs: venv
+	$(BIN)/python -m sphinx -W --keep-going -q -b html docs site
+
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache
+	rm -rf $(VENV) $(OUT) .pytest_cache site

@@ -1,0 +1,197 @@
+"""Sphinx extension of the sskt docs: tables generated from the code at build time.
+
+``case-schema`` — every key of a DEM case file, with its type, unit, default and allowed range, read
+from the pydantic schema of :class:`sskt.dem.Case` (so the page cannot drift from what
+:func:`sskt.dem.load_case` accepts).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+
+from docutils import nodes
+from docutils.statemachine import StringList
+from sphinx.util.docutils import SphinxDirective
+
+_UNIT = re.compile(r"\s*\[([^\]]*)\]")
+
+
+def _ref(schema: dict, prop: dict) -> dict:
+    """Follow a ``$ref`` (and the ``anyOf [X, null]`` of an optional key) to the property's schema."""
+    if "$ref" in prop:
+        return schema["$defs"][prop["$ref"].split("/")[-1]]
+    return prop
+
+
+def _variants(prop: dict) -> list[dict]:
+    return [p for p in prop.get("anyOf", [prop]) if p.get("type") != "null"]
+
+
+def _type(prop: dict) -> str:
+    names = []
+    for p in _variants(prop):
+        if "enum" in p or "const" in p:
+            names.append("string")
+        else:
+            names.append({"number": "float", "integer": "int", "boolean": "bool", "string": "string"}.get(p.get("type", ""), p.get("type", "?")))
+    return " or ".join(dict.fromkeys(names))
+
+
+def _range(prop: dict) -> str:
+    parts = []
+    for p in _variants(prop):
+        if "enum" in p:
+            parts.append(", ".join(f"``{v!r}``".replace("'", '"') for v in p["enum"]))
+        if "const" in p:
+            parts.append(f'``"{p["const"]}"``')
+        lo = ("> ", p["exclusiveMinimum"]) if "exclusiveMinimum" in p else ("≥ ", p["minimum"]) if "minimum" in p else None
+        hi = ("< ", p["exclusiveMaximum"]) if "exclusiveMaximum" in p else ("≤ ", p["maximum"]) if "maximum" in p else None
+        bounds = []
+        if lo:
+            bounds.append(f"{lo[0]}{_num(lo[1])}")
+        if hi:
+            bounds.append(f"{hi[0]}{_num(hi[1])}")
+        if bounds:
+            parts.append(", ".join(bounds))
+    if not parts and any(p.get("type") == "boolean" for p in _variants(prop)):
+        return "``true``, ``false``"
+    return "; ".join(parts) or "any"
+
+
+def _num(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else f"{v:,}".replace(",", " ") if isinstance(v, int) and abs(v) >= 10**5 else str(v)
+
+
+def _default(prop: dict, required: bool) -> str:
+    if required:
+        return "required"
+    if "default" not in prop:
+        return "—"
+    d = prop["default"]
+    if d is None:
+        return "none"
+    if isinstance(d, bool):
+        return f"``{str(d).lower()}``"
+    if isinstance(d, str):
+        return f'``"{d}"``'
+    if isinstance(d, float):
+        return f"``{d:.6g}``"
+    return f"``{d}``"
+
+
+def case_rows() -> list[tuple[str, str, str, str, str, str, str]]:
+    """(section, key, type, unit, default, allowed, meaning) for every key of a case file."""
+    from sskt.dem import Case
+
+    schema = Case.model_json_schema()
+    rows = []
+    for section, sprop in schema["properties"].items():
+        sec = _ref(schema, sprop)
+        required = set(sec.get("required", []))
+        for key, prop in sec.get("properties", {}).items():
+            desc = prop.get("description", "")
+            m = _UNIT.search(desc)
+            unit = m.group(1) if m else ""
+            meaning = _UNIT.sub("", desc, count=1).strip() if m else desc
+            rows.append((section, key, _type(prop), unit, _default(prop, key in required), _range(prop), meaning))
+    return rows
+
+
+class CaseSchema(SphinxDirective):
+    """The table of every case-file key, generated from :class:`sskt.dem.Case`."""
+
+    has_content = False
+
+    def run(self) -> list[nodes.Node]:
+        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 10 16 8 10 10 18 28", ""]
+        head = ("section", "key", "type", "unit", "default", "allowed", "meaning")
+        for row in [head, *case_rows()]:
+            section, key, *rest = row
+            cells = [f"``[{section}]``" if row is not head else section, f"``{key}``" if row is not head else key, *rest]
+            lines.append(f"   * - {cells[0]}")
+            lines.extend(f"     - {c or ' '}" for c in cells[1:])
+        container = nodes.container()
+        self.state.nested_parse(StringList(lines, source="sskt.dem.Case"), self.content_offset, container)
+        return container.children
+
+
+_FOOT_REF = re.compile(r"\[(\d+)\]_")
+_FOOT_DEF = re.compile(r"^(\s*)\.\. \[(\d+)\]")
+
+
+def _plain_references(app, what, name, obj, options, lines) -> None:
+    """Render a numpydoc docstring's ``[1]_`` references and ``.. [1]`` entries as plain text.
+
+    numpydoc numbers the references of every docstring from 1, so a page that documents several
+    functions would define the same footnote label many times; as text, ``[1]`` cannot clash.
+    """
+    indent = None
+    for i, line in enumerate(lines):
+        m = _FOOT_DEF.match(line)
+        if m:
+            indent = len(m.group(1))
+            lines[i] = f"{m.group(1)}[{m.group(2)}]" + line[m.end():]
+            continue
+        if indent is not None and line.strip() and len(line) - len(line.lstrip()) > indent:
+            lines[i] = " " * indent + line.lstrip()
+            continue
+        indent = None
+        lines[i] = _FOOT_REF.sub(lambda m: f"[{m.group(1)}]", line)
+
+
+def _import_dotted(path: str):
+    """The object a dotted path names (module attributes followed), or None."""
+    parts = path.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        try:
+            for attr in parts[i:]:
+                obj = getattr(obj, attr)
+        except AttributeError:
+            return None
+        return obj
+    return None
+
+
+def _canonical(obj) -> str | None:
+    if inspect.ismodule(obj):
+        return obj.__name__
+    mod, qual = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+    return f"{mod}.{qual}" if mod and qual else None
+
+
+def _resolve_public_name(app, env, node, contnode):
+    """Resolve a reference to a re-exported name (``sskt.Material``, ``sskt.dem.load_case``).
+
+    Objects are documented once, in the module that defines them; a reference through the public
+    name they are imported under is sent to that place.
+    """
+    if node.get("refdomain") != "py":
+        return None
+    target = node["reftarget"]
+    candidates = [target]
+    if node.get("py:module") and not target.startswith("sskt"):
+        candidates.insert(0, f"{node['py:module']}.{target}")
+    domain = env.get_domain("py")
+    for cand in candidates:
+        canonical = _canonical(_import_dotted(cand)) if cand.startswith("sskt") else None
+        if canonical and canonical != target:
+            found = domain.resolve_xref(env, node["refdoc"], app.builder, node["reftype"], canonical, node, contnode)
+            if found is None and node["reftype"] in ("class", "func", "data", "attr", "meth", "obj", "exc", "mod"):
+                found = domain.resolve_any_xref(env, node["refdoc"], app.builder, canonical, node, contnode)
+                found = found[0][1] if found else None
+            if found is not None:
+                return found
+    return None
+
+
+def setup(app):
+    app.connect("missing-reference", _resolve_public_name)
+    app.add_directive("case-schema", CaseSchema)
+    app.connect("autodoc-process-docstring", _plain_references)
+    return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,0 +1,105 @@
+"""The documentation: the site builds with warnings as errors, and every `conventions §N` cited exists.
+
+The site (``docs/``, Sphinx + MyST + autodoc) is built into a temporary folder with ``-W``, so a broken
+cross-reference, a docstring that does not parse, or a link to a missing page or anchor fails here.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+CONVENTIONS = DOCS / "conventions.md"
+
+# where the project's own words live (the generated outputs under results/ are not cited from)
+CITING = [ROOT / "src", ROOT / "tests", ROOT / "benchmarks", ROOT / "examples", DOCS,
+          ROOT / "README.md", ROOT / "ARCHITECTURE.md"]
+TEXT_SUFFIXES = {".py", ".md", ".toml", ".txt", ".cfg", ".rst"}
+
+_HEADING = re.compile(r"^## §(\d+) ", re.M)
+# "conventions §3", "conventions §§3–4", "conventions §§2, 11", "conventions §4, §5"
+_CITE = re.compile(r"conventions\s+(§§?\s*\d+(?:\s*(?:[–-]|,\s*§?|and\s+§?)\s*\d+)*)")
+
+
+def _sections() -> dict[int, int]:
+    """Section number -> line number of its heading on the conventions page."""
+    text = CONVENTIONS.read_text(encoding="utf-8")
+    return {int(m.group(1)): text.count("\n", 0, m.start()) + 1 for m in _HEADING.finditer(text)}
+
+
+def _cited(spec: str) -> list[int]:
+    nums = [int(n) for n in re.findall(r"\d+", spec)]
+    if re.search(r"\d\s*[–-]\s*\d", spec) and len(nums) == 2:
+        return list(range(nums[0], nums[1] + 1))
+    return nums
+
+
+def _files():
+    for base in CITING:
+        paths = [base] if base.is_file() else sorted(p for p in base.rglob("*") if p.is_file())
+        for p in paths:
+            if p.suffix in TEXT_SUFFIXES and "__pycache__" not in p.parts and "_build" not in p.parts:
+                yield p
+
+
+def test_conventions_page_has_sections_1_to_11_with_stable_anchors():
+    text = CONVENTIONS.read_text(encoding="utf-8")
+    sections = _sections()
+    assert sorted(sections) == list(range(1, 12)), sorted(sections)
+    for n in sections:
+        # a MyST target (sN)= right above the heading: the anchor conventions.html#sN
+        assert re.search(rf"^\(s{n}\)=\n## §{n} ", text, re.M), f"§{n} has no (s{n})= anchor above its heading"
+
+
+def test_every_cited_conventions_section_exists():
+    sections = _sections()
+    bad, n_cited = [], 0
+    for path in _files():
+        for lineno, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+            for m in _CITE.finditer(line):
+                for n in _cited(m.group(1)):
+                    n_cited += 1
+                    if n not in sections:
+                        bad.append(f"{path.relative_to(ROOT)}:{lineno}: cites conventions §{n}")
+    assert not bad, "sections that docs/conventions.md does not have:\n" + "\n".join(bad)
+    assert n_cited > 50  # the code does cite the page (guards the pattern itself)
+
+
+def test_nothing_cites_a_document_users_do_not_have():
+    gone = "physics" + "-notes"  # spelt so that this file does not match itself
+    hits = [f"{p.relative_to(ROOT)}:{i}" for p in _files()
+            for i, line in enumerate(p.read_text(encoding="utf-8", errors="replace").splitlines(), 1)
+            if gone in line]
+    assert not hits, f"cite docs/conventions.md (conventions §N) instead of {gone}:\n" + "\n".join(hits)
+
+
+def test_case_table_is_generated_from_the_schema():
+    sys.path.insert(0, str(DOCS / "_ext"))
+    try:
+        import sskt_docs
+    finally:
+        sys.path.pop(0)
+    from sskt.dem import Case
+
+    rows = {(r[0], r[1]): r for r in sskt_docs.case_rows()}
+    for section, field in Case.model_fields.items():
+        for key in field.annotation.model_fields:
+            assert (section, key) in rows, f"[{section}] {key} missing from the generated table"
+    assert rows[("material", "d")][3] == "m" and rows[("material", "d")][4] == "required"
+    assert rows[("material", "e")][5] == "> 0, ≤ 1"
+    assert rows[("neighbor", "skin")][4] == "``0.1``"
+
+
+def test_site_builds_with_warnings_as_errors(tmp_path):
+    cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+           "-d", str(tmp_path / "doctrees"), str(DOCS), str(tmp_path / "html")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert proc.returncode == 0, f"sphinx-build failed:\n{proc.stdout}\n{proc.stderr}"
+    html = tmp_path / "html"
+    assert (html / "conventions.html").is_file() and (html / "api" / "theory.html").is_file()
+    cases = (html / "guide" / "cases.html").read_text(encoding="utf-8")
+    assert "dt_per_contact" in cases and "kg/m^3" in cases  # the generated table is on the page
