@@ -1,4 +1,4 @@
-"""One binary LSD collision against the closed form (physics-notes §1): t_c and e within 0.5 % at n = 50."""
+"""One binary LSD collision against the closed form (conventions §1): t_c and e within 0.5 % at n = 50."""
 
 import math
 
@@ -60,7 +60,7 @@ def test_clipping_shortens_the_contact_and_raises_restitution():
 
 
 def test_oblique_contact_is_shorter_than_tc():
-    # a grazing impact: the normal rotates, the overlap ends before t_c (physics-notes §11)
+    # a grazing impact: the normal rotates, the overlap ends before t_c (conventions §11)
     eng, mat = collide(1.0, impact_parameter=0.8)
     ev = eng.take_events()
     assert ev[1] == 1

@@ -1,7 +1,7 @@
 """Whole-system checks: energy conservation, neighbour list = brute force, identities, limits, Haff's law.
 
 Quick sizes (N ~ 500–2000). Tolerances come from the issue; the engine is never tuned toward a
-theory: where the paper's relations fail (physics-notes §11) the slow tests report, not assert.
+theory: where the paper's relations fail (conventions §11) the slow tests report, not assert.
 """
 
 import math
@@ -42,7 +42,7 @@ def test_elastic_energy_conserved_over_1e4_steps():
     E = s["E_kin"] + s["E_el"]
     assert s["n_contacts"][1:].mean() > 5  # contacts are actually happening
     assert np.max(np.abs(E / E[0] - 1.0)) < 1e-4
-    # T_g = T_k + T_e/3 is the same conserved quantity (physics-notes §4)
+    # T_g = T_k + T_e/3 is the same conserved quantity (conventions §4)
     assert np.allclose(s["T_g"], s["T_g"][0], rtol=1e-4)
 
 
@@ -180,7 +180,7 @@ def test_fused_steps_equal_unfused_steps_polydisperse_and_clipped():
 
 def test_identities_and_small_tc_limits():
     """e = 1, φ = 0.3, t_c/t_f = 0.05: T_e/T_k → H t_c/t_f and contacts/particle → t_c/t_f within 5 %."""
-    # 40 t_f after 4 t_f of equilibration: the expected ratio is ~0.966 (physics-notes §11: the
+    # 40 t_f after 4 t_f of equilibration: the expected ratio is ~0.966 (conventions §11: the
     # collision rate is the reduced f), so the statistical error must stay well below 1.5 %
     case = make_case(n=2000, phi=0.3, e=1.0, tc_over_tf=0.05, duration_tf=44.0, samples=440, average_after=0.0)
     case = case_from_dict({**case.to_dict(), "run": {**case.to_dict()["run"], "average_after": 4.0 * case.duration / 44}})
@@ -188,7 +188,7 @@ def test_identities_and_small_tc_limits():
     s, sm = res.series, res.summary
     mat = case.material_obj()
     m = mat.mass
-    # T_e = 2 E_el/(m N), row by row (the definition, physics-notes §4)
+    # T_e = 2 E_el/(m N), row by row (the definition, conventions §4)
     assert np.allclose(s["T_e"], 2 * s["E_el"] / (m * case.system.n_particles), rtol=1e-12, atol=0)
     # contacts per particle = collision rate × mean duration of all contacts (window totals)
     ev = sm["events"]

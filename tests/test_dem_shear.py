@@ -199,7 +199,7 @@ def test_quasi_elastic_dilute_shear_approaches_kinetic_theory():
     against −20 % at e = 0.8); τ* 0.67 and 0.59 vs 0.73 (−8 to −20 %: the shear stress of a dilute gas
     is noisy and its block error underestimates the run-to-run spread). Tolerances: T* 12 %, τ* 25 %.
     Stiff on purpose: at k* = 1e4 this hot gas has t_c/t_f ≈ 0.04 and the collision rate is reduced
-    by the soft contacts (SSKT's f/f_KT; physics-notes §11), which is not a hard-sphere result.
+    by the soft contacts (SSKT's f/f_KT; conventions §11), which is not a hard-sphere result.
     """
     _check_dilute(shear_case(400, 0.05, 0.95, 1e6, strain=30.0, T_star0=40.0), tol_state=0.12, tol_tau=0.25)
 

@@ -1,6 +1,6 @@
 """Research-size DEM checks (``pytest -m slow``): they print what they measure.
 
-They compare with the *independent DEM* of physics-notes §11 (an external reference for the same
+They compare with the *independent DEM* of conventions §11 (an external reference for the same
 model), not with the paper's theory; where the paper's relations fail, that is a result.
 """
 

@@ -40,7 +40,7 @@ def test_classical_in_physical_time():
 
 
 def test_haff_reference_values():
-    # physics-notes §5: theta = (1 + tau/2)^-2
+    # conventions §5: theta = (1 + tau/2)^-2
     assert haff_theta(0.0) == 1.0
     assert haff_theta(2.0) == pytest.approx(0.25, rel=1e-15)
     assert sskt_cooling_time(0.25, 0.3, 0.0, 0.9) == pytest.approx(2.0, rel=1e-14)
@@ -49,7 +49,7 @@ def test_haff_reference_values():
 @settings(max_examples=15, deadline=None)
 @given(**params)
 def test_sskt_matches_closed_form(phi, e, T_k0, k, d):
-    """The general solver on SSKT equals the separable dimensionless ODE of physics-notes §5."""
+    """The general solver on SSKT equals the separable dimensionless ODE of conventions §5."""
     m = Material(d=d, rho=2500.0, k=k, e=e)
     r = homogeneous_cooling("sskt", phi, T_k0, tau=TAU, material=m)
     ref = sskt_cooling_theta(TAU, phi, r.kappa0, m.H)

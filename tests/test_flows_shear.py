@@ -35,12 +35,12 @@ def test_temperature_closed_form_every_model(name, ell, J, phi, e, k_star, rate,
 
 def test_reference_values():
     m = Material.from_k_star(d=1.0, rho=1.0, k_star=1e3, shear_rate=1.0, e=0.7)
-    # physics-notes §10: 2 J∞/(15(1-e²)) = 0.253439 where l = 1 (phi < 0.49)
+    # conventions §10: 2 J∞/(15(1-e²)) = 0.253439 where l = 1 (phi < 0.49)
     assert float(steady_shear("sskt", 0.3, 1.0, material=m).T_star) == pytest.approx(0.253439, abs=5e-7)
-    # physics-notes §7: Torquato, phi_c = 0.64: T* = 0.41 at phi = 0.6
+    # conventions §7: Torquato, phi_c = 0.64: T* = 0.41 at phi = 0.6
     r = steady_shear("sskt", 0.6, 1.0, material=m, rdf_params={"phi_c": 0.64})
     assert float(r.T_star) == pytest.approx(0.41, abs=0.005)
-    # physics-notes §10: t_c gamma = 5.1158e-2 at k* = 1e3
+    # conventions §10: t_c gamma = 5.1158e-2 at k* = 1e3
     assert m.contact_time == pytest.approx(5.1158e-2, rel=1e-4)
 
 

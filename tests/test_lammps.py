@@ -16,13 +16,13 @@ from sskt.dem.lammps import benchmark, contact_parameters, find_lammps, run_case
 
 
 # ----------------------------------------------------------------------------- no LAMMPS needed
-def test_gran_hooke_coefficients_follow_physics_notes():
+def test_gran_hooke_coefficients_follow_the_conventions():
     case = make_case(material__e=0.7)
     mat = case.material_obj()
     p = contact_parameters(case)
     assert p.pair_style == "gran/hooke"
     assert p.kn == mat.k
-    # LAMMPS' dashpot is m_eff γ_n v_n, so γ_n = η_n/m_eff = 2 β ω0 (physics-notes §1)
+    # LAMMPS' dashpot is m_eff γ_n v_n, so γ_n = η_n/m_eff = 2 β ω0 (conventions §1)
     assert p.gamma_n == pytest.approx(mat.eta_n / mat.m_eff, rel=1e-15)
     assert p.gamma_n == pytest.approx(2 * mat.beta * mat.omega0, rel=1e-14)
     # the damped oscillator with these coefficients lasts t_c: π / sqrt(kn/m_eff − γ_n²/4)
@@ -117,7 +117,7 @@ def _head_on(case, V=0.1, steps=None):
 @pytest.mark.lammps
 @pytest.mark.parametrize("e, n, tol", [(1.0, 50, 0.005), (0.9, 50, 0.005), (0.7, 50, 0.015), (0.7, 200, 0.005)])
 def test_head_on_collision_gives_t_c_and_e(tmp_path, e, n, tol):
-    """physics-notes §1: t_c = √(m_eff(π² + ln²e)/k), restitution e.
+    """conventions §1: t_c = √(m_eff(π² + ln²e)/k), restitution e.
 
     LAMMPS' velocity Verlet evaluates the dashpot with the half-step velocity, an O(Δt) error in the
     restitution: measured +1.1 % at e = 0.7 with n = t_c/Δt = 50 (−0.1 % at n = 200), +0.03 % at e = 0.9.
@@ -195,7 +195,7 @@ def test_find_lammps_reports_a_reason_or_granular():
 @pytest.mark.lammps
 def test_sheared_case_reaches_the_kinetic_theory_temperature(tmp_path):
     """φ = 0.5, e = 0.7, k* = 10⁴ under fix deform/remap v (Lees–Edwards): the steady T* from
-    peculiar velocities is near the energy-balance value 2J∞ℓ/(15(1 − e²)) = 0.256 (physics-notes §7,
+    peculiar velocities is near the energy-balance value 2J∞ℓ/(15(1 − e²)) = 0.256 (conventions §7,
     ℓ = 1.01); measured 0.262 ± 0.003 (N = 512, strain 20). τ_xy resists the shear."""
     need_lammps()
     g, d = 10.0, 1e-3

@@ -93,7 +93,7 @@ def test_contact_events_follow_the_identity(both):
 @pytest.mark.parametrize("e, clip", [(1.0, False), (0.9, False), (0.7, False), (0.7, True)])
 def test_head_on_collision_same_on_both_engines(tmp_path, e, clip):
     """One head-on collision from the same state: the restitution (final relative velocity) and the
-    number of steps in contact agree between the engines (and with e, t_c of physics-notes §1).
+    number of steps in contact agree between the engines (and with e, t_c of conventions §1).
 
     Measured e_meas/e (built-in, LAMMPS): e = 1: 0.99999, 0.99999 (identical bits); e = 0.9: 0.99979,
     0.99973; e = 0.7: 0.9992, 1.0106 -- LAMMPS' velocity Verlet puts the half-step velocity in the

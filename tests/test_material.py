@@ -13,8 +13,8 @@ def make(e=0.7, k=1e3, d=1e-3, rho=2500.0):
     return Material(d=d, rho=rho, k=k, e=e)
 
 
-def test_reference_numbers_physics_notes_10():
-    # physics-notes §10 (e = 0.7)
+def test_reference_numbers_of_conventions_10():
+    # conventions §10 (e = 0.7)
     m = make(e=0.7)
     assert m.beta == pytest.approx(0.112808, abs=1e-6)
     assert m.H == pytest.approx(0.993618, abs=1e-6)
@@ -22,14 +22,14 @@ def test_reference_numbers_physics_notes_10():
 
 
 @pytest.mark.parametrize("e, H_exact, H_printed", [(0.99, 0.9900, 0.99999), (0.9, 0.9017, 0.9994), (0.7, 0.7149, 0.9936)])
-def test_H_values_physics_notes_2(e, H_exact, H_printed):
+def test_H_values_of_conventions_2(e, H_exact, H_printed):
     m = make(e=e)
     assert m.H_exact == pytest.approx(H_exact, abs=1e-4)
     assert m.H == pytest.approx(H_printed, abs=1e-4)
 
 
 def test_contact_time_k_star_reference():
-    # physics-notes §10: t_c * shear_rate = 5.1158e-2 at k* = 1e3, e = 0.7
+    # conventions §10: t_c * shear_rate = 5.1158e-2 at k* = 1e3, e = 0.7
     m = Material.from_k_star(d=2e-3, rho=1200.0, k_star=1e3, shear_rate=7.0, e=0.7)
     assert m.contact_time * 7.0 == pytest.approx(5.1158e-2, rel=1e-4)
     assert m.k_star(7.0) == pytest.approx(1e3)
@@ -38,7 +38,7 @@ def test_contact_time_k_star_reference():
 @pytest.mark.parametrize("e", [1.0, 0.95, 0.8, 0.5, 0.2, 0.05])
 def test_lsd_ode_gives_t_c_e_and_H_exact(e):
     """Integrate Eq. 3.1 from xi = 0, xi' = V: returns to zero at t_c with restitution e, and
-    the time average of k xi^2 over the contact is (m/4) V^2 H_exact (physics-notes §2)."""
+    the time average of k xi^2 over the contact is (m/4) V^2 H_exact (conventions §2)."""
     m = make(e=e, k=2.3e4, d=3e-3, rho=1800.0)
     V = 0.37
     w = m.k / m.m_eff

@@ -46,7 +46,7 @@ def test_table1_classical_values_by_hand():
     d, rho, e = MAT.d, MAT.rho, MAT.e
     assert kt.collision_frequency_kt(phi, T) == pytest.approx(12 / d * phi * g0 * math.sqrt(T / math.pi))
     assert kt.pressure(phi, T) == pytest.approx(rho * phi * T + 2 * rho * (1 + e) * phi**2 * g0 * T)
-    J = 0.969406  # physics-notes §10
+    J = 0.969406  # conventions §10
     assert kt.shear_stress(phi, T, rate) == pytest.approx(1.6 * rho * d * phi**2 * g0 * J * math.sqrt(T / math.pi) * rate, rel=1e-6)
     assert kt.dissipation(phi, T) == pytest.approx(12 / (d * math.sqrt(math.pi)) * rho * phi**2 * g0 * (1 - e**2) * T**1.5)
 
@@ -83,7 +83,7 @@ def test_berzi_jenkins_relations():
     phi, T = 0.3, 1e-2
     t_bj = MAT.d / 5 * math.sqrt(MAT.rho * math.pi * MAT.d / (4 * MAT.k))
     assert bj.contact_time_bj == pytest.approx(t_bj)
-    assert bj.contact_time_bj / MAT.contact_time == pytest.approx(0.11, abs=0.005)  # physics-notes §6
+    assert bj.contact_time_bj / MAT.contact_time == pytest.approx(0.11, abs=0.005)  # conventions §6
     x_bj = t_bj * 2 * bj.collision_frequency_kt(phi, T)  # Enskog frequency is twice the paper's f_KT
     assert bj.tc_over_tf_bj(phi, T) == pytest.approx(x_bj)
     assert bj.frequency_ratio(phi, T) == pytest.approx(1 / (1 + x_bj))

@@ -22,7 +22,7 @@ def test_increasing_finite_and_positive(name):
 
 
 def test_carnahan_starling_reference():
-    assert rdf.carnahan_starling(0.49) == pytest.approx(5.691627, abs=1e-6)  # physics-notes §10
+    assert rdf.carnahan_starling(0.49) == pytest.approx(5.691627, abs=1e-6)  # conventions §10
     assert rdf.carnahan_starling(0.2) == pytest.approx(0.9 / 0.512)
 
 

@@ -3,11 +3,11 @@
 Each solver takes any model of :data:`sskt.theory.models.MODELS` (an object, or a name plus a
 :class:`sskt.Material`), so the theories are compared on the same footing.
 
-- :func:`homogeneous_cooling` — (3/2)ρφ dT_g/dt = −Γ, T_g = T_k + T_e(T_k)/3 (physics-notes §5).
-- :func:`steady_shear` — Γ/ℓ = τγ̇ with a pluggable correlation length ℓ (physics-notes §7);
+- :func:`homogeneous_cooling` — (3/2)ρφ dT_g/dt = −Γ, T_g = T_k + T_e(T_k)/3 (conventions §5).
+- :func:`steady_shear` — Γ/ℓ = τγ̇ with a pluggable correlation length ℓ (conventions §7);
   :func:`table2` reproduces the paper's Table-2 argument beside the DEM numbers.
 - :func:`regime_map` — T_e/T_k on a (φ, k*) grid for frictional spheres and its contours
-  (physics-notes §8).
+  (conventions §8).
 
 Figures and the ``sskt cooling | shear | regime-map`` commands live in :mod:`sskt.flows.plotting`
 and :mod:`sskt.flows.cli`.

@@ -167,7 +167,7 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
         "n_points": n_points,
         "tau_rate_per_s": rate,
         "g0": results[0].g0,
-        "equation": "(3/2) rho phi (1 + dT_e/dT_k / 3) dT_k/dt = -Gamma (physics-notes 5, sign corrected)",
+        "equation": "(3/2) rho phi (1 + dT_e/dT_k / 3) dT_k/dt = -Gamma (conventions §5, sign corrected)",
     }
     paths = plotting.write_figure(Path(out), "cooling", fig, cols, params)
     rows = []
@@ -248,7 +248,7 @@ def shear(e, d, rho, shear_rate, k_star, phi_point, phi_min, phi_max, n_phi, mod
         "rdf": rdf,
         "phi_c": phi_c,
         "J": J,
-        "balance": "Gamma/ell = tau * shear_rate (physics-notes 7)",
+        "balance": "Gamma/ell = tau * shear_rate (conventions §7)",
         "table": rows,
     }
     paths = plotting.write_figure(Path(out), "shear", fig, cols, params)
@@ -309,7 +309,7 @@ def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_
         "k_star": [k_star_min, k_star_max, n_k_star],
         "phi": [phi_min, phi_max, n_phi],
         "g0": "chialvo-sundaresan",
-        "T_star": "max[2 J(e)/(15(1-e_eff^2)), 0.06/sqrt(phi_c-phi)] (physics-notes 8)",
+        "T_star": "max[2 J(e)/(15(1-e_eff^2)), 0.06/sqrt(phi_c-phi)] (conventions §8)",
         "closed_form": "k* = 12 H^2 phi^2 g0^2 T* (pi^2 + ln^2 e)/c^2",
     }
     paths = plotting.write_figure(Path(out), "regime_map", fig, cols, params)

@@ -1,6 +1,6 @@
 """Homogeneous cooling of a granular gas (paper §III.B, Figs. 8–9).
 
-The energy balance of a homogeneous, unforced gas is (physics-notes §4–5)
+The energy balance of a homogeneous, unforced gas is (conventions §4–5)
 
 .. math:: \\frac{3}{2}\\rho\\phi\\,\\frac{dT_g}{dt} = -\\Gamma(\\phi, T_k),\\qquad
           T_g = T_k + \\tfrac{1}{3}T_e(T_k),
@@ -10,7 +10,7 @@ so that, with the model's own dT_e/dT_k,
 .. math:: \\frac{dT_k}{dt} = -\\frac{\\Gamma}{\\tfrac{3}{2}\\rho\\phi\\,(1 + \\tfrac{1}{3}\\,dT_e/dT_k)} .
 
 Erratum: the paper's printed ODE (between its Eqs. cooling2 and Fig. 8) lacks the minus sign;
-physics-notes §5 restores it, and this module follows the notes.
+conventions §5 restores it, and this module follows the notes.
 
 Every model of :data:`sskt.theory.models.MODELS` is integrated by the same code: classical KT gives
 Haff's law, Berzi–Jenkins its reduced dissipation, "extended" Berzi–Jenkins and SSKT add the
@@ -55,7 +55,7 @@ def rescaled_time_rate(model: KineticModel, phi: float, T_k0: float) -> float:
 
 
 def haff_theta(tau):
-    """Haff's law in rescaled time, θ = T_k/T_k0 = (1 + τ/2)^{-2} [-] (physics-notes §5).
+    """Haff's law in rescaled time, θ = T_k/T_k0 = (1 + τ/2)^{-2} [-] (conventions §5).
 
     .. math:: \\theta(\\tau) = \\left(1 + \\tau/2\\right)^{-2}
 
@@ -69,7 +69,7 @@ def haff_theta(tau):
 
 
 def sskt_cooling_time(theta, phi, kappa0, H):
-    """Closed-form rescaled time τ(θ) of the dimensionless SSKT cooling ODE (physics-notes §5).
+    """Closed-form rescaled time τ(θ) of the dimensionless SSKT cooling ODE (conventions §5).
 
     The notes' dimensionless ODE
 
@@ -189,7 +189,7 @@ def homogeneous_cooling(
     .. math:: \\frac{3}{2}\\rho\\phi\\Big(1 + \\frac{1}{3}\\frac{dT_e}{dT_k}\\Big)\\frac{dT_k}{dt}
               = -\\Gamma(\\phi, T_k)
 
-    (physics-notes §5: the printed equation lacks the minus sign). For SSKT this is the notes'
+    (conventions §5: the printed equation lacks the minus sign). For SSKT this is the notes'
     (3/2)(1 + ½KHT_k^{1/2}) dT_k/dt = −(12/(d√π))φg0(1−e²)T_k^{3/2}/[1 + (1−φ)KT_k^{1/2}];
     for classical KT it is Haff's law θ = (1 + τ/2)^{-2}.
 

@@ -1,7 +1,7 @@
 """Frictional regime maps from T_e/T_k (paper §IV.A, Fig. 6).
 
 For steady simple shear of frictional spheres the paper uses Chialvo & Sundaresan's (2013)
-modifications (physics-notes §8):
+modifications (conventions §8):
 
 .. math::
     g_{0,\\mu} = \\frac{1-\\phi/2}{(1-\\phi)^3} + \\frac{0.58\\,\\phi^2}{(\\phi_c(\\mu)-\\phi)^{3/2}},\\qquad
@@ -9,7 +9,7 @@ modifications (physics-notes §8):
     e_{eff} = e - \\tfrac32\\mu e^{-3\\mu},
 
 and the ratio of elastic to kinetic temperature is SSKT's T_e/T_k = H t_c/t_f, which in reduced
-variables is (physics-notes §8)
+variables is (conventions §8)
 
 .. math:: \\frac{T_e}{T_k} = 2\\sqrt{3}\\,H\\phi g_0\\sqrt{\\frac{T^*(\\pi^2 + \\ln^2 e)}{k^*}},
           \\qquad\\text{so the contour } T_e/T_k = c \\text{ is }
@@ -41,7 +41,7 @@ from ..theory import rdf as rdf_module
 from ..theory.material import Material
 from ..theory.models import SSKT
 
-#: Friction coefficient μ → φ_c(μ) used by default (physics-notes §8: commonly quoted values,
+#: Friction coefficient μ → φ_c(μ) used by default (conventions §8: commonly quoted values,
 #: unverified here; φ_c(0) ≈ 0.634). Other μ are interpolated linearly in μ (constant beyond 1).
 PHI_C_DEFAULTS: dict[float, float] = {0.0: 0.634, 0.1: 0.61, 0.5: 0.587, 1.0: 0.58}
 
@@ -63,13 +63,13 @@ def phi_c_default(mu: float) -> float:
 
 
 def shear_temperature_cs(phi, e, mu, phi_c):
-    """Chialvo–Sundaresan steady-shear temperature T* = T_k/(dγ̇)² [-] (physics-notes §8).
+    """Chialvo–Sundaresan steady-shear temperature T* = T_k/(dγ̇)² [-] (conventions §8).
 
     .. math:: T^* = \\max\\Big[\\frac{2J_\\infty(e)}{15(1-e_{eff}^2)},\\; \\frac{0.06}{\\sqrt{\\phi_c-\\phi}}\\Big]
 
     Examples
     --------
-    >>> round(float(shear_temperature_cs(0.3, 0.7, 0.0, 0.634)), 6)   # collisional branch: physics-notes §10
+    >>> round(float(shear_temperature_cs(0.3, 0.7, 0.0, 0.634)), 6)   # collisional branch: conventions §10
     0.253439
     """
     phi = np.asarray(v.in_range("phi", phi, 0.0, phi_c), dtype=float)
@@ -81,7 +81,7 @@ def shear_temperature_cs(phi, e, mu, phi_c):
 
 
 def contour_closed_form(phi, level, e, mu, phi_c, H: str = "paper"):
-    """k* on the contour T_e/T_k = c, in closed form [-] (physics-notes §8).
+    """k* on the contour T_e/T_k = c, in closed form [-] (conventions §8).
 
     .. math:: k^* = \\frac{12 H^2 \\phi^2 g_0^2\\, T^* (\\pi^2 + \\ln^2 e)}{c^2}
 
@@ -187,7 +187,7 @@ def regime_map(
     levels : sequence of float
         Contour levels of T_e/T_k (default 0.1, 0.2, 0.5).
     H : {"paper", "exact"}
-        Printed H (default) or H_exact (physics-notes §2).
+        Printed H (default) or H_exact (conventions §2).
 
     Returns
     -------

@@ -1,7 +1,7 @@
 """Steady homogeneous simple shear (paper §III.A, Table 2, Fig. 7).
 
 With a correlation length ℓ = L/d (dimensionless), the energy balance of steady simple shear is
-(physics-notes §7; the paper's Eq. "balance" writes Γ d/L with L a length)
+(conventions §7; the paper's Eq. "balance" writes Γ d/L with L a length)
 
 .. math:: \\Gamma/\\ell = \\tau\\,\\dot\\gamma .
 
@@ -40,7 +40,7 @@ def ell_paper(model: KineticModel, phi, g0_f: float | None = None):
     .. math:: \\ell = \\max\\Big[\\frac{2(1-e)}{15}\\,(g_0 - g_{0,f}) + 1,\\; 1\\Big]
 
     with g_{0,f} = g0(φ_f = 0.49) of the *model's own* g0 (5.691627 for Carnahan–Starling and
-    Torquato, physics-notes §7), unless ``g0_f`` is given.
+    Torquato, conventions §7), unless ``g0_f`` is given.
 
     Examples
     --------
@@ -203,7 +203,7 @@ def steady_shear(
     g0_f: float | None = None,
     **model_kwargs,
 ) -> ShearResult:
-    """Steady homogeneous simple shear of any registered model (physics-notes §7).
+    """Steady homogeneous simple shear of any registered model (conventions §7).
 
     .. math:: \\Gamma/\\ell = \\tau\\dot\\gamma \\;\\Rightarrow\\;
               T^* = \\frac{T_k}{(d\\dot\\gamma)^2} = \\frac{2 J \\ell}{15(1-e^2)}
@@ -239,7 +239,7 @@ def steady_shear(
 
     Examples
     --------
-    Table 2's state (φ = 0.6, e = 0.7), Torquato g0 with φ_c = 0.64 (physics-notes §7):
+    Table 2's state (φ = 0.6, e = 0.7), Torquato g0 with φ_c = 0.64 (conventions §7):
 
     >>> from sskt import Material
     >>> m = Material.from_k_star(d=1.0, rho=1.0, k_star=1e7, shear_rate=1.0, e=0.7)
@@ -304,7 +304,7 @@ def steady_shear(
 
 
 # ---------------------------------------------------------------------------- Table 2
-#: Vescovi & Luding (2016) DEM, frictionless LSD, e = 0.7, φ = 0.6 (paper Table 2; physics-notes §7).
+#: Vescovi & Luding (2016) DEM, frictionless LSD, e = 0.7, φ = 0.6 (paper Table 2; conventions §7).
 TABLE2_DEM = (
     {"k_star": 1e3, "p_star": 11.14, "tau_star": 3.26, "T_star": 0.58, "tau_over_p": 0.2926},
     {"k_star": 1e7, "p_star": 40.48, "tau_star": 11.85, "T_star": 0.66, "tau_over_p": 0.2927},

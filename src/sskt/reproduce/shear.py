@@ -142,7 +142,7 @@ def table2(ctx: Context) -> dict:
     return {"title": "Table 2: steady shear at phi = 0.6", "metrics": {"rows": rows, "dem": list(dem.values())},
             "claims": claims, "figures": [png], "missing": missing,
             "choices": {"dem": f"d = {D:g} m, rho = {RHO:g} kg/m^3, shear rate {RATE:g} 1/s, N = {n}, strain {strain:g}",
-                        "quoted": "Table 2 DEM numbers are Vescovi & Luding (2016) as quoted by the paper (physics-notes §7)",
+                        "quoted": "Table 2 DEM numbers are Vescovi & Luding (2016) as quoted by the paper (conventions §7)",
                         "backend": ", ".join(sorted({v["backend"] for v in dem.values()})) or "none"}}
 
 
@@ -218,7 +218,7 @@ def fig6(ctx: Context) -> dict:
         claims = [claim("regime-map", "SSKT's T_e/T_k and Campbell's t_DEM/t_c rank the flows alike (fig. 6)", "'a very similar profile'",
                         None, None, UNTESTED, "DEM t_DEM/t_c at a set of (φ, k*) points", note)]
     return {"title": "Regime maps", "metrics": metrics, "claims": claims, "figures": [png], "missing": sorted(set(missing)),
-            "choices": {"phi_c": "flows' documented defaults (unverified, physics-notes §8)",
+            "choices": {"phi_c": "flows' documented defaults (unverified, conventions §8)",
                         "dem": f"frictional LSD (mu as in the panel), e = {e}, N = {n}, strain {strain:g}, d = {D:g} m, "
                                f"rho = {RHO:g} kg/m^3, shear rate {RATE:g} 1/s; DEM points {len(dem_pts)}"}}
 

@@ -2,7 +2,7 @@
 
 Each function uses the paper's symbols, broadcasts over NumPy arrays and does no validation
 (the model classes in :mod:`sskt.theory.models` validate their inputs once and then call these).
-Conventions (physics-notes §3): f_KT is the number of *pair* collision events per second divided
+Conventions (conventions §3): f_KT is the number of *pair* collision events per second divided
 by the number of particles, t_f = 1/f_KT; the Enskog single-particle frequency is twice that.
 
 References used throughout:
@@ -48,7 +48,7 @@ def collision_frequency_kt(d, phi, g0, T_k):
 
 
 def enskog_frequency(d, phi, g0, T_k):
-    """Enskog frequency with which *one* particle is hit, 2 f_KT [BJ15; physics-notes §3].
+    """Enskog frequency with which *one* particle is hit, 2 f_KT [BJ15; conventions §3].
 
     .. math:: t_{f,BJ}^{-1} = \\frac{24}{d}\\,\\phi\\, g_0 \\sqrt{T_k/\\pi}
 
@@ -72,7 +72,7 @@ def contact_time_bj(d, rho, k):
 
     Returns
     -------
-    t_c,BJ : float [s]   (about 0.11 of the LSD contact time at e = 0.7: physics-notes §6)
+    t_c,BJ : float [s]   (about 0.11 of the LSD contact time at e = 0.7: conventions §6)
 
     Examples
     --------
@@ -119,7 +119,7 @@ def elastic_temperature(H, tc_tf, T_k):
     Parameters
     ----------
     H : float [-]
-        Elastic-energy factor (printed or exact, physics-notes §2).
+        Elastic-energy factor (printed or exact, conventions §2).
     tc_tf : float or array [-]
     T_k : float or array [m^2/s^2]
 
@@ -172,13 +172,13 @@ def shear_stress(d, rho, phi, g0, J, T_k, shear_rate):
 
 
 def J_dense(e):
-    """Dense-limit viscosity factor J∞(e) of Table 1 [DF; physics-notes §6].
+    """Dense-limit viscosity factor J∞(e) of Table 1 [DF; conventions §6].
 
     .. math:: J = \\frac{1+e}{2} + \\frac{\\pi(1+e)^2(3e-1)}{96 - 24(1-e)^2 - 20(1-e^2)}
 
     Examples
     --------
-    >>> round(float(J_dense(0.7)), 6)   # physics-notes §10
+    >>> round(float(J_dense(0.7)), 6)   # conventions §10
     0.969406
     """
     return 0.5 * (1.0 + e) + np.pi * (1.0 + e) ** 2 * (3.0 * e - 1.0) / (
@@ -187,7 +187,7 @@ def J_dense(e):
 
 
 def J_garzo_dufty(e, G):
-    """Full Garzó–Dufty viscosity factor J(e, G = φ g0), kinetic part included [GD99; physics-notes §6].
+    """Full Garzó–Dufty viscosity factor J(e, G = φ g0), kinetic part included [GD99; conventions §6].
 
     .. math:: J = \\frac{1+e}{2} + \\frac{\\pi}{32}\\,
               \\frac{[5 + 2(1+e)(3e-1)G]\\,[5 + 4(1+e)G]}{[24 - 6(1-e)^2 - 5(1-e^2)]\\,G^2}
@@ -205,12 +205,12 @@ def J_garzo_dufty(e, G):
 
 
 def binary_fraction(tc_tf):
-    """Probability that a collision is binary, P = exp(−2 t_c/t_f) [DF, Eq. 3.19; physics-notes §9]."""
+    """Probability that a collision is binary, P = exp(−2 t_c/t_f) [DF, Eq. 3.19; conventions §9]."""
     return np.exp(-2.0 * tc_tf)
 
 
 def effective_restitution(e, mu):
-    """Chialvo–Sundaresan effective restitution for frictional dissipation [CS13; physics-notes §8].
+    """Chialvo–Sundaresan effective restitution for frictional dissipation [CS13; conventions §8].
 
     .. math:: e_{eff} = e - \\tfrac{3}{2}\\mu\\,e^{-3\\mu}
 
@@ -223,7 +223,7 @@ def effective_restitution(e, mu):
 
 
 def steady_shear_temperature(J, e, ell=1.0):
-    """Reduced steady simple-shear temperature from Γ/ℓ = τγ̇ [physics-notes §7].
+    """Reduced steady simple-shear temperature from Γ/ℓ = τγ̇ [conventions §7].
 
     .. math:: T^* = \\frac{T_k}{(d\\dot\\gamma)^2} = \\frac{2 J \\ell}{15(1-e^2)}
 
@@ -231,7 +231,7 @@ def steady_shear_temperature(J, e, ell=1.0):
 
     Examples
     --------
-    >>> round(float(steady_shear_temperature(J_dense(0.7), 0.7)), 6)   # physics-notes §10
+    >>> round(float(steady_shear_temperature(J_dense(0.7), 0.7)), 6)   # conventions §10
     0.253439
     """
     return 2.0 * J * ell / (15.0 * (1.0 - e * e))

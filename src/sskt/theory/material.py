@@ -5,7 +5,7 @@ The LSD normal contact between two identical spheres obeys (paper Eq. 3.1)
 .. math:: \\ddot\\xi = -\\frac{k}{m_{eff}}\\xi - \\frac{\\eta_n}{m_{eff}}\\dot\\xi ,
 
 with overlap ξ, stiffness k and dashpot η_n chosen so that the normal restitution is exactly e
-when the dashpot force is not clipped (physics-notes §1).
+when the dashpot force is not clipped (conventions §1).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ class Material:
 
     Examples
     --------
-    The reference numbers of physics-notes §10 (e = 0.7):
+    The reference numbers of conventions §10 (e = 0.7):
 
     >>> m = Material(d=1e-3, rho=2500.0, k=1e3, e=0.7)
     >>> round(m.beta, 6), round(m.H, 6), round(m.H_exact, 6)
@@ -72,7 +72,7 @@ class Material:
     # ------------------------------------------------------------------ LSD
     @property
     def beta(self) -> float:
-        """Damping ratio β = η_n / (2√(k m_eff)) = |ln e| / √(π² + ln² e) [-] (physics-notes §1)."""
+        """Damping ratio β = η_n / (2√(k m_eff)) = |ln e| / √(π² + ln² e) [-] (conventions §1)."""
         return abs(self._ln_e) / math.sqrt(math.pi**2 + self._ln_e**2)
 
     @property
@@ -102,7 +102,7 @@ class Material:
 
         .. math:: H = 1 - \\frac{\\sqrt{1-\\beta^2}}{2\\pi}\\sin\\frac{2\\pi}{\\sqrt{1-\\beta^2}}
 
-        Erratum (physics-notes §2): this is the time average of ξ² only at e = 1; the paper's
+        Erratum (conventions §2): this is the time average of ξ² only at e = 1; the paper's
         form is kept as the default for fidelity. See :attr:`H_exact`.
         """
         s = math.sqrt(1.0 - self.beta**2)
@@ -110,7 +110,7 @@ class Material:
 
     @property
     def H_exact(self) -> float:
-        """Exact time average of the damped overlap, H = (1 − e²)/(2|ln e|) [-] (physics-notes §2).
+        """Exact time average of the damped overlap, H = (1 − e²)/(2|ln e|) [-] (conventions §2).
 
         Normalised so that k ξ²-average = (m/4) V² H over one contact of duration t_c; → 1 as e → 1.
         """

@@ -9,15 +9,15 @@
 
 Every method broadcasts over arrays of φ [-], T_k [m^2/s^2] (and shear rate [1/s]) and checks its
 inputs once (φ inside the g0's range, T_k ≥ 0, finite values). ``t_c/t_f`` always means the LSD
-contact time of the material times the paper's f_KT (physics-notes §3), whatever the model, so
+contact time of the material times the paper's f_KT (conventions §3), whatever the model, so
 that all models are compared at the same state.
 
 Options the paper implies but does not print (each off by default):
 
-- ``J="garzo-dufty"``: the full Garzó–Dufty J(e, φg0) instead of the dense-limit J∞ (physics-notes §6).
-- SSKT ``H="exact"``: H = (1−e²)/(2|ln e|) instead of the printed H (physics-notes §2).
+- ``J="garzo-dufty"``: the full Garzó–Dufty J(e, φg0) instead of the dense-limit J∞ (conventions §6).
+- SSKT ``H="exact"``: H = (1−e²)/(2|ln e|) instead of the printed H (conventions §2).
 - SSKT ``elastic_frequency="reduced"``: T_e = H t_c f T_k with the model's reduced f, which is
-  what an independent DEM measures (physics-notes §11), instead of Table 1's T_e = H t_c f_KT T_k.
+  what an independent DEM measures (conventions §11), instead of Table 1's T_e = H t_c f_KT T_k.
 
 :func:`model` is the registry dispatcher (names in :data:`MODELS`).
 """
@@ -122,7 +122,7 @@ class KineticModel:
         .. math:: \\frac{dT_g}{dT_k} = 1 + \\frac{1}{3}\\frac{dT_e}{dT_k}
 
         is the factor that multiplies dT_k/dt in the energy balance of homogeneous cooling
-        (physics-notes §5). 0 for the hard-sphere models; each soft model gives it analytically
+        (conventions §5). 0 for the hard-sphere models; each soft model gives it analytically
         (this base implementation is a central difference, for subclasses that do not).
 
         Examples
@@ -148,12 +148,12 @@ class KineticModel:
         return self._out(self._elastic(*self._state(phi, T_k)))
 
     def total_temperature(self, phi, T_k):
-        """Total granular temperature T_g = T_k + T_e/3 [m^2/s^2] (physics-notes §4)."""
+        """Total granular temperature T_g = T_k + T_e/3 [m^2/s^2] (conventions §4)."""
         phi, g0, T_k = self._state(phi, T_k)
         return self._out(T_k + self._elastic(phi, g0, T_k) / 3.0)
 
     def kinetic_pressure(self, phi, T_k):
-        """Kinetic pressure p_kin = ρ φ T_k [Pa] (not frequency-corrected: physics-notes §6)."""
+        """Kinetic pressure p_kin = ρ φ T_k [Pa] (not frequency-corrected: conventions §6)."""
         phi, g0, T_k = self._state(phi, T_k)
         return self._out(c.kinetic_pressure(self.material.rho, phi, T_k))
 
@@ -237,14 +237,14 @@ class BerziJenkins(KineticModel):
 
     Collisional pressure, shear stress and dissipation are multiplied by
     f/f_KT = 1/(1 + t_c,BJ/t_f,BJ), with the fitted duration t_c,BJ = (d/5)(ρπd/(4k))^{1/2} and the
-    Enskog t_f,BJ⁻¹ = (24/d) φ g0 √(T_k/π) (physics-notes §6). T_e = 0.
+    Enskog t_f,BJ⁻¹ = (24/d) φ g0 √(T_k/π) (conventions §6). T_e = 0.
 
     Parameters
     ----------
     elastic : bool
         False (default): Table 1's model. True: the paper's "extended Berzi & Jenkins" of Fig. 9b,
         which adds T_e = H (t_c/t_f) T_k (SSKT's Table-1 form, printed H) and T_g = T_k + T_e/3
-        (physics-notes §5).
+        (conventions §5).
 
     Examples
     --------
@@ -312,9 +312,9 @@ class SSKT(KineticModel):
     ----------
     H : {"paper", "exact"}
         Elastic-energy factor: the printed Eq. 3.9 (default) or the exact average (1−e²)/(2|ln e|)
-        (physics-notes §2; they agree only at e = 1).
+        (conventions §2; they agree only at e = 1).
     elastic_frequency : {"kt", "reduced"}
-        T_e from f_KT (Table 1, default) or from the model's reduced f (physics-notes §11).
+        T_e from f_KT (Table 1, default) or from the model's reduced f (conventions §11).
 
     Examples
     --------

@@ -48,11 +48,11 @@ def carnahan_starling(phi):
     -----
     Accurate for the hard-sphere fluid below freezing, φ < 0.49; it stays finite up to φ = 1 and
     so misses the divergence at random close packing. Accepted up to φ = 0.64 (beyond it no
-    disordered packing exists). Used by the paper for homogeneous cooling (physics-notes §5).
+    disordered packing exists). Used by the paper for homogeneous cooling (conventions §5).
 
     Examples
     --------
-    >>> round(carnahan_starling(0.49), 6)   # physics-notes §10
+    >>> round(carnahan_starling(0.49), 6)   # conventions §10
     5.691627
 
     References
@@ -79,7 +79,7 @@ def torquato(phi, phi_f: float = PHI_FREEZE, phi_c: float = PHI_RCP):
     phi_f : float [-]
         Freezing point where the dense branch starts (default 0.49).
     phi_c : float [-]
-        Packing fraction at which g0 diverges (default 0.64; physics-notes §7 makes it an input).
+        Packing fraction at which g0 diverges (default 0.64; conventions §7 makes it an input).
 
     Examples
     --------
@@ -111,7 +111,7 @@ def chialvo_sundaresan(phi, phi_c: float = 0.634):
         Solid volume fraction, 0 < φ < φ_c.
     phi_c : float [-]
         Friction-dependent jamming fraction φ_c(μ); 0.634 for frictionless spheres
-        (physics-notes §8 lists commonly quoted values for μ > 0).
+        (conventions §8 lists commonly quoted values for μ > 0).
 
     Examples
     --------

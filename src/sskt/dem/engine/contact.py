@@ -1,4 +1,4 @@
-"""The normal contact law, written once: linear spring–dashpot (LSD), physics-notes §1.
+"""The normal contact law, written once: linear spring–dashpot (LSD), conventions §1.
 
 A contact law maps (overlap ξ [m], overlap rate ξ̇ [m/s], parameters) to the normal force
 magnitude on the pair (positive = repulsive) and the elastic energy stored in the contact. Every

@@ -1,4 +1,4 @@
-"""Measurements: temperatures, energies, contact counts and the pressure tensor (physics-notes §§3–4).
+"""Measurements: temperatures, energies, contact counts and the pressure tensor (conventions §§3–4).
 
 Formulas (N particles of mean mass m in a box of volume V; c = v − u are peculiar velocities,
 u the mass-averaged velocity; pairs i < j in contact with overlap ξ, unit normal n from j to i and

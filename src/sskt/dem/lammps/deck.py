@@ -4,7 +4,7 @@ Physics mapping (also written into every generated deck as comments):
 
 * ``units si``, ``atom_style sphere``, a periodic cube of edge L = (N π d³/(6φ))^(1/3) (triclinic
   under shear), no gravity, the same Δt = t_c/n.
-* Normal contact: the linear spring–dashpot of physics-notes §1. LAMMPS' ``gran/hooke`` force is
+* Normal contact: the linear spring–dashpot of conventions §1. LAMMPS' ``gran/hooke`` force is
 
   .. math:: F_n = k_n ξ - m_{eff} γ_n v_n ,  \\qquad m_{eff} = m_i m_j/(m_i + m_j),
 
@@ -233,7 +233,7 @@ def write_deck(
         "# Physics mapping:",
         f"#   monodisperse spheres d = {g(mat.d)} m, rho = {g(mat.rho)} kg/m^3, m = {g(mat.mass)} kg, N = {n},",
         f"#   periodic {'triclinic ' if shear else ''}cube L = {g(_box(case, state)[0])} m (phi = {g(case.system.phi)}), no gravity.",
-        "#   Linear spring-dashpot normal contact (physics-notes 1):",
+        "#   Linear spring-dashpot normal contact (conventions §1):",
         f"#     k = {g(mat.k)} N/m, e = {g(mat.e)}, m_eff = m/2 = {g(p.m_eff)} kg,",
         f"#     eta_n = 2 sqrt(m_eff k) |ln e|/sqrt(pi^2 + ln^2 e) = {g(p.eta_n)} kg/s,",
         f"#     t_c = sqrt(m_eff (pi^2 + ln^2 e)/k) = {g(mat.contact_time)} s.",
