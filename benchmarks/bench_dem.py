@@ -1,6 +1,6 @@
 """Benchmark of the built-in DEM engine (and LAMMPS on the same case and initial state).
 
-Reference case (issue 4): φ = 0.3, e = 0.9, frictionless LSD, initial t_c/t_f = 0.1, Δt = t_c/50,
+Reference case: φ = 0.3, e = 0.9, frictionless LSD, initial t_c/t_f = 0.1, Δt = t_c/50,
 2000 steps, statistics sampled every 100 steps, skin 0.1 d. Prints particle-steps per second (pps)
 for the built-in engine at 1 and 2 threads and for LAMMPS at 1 and 2 MPI ranks (when
 ``sskt.dem.lammps.benchmark`` is available), their ratios, the cost of the contact statistics, the
@@ -424,7 +424,7 @@ def main(argv=None) -> int:
     scaling = [int(float(s)) for s in a.scaling.split(",") if s]
     if scaling:
         scaling_report(scaling, a.scaling_steps, threads[0], a.scaling_rounds, lammps=not a.no_lammps, out=a.out)
-    # ---------------------------------------------------------------- shear and friction (issue 5)
+    # ---------------------------------------------------------------- shear and friction
     if not a.no_shear:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         import bench_dem_shear  # the sheared / frictional kernels on the same reference case

@@ -1,6 +1,6 @@
 """Benchmark of the sheared (Lees–Edwards) and frictional kernels on the periodic reference case.
 
-Reference case (issue 4): φ = 0.3, e = 0.9, frictionless LSD, initial t_c/t_f = 0.1, Δt = t_c/50,
+Reference case: φ = 0.3, e = 0.9, frictionless LSD, initial t_c/t_f = 0.1, Δt = t_c/50,
 statistics sampled every 100 steps, skin 0.1 d. Sheared at the γ̇ at which kinetic theory's steady
 T* = T_k/(dγ̇)² equals the initial T_k (classical model, Garzó–Dufty J, ℓ = 1), so T_k stays near
 its initial value; frictional with μ = 0.5 (k_t = 2/7 k, η_t = ½ η_n). Prints particle-steps per

@@ -148,7 +148,7 @@ def test_series_identities_and_contact_events(tmp_path):
     E = s["E_kin"] + s["E_el"]
     assert np.max(np.abs(E / E[0] - 1)) < 2e-3  # velocity Verlet at Δt = t_c/50, e = 1
     assert s["n_contacts"][-1] > 0
-    # the contacts present at any time: rate of starts × mean duration (issue 4's identity)
+    # the contacts present at any time: rate of starts × mean duration
     late = s["t"] > 0.5 * s["t"][-1]
     cpp = s["contacts_per_particle"][late].mean()
     rate = np.nanmean(s["collision_rate"][late])
@@ -216,7 +216,6 @@ def test_sheared_case_reaches_the_kinetic_theory_temperature(tmp_path):
 def test_prepared_folder_runs_with_lmp_and_collects(tmp_path):
     """The cluster path: `sskt dem deck` folder, plain `mpirun -np 2 lmp -in in.lammps`, `sskt dem collect`."""
     need_lammps(2)
-    pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
     from sskt.dem.lammps import collect, prepare
     from sskt.dem.lammps.run import _run_executable
 
@@ -235,7 +234,6 @@ def test_prepared_folder_runs_with_lmp_and_collects(tmp_path):
 def test_cli_runs_a_case_on_lammps_with_two_ranks(tmp_path):
     """`sskt dem run CASE --backend lammps --np 2` writes the built-in engine's files."""
     need_lammps(2)
-    pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
     import json
 
     from sskt.cli import main

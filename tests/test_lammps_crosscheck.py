@@ -1,6 +1,6 @@
 """Cross-check: the built-in engine and LAMMPS run the same case from the same initial state.
 
-Cases (issue 7): homogeneous gas, N = 2000, φ = 0.3, initial t_c/t_f = 0.1 (paper's f_KT),
+Cases: homogeneous gas, N = 2000, φ = 0.3, initial t_c/t_f = 0.1 (paper's f_KT),
 Δt = t_c/50, e = 1 (steady) and e = 0.9 (cooling), 12 initial collision times, sampled every 30 steps.
 
 Error estimate: the series is cut into 10 time blocks; the statistical error of a block mean of a
@@ -52,7 +52,7 @@ def _blocks(series, q):
 @pytest.fixture(scope="module", params=[1.0, 0.9], ids=["e=1", "e=0.9"])
 def both(request):
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
+    from sskt.dem.run import runner as dem
     from sskt.dem.run.init import initial_state
     from sskt.dem.lammps import run as lammps_run
 
@@ -84,7 +84,7 @@ def test_same_state_same_start(both):
 
 
 def test_contact_events_follow_the_identity(both):
-    """contacts per particle = collision rate × mean duration of all contacts (issue 4), on LAMMPS too."""
+    """contacts per particle = collision rate × mean duration of all contacts, on LAMMPS too."""
     _, _, lammps, _ = both
     m = lammps.summary["mean"]
     assert m["collision_rate"] * m["mean_contact_duration"] == pytest.approx(m["contacts_per_particle"], rel=0.05)
@@ -101,7 +101,7 @@ def test_head_on_collision_same_on_both_engines(tmp_path, e, clip):
     With the attractive dashpot force clipped (``pair_style granular ... limit_damping`` on LAMMPS):
     e = 0.7: 1.0320, 1.0316; e = 0.9: 1.00057, 1.00072."""
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
+    from sskt.dem.run import runner as dem
     from _lammps_helpers import head_on_state, make_case
     from sskt.dem.lammps import run as lammps_run
     from sskt.dem.engine.state import State
@@ -132,13 +132,10 @@ def test_sheared_case_agrees_on_both_engines():
     they are treated as independent). Measured at strain 20 (run here: strain 12) (window from strain 5): T* 0.264 ± 0.004
     vs 0.266 ± 0.003, p* 1.92 ± 0.04 vs 1.91 ± 0.02, τ* 0.82 ± 0.03 vs 0.84 ± 0.02 (built-in vs LAMMPS)."""
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
-    from sskt.dem import FLOW_KINDS
+    from sskt.dem.run import runner as dem
     from sskt.dem.lammps import run as lammps_run
     from sskt.dem.lammps.run import _default_state
 
-    if "shear" not in FLOW_KINDS:
-        pytest.skip("the built-in engine has no Lees-Edwards shear yet")
     g, d, rho = 10.0, 1e-3, 2500.0
     case = case_from_dict({"material": {"d": d, "rho": rho, "k_star": 1e4, "e": 0.7},
                            "system": {"n_particles": 512, "phi": 0.5, "seed": 4},
@@ -165,7 +162,7 @@ def test_oblique_frictional_collision_same_on_both_engines(mu, b):
     differ in how the stored tangential displacement is turned into the new tangent plane and in the
     half-step velocity LAMMPS' velocity Verlet puts into the dashpots."""
     need_lammps()
-    dem = pytest.importorskip("sskt.dem.run.runner", reason="the built-in engine is not in this tree")
+    from sskt.dem.run import runner as dem
     from _lammps_helpers import make_case
     from sskt.dem.lammps import run as lammps_run
     from sskt.dem.engine.state import State

@@ -17,9 +17,6 @@ import pytest
 from sskt.reproduce import RECIPE_IDS, RESULT_KEYS, recipe_ids, run_all, run_recipe
 from sskt.reproduce.core import Context, block_mean, seed_mean
 
-pytest.importorskip("sskt.dem")
-HAS_ENGINE = hasattr(__import__("sskt.dem", fromlist=["run"]), "run")
-needs_engine = pytest.mark.skipif(not HAS_ENGINE, reason="built-in DEM engine not available")
 
 
 def _finite_numbers(x):
@@ -97,37 +94,14 @@ def test_cached_runs_are_not_reused_by_another_engine_version(tmp_path, monkeypa
     assert len(calls) == 2 * n  # every run made again, none taken from the old cache
 
 
-def test_missing_engine_is_reported_not_faked(tmp_path, monkeypatch):
-    import sskt.reproduce.core as core
-
-    def unavailable():
-        raise core.Unavailable("the built-in DEM engine (sskt.dem.run) is not available yet")
-
-    monkeypatch.setattr(core, "dem_engine", unavailable)
-    res = run_recipe("fig3", tmp_path, "tiny", log=lambda m: None)
-    assert res["status"] == "skipped" and "not available" in res["missing"][0]
-
-
-def test_shear_dem_is_skipped_until_supported(tmp_path):
-    res = run_recipe("table2", tmp_path, "tiny", log=lambda m: None)
-    assert res["status"] in ("partial", "ok")
-    if res["status"] == "partial":
-        assert any("shear not available" in m for m in res["missing"])
-        tau_p = [c for c in res["claims"] if c["id"] == "tau-p-k"][0]
-        assert tau_p["verdict"] == "not measured" and tau_p["measured"] is None
-
-
 # ------------------------------------------------------------------------------------------ real engine
 @pytest.fixture(scope="module")
 def tiny_all(tmp_path_factory):
-    if not HAS_ENGINE:
-        pytest.skip("built-in DEM engine not available")
     out = tmp_path_factory.mktemp("reproduce")
     results = run_all(out, "tiny", log=lambda m: None)
     return out, results
 
 
-@needs_engine
 def test_all_tiny_writes_everything(tiny_all):
     out, results = tiny_all
     assert set(RECIPE_IDS) <= set(results)
@@ -146,7 +120,6 @@ def test_all_tiny_writes_everything(tiny_all):
     assert (out / "report.html").read_text().count("<img") >= len(RECIPE_IDS)
 
 
-@needs_engine
 def test_fig9_sskt_beats_classical(tiny_all):
     _, results = tiny_all
     by_k = results["fig9"]["metrics"]["by_k"]
@@ -155,7 +128,6 @@ def test_fig9_sskt_beats_classical(tiny_all):
         assert err["sskt"] < err["classical"]
 
 
-@needs_engine
 def test_fig8_haff_in_stiff_limit(tiny_all):
     _, results = tiny_all
     for v in results["fig8"]["metrics"]["low"].values():
@@ -163,13 +135,11 @@ def test_fig8_haff_in_stiff_limit(tiny_all):
         assert abs(v["classical_end_rel_err"]) < 0.05
 
 
-@needs_engine
 def test_fig1_eq317_near_one(tiny_all):
     _, results = tiny_all
     assert abs(results["fig1"]["metrics"]["ratio_mean"] - 1.0) < 0.1
 
 
-@needs_engine
 def test_cli_fig9_prints_table(tiny_all, capsys):
     from sskt.cli import main
 

@@ -6,17 +6,10 @@ paper (``sskt.reproduce``) → CLI (``sskt.cli``). SI units at every public inte
 """
 
 from ._validate import ParameterError
+from .theory import rdf
 from .theory.material import Material
+from .theory.models import MODELS, SSKT, BerziJenkins, ClassicalKT, model
 
 __version__ = "0.1.0"
 
-__all__ = ["Material", "ParameterError", "__version__"]
-
-try:  # the closure layer
-    from .theory import rdf
-    from .theory.models import SSKT, BerziJenkins, ClassicalKT, model, MODELS
-
-    __all__ += ["rdf", "SSKT", "BerziJenkins", "ClassicalKT", "model", "MODELS"]
-except ImportError as _exc:  # pragma: no cover - only while the layer is being built
-    if not (getattr(_exc, "name", None) or "sskt").startswith("sskt"):
-        raise
+__all__ = ["MODELS", "BerziJenkins", "ClassicalKT", "Material", "ParameterError", "SSKT", "__version__", "model", "rdf"]

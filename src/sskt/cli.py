@@ -7,6 +7,7 @@ exit code (2 for bad input), never a traceback.
 
 from __future__ import annotations
 
+import importlib
 import sys
 import warnings
 
@@ -33,19 +34,14 @@ def _register() -> None:
     from .theory_cli import predict
 
     cli.add_command(predict)
-    for modname, attrs in _OPTIONAL_COMMANDS:
-        try:
-            module = __import__(f"sskt.{modname}", fromlist=attrs)
-        except ModuleNotFoundError as exc:  # a layer not built yet must not break the others
-            if exc.name and exc.name.startswith("sskt"):
-                continue
-            raise
+    for modname, attrs in _COMMANDS:
+        module = importlib.import_module(f"sskt.{modname}")
         for attr in attrs:
             cli.add_command(getattr(module, attr))
 
 
 # (module, command objects) added after `predict`, in --help order
-_OPTIONAL_COMMANDS: list[tuple[str, list[str]]] = [
+_COMMANDS: list[tuple[str, list[str]]] = [
     ("flows.cli", ["cooling", "shear", "regime_map"]),
     ("dem.cli", ["dem"]),
     ("reproduce.cli", ["reproduce"]),

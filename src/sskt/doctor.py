@@ -33,10 +33,7 @@ def _builtin() -> dict:
     except AttributeError:  # pragma: no cover - older numba
         pass
     try:
-        dem = importlib.import_module("sskt.dem")
-        if not hasattr(dem, "run"):
-            out["reason"] = "the built-in engine (sskt.dem.run) is not part of this install yet"
-            return out
+        importlib.import_module("sskt.dem")
     except Exception as exc:  # report any import failure, it is what the user needs to see
         out["reason"] = f"sskt.dem failed to import: {exc}"
         return out

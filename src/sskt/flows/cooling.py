@@ -10,7 +10,7 @@ so that, with the model's own dT_e/dT_k,
 .. math:: \\frac{dT_k}{dt} = -\\frac{\\Gamma}{\\tfrac{3}{2}\\rho\\phi\\,(1 + \\tfrac{1}{3}\\,dT_e/dT_k)} .
 
 Erratum: the paper's printed ODE (between its Eqs. cooling2 and Fig. 8) lacks the minus sign;
-conventions §5 restores it, and this module follows the notes.
+conventions §5 restores it, and this module follows the conventions page.
 
 Every model of :data:`sskt.theory.models.MODELS` is integrated by the same code: classical KT gives
 Haff's law, Berzi–Jenkins its reduced dissipation, "extended" Berzi–Jenkins and SSKT add the
@@ -71,7 +71,7 @@ def haff_theta(tau):
 def sskt_cooling_time(theta, phi, kappa0, H):
     """Closed-form rescaled time τ(θ) of the dimensionless SSKT cooling ODE (conventions §5).
 
-    The notes' dimensionless ODE
+    The dimensionless ODE of conventions §5
 
     .. math:: \\frac{d\\theta}{d\\tau} = -\\frac{\\theta^{3/2}}
               {(1 + \\tfrac12 H\\kappa_0\\theta^{1/2})(1 + (1-\\phi)\\kappa_0\\theta^{1/2})}
@@ -189,7 +189,7 @@ def homogeneous_cooling(
     .. math:: \\frac{3}{2}\\rho\\phi\\Big(1 + \\frac{1}{3}\\frac{dT_e}{dT_k}\\Big)\\frac{dT_k}{dt}
               = -\\Gamma(\\phi, T_k)
 
-    (conventions §5: the printed equation lacks the minus sign). For SSKT this is the notes'
+    (conventions §5: the printed equation lacks the minus sign). For SSKT this is
     (3/2)(1 + ½KHT_k^{1/2}) dT_k/dt = −(12/(d√π))φg0(1−e²)T_k^{3/2}/[1 + (1−φ)KT_k^{1/2}];
     for classical KT it is Haff's law θ = (1 + τ/2)^{-2}.
 

@@ -68,8 +68,8 @@ def ell_jenkins2007(model: KineticModel, phi, g0_f=None):
 
     Notes
     -----
-    The original paper (J. T. Jenkins, "Dense inclined flows of inelastic spheres", Granular
-    Matter 10, 47–52, 2007) was not available to this project. The form above is the one coded
+    This form is not checked against the original paper (J. T. Jenkins, "Dense inclined flows of
+    inelastic spheres", Granular Matter 10, 47–52, 2007). It is the one coded
     in SedFoam's extended kinetic theory (Chauchat et al., Geosci. Model Dev. 10, 4367, 2017,
     ``kineticTheoryModel.C``, "extended kinetic theory Jenkins (2007)"), written as
     ½[30(1−e)φ²/Ĵ]^{1/3}(φg0)^{2/9}. There Ĵ is printed as 1 + π(1+e)(3e−1)/D with

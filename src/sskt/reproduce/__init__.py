@@ -7,9 +7,9 @@ Each recipe folder holds its PNG, the CSV of every plotted point, the resolved D
 (``cases/*.toml``) and ``result.json`` (keys :data:`~sskt.reproduce.core.RESULT_KEYS`).
 """
 
-from .core import RECIPES, RESULT_KEYS, SIZES, Context, Unavailable
+from .core import RECIPES, RESULT_KEYS, SIZES, Context
 from .runner import recipe_ids, run_all, run_recipe
 
 RECIPE_IDS = ("fig1", "fig2a", "fig2b", "fig3", "fig4", "fig5", "table2", "fig6", "fig7", "fig8", "fig9", "h-exact", "corrected")
 
-__all__ = ["RECIPES", "RECIPE_IDS", "RESULT_KEYS", "SIZES", "Context", "Unavailable", "recipe_ids", "run_all", "run_recipe"]
+__all__ = ["RECIPES", "RECIPE_IDS", "RESULT_KEYS", "SIZES", "Context", "recipe_ids", "run_all", "run_recipe"]

@@ -24,8 +24,8 @@ from scipy.optimize import brentq
 
 from .. import Material, model
 from ..theory.scales import haff_rate
-from .core import FAILS, HOLDS, UNTESTED, Context, Unavailable, block_mean, claim, figure, flows_function, fnum, \
-    recipe, rms_rel_err, save_figure, seed_mean, unavailable_note, write_csv
+from .core import FAILS, HOLDS, Context, block_mean, claim, figure, flows_function, fnum, recipe, rms_rel_err, \
+    save_figure, seed_mean, write_csv
 from .gas import STYLE, stiffness_for
 
 PHI, E, RHO = 0.2, 0.99, 2500.0
@@ -152,14 +152,6 @@ def _write(ctx, fname, blocks, header):
 
 
 # ------------------------------------------------------------------------------------------ fig 8
-def _theory_or_note(fn):
-    """Run fn(); on a missing layer return (None, reason)."""
-    try:
-        return fn(), None
-    except Unavailable as exc:
-        return None, str(exc)
-
-
 @recipe("fig8", "Homogeneous cooling, phi = 0.2, e = 0.99: DEM vs classical KT at low and high T_k0")
 def fig8(ctx: Context) -> dict:
     sz = _sizes(ctx)
@@ -171,12 +163,7 @@ def fig8(ctx: Context) -> dict:
                                                  ("high", T_HIGH, sz["k_high"], sz["tau_high"]))):
         a = ax[0, j]
         for i, k in enumerate(ks):
-            got, why = _theory_or_note(lambda: _curves(ctx, k, T0, tau_max, ("classical",)))
-            if got is None:
-                missing.append(why)
-                unavailable_note(a, why)
-                break
-            mat, dem, th = got
+            mat, dem, th = _curves(ctx, k, T0, tau_max, ("classical",))
             blocks[f"{which}_k{k:g}"] = (dem, th)
             a.errorbar(dem["tau"], dem["theta"], yerr=dem["theta_se"], fmt="o", ms=3, color=f"C{i}",
                        label=f"DEM k = {k:g} N/m (t_c/t_f0 = {dem['kappa0']:.3f})")
@@ -211,8 +198,6 @@ def fig8(ctx: Context) -> dict:
                             100 * m["end_rel_se"], HOLDS if abs(m["classical_end_rel_err"]) > 0.05 else FAILS,
                             f"|KT/DEM − 1| of T_k at tau = {m['tau_end']:.2g} > 5 % (value in %; k = {soft} N/m, "
                             f"t_c/t_f0 = {m['kappa0']:.3f})"))
-    else:
-        claims.append(claim("kt-fails-high", "classical KT fails at t_c/t_f > 0.1 in cooling", "", None, None, UNTESTED, "", "; ".join(missing)))
     return {"title": "Homogeneous cooling vs classical KT (fig. 8)", "choices": _choices(ctx, d), "metrics": metrics,
             "claims": claims, "figures": [png], "missing": missing}
 
@@ -226,12 +211,7 @@ def fig9(ctx: Context) -> dict:
     blocks, missing = {}, []
     errs, table = {}, []
     for i, k in enumerate(sz["k_high"]):
-        got, why = _theory_or_note(lambda: _curves(ctx, k, T_HIGH, sz["tau_high"], COOLING_MODELS))
-        if got is None:
-            missing.append(why)
-            unavailable_note(ax[0, 0], why)
-            break
-        mat, dem, th = got
+        mat, dem, th = _curves(ctx, k, T_HIGH, sz["tau_high"], COOLING_MODELS)
         blocks[f"k{k:g}"] = (dem, th)
         c = f"C{i}"
         ax[0, 0].errorbar(dem["tau"], dem["theta"], yerr=dem["theta_se"], fmt="o", ms=3, color=c,
@@ -293,8 +273,6 @@ def fig9(ctx: Context) -> dict:
                             HOLDS if order["berzi-jenkins"] > order["berzi-jenkins-extended"] > order["sskt"] else FAILS,
                             f"RMS rel. errors: B&J {100 * order['berzi-jenkins']:.1f} %, extended {100 * order['berzi-jenkins-extended']:.1f} % "
                             f"(value), SSKT {100 * order['sskt']:.1f} %", unit="%"))
-    else:
-        claims.append(claim("sskt-beats-kt", "SSKT beats classical KT in cooling", "", None, None, UNTESTED, "", "; ".join(missing)))
     return {"title": "Homogeneous cooling: SSKT and the other models vs DEM (fig. 9)", "choices": _choices(ctx, d),
             "metrics": {"by_k": errs, "table": table}, "claims": claims, "figures": [png], "missing": missing}
 

@@ -8,12 +8,11 @@ the keys of :data:`RESULT_KEYS`; ``claims`` holds one row per claim of the paper
 DEM runs go through :meth:`Context.dem`, which calls the built-in engine ``sskt.dem.run`` (contract:
 ``run(case, *, out, progress) -> Result`` with ``Result.series`` holding the columns of
 :data:`SERIES_COLUMNS`, SI units) and caches each run by the hash of its resolved case, its backend
-and the DEM engine's source digest (an upgraded engine re-runs), so recipes that share a run (figs 2–5 share the e = 1 gases) do it once and ``all`` is resumable. When the engine
-or a feature it needs (Lees–Edwards shear) is missing, :class:`Unavailable` is raised and the recipe
-reports what it could not measure instead of faking it.
+and the DEM engine's source digest (an edited engine re-runs), so recipes that share a run (figs 2–5
+share the e = 1 gases) do it once and ``all`` is resumable.
 
-Theory curves of flows (cooling, steady shear, regime maps) come from ``sskt.flows``; the recipes call
-it through :func:`flows_function`, which raises :class:`Unavailable` while that layer is missing.
+Theory curves of flows (cooling, steady shear, regime maps) come from ``sskt.flows``, through
+:func:`flows_function`.
 """
 
 from __future__ import annotations
@@ -43,10 +42,6 @@ SERIES_COLUMNS = (
 RESULT_KEYS = ("recipe", "title", "size", "status", "choices", "metrics", "claims", "figures", "missing", "runtime_s")
 
 HOLDS, FAILS, UNTESTED = "holds", "does not hold", "not measured"
-
-
-class Unavailable(RuntimeError):
-    """A layer (DEM engine, a DEM feature, a flow solver) this recipe needs is not available yet."""
 
 
 # ---------------------------------------------------------------------------------------- registry
@@ -155,27 +150,13 @@ def _finite_or_none(x):
 
 # ---------------------------------------------------------------------------------------- adapters
 def flows_function(name: str) -> Callable:
-    """``sskt.flows.<name>`` (the flow-solver layer), or :class:`Unavailable` while it is missing."""
-    try:
-        flows = importlib.import_module("sskt.flows")
-    except ModuleNotFoundError as exc:
-        raise Unavailable(f"sskt.flows is not available yet ({exc.name} missing): no theory curve for {name}") from None
-    fn = getattr(flows, name, None)
-    if fn is None:
-        raise Unavailable(f"sskt.flows.{name} is not available yet")
-    return fn
+    """The flow solver ``sskt.flows.<name>``."""
+    return getattr(importlib.import_module("sskt.flows"), name)
 
 
 def dem_engine() -> Callable:
-    """The built-in DEM engine's ``run``, or :class:`Unavailable`."""
-    try:
-        dem = importlib.import_module("sskt.dem")
-    except ModuleNotFoundError as exc:  # pragma: no cover
-        raise Unavailable(f"sskt.dem is not available ({exc.name})") from None
-    run = getattr(dem, "run", None)
-    if run is None:
-        raise Unavailable("the built-in DEM engine (sskt.dem.run) is not available yet")
-    return run
+    """The built-in DEM engine's ``run``."""
+    return importlib.import_module("sskt.dem").run
 
 
 def case_hash(case_dict: dict) -> str:
@@ -223,18 +204,14 @@ class Context:
     def dem(self, case_dict: dict, tag: str, events: bool = False) -> dict[str, np.ndarray]:
         """Run (or load from the cache) one DEM case; returns its series as column → array (SI).
 
-        The resolved case is written to ``<recipe>/cases/<tag>.toml``. Raises :class:`Unavailable`
-        when the engine, or the flow kind the case asks for, does not exist yet. Sheared cases go to
-        the built-in engine once it lists "shear" in ``sskt.dem.FLOW_KINDS``; until then to the LAMMPS
-        backend (``sskt.dem.lammps.run_case``, same case file) when LAMMPS is installed; ``events``
-        asks it to track contacts (collision rate, durations; slower).
+        The resolved case is written to ``<recipe>/cases/<tag>.toml``. Every case, periodic or
+        sheared, runs on the built-in engine (or the engine a test injects); ``events`` is accepted
+        for recipes that need contact events, which the built-in engine always counts.
         """
         from ..dem import case_from_dict
 
         case_dict = json.loads(json.dumps(case_dict))  # deep copy, plain types
-        shear = case_dict.get("flow", {}).get("kind") == "shear"
-        backend = "injected" if self.engine is not None else (
-            "lammps" if shear and not _engine_supports_shear() else "builtin")
+        backend = "injected" if self.engine is not None else "builtin"
         # the same case on another engine, or on another version of the engine, is another run: an
         # upgraded or edited DEM never silently reuses series made by the old one
         key = case_hash({**case_dict, "_backend": backend, "_engine": _engine_version()})
@@ -248,12 +225,9 @@ class Context:
             data = dict(np.load(store))
             meta = json.loads((folder / "meta.json").read_text())
         else:
-            run = self.engine or (_lammps_shear_runner(events) if backend == "lammps" else dem_engine())
+            run = self.engine or dem_engine()
             t0 = time.perf_counter()
-            try:
-                result = run(case, out=folder, progress=self.progress)
-            except NotImplementedError as exc:
-                raise Unavailable(f"the DEM engine cannot run {tag}: {exc}") from None
+            result = run(case, out=folder, progress=self.progress)
             wall = time.perf_counter() - t0
             data = _series_to_arrays(result.series)
             folder.mkdir(parents=True, exist_ok=True)
@@ -276,28 +250,6 @@ def _engine_version() -> str:
     return source_digest()[:12]
 
 
-def _lammps_shear_runner(events: bool):
-    """``run``-like callable on the LAMMPS backend, or :class:`Unavailable`."""
-    try:
-        from ..dem import lammps
-    except ImportError as exc:  # pragma: no cover
-        raise Unavailable(f"DEM shear: the built-in engine has none yet and the LAMMPS backend does not import ({exc})") from None
-    ok, why = lammps.find_lammps().can_run(1)
-    if not ok:
-        raise Unavailable(f"DEM shear: the built-in engine has none yet and LAMMPS is not available ({why})")
-
-    def run(case, out=None, progress=False):
-        return lammps.run_case(case, out=out, progress=progress, track_contacts=events)
-
-    return run
-
-
-def _engine_supports_shear() -> bool:
-    try:
-        dem = importlib.import_module("sskt.dem")
-    except ModuleNotFoundError:  # pragma: no cover
-        return False
-    return "shear" in tuple(getattr(dem, "FLOW_KINDS", ())) or bool(getattr(dem, "SUPPORTS_SHEAR", False))
 
 
 # ---------------------------------------------------------------------------------------- output
@@ -366,6 +318,6 @@ def save_figure(fig, path: Path) -> str:
 
 
 def unavailable_note(ax, text: str) -> None:
-    """Write a 'not available' note on an axis instead of a curve that does not exist."""
+    """Write a note on an axis where there is no curve to draw (for example no DEM points at this size)."""
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=8, wrap=True,
             bbox={"facecolor": "#fff3cd", "edgecolor": "#c8a100"})

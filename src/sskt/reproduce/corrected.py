@@ -35,7 +35,7 @@ def corrected(ctx: Context) -> dict:
 
     res = {rid: _load(ctx, rid) for rid in SOURCES}
     missing = [f"{rid}: {', '.join(r.get('missing', [])) if r else 'no result'}" for rid, r in res.items()
-               if not r or r.get("status") in ("skipped", "error")]
+               if not r or r.get("status") == "error"]
     if (r := res["fig2b"]) and "model_rms_rel_err_Te_Tk" in r.get("metrics", {}):
         add("fig2b gases, e = 1", "T_e/T_k", r["metrics"]["model_rms_rel_err_Te_Tk"])
     if (r := res["fig4"]) and "model_rms_rel_err_f_fKT" in r.get("metrics", {}):

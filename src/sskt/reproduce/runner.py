@@ -8,7 +8,7 @@ import traceback
 from pathlib import Path
 from typing import Callable
 
-from .core import RECIPES, RESULT_KEYS, Context, Unavailable, write_json
+from .core import RECIPES, RESULT_KEYS, Context, write_json
 
 
 def _load_all() -> None:
@@ -55,10 +55,6 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
     try:
         res = rec.func(ctx)
         status = "partial" if res.get("missing") else "ok"
-    except Unavailable as exc:
-        res = {"missing": [str(exc)], "claims": [], "figures": []}
-        status = "skipped"
-        log(f"{rid}: skipped: {exc}")
     except Exception as exc:  # a failing recipe must not stop `all`; its error is recorded
         res = {"missing": [f"error: {type(exc).__name__}: {exc}"], "claims": [], "figures": [],
                "traceback": traceback.format_exc()}

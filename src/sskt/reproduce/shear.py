@@ -1,9 +1,8 @@
 """Table 2, figures 6 and 7: steady simple shear (Lees–Edwards DEM) and frictional regime maps.
 
 The theory side comes from ``sskt.flows`` (``table2``, ``steady_shear``, ``regime_map``). The DEM side
-runs ``[flow] kind = "shear"`` cases (k* given, strain-controlled) on the built-in engine when it lists
-"shear" in ``sskt.dem.FLOW_KINDS``, else on the LAMMPS backend (same case files), else reports "DEM
-shear not available yet" — nothing is faked. The paper's quoted Table-2 numbers are labelled as such.
+runs ``[flow] kind = "shear"`` cases (k* given, strain-controlled) on the built-in engine. The paper's
+quoted Table-2 numbers are labelled as such.
 
 Parameter choice for the DEM cases (the paper gives φ, e and k* only): d = 1 mm, ρ = 2500 kg/m³,
 γ̇ = 10 s⁻¹, k from k*; frictionless except in fig6.
@@ -17,7 +16,7 @@ import numpy as np
 
 from .. import Material, model
 from ..theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature, temperature_from_reduced
-from .core import FAILS, HOLDS, UNTESTED, Context, Unavailable, block_mean, claim, figure, flows_function, \
+from .core import FAILS, HOLDS, UNTESTED, Context, block_mean, claim, figure, flows_function, \
     recipe, save_figure, unavailable_note, write_csv
 from .gas import STYLE
 
@@ -66,11 +65,7 @@ def table2(ctx: Context) -> dict:
     n = ctx.pick(tiny=250, quick=500, full=2000)
     strain = ctx.pick(tiny=3.0, quick=5.0, full=50.0)
     for ks in k_stars:
-        try:
-            dem[ks] = dem_shear_point(ctx, 0.6, ks, 0.7, 0.0, n, strain, f"table2_kstar{ks:g}")
-        except Unavailable as exc:
-            missing.append(f"DEM shear not available yet: {exc}")
-            break
+        dem[ks] = dem_shear_point(ctx, 0.6, ks, 0.7, 0.0, n, strain, f"table2_kstar{ks:g}")
     for ks, pt in dem.items():  # the models fed our DEM's T*
         mat = Material.from_k_star(d=D, rho=RHO, k_star=ks, shear_rate=RATE, e=0.7)
         pt["models"] = {}
@@ -88,8 +83,6 @@ def table2(ctx: Context) -> dict:
     if dem:
         ax[0, 0].errorbar(list(dem), [v["p_star"] for v in dem.values()], yerr=[v["p_star_se"] for v in dem.values()],
                           fmt="s", color="tab:blue", label="our DEM")
-    else:
-        unavailable_note(ax[0, 0], "our DEM: shear not available yet")
     ax[0, 0].set(xscale="log", xlabel="k*", ylabel="p* at the DEM's T*", title="table2: φ = 0.6, e = 0.7")
     ax[0, 0].legend(fontsize=7)
     png = save_figure(fig, ctx.out / "table2.png")
@@ -113,10 +106,6 @@ def table2(ctx: Context) -> dict:
                             100 * dev[k_worst], 100 * se_T, HOLDS if abs(dev[k_worst]) <= 0.11 else FAILS,
                             f"our DEM: largest |T*(k*)/T*(k* = {ks[0]:g}) − 1| over k* = {', '.join(f'{k:g}' for k in ks[1:])} "
                             f"≤ 11 % (value in %, at k* = {k_worst:g})"))
-    else:
-        claims.append(claim("tau-p-k", "τ/p independent of k at φ = 0.6",
-                            f"{quoted[1e3]['tau_over_p']} vs {quoted[1e7]['tau_over_p']} (paper-quoted DEM)", None, None,
-                            UNTESTED, "our DEM: τ/p at two k*", "DEM shear not available yet"))
     if 1e3 in dem:
         a = dem[1e3]
         for key, label in (("T_star", "T*"), ("p_star", "p*"), ("tau_star", "τ*")):
@@ -172,13 +161,9 @@ def fig6(ctx: Context) -> dict:
         pts = [p for p in dem_pts if p[0] == mu]
         got = []
         for _, ph, ks in pts:
-            try:
-                g = dem_shear_point(ctx, ph, ks, e, mu, n, strain, f"fig6_mu{mu:g}_phi{ph:g}_kstar{ks:g}", events=True)
-                g["Te_Tk_map"] = float(rmap(mu, e, np.array([ph]), np.array([ks, 1.001 * ks])).ratio[0, 0])
-                got.append(g)
-            except Unavailable as exc:
-                missing.append(f"DEM shear not available yet: {exc}")
-                break
+            g = dem_shear_point(ctx, ph, ks, e, mu, n, strain, f"fig6_mu{mu:g}_phi{ph:g}_kstar{ks:g}", events=True)
+            g["Te_Tk_map"] = float(rmap(mu, e, np.array([ph]), np.array([ks, 1.001 * ks])).ratio[0, 0])
+            got.append(g)
         if got:
             sc = ax[0, j].scatter([g["phi"] for g in got], [g["k_star"] for g in got], c=[g.get("tDEM_tc", math.nan) for g in got],
                                   s=60, edgecolors="k", zorder=3, vmin=1.0, vmax=2.5)
@@ -189,8 +174,6 @@ def fig6(ctx: Context) -> dict:
                                   fontsize=5.5, xytext=(5, -3), textcoords="offset points", va="center",
                                   linespacing=1.0)
             metrics[f"{mu:g}"]["dem"] = got
-        elif pts:
-            unavailable_note(ax[0, j], "DEM t_DEM/t_c: shear not available yet")
         else:
             unavailable_note(ax[0, j], "DEM t_DEM/t_c points only in --full")
         ax[0, j].set(yscale="log", xlabel="φ", ylabel="k*", title=f"fig6: μ = {mu:g}, e = {e} (φ_c = {r.phi_c:g})")
@@ -250,11 +233,7 @@ def fig7(ctx: Context) -> dict:
         for ph, kk in dem_pts:
             if kk != ks:
                 continue
-            try:
-                pt = dem_shear_point(ctx, ph, ks, 0.7, 0.0, n, strain, f"fig7_phi{ph:g}_kstar{ks:g}")
-            except Unavailable as exc:
-                missing.append(f"DEM shear not available yet: {exc}")
-                break
+            pt = dem_shear_point(ctx, ph, ks, 0.7, 0.0, n, strain, f"fig7_phi{ph:g}_kstar{ks:g}")
             T_k = temperature_from_reduced(pt["T_star"], D, RATE)
             pt["models"] = {}
             for name in SHEAR_MODELS:
@@ -269,8 +248,6 @@ def fig7(ctx: Context) -> dict:
                 for name, mk in (("classical", "x"), ("sskt", "+")):
                     ax[0, j].plot([p["phi"] for p in q], [p["models"][name][key] for p in q], mk, color=f"C{i}", ms=9,
                                   label=f"{STYLE[name]['label']} at DEM T*" if j == 0 else None)
-    if not dem:
-        unavailable_note(ax[0, 0], "DEM: shear not available yet;\ncurves use each model's own T*")
     ax[0, 0].set(yscale="log", xlabel="φ", ylabel="p*", title="fig7a: e = 0.7 (lines: models' own T*)")
     ax[0, 1].set(yscale="log", xlabel="φ", ylabel="τ*", title="fig7b (x: KT, +: SSKT, at the DEM T*)")
     ax[0, 0].legend(fontsize=6)
@@ -298,9 +275,6 @@ def fig7(ctx: Context) -> dict:
         claims.append(claim("sskt-shear-p", "SSKT matches the DEM pressure at large φ (fig. 7)", "SSKT matches the DEM",
                             100 * sk_e, 100 * se, HOLDS if abs(sk_e) <= 0.10 else FAILS,
                             f"|SSKT/DEM − 1| of p* ≤ 10 % at φ = {dense['phi']:g}, k* = {dense['k_star']:g} (value in %), at the DEM T*"))
-    else:
-        claims.append(claim("kt-overpredicts-dense", "classical KT over-predicts p and τ at large φ (fig. 7)",
-                            "KT over-predicts", None, None, UNTESTED, "DEM p*, τ* vs φ", "; ".join(sorted(set(missing)))))
     return {"title": "p*, tau* vs phi", "metrics": {"dem": dem, "rel_err_at_dem_T": errs}, "claims": claims, "figures": [png],
             "missing": sorted(set(missing)),
             "choices": {"models": "lines: each model's own steady T*; markers: models fed the DEM-measured T_k (as the paper)",

@@ -8,7 +8,7 @@ by the number of particles, t_f = 1/f_KT; the Enskog single-particle frequency i
 References used throughout:
 
 - [DF] Y. Duan, Z.-G. Feng, "A new kinetic theory model of granular flows that incorporates
-  particle stiffness", Phys. Fluids (the paper in ``shared/paper``).
+  particle stiffness", Phys. Fluids.
 - [BJ15] D. Berzi, J. T. Jenkins, "Steady shearing flows of deformable, inelastic spheres",
   Soft Matter 11, 4799 (2015).
 - [GD99] V. Garzó, J. W. Dufty, "Dense fluid transport for inelastic hard spheres",

@@ -36,7 +36,7 @@ BASE_COLUMNS = (
 )
 #: columns that need contact-event tracking
 EVENT_COLUMNS = ("collision_rate", "binary_fraction", "mean_contact_duration")
-#: the built-in engine's column order (issue 4)
+#: the built-in engine's column order
 CONTRACT_ORDER = (
     "t", "T_k", "T_e", "T_g", "E_kin", "E_el", "n_contacts", "contacts_per_particle",
     "collision_rate", "binary_fraction", "mean_contact_duration", "p_kin", "p_col", "p", "tau_xy",
