@@ -40,7 +40,7 @@ myst_heading_anchors = 3
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 napoleon_use_rtype = False
-napoleon_use_ivar = True
+napoleon_use_ivar = False
 
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
@@ -54,6 +54,8 @@ nitpick_ignore_regex = [
     (r"py:class", r"(?!sskt\.)[^A-Z].*|.*[^\w.].*"),
     (r"py:class", r"(ArrayLike|NDArray|Path|Callable|Any|Literal|Iterable|Iterator|Sequence|Mapping|BaseModel|Figure|Axes)"),
     (r"py:class", r"(numpy|np|pathlib|typing|collections\.abc|click|pydantic|concurrent|matplotlib)\..*"),
+    (r"py:class", r"[A-Z]"),  # array shapes in type fields: "(N, 3) array"
+    (r"py:.*", r"(numpy|np|scipy|matplotlib|tomllib|json|os)\..*"),
 ]
 
 html_theme = "furo"

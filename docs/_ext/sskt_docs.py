@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import pkgutil
 import re
 
 from docutils import nodes
@@ -117,6 +118,39 @@ class CaseSchema(SphinxDirective):
         return container.children
 
 
+class AutoModules(SphinxDirective):
+    """``.. sskt-automodules:: PACKAGE`` — an ``automodule`` for the package and each public module in it.
+
+    The list is read from the installed package when the site is built, so a module that is added,
+    moved or renamed is documented without editing the page. Option ``:brief:`` names modules shown
+    by their docstring only (command-line modules, whose commands are on the command-line page).
+    """
+
+    required_arguments = 1
+    option_spec = {"brief": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()],
+                   "skip": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()]}
+
+    def run(self) -> list[nodes.Node]:
+        package = self.arguments[0]
+        brief, skip = set(self.options.get("brief", [])), set(self.options.get("skip", []))
+        pkg = importlib.import_module(package)
+        names = [package]
+        if hasattr(pkg, "__path__"):
+            names += sorted(m.name for m in pkgutil.iter_modules(pkg.__path__, package + ".")
+                            if not m.name.rsplit(".", 1)[1].startswith("_"))
+        lines = []
+        for name in names:
+            if name in skip:
+                continue
+            lines.append(f".. automodule:: {name}")
+            if name == package or name in brief:
+                lines.append("   :no-members:")
+            lines.append("")
+        container = nodes.container()
+        self.state.nested_parse(StringList(lines, source=package), self.content_offset, container)
+        return container.children
+
+
 _FOOT_REF = re.compile(r"\[(\d+)\]_")
 _FOOT_DEF = re.compile(r"^(\s*)\.\. \[(\d+)\]")
 
@@ -158,40 +192,88 @@ def _import_dotted(path: str):
     return None
 
 
-def _canonical(obj) -> str | None:
+def _canonical(path: str) -> str | None:
+    """Where the object a dotted path names is defined (``sskt.Material`` -> ``sskt.theory.material.Material``).
+
+    An attribute without a ``__qualname__`` of its own (a property, a constant) is looked up on its
+    canonical parent.
+    """
+    obj = _import_dotted(path)
+    if obj is None:
+        return None
     if inspect.ismodule(obj):
         return obj.__name__
     mod, qual = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
-    return f"{mod}.{qual}" if mod and qual else None
+    if isinstance(mod, str) and isinstance(qual, str) and mod.startswith("sskt"):
+        return f"{mod}.{qual}"
+    parent, _, attr = path.rpartition(".")
+    base = _canonical(parent) if parent else None
+    return f"{base}.{attr}" if base else path
 
 
 def _resolve_public_name(app, env, node, contnode):
-    """Resolve a reference to a re-exported name (``sskt.Material``, ``sskt.dem.load_case``).
+    """Resolve references the Python domain cannot, or fail them.
 
-    Objects are documented once, in the module that defines them; a reference through the public
-    name they are imported under is sent to that place.
+    Objects are documented once, in the module that defines them: a reference through the public
+    name they are imported under (``sskt.Material``, ``sskt.dem.load_case``) is sent there. A
+    reference to an object that exists in the code but has no entry of its own (a private helper, an
+    undocumented constant) is shown as code without a link. A reference to a name the code does not
+    have is left unresolved, so that ``nitpicky`` reports it.
     """
     if node.get("refdomain") != "py":
         return None
-    target = node["reftarget"]
+    target = node["reftarget"].lstrip("~.")
+    module, cls = node.get("py:module"), node.get("py:class")
     candidates = [target]
-    if node.get("py:module") and not target.startswith("sskt"):
-        candidates.insert(0, f"{node['py:module']}.{target}")
+    if module and not target.startswith("sskt"):
+        candidates = ([f"{module}.{cls}.{target}"] if cls else []) + [f"{module}.{target}", target]
     domain = env.get_domain("py")
     for cand in candidates:
-        canonical = _canonical(_import_dotted(cand)) if cand.startswith("sskt") else None
-        if canonical and canonical != target:
-            found = domain.resolve_xref(env, node["refdoc"], app.builder, node["reftype"], canonical, node, contnode)
-            if found is None and node["reftype"] in ("class", "func", "data", "attr", "meth", "obj", "exc", "mod"):
-                found = domain.resolve_any_xref(env, node["refdoc"], app.builder, canonical, node, contnode)
-                found = found[0][1] if found else None
-            if found is not None:
-                return found
+        if not cand.startswith("sskt"):
+            continue
+        canonical = _canonical(cand)
+        if canonical is None:
+            continue
+        if canonical != node["reftarget"]:
+            found = domain.resolve_any_xref(env, node["refdoc"], app.builder, canonical, node, contnode)
+            if found:
+                return found[0][1]
+        return contnode  # it exists, but has no entry of its own
     return None
+
+
+_LITERAL = re.compile(r"(``.+?``|`[^`]+`)")
+
+
+def _escape_bars(app, what, name, obj, options, lines) -> None:
+    """Show ``|x|`` (an absolute value in a docstring) as text, not as an RST substitution.
+
+    The docstrings never use substitutions; bars inside math, literals and doctests are left alone.
+    """
+    in_math = in_doctest = False
+    math_indent = 0
+    for i, line in enumerate(lines):
+        stripped = line.strip()
+        indent = len(line) - len(line.lstrip())
+        if in_math and stripped and indent <= math_indent:
+            in_math = False
+        if stripped.startswith(".. math::"):
+            in_math, math_indent = True, indent
+            continue
+        if stripped.startswith(">>>"):
+            in_doctest = True
+        elif not stripped:
+            in_doctest = False
+        if in_math or in_doctest or "|" not in line or stripped == "|" or stripped.startswith(("| ", "+-", "+=")):
+            continue
+        parts = _LITERAL.split(line)
+        lines[i] = "".join(p if j % 2 else p.replace("|", "\\|") for j, p in enumerate(parts))
 
 
 def setup(app):
     app.connect("missing-reference", _resolve_public_name)
     app.add_directive("case-schema", CaseSchema)
+    app.add_directive("sskt-automodules", AutoModules)
     app.connect("autodoc-process-docstring", _plain_references)
+    app.connect("autodoc-process-docstring", _escape_bars)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -253,6 +253,8 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
              write: bool = True) -> LammpsRun:
     """Run ``case`` on LAMMPS from ``state`` (default: the built-in initialiser's) and parse its output.
 
+    :func:`run` is the entry point with the built-in engine's result and files.
+
     Parameters
     ----------
     case : resolved case
@@ -263,8 +265,6 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     track_contacts : also measure collision_rate, binary_fraction, mean_contact_duration (module, 1 rank)
     via : "module", "executable" or "auto" (module when np == 1 and it loads)
     write : write sskt's series.csv, summary.json (this module's format) and case.toml
-
-    :func:`run` is the entry point with the built-in engine's result and files.
     """
     info = find_lammps()
     ok, why = info.can_run(np)
