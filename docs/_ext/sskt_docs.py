@@ -15,6 +15,7 @@ import re
 from docutils import nodes
 from docutils.statemachine import StringList
 from sphinx.util.docutils import SphinxDirective
+from sphinx.util.nodes import nested_parse_with_titles
 
 _UNIT = re.compile(r"\s*\[([^\]]*)\]")
 
@@ -100,22 +101,35 @@ def case_rows() -> list[tuple[str, str, str, str, str, str, str]]:
     return rows
 
 
+def _cell(text: str) -> nodes.entry:
+    """A table cell; ````x```` spans become inline literals."""
+    para = nodes.paragraph()
+    for i, part in enumerate(re.split(r"``(.+?)``", text)):
+        if part:
+            para += nodes.literal(part, part) if i % 2 else nodes.Text(part)
+    return nodes.entry("", para)
+
+
 class CaseSchema(SphinxDirective):
     """The table of every case-file key, generated from :class:`sskt.dem.Case`."""
 
     has_content = False
+    HEAD = ("section", "key", "type", "unit", "default", "allowed", "meaning")
+    WIDTHS = (10, 16, 7, 9, 11, 17, 30)
 
     def run(self) -> list[nodes.Node]:
-        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 10 16 8 10 10 18 28", ""]
-        head = ("section", "key", "type", "unit", "default", "allowed", "meaning")
-        for row in [head, *case_rows()]:
-            section, key, *rest = row
-            cells = [f"``[{section}]``" if row is not head else section, f"``{key}``" if row is not head else key, *rest]
-            lines.append(f"   * - {cells[0]}")
-            lines.extend(f"     - {c or ' '}" for c in cells[1:])
-        container = nodes.container()
-        self.state.nested_parse(StringList(lines, source="sskt.dem.Case"), self.content_offset, container)
-        return container.children
+        table = nodes.table(classes=["sskt-case-schema"])
+        group = nodes.tgroup(cols=len(self.HEAD))
+        table += group
+        group.extend(nodes.colspec(colwidth=w) for w in self.WIDTHS)
+        head = nodes.thead()
+        head += nodes.row("", *(_cell(h) for h in self.HEAD))
+        body = nodes.tbody()
+        for section, key, *rest in case_rows():
+            body += nodes.row("", _cell(f"``[{section}]``"), _cell(f"``{key}``"), *(_cell(c) for c in rest))
+        group += head
+        group += body
+        return [table]
 
 
 class AutoModules(SphinxDirective):
@@ -128,7 +142,8 @@ class AutoModules(SphinxDirective):
 
     required_arguments = 1
     option_spec = {"brief": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()],
-                   "skip": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()]}
+                   "skip": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()],
+                   "underline": lambda arg: (arg or "-").strip()[:1]}
 
     def run(self) -> list[nodes.Node]:
         package = self.arguments[0]
@@ -142,12 +157,13 @@ class AutoModules(SphinxDirective):
         for name in names:
             if name in skip:
                 continue
-            lines.append(f".. automodule:: {name}")
+            title = f"``{name}``"
+            lines += [title, self.options.get("underline", "-") * len(title), "", f".. automodule:: {name}"]
             if name == package or name in brief:
                 lines.append("   :no-members:")
             lines.append("")
-        container = nodes.container()
-        self.state.nested_parse(StringList(lines, source=package), self.content_offset, container)
+        container = nodes.section()
+        nested_parse_with_titles(self.state, StringList(lines, source=package), container)
         return container.children
 
 
@@ -270,10 +286,27 @@ def _escape_bars(app, what, name, obj, options, lines) -> None:
         lines[i] = "".join(p if j % 2 else p.replace("|", "\\|") for j, p in enumerate(parts))
 
 
+_CONVENTIONS = re.compile(r"conventions (§(\d+))")
+
+
+def _link_conventions(app, what, name, obj, options, lines) -> None:
+    """``conventions §N`` in a docstring becomes a link to that section of the conventions page.
+
+    Math, literals and doctests are left alone (the page's sections are the MyST targets ``(sN)=``).
+    """
+    for i, line in enumerate(lines):
+        if "conventions §" not in line or line.lstrip().startswith((">>>", "...", ".. math::")):
+            continue
+        parts = _LITERAL.split(line)
+        lines[i] = "".join(p if j % 2 else _CONVENTIONS.sub(lambda m: f":ref:`conventions {m.group(1)} <s{m.group(2)}>`", p)
+                           for j, p in enumerate(parts))
+
+
 def setup(app):
     app.connect("missing-reference", _resolve_public_name)
     app.add_directive("case-schema", CaseSchema)
     app.add_directive("sskt-automodules", AutoModules)
     app.connect("autodoc-process-docstring", _plain_references)
     app.connect("autodoc-process-docstring", _escape_bars)
+    app.connect("autodoc-process-docstring", _link_conventions)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
