@@ -1,4 +1,4 @@
-"""Output: the time-series table, trajectory dumps (LAMMPS dump text / extended XYZ) and run logs."""
+"""Output: the time-series table and JSON files (trajectories: :mod:`sskt.dem.trajectory`)."""
 
 from __future__ import annotations
 
@@ -67,27 +67,6 @@ class Series:
             for c, v in zip(cols, line.split(",")):
                 data[c].append(float(v))
         return cls(cols, data)
-
-
-def write_lammps_dump(fh, step: int, state) -> None:
-    """Append one frame in LAMMPS dump text (``id type radius x y z vx vy vz``), particles by id."""
-    s = state.sorted_by_id()
-    fh.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{s.n}\nITEM: BOX BOUNDS pp pp pp\n")
-    for L in s.box:
-        fh.write(f"0 {L!r}\n")
-    fh.write("ITEM: ATOMS id type radius x y z vx vy vz\n")
-    data = np.column_stack([s.ids + 1, np.ones(s.n), s.radius, s.x, s.v])
-    np.savetxt(fh, data, fmt=["%d", "%d"] + ["%.10g"] * 7)
-
-
-def write_xyz(fh, step: int, state) -> None:
-    """Append one frame in extended XYZ (OVITO/ASE), particles by id."""
-    s = state.sorted_by_id()
-    lx, ly, lz = s.box
-    fh.write(f"{s.n}\nLattice=\"{lx!r} 0 0 0 {ly!r} 0 0 0 {lz!r}\" pbc=\"T T T\" "
-             f"Properties=species:S:1:id:I:1:radius:R:1:pos:R:3:velo:R:3 Time={s.t!r} Step={step}\n")
-    for k in range(s.n):
-        fh.write("X %d %.10g %.10g %.10g %.10g %.10g %.10g %.10g\n" % (s.ids[k] + 1, s.radius[k], *s.x[k], *s.v[k]))
 
 
 def write_json(path: str | Path, data: dict) -> None:

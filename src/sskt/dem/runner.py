@@ -26,8 +26,9 @@ from .case import Case, load_case
 from .contact import ContactParams
 from .engine import Engine, set_threads
 from .init import initial_state
-from .io import SERIES_COLUMNS, Series, write_json, write_lammps_dump, write_xyz
+from .io import SERIES_COLUMNS, Series, write_json
 from .state import State
+from .trajectory import trajectory_name, truncate_trajectory, write_frame
 
 
 @dataclass
@@ -120,28 +121,6 @@ def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | No
     return out
 
 
-def _truncate_trajectory(path: Path, fmt: str, last_step: int) -> None:
-    """Drop the frames after ``last_step`` (written by a run interrupted after its last checkpoint)."""
-    if not path.is_file():
-        return
-    lines = path.read_text().splitlines(keepends=True)
-    keep: list[str] = []
-    i = 0
-    while i < len(lines):
-        if fmt == "lammps":
-            step, n = int(lines[i + 1]), int(lines[i + 3])
-            size = 9 + n
-        else:
-            n = int(lines[i])
-            step = int(lines[i + 1].rsplit("Step=", 1)[1].split()[0])
-            size = n + 2
-        if step > last_step:
-            break
-        keep.extend(lines[i : i + size])
-        i += size
-    path.write_text("".join(keep))
-
-
 class _Files:
     def __init__(self, out: Path | None, case: Case, append: bool):
         self.out = out
@@ -151,8 +130,7 @@ class _Files:
         out.mkdir(parents=True, exist_ok=True)
         self.log_fh = open(out / "run.log", "a" if append else "w")
         if case.output.trajectory_every > 0:
-            name = "trajectory.dump" if case.output.trajectory_format == "lammps" else "trajectory.xyz"
-            self.traj = open(out / name, "a" if append else "w")
+            self.traj = open(out / trajectory_name(case.output.trajectory_format), "a" if append else "w")
 
     def log(self, msg: str) -> None:
         if self.out is not None:
@@ -229,7 +207,7 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     if resume is not None and out is not None and case.output.trajectory_every > 0:
         fmt = case.output.trajectory_format
         with np.load(resume / "checkpoint.npz") as z:
-            _truncate_trajectory(out / ("trajectory.dump" if fmt == "lammps" else "trajectory.xyz"), fmt, int(z["step"]))
+            truncate_trajectory(out / trajectory_name(fmt), fmt, int(z["step"]))
     files = _Files(out, case, append=resume is not None)
     log_lines: list[str] = []
 
@@ -397,10 +375,7 @@ def skin_hint(steps: int, builds: int, skin_d: float) -> str | None:
     return None
 
 
-def _dump(fh, engine: Engine, case: Case) -> None:
-    st = engine.to_state()
-    if case.output.trajectory_format == "lammps":
-        write_lammps_dump(fh, engine.step, st)
-    else:
-        write_xyz(fh, engine.step, st)
-    fh.flush()
+def _dump(fh, engine, case: Case) -> None:
+    """One trajectory frame of the engine's state (sheared runs: the box tilt and peculiar velocities)."""
+    write_frame(fh, case.output.trajectory_format, engine.step, engine.to_state(),
+                shear_rate=getattr(engine, "shear_rate", 0.0), offset=getattr(engine, "offset", 0.0))

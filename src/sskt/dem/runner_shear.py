@@ -43,6 +43,7 @@ from .io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 from .lees_edwards import streaming_velocity
 from .quantity import block_average
 from .state import State
+from .trajectory import trajectory_name, truncate_trajectory
 
 #: Extra series columns of sheared/frictional runs (SI unless reduced; see sskt.dem.quantity_shear).
 SHEAR_COLUMNS = ("strain", "T_star", "p_star", "tau_star", "tau_over_p", "P_xy_antisym", "coordination",
@@ -153,7 +154,10 @@ def run_shear(case: Case | str | Path, *, state: State | None = None, out: str |
     nbins = profile_bins(case)
     traj = None
     if out is not None and Tr:
-        name = "trajectory.dump" if case.output.trajectory_format == "lammps" else "trajectory.xyz"
+        name = trajectory_name(case.output.trajectory_format)
+        if resume is not None:
+            with np.load(resume / "checkpoint.npz") as z:
+                truncate_trajectory(out / name, case.output.trajectory_format, int(z["step"]))
         traj = open(out / name, "a" if resume is not None else "w")
 
     if resume is not None:

@@ -1,0 +1,425 @@
+"""``sskt.analyze``: a DEM trajectory (anyone's) → series, steady-window statistics and every model judged.
+
+Files written to ``out``: ``series.csv`` (the columns of a built-in run, SI, those the trajectory
+can give), ``summary.json`` (the window, block-averaged means ± standard errors of every column,
+contact events or the statement why there are none, the shear facts, the inputs and provenance),
+``comparison.csv`` / ``comparison.md`` / ``comparison.png`` / ``comparison.json`` (every registered
+model at the measured state, :mod:`sskt.analyze.compare`).
+
+Steady window: t_from ≤ t ≤ t_to as given, or detected by the MSER rule (White 1997): the start d
+minimising the variance of the remaining mean of T_k, Σ_{i≥d}(x_i − x̄_d)²/(n − d)², over batches of
+:data:`MSER_BATCH` frames and d in the first half of the series; when the minimum lies at the end of
+that range the series is flagged ``steady = false`` (a trend over the whole record, e.g. a cooling gas).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from .._validate import ParameterError
+from ..dem.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
+from ..dem.quantity import block_average
+from ..dem.runner_shear import SHEAR_COLUMNS, profile_bins, profile_test
+from ..material import Material
+from .events import ContactEvents
+from .measure import Units, fitted_shear_rate, frame_arrays, measure
+from .reader import TrajectoryError, read_frames, read_log_thermo
+
+#: Frames per batch of the MSER window detection.
+MSER_BATCH = 5
+#: LAMMPS unit systems with fixed SI scales (length [m], mass [kg], time [s]); "lj" needs the scales given.
+UNIT_SYSTEMS = {"si": (1.0, 1.0, 1.0), "cgs": (1e-2, 1e-3, 1.0), "micro": (1e-6, 1e-15, 1e-6),
+                "nano": (1e-9, 1e-21, 1e-9)}
+#: Relative tolerance of box and rate consistency checks.
+BOX_RTOL = 1e-9
+RATE_RTOL = 1e-2
+CONTACT_LAW = ("k", "e", "mu")
+
+
+@dataclass
+class Analysis:
+    """What :func:`analyze` returns: the series, the summary and the model comparison rows."""
+
+    series: Series
+    summary: dict
+    comparison: list = field(default_factory=list)
+
+
+def mser_start(x: np.ndarray, batch: int = MSER_BATCH) -> tuple[int, bool]:
+    """Index where the steady part of ``x`` starts (MSER over batch means) and whether one was found.
+
+    Examples
+    --------
+    >>> x = np.r_[np.linspace(10, 1, 20), np.ones(80) + 0.01 * np.sin(np.arange(80))]
+    >>> mser_start(x)
+    (20, True)
+    """
+    x = np.asarray(x, dtype=float)
+    nb = x.size // batch
+    if nb < 4 or not np.all(np.isfinite(x[: nb * batch])):
+        return 0, nb >= 4
+    b = x[: nb * batch].reshape(nb, batch).mean(axis=1)
+    best, dbest = math.inf, 0
+    half = nb // 2
+    for d in range(half + 1):
+        rest = b[d:]
+        stat = float(np.sum((rest - rest.mean()) ** 2)) / rest.size**2
+        if stat < best:
+            best, dbest = stat, d
+    return dbest * batch, dbest < half
+
+
+def _units(units: str, scales: dict | None, file_units: str | None, where: str) -> Units:
+    name = (units or "si").lower()
+    if file_units and file_units.lower() != name:
+        raise ParameterError(f"{where} is in LAMMPS units {file_units!r} but units = {name!r} was given: "
+                             f"give units = {file_units!r}" + (" with its length, mass and time scales"
+                                                               if file_units.lower() == "lj" else ""))
+    scales = {k: v for k, v in (scales or {}).items() if v is not None}
+    if name == "lj":
+        missing = [k for k in ("length", "mass", "time") if k not in scales]
+        if missing:
+            raise ParameterError(f"units = 'lj' (reduced) needs the SI value of one unit of {', '.join(missing)}: "
+                                 "give length [m], mass [kg] and time [s] scales (e.g. --length-scale = d)")
+        vals = [float(scales[k]) for k in ("length", "mass", "time")]
+    elif name in UNIT_SYSTEMS:
+        if scales:
+            raise ParameterError(f"units = {name!r} has fixed scales; length/mass/time scales are for units = 'lj'")
+        vals = list(UNIT_SYSTEMS[name])
+    else:
+        raise ParameterError(f"units = {units!r} is not supported: use 'si', 'cgs', 'micro', 'nano' or 'lj' "
+                             "(with its scales)")
+    for k, v in zip(("length", "mass", "time"), vals):
+        if not (v > 0 and math.isfinite(v)):
+            raise ParameterError(f"{k} scale = {v!r} is out of range: must be > 0")
+    return Units(*vals)
+
+
+def _log_facts(path: Path) -> dict:
+    """``units`` and ``timestep`` commands echoed in a LAMMPS log, and its thermo table."""
+    facts: dict = {"thermo": read_log_thermo(path)}
+    with open(path, errors="replace") as fh:
+        for line in fh:
+            w = line.split()
+            if len(w) >= 2 and w[0] == "units":
+                facts["units"] = w[1]
+            elif len(w) >= 2 and w[0] == "timestep":
+                try:
+                    facts["timestep"] = float(w[1])
+                except ValueError:
+                    pass
+    return facts
+
+
+def _resolve_material(material, case) -> tuple[dict, object]:
+    """(contact-law dict with k, e, mu and optional d, rho, clip_attractive; the Case or None)."""
+    if case is not None:
+        from ..dem.case import Case, load_case
+
+        case = case if isinstance(case, Case) else load_case(case)
+        mat = case.material_obj()
+        law = {"d": mat.d, "rho": mat.rho, "k": mat.k, "e": mat.e, "mu": mat.mu,
+               "clip_attractive": case.contact.clip_attractive}
+        if material:
+            raise ParameterError("give the material or a case file, not both")
+        return law, case
+    if isinstance(material, Material):
+        return {**material.as_dict(), "clip_attractive": False}, None
+    law = dict(material or {})
+    unknown = set(law) - {"d", "rho", "k", "e", "mu", "clip_attractive"}
+    if unknown:
+        raise ParameterError(f"material: unknown key(s) {', '.join(sorted(unknown))}; the keys are d [m], rho [kg/m^3], "
+                             "k [N/m], e [-], mu [-]")
+    missing = [k for k in CONTACT_LAW if law.get(k) is None]
+    if missing:
+        raise ParameterError(f"the contact law's parameters are not given: {', '.join(missing)} (k [N/m], e [-], "
+                             "mu [-]); a trajectory cannot say them and sskt does not guess them: give them "
+                             "(--material k=...,e=...,mu=...) or a case file")
+    return law, None
+
+
+def analyze(trajectory: str | Path, *, material: dict | Material | None = None, case=None, out: str | Path | None = None,
+            fmt: str | None = None, log: str | Path | None = None, dt: float | None = None,
+            shear_rate: float | None = None, profile: str = "box", t_from: float | None = None,
+            t_to: float | None = None, units: str = "si", scales: dict | None = None,
+            stress_columns: str | None = None, tolerance: float = 0.10, progress: bool = True) -> Analysis:
+    """Analyse a DEM trajectory and judge every registered model against it.
+
+    Parameters
+    ----------
+    trajectory : LAMMPS/LIGGGHTS text dump or extended XYZ file (``.gz`` too)
+    material : dict or Material
+        The contact law: ``k`` [N/m], ``e`` [-], ``mu`` [-] (required: never guessed); ``rho``
+        [kg/m^3] (required when the file has no mass column) and ``d`` [m] (default: the mean
+        diameter in the file); ``clip_attractive`` as in a case file.
+    case : a case file or :class:`sskt.dem.Case` instead of ``material`` (its box and N are checked
+        against the trajectory; its Δt and shear rate are used).
+    out : folder for the files (module docstring); none if omitted.
+    fmt : "lammps", "xyz" or None (detected).
+    log : LAMMPS log (its ``units`` and ``timestep`` commands and thermo table are read).
+    dt : time step [s] of the run (needed when the frames carry steps but no time).
+    shear_rate : γ̇ [1/s] of the streaming profile u_x = γ̇ (y − L_y/2) (default: the case's, else from the box).
+    profile : "box" (γ̇ from the rate of change of the box tilt xy, 0 for a fixed box), or "fit"
+        (the least-squares slope of v_x(y) in each frame). Ignored when γ̇ is given.
+    t_from, t_to : steady window [s] (default: detected, module docstring).
+    units : the file's units, "si" (default), "cgs", "micro", "nano" or "lj" with ``scales``
+        ``{"length": [m], "mass": [kg], "time": [s]}``.
+    stress_columns : prefix of per-atom stress columns (``c_s`` reads ``c_s[1]`` .. ``c_s[6]``,
+        LAMMPS ``compute stress/atom NULL virial``): the contact stress from them.
+    tolerance : relative tolerance of the model verdicts.
+    progress : show a progress bar (bytes read).
+    """
+    from tqdm import tqdm
+
+    trajectory = Path(trajectory)
+    if profile not in ("box", "fit"):
+        raise ParameterError(f"profile = {profile!r} is unknown: use 'box' or 'fit'")
+    if not 0 < tolerance < 10:
+        raise ParameterError(f"tolerance = {tolerance!r} is out of range: must be in (0, 10)")
+    if out is not None:
+        out = Path(out)
+        if out.exists() and not out.is_dir():
+            raise ParameterError(f"out = {out} exists and is not a folder")
+    law, case_obj = _resolve_material(material, case)
+    log_facts = _log_facts(Path(log)) if log is not None else {}
+    if dt is None and case_obj is not None:
+        dt = case_obj.dt
+    rate_given = shear_rate
+    if rate_given is None and case_obj is not None and case_obj.flow.kind == "shear":
+        rate_given = float(case_obj.flow.shear_rate)
+    if rate_given is not None and not (rate_given >= 0 and math.isfinite(rate_given)):
+        raise ParameterError(f"shear_rate = {rate_given!r} is out of range: must be >= 0 [1/s]")
+    if not trajectory.is_file():
+        raise FileNotFoundError(f"trajectory {trajectory} does not exist")
+    size = trajectory.stat().st_size
+    bar = tqdm(total=size, unit="B", unit_scale=True, disable=not progress, dynamic_ncols=True,
+               desc=f"analyze {trajectory.name}")
+    done = [0]
+
+    def tick(pos: int) -> None:
+        bar.update(pos - done[0])
+        done[0] = pos
+
+    frames = read_frames(trajectory, fmt, progress=tick)
+    try:
+        state = _Loop(law, case_obj, log_facts, units, scales, dt, rate_given, profile, stress_columns)
+        prev = None
+        for frame in frames:
+            if prev is not None:
+                state.add(prev, nxt=frame)
+            prev = frame
+        if prev is None:
+            raise TrajectoryError(f"{trajectory}: no frames")
+        state.add(prev, nxt=None)
+    finally:
+        bar.close()
+    return state.finish(trajectory, out, t_from, t_to, tolerance)
+
+
+class _Loop:
+    """The frame loop's state: checks against the first frame, the rows, events and profiles."""
+
+    def __init__(self, law, case, log_facts, units, scales, dt, rate_given, profile, stress_columns):
+        self.law, self.case, self.log_facts = law, case, log_facts
+        self.units_name, self.scales = units, scales
+        self.dt, self.rate_given, self.profile = dt, rate_given, profile
+        self.stress_columns = stress_columns
+        self.rows: list[dict] = []
+        self.profiles: list[np.ndarray] = []
+        self.first = None
+        self.events = None
+        self.units = None
+        self.rates: list[float] = []
+        self.box_rates: list[float] = []
+
+    def _setup(self, frame, p) -> None:
+        where = frame.where()
+        law = self.law
+        d_file = float(2.0 * np.mean(p.radius))
+        d = float(law.get("d") or d_file)
+        if abs(d / d_file - 1.0) > 1e-6:
+            raise TrajectoryError(f"{where}: mean particle diameter {d_file:.6g} m differs from the given d = {d:.6g} m")
+        rho = law.get("rho")
+        if rho is None:
+            rho = float(np.sum(p.mass) / np.sum(4.0 / 3.0 * math.pi * p.radius**3))
+        self.material = Material(d=d, rho=float(rho), k=float(law["k"]), e=float(law["e"]), mu=float(law["mu"]))
+        self.poly = float(np.std(2.0 * p.radius) / d_file)
+        self.events = ContactEvents(self.material.contact_time)
+        if self.case is not None:
+            c = self.case
+            if p.n != c.system.n_particles:
+                raise TrajectoryError(f"{where}: {p.n} particles, the case has n_particles = {c.system.n_particles}")
+            L = c.box_length
+            if np.any(np.abs(p.box / L - 1.0) > 1e-6):
+                raise TrajectoryError(f"{where}: box {p.box.tolist()} m does not match the case's box edge {L:.9g} m "
+                                      f"(n_particles = {c.system.n_particles}, phi = {c.system.phi:g})")
+        if self.dt is None and "timestep" in self.log_facts:
+            self.dt = self.log_facts["timestep"] * self.units.time
+
+    def _time(self, frame) -> float:
+        if frame.time is not None:
+            return float(frame.time) * self.units.time
+        if frame.step is not None and self.dt is not None:
+            return frame.step * self.dt
+        raise TrajectoryError(f"{frame.where()}: the frame carries no time and the time step is not known: give dt "
+                              "[s] (or a case file, or the LAMMPS log with its timestep command)")
+
+    def _box_rate(self, frame, nxt, p) -> float | None:
+        """γ̇ from the tilt change to the next frame (or from the previous one for the last frame)."""
+        if nxt is None:
+            return self.box_rates[-1] if self.box_rates else None
+        dxy = (nxt.tilt[0] - frame.tilt[0]) * self.units.length
+        lx = p.box[0]
+        dxy -= lx * round(dxy / lx)  # a flip of the tilt (LAMMPS flip yes) is a shift by L_x
+        tdiff = self._time(nxt) - self._time(frame)
+        if not tdiff > 0:
+            raise TrajectoryError(f"{nxt.where()}: time does not increase from the frame before")
+        rate = dxy / (p.box[1] * tdiff)
+        self.box_rates.append(rate)
+        return rate
+
+    def add(self, frame, nxt) -> None:
+        if self.first is None:
+            self.units = _units(self.units_name, self.scales, frame.units or self.log_facts.get("units"), frame.where())
+        p = frame_arrays(frame, self.units, self.law.get("rho"), self.stress_columns)
+        where = frame.where()
+        if self.first is None:
+            self._setup(frame, p)
+            self.first = (p.n, p.ids.copy(), p.box.copy(), frame.where())
+        else:
+            n0, ids0, box0, w0 = self.first
+            if p.n != n0:
+                raise TrajectoryError(f"{where}: {p.n} atoms, {w0} had {n0}: the analysis needs the same particles "
+                                      "in every frame")
+            if not np.array_equal(p.ids, ids0):
+                raise TrajectoryError(f"{where}: the atom ids differ from those of {w0}")
+            if np.any(np.abs(p.box / box0 - 1.0) > BOX_RTOL):
+                raise TrajectoryError(f"{where}: box edges {p.box.tolist()} m differ from {box0.tolist()} m in {w0}: "
+                                      "the box must keep its size (only the xy tilt may change, as under fix deform xy)")
+        t = self._time(frame)
+        if self.rate_given is not None:
+            rate = float(self.rate_given)
+            brate = self._box_rate(frame, nxt, p) if (nxt is not None or self.box_rates) else None
+            if brate is not None and rate > 0 and abs(brate / rate - 1.0) > RATE_RTOL:
+                raise TrajectoryError(f"{where}: the box tilt changes at a shear rate {brate:.6g} 1/s, the given shear "
+                                      f"rate is {rate:.6g} 1/s")
+            if brate is not None and rate == 0 and abs(brate) > 0:
+                raise TrajectoryError(f"{where}: the box tilt changes (shear rate {brate:.6g} 1/s) but the shear rate "
+                                      "given is 0")
+            source = "given"
+        elif self.profile == "fit":
+            rate, source = fitted_shear_rate(p), "fitted"
+        else:
+            brate = self._box_rate(frame, nxt, p)
+            if brate is None:
+                if frame.tilt[0] != 0.0:
+                    raise TrajectoryError(f"{where}: a tilted box in a single frame: its deformation rate is unknown; "
+                                          "give the shear rate or use the fitted profile")
+                brate = 0.0
+            rate, source = brate, "box"
+        self.rate_source = source
+        self.rates.append(rate)
+        mat = self.material
+        row, pairs = measure(p, k=mat.k, eta_n=mat.eta_n, shear_rate=max(rate, 0.0) if source != "fitted" else rate,
+                             frictional=mat.mu > 0, d=mat.d, rho=mat.rho,
+                             clip_attractive=bool(self.law.get("clip_attractive", False)))
+        row["t"] = t
+        if abs(rate) > 0:
+            row["strain"] = rate * t
+            if row.get("T_k") is not None:
+                row["T_star"] = row["T_k"] / (mat.d * rate) ** 2
+        ev = self.events.frame(t, p.ids, pairs)
+        row.update(ev)
+        if "mean_contact_duration" in ev:
+            row["tDEM_over_tc"] = ev["mean_contact_duration"] / mat.contact_time
+        self.rows.append(row)
+        nb = profile_bins(SimpleNamespace(box_length=float(p.box[1]), material=SimpleNamespace(d=mat.d)))
+        b = np.minimum((p.x[:, 1] / p.box[1] * nb).astype(np.int64), nb - 1)
+        cnt = np.bincount(b, minlength=nb)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            self.profiles.append(np.bincount(b, weights=p.v[:, 0], minlength=nb) / np.where(cnt > 0, cnt, np.nan))
+        self.box = p.box.copy()
+        self.n = p.n
+
+    def finish(self, trajectory, out, t_from, t_to, tolerance) -> Analysis:
+        from .compare import compare_models, write_comparison
+
+        order = SERIES_COLUMNS + EXTRA_COLUMNS + SHEAR_COLUMNS + ("phi",)
+        present = set().union(*self.rows)
+        cols = tuple(c for c in order if c in present)
+        series = Series(cols)
+        for r in self.rows:
+            series.append(r)
+        t = series["t"]
+        if np.any(np.diff(t) <= 0):
+            k = int(np.nonzero(np.diff(t) <= 0)[0][0]) + 1
+            raise TrajectoryError(f"{trajectory}, frame {k}: time {t[k]:.6g} s does not increase (frame before: "
+                                  f"{t[k - 1]:.6g} s)")
+        detected = t_from is None and t_to is None
+        if detected:
+            start, steady = mser_start(series["T_k"])
+            t_from = float(t[start])
+            t_to = float(t[-1])
+        else:
+            steady = None
+            t_from = float(t[0]) if t_from is None else float(t_from)
+            t_to = float(t[-1]) if t_to is None else float(t_to)
+        sel = (t >= t_from) & (t <= t_to)
+        if not sel.any():
+            raise ParameterError(f"the window {t_from:g} s <= t <= {t_to:g} s holds no frame (frames span "
+                                 f"{t[0]:g} to {t[-1]:g} s)")
+        mean, stderr = {}, {}
+        for c in cols:
+            if c == "t":
+                continue
+            m, se, _ = block_average(series[c][sel])
+            mean[c], stderr[c] = m, se
+        mat = self.material
+        rate = float(np.mean(np.asarray(self.rates)[sel]))
+        summary: dict = {
+            "window": {"t_from": t_from, "t_to": t_to, "n_samples": int(sel.sum()),
+                       "chosen": "detected (MSER on T_k)" if detected else "given",
+                       **({"steady": steady} if detected else {})},
+            "mean": mean, "stderr": stderr,
+            "events": self.events.summary(),
+            "reference": {"t_c": mat.contact_time, "H": mat.H, "H_exact": mat.H_exact},
+            "input": {"trajectory": str(trajectory), "frames": len(self.rows), "n_particles": self.n,
+                      "box": self.box.tolist(), "units": self.units_name,
+                      "scales_SI": {"length": self.units.length, "mass": self.units.mass, "time": self.units.time},
+                      "material": mat.as_dict(), "clip_attractive": bool(self.law.get("clip_attractive", False)),
+                      "polydispersity": self.poly,
+                      "contact_stress": ("per-atom stress columns" if self.stress_columns else
+                                         "LSD normal law on the frame's overlaps and velocities" if mat.mu == 0 else
+                                         "absent (friction: the tangential forces are not in the frames)")},
+            "shear": {"shear_rate": rate, "source": self.rate_source,
+                      "convention": "c = v - gdot (y - L_y/2) x, mean of c removed; tau = -P_xy"},
+        }
+        if detected and not steady:
+            summary["window"]["note"] = ("no steady state detected: T_k trends over the whole record; the means are "
+                                         "over the second half and the model comparison holds at the mean state only")
+        if rate > 0 and sel.sum() >= 2:
+            summary["shear"]["profile"] = profile_test(np.array(self.profiles)[sel], rate, float(self.box[1]))
+        if self.poly > 0.01:
+            summary["input"]["note"] = (f"polydisperse ({100 * self.poly:.1f} % spread of d): the models are for "
+                                        "monodisperse spheres of the mean diameter")
+        if self.log_facts:
+            th = self.log_facts.get("thermo", {})
+            summary["log_thermo_last"] = {k: float(v[-1]) for k, v in th.items() if len(v)}
+        rows = compare_models(mat, mean.get("phi", math.nan), mean["T_k"], stderr["T_k"], mean, stderr,
+                              rate, tolerance)
+        summary["models"] = {"state": {"phi": mean.get("phi"), "T_k": mean["T_k"], "T_k_stderr": stderr["T_k"],
+                                       "shear_rate": rate}, "tolerance": tolerance}
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            series.to_csv(out / "series.csv")
+            write_json(out / "summary.json", summary)
+            header = {"phi": mean.get("phi"), "T_k [m^2/s^2]": mean["T_k"], "shear_rate [1/s]": rate,
+                      **mat.as_dict(), "window": f"{t_from:g} s <= t <= {t_to:g} s", "trajectory": str(trajectory)}
+            write_comparison(out, rows, header)
+            write_json(out / "comparison.json", {"state": summary["models"]["state"], "rows": rows})
+        return Analysis(series=series, summary=summary, comparison=rows)

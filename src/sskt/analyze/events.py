@@ -1,0 +1,113 @@
+"""Contact events seen in a sequence of frames: collisions begun, contact durations, binary contacts.
+
+A contact (a pair of particle ids in overlap) *begins* between two frames when it is in the later
+one and not in the earlier one, and *ends* when the reverse holds. Its start and end are placed
+half-way between the two frames, so its duration is measured to ±Δt_frame (unbiased on average).
+It is *binary* when, in every frame that saw it, neither partner touched a third particle.
+
+This resolves the events only when consecutive frames are much closer than the contact time:
+an interval Δt_frame > t_c / :data:`FRAMES_PER_CONTACT` is not used (no rates or durations from
+it, and contacts alive across it are not timed); the summary says how many intervals were resolved.
+Contacts shorter than Δt_frame can still be missed entirely (they begin and end between frames).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Frames needed per contact time t_c for an interval to resolve contact starts and ends.
+FRAMES_PER_CONTACT = 5.0
+
+
+class ContactEvents:
+    """Follows the contacts from frame to frame (memory: the contacts of one frame).
+
+    Parameters
+    ----------
+    t_c : float [s]
+        Binary contact time of the contact law.
+    """
+
+    def __init__(self, t_c: float):
+        self.t_c = float(t_c)
+        self.keys = np.zeros(0, dtype=np.int64)  # sorted id-pair keys of the last frame's contacts
+        self.start = np.zeros(0)  # estimated start time [s] (NaN: not seen starting)
+        self.binary = np.zeros(0, dtype=bool)
+        self.t = None
+        self.intervals = 0
+        self.resolved = 0
+        self.totals = np.zeros(5)  # begun, ended, ended binary, Σ duration [s], Σ binary duration [s]
+        self.max_dt = 0.0
+
+    @staticmethod
+    def _keys(ids: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        a, b = ids[pairs[:, 0]], ids[pairs[:, 1]]
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        return lo * np.int64(1 << 31) + hi
+
+    def frame(self, t: float, ids: np.ndarray, pairs: np.ndarray) -> dict:
+        """Add the frame at time t [s] (particle ids, contact pairs as indices); returns this interval's
+        ``collision_rate`` [1/s], ``binary_fraction``, ``mean_contact_duration`` [s] (absent if unresolved)."""
+        n = ids.size
+        keys = self._keys(ids, pairs)
+        order = np.argsort(keys, kind="stable")
+        keys = keys[order]
+        ncon = np.bincount(pairs.ravel(), minlength=n)
+        alone = (ncon[pairs[order, 0]] == 1) & (ncon[pairs[order, 1]] == 1)
+        out: dict = {}
+        if self.t is None:
+            start = np.full(keys.size, math.nan)
+            binary = alone
+        else:
+            dt = t - self.t
+            self.intervals += 1
+            self.max_dt = max(self.max_dt, dt)
+            ok = 0.0 < dt <= self.t_c / FRAMES_PER_CONTACT
+            old = np.isin(keys, self.keys, assume_unique=True)
+            gone = ~np.isin(self.keys, keys, assume_unique=True)
+            mid = self.t + 0.5 * dt
+            start = np.full(keys.size, mid if ok else math.nan)
+            binary = alone.copy()
+            pos = np.searchsorted(self.keys, keys[old])
+            start[old] = self.start[pos]
+            binary[old] &= self.binary[pos]
+            if ok:
+                self.resolved += 1
+                dur = mid - self.start[gone]
+                timed = np.isfinite(dur)
+                bgone = self.binary[gone] & timed
+                ev = np.array([float(np.count_nonzero(~old)), float(np.count_nonzero(timed)),
+                               float(np.count_nonzero(bgone)), float(np.sum(dur[timed])),
+                               float(np.sum(dur[bgone]))])
+                self.totals += ev
+                out["collision_rate"] = ev[0] / (n * dt)
+                out["binary_fraction"] = ev[2] / ev[1] if ev[1] else math.nan
+                out["mean_contact_duration"] = ev[3] / ev[1] if ev[1] else math.nan
+        self.keys, self.start, self.binary, self.t = keys, start, binary, t
+        return out
+
+    def summary(self) -> dict:
+        """Totals over the frames given, and the statement of what the frames could resolve."""
+        begun, ended, ended_b, dsum, dbsum = self.totals
+        resolved = self.resolved > 0
+        out = {
+            "resolved_intervals": self.resolved, "intervals": self.intervals,
+            "largest_frame_interval_over_tc": self.max_dt / self.t_c if self.t_c > 0 else math.nan,
+            "criterion": f"an interval resolves contact starts and ends when it is at most t_c/{FRAMES_PER_CONTACT:g}",
+        }
+        if resolved:
+            out.update({
+                "begun": begun, "ended": ended, "ended_binary": ended_b,
+                "binary_fraction": ended_b / ended if ended else math.nan,
+                "mean_contact_duration": dsum / ended if ended else math.nan,
+                "mean_binary_contact_duration": dbsum / ended_b if ended_b else math.nan,
+            })
+            out["statement"] = (f"collision rates and contact durations from {self.resolved} of {self.intervals} frame "
+                                "intervals; contacts shorter than one frame interval can be missed")
+        else:
+            out["statement"] = (f"no collision rate or contact duration: the frames are up to "
+                                f"{out['largest_frame_interval_over_tc']:.3g} t_c apart, more than "
+                                f"t_c/{FRAMES_PER_CONTACT:g}, too far apart to see contacts begin and end")
+        return out

@@ -1,0 +1,279 @@
+"""Per-frame measurements on particle arrays read from a trajectory, with the DEM engine's own kernels.
+
+A frame is turned into SI arrays (:func:`frame_arrays`), put into the primary cell of the
+Lees–Edwards geometry (:func:`to_primary_cell`: a LAMMPS-style box with tilt xy is the sliding
+brick with image offset δ = xy mod L_x, conventions §4), and measured by the engine's measurement
+kernels (:mod:`sskt.dem.quantity_shear`; γ̇ = 0 is the periodic box):
+
+* T_k, E_kin and the kinetic stress from the peculiar velocities c = v − γ̇ (y − L_y/2) x̂ (the mean
+  of c removed), T_e = Σ k ξ²/(m N) and E_el from the overlaps of the LSD law, contacts per particle
+  and the coordination number Z = 2 N_c/N, the contact stress Σ r F/V of the LSD normal law
+  (frictionless contacts: the dashpot force from the relative velocities in the frame), T_r and
+  E_rot from the angular velocities.
+* With friction the tangential forces depend on a spring history that no frame holds: the contact
+  stress then comes only from per-atom stress columns (LAMMPS ``compute stress/atom NULL virial``:
+  s_ab = −(virial per atom) in pressure·volume units, so P^col_ab = −Σ s_ab / V), or is absent.
+
+The contacts of a frame are the pairs with |r_ij| < r_i + r_j, found with the engine's cell list
+(skin 0) — the same criterion as the engine's contact count — and returned as particle-id pairs for
+the contact events of :mod:`sskt.analyze.events`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dem import quantity_shear as qs
+from ..dem.lees_edwards import build_list_le, build_list_le_brute
+from ..dem.partition import cell_grid, cell_sort
+from .reader import Frame, TrajectoryError
+
+#: Columns a frame must have (one of each group).
+POSITION_NAMES = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
+VELOCITY_NAMES = ("vx", "vy", "vz")
+OMEGA_NAMES = ("omegax", "omegay", "omegaz")
+
+
+@dataclass(frozen=True)
+class Units:
+    """SI value of one length, mass and time unit of the file (1, 1, 1 for SI files).
+
+    LAMMPS ``units lj`` (and any reduced units) need all three scales, e.g. σ = d [m],
+    m [kg] and τ = σ √(m/ε) [s]; velocities scale by σ/τ, angular velocities by 1/τ,
+    per-atom stress (pressure·volume = energy) by m σ²/τ².
+    """
+
+    length: float = 1.0
+    mass: float = 1.0
+    time: float = 1.0
+
+    @property
+    def velocity(self) -> float:
+        return self.length / self.time
+
+    @property
+    def energy(self) -> float:
+        return self.mass * self.length**2 / self.time**2
+
+
+@dataclass
+class Particles:
+    """SI arrays of one frame, in id order, positions in the primary cell (:func:`to_primary_cell`)."""
+
+    ids: np.ndarray  # (N,) int64
+    x: np.ndarray  # (N, 3) [m], in [0, L)
+    v: np.ndarray  # (N, 3) [m/s] lab frame
+    radius: np.ndarray  # (N,) [m]
+    mass: np.ndarray  # (N,) [kg]
+    omega: np.ndarray | None  # (N, 3) [rad/s]
+    stress: np.ndarray | None  # (N, 6) per-atom stress s_ab [J] (xx yy zz xy xz yz)
+    box: np.ndarray  # (3,) [m]
+    offset: float  # image offset δ ∈ [0, L_x) [m]
+
+    @property
+    def n(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def volume(self) -> float:
+        return float(np.prod(self.box))
+
+    @property
+    def phi(self) -> float:
+        """Solid volume fraction Σ (4/3)π r³ / V [-]."""
+        return float(np.sum(4.0 / 3.0 * math.pi * self.radius**3) / self.volume)
+
+
+def _pick(frame: Frame, groups) -> tuple[str, ...] | None:
+    for g in groups:
+        if all(c in frame.columns for c in g):
+            return g
+    return None
+
+
+def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: str | None = None) -> Particles:
+    """The SI particle arrays of a frame (sorted by id), or a :class:`TrajectoryError` naming what is missing.
+
+    Radius from ``radius`` or ``diameter``; mass from ``mass`` or, when the file has none, from the
+    density ``rho`` [kg/m^3] as ρ π d³/6. ``stress_prefix`` ``c_s`` reads columns ``c_s[1]`` .. ``c_s[6]``.
+    """
+    where = frame.where()
+    cols = frame.columns
+    pos = _pick(frame, POSITION_NAMES)
+    if pos is None:
+        raise TrajectoryError(f"{where}: no positions (columns x y z, xu yu zu, xs ys zs or xsu ysu zsu); "
+                              f"the frame has {' '.join(cols)}")
+    missing = [c for c in VELOCITY_NAMES if c not in cols]
+    if missing:
+        raise TrajectoryError(f"{where}: no velocities (missing column{'s' if len(missing) > 1 else ''} "
+                              f"{' '.join(missing)}); the frame has {' '.join(cols)}")
+    if "radius" in cols:
+        radius = cols["radius"] * units.length
+    elif "diameter" in cols:
+        radius = 0.5 * cols["diameter"] * units.length
+    else:
+        raise TrajectoryError(f"{where}: no particle size (column radius or diameter); the frame has {' '.join(cols)}")
+    if np.any(~(radius > 0)):
+        raise TrajectoryError(f"{where}: radius must be > 0 (smallest {float(np.min(radius)):.6g} m)")
+    if "mass" in cols:
+        mass = cols["mass"] * units.mass
+    elif rho is not None:
+        mass = rho * 4.0 / 3.0 * math.pi * radius**3
+    else:
+        raise TrajectoryError(f"{where}: no mass column and no density given")
+    n = frame.n
+    ids = cols["id"].astype(np.int64) if "id" in cols else np.arange(1, n + 1, dtype=np.int64)
+    order = np.argsort(ids, kind="stable")
+    ids = ids[order]
+    if n > 1 and np.any(ids[1:] == ids[:-1]):
+        dup = int(ids[1:][ids[1:] == ids[:-1]][0])
+        raise TrajectoryError(f"{where}: atom id {dup} appears twice")
+    r = np.column_stack([cols[c] for c in pos])[order]
+    if pos[0] in ("xs", "xsu"):  # scaled (fractional) coordinates -> Cartesian (LAMMPS' h matrix)
+        L, t = frame.lengths, frame.tilt
+        r = np.column_stack([frame.lo[0] + r[:, 0] * L[0] + r[:, 1] * t[0] + r[:, 2] * t[1],
+                             frame.lo[1] + r[:, 1] * L[1] + r[:, 2] * t[2], frame.lo[2] + r[:, 2] * L[2]])
+    r = (r - frame.lo) * units.length
+    v = np.column_stack([cols[c] for c in VELOCITY_NAMES])[order] * units.velocity
+    omega = None
+    if all(c in cols for c in OMEGA_NAMES):
+        omega = np.column_stack([cols[c] for c in OMEGA_NAMES])[order] / units.time
+    stress = None
+    if stress_prefix:
+        names = [f"{stress_prefix}[{k}]" for k in range(1, 7)]
+        gone = [c for c in names if c not in cols]
+        if gone:
+            raise TrajectoryError(f"{where}: per-atom stress columns {' '.join(gone)} are missing; the frame has "
+                                  f"{' '.join(cols)}")
+        stress = np.column_stack([cols[c] for c in names])[order] * units.energy
+    box = frame.lengths * units.length
+    xy, xz, yz = frame.tilt * units.length
+    if xz != 0.0 or yz != 0.0:
+        raise TrajectoryError(f"{where}: tilt xz = {xz:g}, yz = {yz:g}: only an xy tilt (shear flow in x, gradient "
+                              "in y) is supported")
+    offset = float(xy - box[0] * math.floor(xy / box[0]))
+    if offset >= box[0]:
+        offset = 0.0
+    x = to_primary_cell(r, box, offset)
+    for name, a in (("positions", x), ("velocities", v)):
+        if not np.all(np.isfinite(a)):
+            raise TrajectoryError(f"{where}: non-finite {name}")
+    return Particles(ids=ids, x=x, v=np.ascontiguousarray(v), radius=np.ascontiguousarray(radius[order]),
+                     mass=np.ascontiguousarray(mass[order]), omega=omega, stress=stress, box=box, offset=offset)
+
+
+def to_primary_cell(r: np.ndarray, box: np.ndarray, offset: float) -> np.ndarray:
+    """Positions r (N, 3) [m] relative to the cell's lower corner, moved into [0, L_x)×[0, L_y)×[0, L_z).
+
+    A shift by one row in y is the lattice vector (δ, L_y, 0) (the image offset δ), a shift in x or z
+    one edge: the moved positions are images of the same particles.
+    """
+    x = np.array(r, dtype=np.float64, copy=True)
+    nb = np.floor(x[:, 1] / box[1])
+    x[:, 1] -= nb * box[1]
+    x[:, 0] -= nb * offset
+    x[:, 0] = np.mod(x[:, 0], box[0])
+    x[:, 2] = np.mod(x[:, 2], box[2])
+    for k in range(3):  # rounding: a coordinate equal to the edge is the origin
+        col = x[:, k]
+        col[(col >= box[k]) | (col < 0.0)] = 0.0
+    return x
+
+
+def fitted_shear_rate(p: Particles) -> float:
+    """Least-squares slope dv_x/dy [1/s] of the lab velocities across the cell (the fitted streaming profile)."""
+    y = p.x[:, 1] - p.x[:, 1].mean()
+    return float(np.dot(y, p.v[:, 0] - p.v[:, 0].mean()) / np.dot(y, y))
+
+
+def _chunks(n: int) -> np.ndarray:
+    nchunk = int(max(1, min(256, math.ceil(n / 128))))
+    return np.linspace(0, n, nchunk + 1).round().astype(np.int64)
+
+
+def contact_list(p: Particles) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Cell-sorted order and the full contact list of a frame: (order, nbj, count, pairs).
+
+    ``pairs`` (M, 2) int64 are the particle *indices* (id order) of the pairs in contact, i < j.
+    """
+    n = p.n
+    rmax = float(p.radius.max())
+    ncell = cell_grid(p.box, 2.0 * rmax)
+    use_cells = bool(np.all(ncell >= 3))
+    if not use_cells:
+        ncell = np.ones(3, dtype=np.int64)
+    cell_of = np.zeros(n, dtype=np.int64)
+    cell_start = np.zeros(int(np.prod(ncell)) + 1, dtype=np.int64)
+    order = np.zeros(n, dtype=np.int64)
+    cell_sort(p.x, p.box, ncell, cell_of, cell_start, order)
+    xs = np.ascontiguousarray(p.x[order])
+    rs = np.ascontiguousarray(p.radius[order])
+    cap = 16
+    while True:
+        nbj = np.zeros((n, cap), dtype=np.int32)
+        count = np.zeros(n, dtype=np.int32)
+        if use_cells:
+            mx = build_list_le(xs, rs, p.box, ncell, cell_start, cell_of, 0.0, p.offset, nbj, count)
+        else:
+            mx = build_list_le_brute(xs, rs, p.box, 0.0, p.offset, nbj, count)
+        if mx <= cap:
+            break
+        cap = int(mx) + 4
+    rows = np.repeat(np.arange(n), count)
+    valid = np.arange(cap)[None, :] < count[:, None]
+    cols = nbj[valid].astype(np.int64)
+    keep = rows < cols
+    a, b = order[rows[keep]], order[cols[keep]]
+    pairs = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
+    return order, nbj, count, pairs
+
+
+def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, frictional: bool, d: float, rho: float,
+            clip_attractive: bool = False) -> tuple[dict, np.ndarray]:
+    """Instantaneous quantities of one frame (module docstring) and its contact pairs (indices, i < j).
+
+    k [N/m], η_n [kg/s]: the LSD normal law; γ̇ [1/s]: the streaming profile's rate; d [m], ρ [kg/m^3]
+    for the reduced columns. Columns the frame cannot give are left out.
+    """
+    n = p.n
+    order, nbj, count, pairs = contact_list(p)
+    xs = np.ascontiguousarray(p.x[order])
+    vs = np.ascontiguousarray(p.v[order])
+    rs = np.ascontiguousarray(p.radius[order])
+    ms = np.ascontiguousarray(p.mass[order])
+    chunk_lo = _chunks(n)
+    zeros = np.zeros((n, 3))
+    kin = qs.kinetic_sums_le(xs, vs, zeros, 1.0 / ms, ms, 0.0, shear_rate, p.box[1], chunk_lo).sum(axis=0)
+    ws = zeros if p.omega is None else np.ascontiguousarray(p.omega[order])
+    hist = np.zeros((1, 1, 8))
+    con = qs.contact_sums_le(xs, vs, ws, rs, p.box, nbj, count, hist, k, eta_n, clip_attractive, False, 0.0, 0.0,
+                             shear_rate, p.offset, chunk_lo).sum(axis=0)
+    spin = None
+    if p.omega is not None:
+        inertia = 0.4 * ms * rs**2
+        spin = qs.spin_sums(ws, zeros, 1.0 / inertia, inertia, 0.0, chunk_lo).sum(axis=0)
+    stress_known = not frictional
+    if p.stress is not None:  # the contact stress from the file's per-atom virial (P_col = −Σ s / V)
+        s = -p.stress.sum(axis=0)
+        con[2:11] = [s[0], s[3], s[4], s[3], s[1], s[5], s[4], s[5], s[2]]
+        stress_known = True
+    row = qs.instantaneous_shear(kin, con, spin, n, p.volume, shear_rate, d, rho)
+    row["phi"] = p.phi
+    row.pop("E_el_t", None)  # tangential springs are not in a frame
+    row.pop("sliding_fraction", None)
+    if spin is None:
+        for c in ("E_rot", "T_r", "omega_z"):
+            row.pop(c, None)
+    if not stress_known:
+        for c in [c for c in row if c.startswith("P_") or c in ("p_col", "p", "tau_xy", "tau_over_p", "p_star",
+                                                                  "tau_star")]:
+            row.pop(c)
+    if p.stress is not None:
+        row.pop("P_xy_antisym", None)  # the per-atom virial of LAMMPS is symmetric
+    if shear_rate <= 0:
+        for c in ("T_star", "p_star", "tau_star"):
+            row.pop(c, None)
+    return row, pairs

@@ -1,0 +1,391 @@
+"""Streaming readers of particle trajectories: LAMMPS/LIGGGHTS text dumps and extended XYZ.
+
+Both readers yield one :class:`Frame` at a time and keep nothing of the frames before it, so a
+10⁶-particle, 100-frame file needs the memory of one frame (its columns as float64 plus the
+parser's buffer). The numbers are parsed by :func:`numpy.loadtxt` (C, correctly rounded).
+
+Formats
+-------
+* **LAMMPS dump text** (``dump custom``; LIGGGHTS writes the same): ``ITEM: TIMESTEP``, optional
+  ``ITEM: TIME`` (``dump_modify time yes``) and ``ITEM: UNITS``, ``ITEM: NUMBER OF ATOMS``,
+  ``ITEM: BOX BOUNDS [xy xz yz] pp pp pp`` (orthogonal or triclinic: the three lines are
+  ``lo_bound hi_bound [tilt]``, converted back to lo/hi as LAMMPS documents for ``dump``),
+  ``ITEM: ATOMS <names>``. Positions as ``x y z``, ``xu yu zu`` or scaled ``xs ys zs`` / ``xsu ysu zsu``.
+* **Extended XYZ** (OVITO, ASE): line 1 the atom count, line 2 ``key=value`` pairs with
+  ``Lattice="ax ay az bx by bz cx cy cz"`` (cell vectors a, b, c), optional ``Origin="x y z"``,
+  ``Properties=name:type:count:...`` (``pos``, ``velo``, ``omega`` become ``x y z``, ``vx vy vz``,
+  ``omegax omegay omegaz``; other vectors ``name[1]``, ``name[2]``, ...), ``Time=`` and ``Step=``.
+
+Every box must be periodic and in LAMMPS' restricted triclinic form: a = (L_x, 0, 0),
+b = (xy, L_y, 0), c = (xz, yz, L_z). A bad file raises :class:`TrajectoryError` naming the file,
+the frame (counted from 0) and what is wrong.
+"""
+
+from __future__ import annotations
+
+import gzip
+import itertools
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from .._validate import ParameterError
+
+__all__ = ["Frame", "TrajectoryError", "detect_format", "read_frames", "read_lammps_dump", "read_xyz"]
+
+#: Extended-XYZ vector properties and the column names they become.
+XYZ_VECTORS = {"pos": ("x", "y", "z"), "velo": ("vx", "vy", "vz"), "vel": ("vx", "vy", "vz"),
+               "velocities": ("vx", "vy", "vz"), "omega": ("omegax", "omegay", "omegaz"),
+               "angular_velocity": ("omegax", "omegay", "omegaz")}
+
+
+class TrajectoryError(ParameterError):
+    """A trajectory file cannot be read as it stands; the message names the file, frame and problem."""
+
+
+@dataclass
+class Frame:
+    """One frame of a trajectory, in the file's own units.
+
+    Attributes
+    ----------
+    index : int
+        Frame number in the file, from 0.
+    step : int or None
+        Time step (``ITEM: TIMESTEP`` or ``Step=``).
+    time : float or None
+        Simulated time (``ITEM: TIME`` or ``Time=``), None when the file does not say.
+    n : int
+        Number of particles.
+    lo : (3,) float
+        Lower corner of the cell (x_lo, y_lo, z_lo).
+    lengths : (3,) float
+        Edge lengths L_x, L_y, L_z.
+    tilt : (3,) float
+        Tilt factors xy, xz, yz (zero for an orthogonal box).
+    columns : dict of name -> (n,) float64
+        Per-particle columns by name (``id``, ``x``, ``vx``, ``radius``, ...).
+    path : str
+        The file it came from.
+    units : str or None
+        ``ITEM: UNITS`` of a LAMMPS dump (first frame), if written.
+    """
+
+    index: int
+    step: int | None
+    time: float | None
+    n: int
+    lo: np.ndarray
+    lengths: np.ndarray
+    tilt: np.ndarray
+    columns: dict = field(default_factory=dict)
+    path: str = ""
+    units: str | None = None
+
+    def where(self) -> str:
+        """'FILE, frame K (step S)' for messages."""
+        s = f" (step {self.step})" if self.step is not None else ""
+        return f"{self.path}, frame {self.index}{s}"
+
+    def column(self, name: str) -> np.ndarray:
+        """A column by name, or a :class:`TrajectoryError` naming what the frame has."""
+        if name not in self.columns:
+            raise TrajectoryError(f"{self.where()}: no column {name!r} (columns: {' '.join(self.columns)})")
+        return self.columns[name]
+
+
+def _open(path: Path):
+    return gzip.open(path, "rb") if path.suffix == ".gz" else open(path, "rb", buffering=1 << 20)
+
+
+def detect_format(path: str | Path) -> str:
+    """``"lammps"`` or ``"xyz"`` from the first line of the file."""
+    path = Path(path)
+    with _open(path) as fh:
+        first = fh.readline().strip()
+    if first.startswith(b"ITEM:"):
+        return "lammps"
+    if first.isdigit():
+        return "xyz"
+    raise TrajectoryError(f"{path}: neither a LAMMPS text dump (first line 'ITEM: TIMESTEP') nor an extended XYZ "
+                          f"file (first line the atom count); first line is {first[:60].decode(errors='replace')!r}")
+
+
+def read_frames(path: str | Path, fmt: str | None = None, progress=None) -> Iterator[Frame]:
+    """Frames of ``path`` one at a time (``fmt``: "lammps", "xyz" or None to detect).
+
+    ``progress``, if given, is called with the number of bytes read so far after each frame.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"trajectory {path} does not exist")
+    fmt = detect_format(path) if fmt is None else fmt
+    if fmt == "lammps":
+        return read_lammps_dump(path, progress)
+    if fmt == "xyz":
+        return read_xyz(path, progress)
+    raise ParameterError(f"format = {fmt!r} is unknown: use 'lammps' or 'xyz'")
+
+
+def _atoms(fh, n: int, ncols: int, usecols, where: str) -> np.ndarray:
+    """n atom lines of ncols numbers (usecols of them) as a float64 (n, len(usecols)) array."""
+    try:
+        a = np.loadtxt(itertools.islice(fh, n), dtype=np.float64, usecols=usecols, ndmin=2, comments=None)
+    except ValueError as exc:
+        text = str(exc)
+        if "ITEM" in text or "Lattice" in text:
+            raise TrajectoryError(f"{where}: fewer atom lines than the {n} the header announces "
+                                  "(the next frame's header came first)") from None
+        raise TrajectoryError(f"{where}: an atom line does not have the {ncols} numbers the header names "
+                              f"(truncated or corrupt line): {text.splitlines()[-1]}") from None
+    if a.shape[0] < n:
+        raise TrajectoryError(f"{where}: truncated frame, {a.shape[0]} of {n} atom lines before the end of the file")
+    return a
+
+
+def _header_line(fh, where: str, what: str) -> str:
+    line = fh.readline()
+    if not line:
+        raise TrajectoryError(f"{where}: truncated frame, the file ends before {what}")
+    return line.decode(errors="replace").strip()
+
+
+def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
+    """Frames of a LAMMPS text dump (module docstring)."""
+    path = Path(path)
+    index = 0
+    units = None
+    with _open(path) as fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                return
+            if not line.strip():
+                continue
+            where = f"{path}, frame {index}"
+            step = time = None
+            n = None
+            lo = hi = tilt = None
+            while True:
+                item = line.decode(errors="replace").strip()
+                if not item.startswith("ITEM:"):
+                    raise TrajectoryError(f"{where}: expected an 'ITEM:' line, got {item[:60]!r}")
+                key = item[5:].strip()
+                if key.startswith("TIMESTEP"):
+                    step = _int(_header_line(fh, where, "the time step"), where, "TIMESTEP")
+                    where = f"{path}, frame {index} (step {step})"
+                elif key.startswith("TIME"):
+                    time = _float(_header_line(fh, where, "the time"), where, "TIME")
+                elif key.startswith("UNITS"):
+                    units = _header_line(fh, where, "the units")
+                elif key.startswith("NUMBER OF ATOMS"):
+                    n = _int(_header_line(fh, where, "the number of atoms"), where, "NUMBER OF ATOMS")
+                elif key.startswith("BOX BOUNDS"):
+                    lo, hi, tilt = _lammps_box(fh, key, where)
+                elif key.startswith("ATOMS"):
+                    names = key[5:].split()
+                    break
+                else:  # an ITEM this reader does not use: skip its one value line
+                    _header_line(fh, where, f"the value of ITEM: {key}")
+                line = fh.readline()
+                if not line:
+                    raise TrajectoryError(f"{where}: truncated frame, the file ends inside the header")
+            if n is None:
+                raise TrajectoryError(f"{where}: no 'ITEM: NUMBER OF ATOMS' before 'ITEM: ATOMS'")
+            if lo is None:
+                raise TrajectoryError(f"{where}: no 'ITEM: BOX BOUNDS' before 'ITEM: ATOMS'")
+            if not names:
+                raise TrajectoryError(f"{where}: 'ITEM: ATOMS' names no columns")
+            data = _atoms(fh, n, len(names), None, where)
+            if data.shape[1] != len(names):
+                raise TrajectoryError(f"{where}: atom lines have {data.shape[1]} numbers, the header names "
+                                      f"{len(names)} ({' '.join(names)})")
+            cols = {name: data[:, k] for k, name in enumerate(names)}
+            yield Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=hi - lo, tilt=tilt, columns=cols,
+                        path=str(path), units=units)
+            if progress is not None:
+                progress(fh.tell())
+            index += 1
+
+
+def _int(text: str, where: str, what: str) -> int:
+    try:
+        return int(text.split()[0])
+    except (ValueError, IndexError):
+        raise TrajectoryError(f"{where}: ITEM: {what} is not an integer: {text[:60]!r}") from None
+
+
+def _float(text: str, where: str, what: str) -> float:
+    try:
+        return float(text.split()[0])
+    except (ValueError, IndexError):
+        raise TrajectoryError(f"{where}: ITEM: {what} is not a number: {text[:60]!r}") from None
+
+
+def _lammps_box(fh, key: str, where: str):
+    words = key.split()[2:]  # after 'BOX BOUNDS'
+    triclinic = words[:3] == ["xy", "xz", "yz"]
+    flags = words[3:] if triclinic else words
+    if flags and flags != ["pp", "pp", "pp"]:
+        raise TrajectoryError(f"{where}: the box must be periodic in x, y and z ('pp pp pp'), the dump says "
+                              f"{' '.join(flags)!r}")
+    rows = []
+    for axis in "xyz":
+        parts = _header_line(fh, where, f"the {axis} box bounds").split()
+        try:
+            rows.append([float(p) for p in parts])
+        except ValueError:
+            raise TrajectoryError(f"{where}: {axis} box bounds are not numbers: {' '.join(parts)!r}") from None
+        if len(rows[-1]) != (3 if triclinic else 2):
+            raise TrajectoryError(f"{where}: the {axis} box bounds line needs {3 if triclinic else 2} numbers, "
+                                  f"has {len(rows[-1])}")
+    b = np.array(rows)
+    tilt = b[:, 2].copy() if triclinic else np.zeros(3)
+    xy, xz, yz = tilt
+    lo = b[:, 0].copy()
+    hi = b[:, 1].copy()
+    if triclinic:  # bounding box -> box (LAMMPS' dump convention)
+        lo[0] -= min(0.0, xy, xz, xy + xz)
+        hi[0] -= max(0.0, xy, xz, xy + xz)
+        lo[1] -= min(0.0, yz)
+        hi[1] -= max(0.0, yz)
+    if np.any(hi <= lo):
+        raise TrajectoryError(f"{where}: box bounds give non-positive edge lengths {(hi - lo).tolist()}")
+    return lo, hi, tilt
+
+
+def _parse_xyz_comment(text: str, where: str) -> dict:
+    try:
+        words = shlex.split(text)
+    except ValueError as exc:
+        raise TrajectoryError(f"{where}: the comment line cannot be parsed as key=value pairs ({exc})") from None
+    out = {}
+    for w in words:
+        if "=" in w:
+            k, val = w.split("=", 1)
+            out[k.strip().lower()] = val.strip()
+    return out
+
+
+def _xyz_properties(spec: str, where: str) -> tuple[list[str], list[int], int]:
+    """Column names and the file columns they come from, for a Properties= value."""
+    parts = spec.split(":")
+    if len(parts) % 3:
+        raise TrajectoryError(f"{where}: Properties={spec!r} is not a list of name:type:count triples")
+    names, usecols = [], []
+    col = 0
+    for k in range(0, len(parts), 3):
+        name, typ, count = parts[k], parts[k + 1].upper(), parts[k + 2]
+        try:
+            count = int(count)
+        except ValueError:
+            raise TrajectoryError(f"{where}: Properties: the count of {name!r} is not an integer: {count!r}") from None
+        if typ in ("R", "I") or (typ == "L"):
+            if typ == "L":  # logical T/F columns cannot go through the float parser
+                col += count
+                continue
+            key = name.lower()
+            if key in XYZ_VECTORS and count == 3:
+                sub = list(XYZ_VECTORS[key])
+            elif count == 1:
+                sub = [name]
+            else:
+                sub = [f"{name}[{j + 1}]" for j in range(count)]
+            names += sub
+            usecols += list(range(col, col + count))
+        col += count
+    return names, usecols, col
+
+
+def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
+    """Frames of an extended XYZ file (module docstring)."""
+    path = Path(path)
+    index = 0
+    with _open(path) as fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                return
+            if not line.strip():
+                continue
+            where = f"{path}, frame {index}"
+            n = _int(line.decode(errors="replace").strip(), where, "atom count (line 1 of the frame)")
+            comment = fh.readline()
+            if not comment:
+                raise TrajectoryError(f"{where}: truncated frame, the file ends before the comment line")
+            info = _parse_xyz_comment(comment.decode(errors="replace"), where)
+            step = int(info["step"]) if "step" in info and info["step"].lstrip("-").isdigit() else None
+            if step is not None:
+                where = f"{path}, frame {index} (step {step})"
+            if "lattice" not in info:
+                raise TrajectoryError(f"{where}: no Lattice=\"...\" on the comment line (the periodic cell is needed)")
+            try:
+                lat = np.array([float(x) for x in info["lattice"].split()]).reshape(3, 3)
+            except ValueError:
+                raise TrajectoryError(f"{where}: Lattice must hold 9 numbers, got {info['lattice']!r}") from None
+            pbc = info.get("pbc", "T T T").upper().split()
+            if pbc != ["T", "T", "T"]:
+                raise TrajectoryError(f"{where}: the cell must be periodic in x, y and z (pbc=\"T T T\"), got "
+                                      f"pbc=\"{info.get('pbc')}\"")
+            if abs(lat[0, 1]) + abs(lat[0, 2]) + abs(lat[1, 2]) > 1e-12 * float(np.abs(lat).max()):
+                raise TrajectoryError(f"{where}: the cell is not in LAMMPS' restricted triclinic form (a along x, "
+                                      f"b in the xy plane): Lattice={info['lattice']!r}")
+            lengths = np.array([lat[0, 0], lat[1, 1], lat[2, 2]])
+            if np.any(lengths <= 0):
+                raise TrajectoryError(f"{where}: Lattice gives non-positive edge lengths {lengths.tolist()}")
+            tilt = np.array([lat[1, 0], lat[2, 0], lat[2, 1]])
+            lo = np.zeros(3)
+            if "origin" in info:
+                lo = np.array([float(x) for x in info["origin"].split()])
+            time = float(info["time"]) if "time" in info else None
+            spec = info.get("properties", "species:S:1:pos:R:3")
+            names, usecols, ncols = _xyz_properties(spec, where)
+            data = _atoms(fh, n, ncols, usecols, where)
+            cols = {name: data[:, k] for k, name in enumerate(names)}
+            yield Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=lengths, tilt=tilt, columns=cols,
+                        path=str(path))
+            if progress is not None:
+                progress(fh.tell())
+            index += 1
+
+
+def read_log_thermo(path: str | Path) -> dict[str, np.ndarray]:
+    """The thermo table(s) of a LAMMPS log: column name -> values over every ``run`` (SI or the log's units).
+
+    Rows of consecutive runs are concatenated (a repeated step at a run boundary is kept once).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"log {path} does not exist")
+    cols: list[str] | None = None
+    rows: list[list[float]] = []
+    with open(path, errors="replace") as fh:
+        for line in fh:
+            words = line.split()
+            if not words:
+                continue
+            if words[0] == "Step" or (len(words) > 1 and words[1] == "Step" and words[0] == "Time"):
+                if cols is not None and words != cols:
+                    raise TrajectoryError(f"{path}: the thermo columns change between runs ({' '.join(cols)} -> "
+                                          f"{' '.join(words)})")
+                cols = words
+                continue
+            if cols is None:
+                continue
+            if words[0].startswith("Loop"):
+                continue
+            try:
+                vals = [float(w) for w in words]
+            except ValueError:
+                continue
+            if len(vals) == len(cols):
+                if rows and "Step" in cols and vals[cols.index("Step")] == rows[-1][cols.index("Step")]:
+                    continue
+                rows.append(vals)
+    if cols is None:
+        raise TrajectoryError(f"{path}: no thermo table (a line starting with 'Step') in this LAMMPS log")
+    a = np.array(rows, dtype=float).reshape(-1, len(cols))
+    return {c: a[:, k] for k, c in enumerate(cols)}
