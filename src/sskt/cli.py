@@ -50,6 +50,7 @@ _OPTIONAL_COMMANDS: list[tuple[str, list[str]]] = [
     ("dem.cli", ["dem"]),
     ("reproduce.cli", ["reproduce"]),
     ("doctor", ["doctor"]),
+    ("analyze.cli", ["analyze_cmd"]),
 ]
 
 

@@ -26,6 +26,8 @@ from ..dem.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 from ..dem.quantity import block_average
 from ..dem.runner_shear import SHEAR_COLUMNS, profile_bins, profile_test
 from ..material import Material
+from ..provenance import KEY as PROVENANCE_KEY
+from ..provenance import provenance
 from .events import ContactEvents
 from .measure import Units, fitted_shear_rate, frame_arrays, measure
 from .reader import TrajectoryError, read_frames, read_log_thermo
@@ -414,6 +416,10 @@ class _Loop:
                               rate, tolerance)
         summary["models"] = {"state": {"phi": mean.get("phi"), "T_k": mean["T_k"], "T_k_stderr": stderr["T_k"],
                                        "shear_rate": rate}, "tolerance": tolerance}
+        # the measurements are made by sskt's own kernels: the builtin backend, at the running version
+        summary[PROVENANCE_KEY] = provenance(self.case.to_dict() if self.case is not None else None, backend="builtin")
+        st = Path(trajectory).stat()
+        summary["input"]["file"] = {"bytes": st.st_size, "modified": st.st_mtime}
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
             series.to_csv(out / "series.csv")

@@ -132,17 +132,21 @@ def read_frames(path: str | Path, fmt: str | None = None, progress=None) -> Iter
 
 def _atoms(fh, n: int, ncols: int, usecols, where: str) -> np.ndarray:
     """n atom lines of ncols numbers (usecols of them) as a float64 (n, len(usecols)) array."""
+    lines = list(itertools.islice(fh, n))
     try:
-        a = np.loadtxt(itertools.islice(fh, n), dtype=np.float64, usecols=usecols, ndmin=2, comments=None)
+        a = np.loadtxt(lines, dtype=np.float64, usecols=usecols, ndmin=2, comments=None)
     except ValueError as exc:
-        text = str(exc)
-        if "ITEM" in text or "Lattice" in text:
-            raise TrajectoryError(f"{where}: fewer atom lines than the {n} the header announces "
-                                  "(the next frame's header came first)") from None
+        for k, line in enumerate(lines):
+            words = line.split()
+            if line.startswith(b"ITEM:") or (len(words) == 1 and words[0].isdigit() and ncols > 1):
+                raise TrajectoryError(f"{where}: fewer atom lines than the {n} the header announces: the next "
+                                      f"frame's header comes after {k}") from None
         raise TrajectoryError(f"{where}: an atom line does not have the {ncols} numbers the header names "
-                              f"(truncated or corrupt line): {text.splitlines()[-1]}") from None
+                              f"(truncated or corrupt line): {str(exc).splitlines()[-1]}") from None
     if a.shape[0] < n:
         raise TrajectoryError(f"{where}: truncated frame, {a.shape[0]} of {n} atom lines before the end of the file")
+    if n and not lines[-1].endswith(b"\n"):
+        raise TrajectoryError(f"{where}: truncated frame, the last atom line has no line end (the file was cut)")
     return a
 
 

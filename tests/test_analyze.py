@@ -1,0 +1,314 @@
+"""sskt analyze: round trips through the built-in engine's trajectories, measurements against direct sums,
+contact events, units, and the errors for bad files and missing parameters."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sskt import Material
+from sskt.analyze import TrajectoryError, analyze, read_frames
+from sskt.analyze.core import mser_start
+from sskt.cli import main
+from sskt.dem import case_from_dict, run
+from sskt.dem.trajectory import write_lammps_dump, write_xyz
+
+D, RHO, K, E = 1e-3, 2500.0, 1e3, 0.9
+LAW = {"k": K, "e": E, "mu": 0.0, "rho": RHO}
+
+
+def _case(n=400, phi=0.3, steps=600, every=20, fmt="lammps", shear=None, mu=0.0, traj_every=None):
+    data = {"material": {"d": D, "rho": RHO, "k": K, "e": E, "mu": mu},
+            "system": {"n_particles": n, "phi": phi, "seed": 2}, "initial": {"T_k": 1e-2},
+            "run": {"duration": 1.0, "sample_every_steps": every}}
+    if shear:
+        data["flow"] = {"kind": "shear", "shear_rate": shear}
+    dt = case_from_dict(data).dt
+    data["run"]["duration"] = steps * dt
+    data["output"] = {"trajectory_every": (traj_every or every) * dt, "trajectory_format": fmt}
+    return case_from_dict(data)
+
+
+def _built_in(tmp_path_factory, kind, fmt):
+    case = _case(fmt=fmt, shear=40.0 if kind == "shear" else None)
+    out = tmp_path_factory.mktemp(kind)
+    res = run(case, out=out, progress=False)
+    name = "trajectory.dump" if fmt == "lammps" else "trajectory.xyz"
+    return kind, case, res, out / name
+
+
+@pytest.fixture(scope="module")
+def sheared(tmp_path_factory):
+    return _built_in(tmp_path_factory, "shear", "xyz")
+
+
+@pytest.fixture(scope="module", params=["gas-dump", "shear-xyz"])
+def built_in(request, tmp_path_factory):
+    if request.param == "shear-xyz":
+        return request.getfixturevalue("sheared")
+    return _built_in(tmp_path_factory, "periodic", "lammps")
+
+
+def _on_common_times(res, ana, col):
+    t_run, t_an = res.series["t"], ana.series["t"]
+    common, i, j = np.intersect1d(t_run, t_an, return_indices=True)
+    assert common.size >= 10
+    return res.series[col][i], ana.series[col][j]
+
+
+@pytest.mark.parametrize("col", ["T_k", "T_e", "contacts_per_particle", "n_contacts", "E_kin", "E_el"])
+def test_round_trip_gives_the_run_series(built_in, col, tmp_path):
+    kind, case, res, traj = built_in
+    ana = analyze(traj, material=LAW, dt=case.dt, shear_rate=case.flow.shear_rate if kind == "shear" else None,
+                  progress=False)
+    a, b = _on_common_times(res, ana, col)
+    if col in ("n_contacts", "contacts_per_particle"):
+        assert np.array_equal(a, b)
+    else:
+        np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-15 * np.abs(a).max())
+
+
+def test_round_trip_of_a_sheared_run_with_the_rate_from_the_box_tilt(sheared):
+    kind, case, res, traj = sheared
+    ana = analyze(traj, material=LAW, progress=False)  # time from the file, γ̇ from the tilt's rate of change
+    assert ana.summary["shear"]["source"] == "box"
+    assert ana.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=1e-9)
+    a, b = _on_common_times(res, ana, "T_k")
+    np.testing.assert_allclose(b, a, rtol=1e-9)
+    fit = analyze(traj, material=LAW, profile="fit", progress=False)
+    assert fit.summary["shear"]["source"] == "fitted"
+    assert fit.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=0.2)
+
+
+def test_sheared_trajectory_is_a_triclinic_cell_with_the_offset_as_tilt(sheared):
+    kind, case, res, traj = sheared
+    frames = list(read_frames(traj))
+    L = frames[0].lengths[1]
+    for f in frames:
+        offset = case.flow.shear_rate * L * f.time % f.lengths[0]
+        assert f.tilt[0] == pytest.approx(offset, rel=1e-12, abs=1e-15)
+        # positions inside the parallelepiped a = (L, 0, 0), b = (δ, L, 0), c = (0, 0, L)
+        x, y = f.columns["x"], f.columns["y"]
+        s = (x - f.tilt[0] * y / L) / f.lengths[0]
+        assert np.all((s >= -1e-12) & (s < 1 + 1e-12))
+        c = f.columns["peculiar_velo[1]"]
+        np.testing.assert_allclose(c, f.columns["vx"] - case.flow.shear_rate * (y - L / 2), atol=1e-12)
+
+
+def test_frictional_trajectory_has_spins_and_gives_T_r(tmp_path):
+    case = _case(n=300, steps=200, mu=0.5)
+    res = run(case, out=tmp_path / "run", progress=False)
+    f = next(read_frames(tmp_path / "run" / "trajectory.dump"))
+    assert {"omegax", "omegay", "omegaz"} <= set(f.columns)
+    ana = analyze(tmp_path / "run" / "trajectory.dump", material={**LAW, "mu": 0.5}, progress=False)
+    a, b = _on_common_times(res, ana, "T_r")
+    np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-18)
+    a, b = _on_common_times(res, ana, "T_e")  # the normal overlaps: T_e is the normal elastic energy
+    np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-18)
+    assert "p_col" not in ana.series.columns  # tangential forces are not in a frame: never faked
+    assert "absent" in ana.summary["input"]["contact_stress"]
+
+
+# ------------------------------------------------------------------------------------------ hand-made frames
+class _S:
+    """A State-like frame for the writers."""
+
+    def __init__(self, x, v, box, t=0.0, radius=0.5 * D, omega=None):
+        n = len(x)
+        self.x, self.v = np.asarray(x, float), np.asarray(v, float)
+        self.radius = np.full(n, radius)
+        self.mass = np.full(n, Material(d=D, rho=RHO, k=K, e=E).mass)
+        self.box, self.t, self.n, self.ids, self.omega = np.asarray(box, float), t, n, np.arange(n), omega
+
+    def sorted_by_id(self):
+        return self
+
+
+def _dump(path, frames, fmt="lammps", **kw):
+    with open(path, "w") as fh:
+        for k, s in enumerate(frames):
+            (write_lammps_dump if fmt == "lammps" else write_xyz)(fh, k * 10, s, **kw)
+    return path
+
+
+def _pair(xi, L=0.01):
+    """Two particles overlapping by xi [m] along x, at rest, in a cube of edge L (plus one far away)."""
+    c = L / 2
+    x = [[c - (D - xi) / 2, c, c], [c + (D - xi) / 2, c, c], [0.1 * L, 0.1 * L, 0.1 * L]]
+    return x
+
+
+def test_T_e_contacts_and_stress_equal_the_direct_sums(tmp_path):
+    L, xi = 0.01, 2e-6
+    v = np.array([[1e-3, 0, 0], [-1e-3, 0, 0], [0, 2e-3, 0]])
+    frames = [_S(_pair(xi, L), v, [L] * 3, t=k * 1e-4) for k in range(3)]
+    ana = analyze(_dump(tmp_path / "a.dump", frames), material=LAW, progress=False)
+    m = Material(d=D, rho=RHO, k=K, e=E)
+    assert ana.series["n_contacts"][0] == 1
+    assert ana.series["T_e"][0] == pytest.approx(K * xi**2 / (m.mass * 3), rel=1e-6)
+    # contact stress Σ r F / V of the LSD law: F = k ξ + η_n ξ̇, ξ̇ = relative approach speed 2e-3 m/s
+    F = K * xi + m.eta_n * 2e-3
+    assert ana.series["p_col"][0] == pytest.approx(F * (D - xi) / (3 * L**3), rel=1e-6)
+    assert ana.series["coordination"][0] == pytest.approx(2 / 3)
+
+
+def test_contact_across_the_sliding_boundary_is_found(tmp_path):
+    L, xi, offset = 0.01, 3e-6, 0.0037
+    # A just below y = L; B just above y = 0 at x_A − δ, so that B's image in the row above (x + δ, y + L)
+    # touches A; without the offset they would be 3.7 d apart
+    h = (D - xi) / 2
+    x = [[0.006, L - h, 0.005], [0.006 - offset, h, 0.005], [0.001, 0.005, 0.001]]
+    v = np.zeros((3, 3))
+    ana = analyze(_dump(tmp_path / "s.dump", [_S(x, v, [L] * 3)], shear_rate=1.0, offset=offset), material=LAW,
+                  shear_rate=1.0, progress=False)
+    assert ana.series["n_contacts"][0] == 1
+    m = Material(d=D, rho=RHO, k=K, e=E)
+    assert ana.series["T_e"][0] == pytest.approx(K * xi**2 / (m.mass * 3), rel=1e-5)
+
+
+def test_reduced_units_with_their_scales_give_the_SI_result(tmp_path):
+    L = 0.01
+    rng = np.random.default_rng(1)
+    v = rng.normal(0, 0.05, (3, 3))
+    frames = [_S(_pair(2e-6, L), v, [L] * 3, t=k * 1e-4) for k in range(3)]
+    si = analyze(_dump(tmp_path / "si.dump", frames), material=LAW, progress=False)
+    sig, mass, tau = D, Material(d=D, rho=RHO, k=K, e=E).mass, 1e-3  # one unit of length, mass, time in SI
+    red = [_S(np.asarray(f.x) / sig, np.asarray(f.v) * tau / sig, np.asarray(f.box) / sig, t=f.t / tau, radius=0.5)
+           for f in frames]
+    for r in red:
+        r.mass = np.full(3, 1.0)
+    path = _dump(tmp_path / "lj.dump", red)
+    with pytest.raises(ValueError, match="lj"):
+        analyze(path, material=LAW, units="lj", progress=False)
+    lj = analyze(path, material=LAW, units="lj", scales={"length": sig, "mass": mass, "time": tau}, progress=False)
+    for c in ("T_k", "T_e", "p", "n_contacts"):
+        np.testing.assert_allclose(lj.series[c], si.series[c], rtol=1e-12)
+
+
+def test_contact_events_from_close_frames_match_the_engine(tmp_path):
+    case = _case(n=300, phi=0.35, steps=1500, every=500, traj_every=5)
+    res = run(case, out=tmp_path / "run", progress=False)
+    ana = analyze(tmp_path / "run" / "trajectory.dump", material=LAW, t_from=0.0, progress=False)
+    ev = ana.summary["events"]
+    assert ev["resolved_intervals"] == ev["intervals"]
+    engine_begun = res.summary["events"]["begun"]
+    # the engine counts every contact begun; frames 5 steps (t_c/10) apart miss only those shorter than that
+    assert ev["begun"] == pytest.approx(engine_begun, rel=0.01)
+    assert ev["mean_contact_duration"] == pytest.approx(res.summary["events"]["mean_contact_duration"], rel=0.01)
+    # a touch of a third particle that starts and ends between two frames is not seen
+    assert ev["binary_fraction"] == pytest.approx(res.summary["events"]["binary_fraction"], abs=0.05)
+    assert ana.summary["mean"]["collision_rate"] > 0
+
+
+def test_far_apart_frames_give_a_statement_instead_of_rates(tmp_path):
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)), [L] * 3, t=k * 1.0) for k in range(4)]
+    ana = analyze(_dump(tmp_path / "a.dump", frames), material=LAW, progress=False)
+    assert "collision_rate" not in ana.series.columns
+    assert "too far apart" in ana.summary["events"]["statement"]
+
+
+def test_mser_finds_the_end_of_a_transient_and_flags_a_trend():
+    x = np.r_[np.linspace(10, 1, 30), 1 + 0.01 * np.random.default_rng(0).standard_normal(170)]
+    start, steady = mser_start(x)
+    assert 25 <= start <= 40 and steady
+    _, steady = mser_start(np.linspace(10, 1, 200))
+    assert not steady
+
+
+# ------------------------------------------------------------------------------------------ errors
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+HEADER = "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp pp\n0 0.01\n0 0.01\n0 0.01\n"
+
+
+def _frame(step, n, cols="id type radius x y z vx vy vz", drop=0):
+    rows = "".join(f"{i + 1} 1 0.0005 {0.001 * (i + 1)} 0.005 0.005 0.1 0 0\n" for i in range(n - drop))
+    return HEADER.format(step=step, n=n).replace("pp pp pp\n", "pp pp pp\n") + f"ITEM: ATOMS {cols}\n" + rows
+
+
+def test_truncated_frame_names_file_and_frame(tmp_path):
+    p = _write(tmp_path / "t.dump", _frame(0, 3) + _frame(10, 3, drop=1))
+    with pytest.raises(TrajectoryError, match=r"t\.dump, frame 1 \(step 10\): truncated frame, 2 of 3"):
+        list(read_frames(p))
+    text = _frame(0, 3)
+    p = _write(tmp_path / "u.dump", text + text[: len(text) - 15])
+    with pytest.raises(TrajectoryError, match=r"frame 1 \(step 0\).*(truncated|numbers)"):
+        list(read_frames(p))
+
+
+def test_short_frame_followed_by_the_next_header(tmp_path):
+    p = _write(tmp_path / "t.dump", _frame(0, 3, drop=1) + _frame(10, 3))
+    with pytest.raises(TrajectoryError, match="frame 0 .*fewer atom lines than the 3"):
+        list(read_frames(p))
+
+
+def test_missing_columns_are_named(tmp_path):
+    p = _write(tmp_path / "m.dump", _frame(0, 3, cols="id type x y z vx vy vz radius").replace(" 0 0\n", " 0\n"))
+    with pytest.raises(TrajectoryError, match="frame 0"):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+    rows = "".join(f"{i + 1} 1 {0.001 * (i + 1)} 0.005 0.005 0.1 0 0\n" for i in range(3))
+    p = _write(tmp_path / "r.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type x y z vx vy vz\n" + rows)
+    with pytest.raises(TrajectoryError, match=r"r\.dump, frame 0 \(step 0\): no particle size \(column radius or "
+                                              r"diameter\)"):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+    rows = "".join(f"{i + 1} 1 0.0005 {0.001 * (i + 1)} 0.005 0.005 0.1 0\n" for i in range(3))
+    p = _write(tmp_path / "v.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius x y z vx vy\n" + rows)
+    with pytest.raises(TrajectoryError, match="no velocities \\(missing column vz\\)"):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+
+
+def test_changing_atom_count_and_box_are_refused(tmp_path):
+    p = _write(tmp_path / "n.dump", _frame(0, 3) + _frame(10, 2))
+    with pytest.raises(TrajectoryError, match=r"frame 1 \(step 10\): 2 atoms, .*frame 0 \(step 0\) had 3"):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+    p = _write(tmp_path / "b.dump", _frame(0, 3) + _frame(10, 3).replace("0 0.01\n0 0.01\n0 0.01", "0 0.01\n0 0.02\n0 0.01"))
+    with pytest.raises(TrajectoryError, match=r"frame 1 \(step 10\): box edges"):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+    p = _write(tmp_path / "w.dump", _frame(0, 3).replace("pp pp pp", "pp ff pp"))
+    with pytest.raises(TrajectoryError, match="periodic"):
+        list(read_frames(p))
+
+
+def test_box_that_does_not_match_the_case(tmp_path):
+    case = _case(n=3, phi=0.01)
+    p = _write(tmp_path / "c.dump", _frame(0, 3))
+    with pytest.raises(TrajectoryError, match="does not match the case"):
+        analyze(p, case=case, progress=False)
+
+
+def test_no_time_and_no_dt_asks_for_dt(tmp_path):
+    p = _write(tmp_path / "d.dump", _frame(0, 3) + _frame(10, 3))
+    with pytest.raises(TrajectoryError, match="give dt"):
+        analyze(p, material=LAW, progress=False)
+
+
+def test_contact_law_never_guessed(tmp_path):
+    p = _write(tmp_path / "d.dump", _frame(0, 3))
+    with pytest.raises(ValueError, match="contact law's parameters are not given: k, mu"):
+        analyze(p, material={"e": 0.9, "rho": RHO}, dt=1e-6, progress=False)
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--dt", "1e-6"]) == 2
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--material", "k=1e3,e=0.9"]) == 2
+
+
+def test_cli_writes_series_summary_and_comparison(tmp_path, capsys):
+    L = 0.01
+    rng = np.random.default_rng(3)
+    frames = [_S(_pair(2e-6, L), rng.normal(0, 0.05, (3, 3)), [L] * 3, t=k * 1e-4) for k in range(8)]
+    p = _dump(tmp_path / "a.xyz", frames, fmt="xyz")
+    out = tmp_path / "out"
+    assert main(["analyze", str(p), "--out", str(out), "--material", "k=1e3,e=0.9,mu=0,rho=2500", "--quiet"]) == 0
+    for name in ("series.csv", "summary.json", "comparison.csv", "comparison.md", "comparison.json", "comparison.png"):
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    assert s["provenance"]["sskt"] and s["input"]["frames"] == 8
+    rows = json.loads((out / "comparison.json").read_text())["rows"]
+    assert {r["model"] for r in rows} >= {"classical", "sskt", "sskt-corrected", "berzi-jenkins"}
+    r = next(r for r in rows if r["model"] == "classical" and r["quantity"] == "p_kin")
+    assert math.isfinite(r["rel_err_percent"])
+    assert "| sskt | T_e [m^2/s^2] |" in capsys.readouterr().out
+    assert main(["analyze", str(p), "--out", str(p), "--material", "k=1e3,e=0.9,mu=0,rho=2500"]) == 2
