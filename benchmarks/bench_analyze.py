@@ -50,7 +50,7 @@ class _Frame:
 
 
 def write_dump(path: Path, n: int, frames: int) -> None:
-    from sskt.dem.trajectory import write_lammps_dump
+    from sskt.dem.run.trajectory import write_lammps_dump
 
     side = int(math.ceil(n ** (1 / 3)))
     L = (n * math.pi * D**3 / (6 * PHI)) ** (1 / 3)

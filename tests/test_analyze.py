@@ -12,7 +12,7 @@ from sskt.analyze import TrajectoryError, analyze, read_frames
 from sskt.analyze.core import mser_start
 from sskt.cli import main
 from sskt.dem import case_from_dict, run
-from sskt.dem.trajectory import write_lammps_dump, write_xyz
+from sskt.dem.run.trajectory import write_lammps_dump, write_xyz
 
 D, RHO, K, E = 1e-3, 2500.0, 1e3, 0.9
 LAW = {"k": K, "e": E, "mu": 0.0, "rho": RHO}

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ..models import MODELS, model
+from ..theory.models import MODELS, model
 from ..reproduce.core import FAILS, HOLDS, UNTESTED, pm, write_csv
 
 #: measured column -> (label, unit, model method, needs the shear rate)

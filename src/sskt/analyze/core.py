@@ -22,10 +22,10 @@ from types import SimpleNamespace
 import numpy as np
 
 from .._validate import ParameterError
-from ..dem.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
-from ..dem.quantity import block_average
-from ..dem.runner_shear import SHEAR_COLUMNS, profile_bins, profile_test
-from ..material import Material
+from ..dem.run.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
+from ..dem.engine.quantity import block_average
+from ..dem.run.runner_shear import SHEAR_COLUMNS, profile_bins, profile_test
+from ..theory.material import Material
 from ..provenance import KEY as PROVENANCE_KEY
 from ..provenance import provenance
 from .events import ContactEvents
@@ -121,7 +121,7 @@ def _log_facts(path: Path) -> dict:
 def _resolve_material(material, case) -> tuple[dict, object]:
     """(contact-law dict with k, e, mu and optional d, rho, clip_attractive; the Case or None)."""
     if case is not None:
-        from ..dem.case import Case, load_case
+        from ..dem.run.case import Case, load_case
 
         case = case if isinstance(case, Case) else load_case(case)
         mat = case.material_obj()

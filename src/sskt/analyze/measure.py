@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dem import quantity_shear as qs
-from ..dem.lees_edwards import build_list_le, build_list_le_brute
-from ..dem.partition import cell_grid, cell_sort
+from ..dem.engine import quantity_shear as qs
+from ..dem.engine.lees_edwards import build_list_le, build_list_le_brute
+from ..dem.engine.partition import cell_grid, cell_sort
 from .reader import Frame, TrajectoryError
 
 #: Columns a frame must have (one of each group).
