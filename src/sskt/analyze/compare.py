@@ -46,7 +46,7 @@ def compare_models(material, phi: float, T_k: float, T_k_se: float, mean: dict, 
     for name, info in MODELS.items():
         m = model(name, material)
         for col, (label, unit, method, needs_rate) in QUANTITIES.items():
-            if needs_rate and not shear_rate > 0:
+            if needs_rate and shear_rate == 0:
                 continue
             try:
                 pred = _predict(m, method, phi, T_k, shear_rate, needs_rate)

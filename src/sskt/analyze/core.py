@@ -327,7 +327,7 @@ class _Loop:
         self.rate_source = source
         self.rates.append(rate)
         mat = self.material
-        row, pairs = measure(p, k=mat.k, eta_n=mat.eta_n, shear_rate=max(rate, 0.0) if source != "fitted" else rate,
+        row, pairs = measure(p, k=mat.k, eta_n=mat.eta_n, shear_rate=rate,
                              frictional=mat.mu > 0, d=mat.d, rho=mat.rho,
                              clip_attractive=bool(self.law.get("clip_attractive", False)))
         row["t"] = t
@@ -344,7 +344,9 @@ class _Loop:
         b = np.minimum((p.x[:, 1] / p.box[1] * nb).astype(np.int64), nb - 1)
         cnt = np.bincount(b, minlength=nb)
         with np.errstate(invalid="ignore", divide="ignore"):
-            self.profiles.append(np.bincount(b, weights=p.v[:, 0], minlength=nb) / np.where(cnt > 0, cnt, np.nan))
+            # slab means of v_x less the mean of all (a Galilean shift: LAMMPS' profile is gdot (y − y_lo))
+            u = p.v[:, 0] - float(np.average(p.v[:, 0], weights=p.mass))
+            self.profiles.append(np.bincount(b, weights=u, minlength=nb) / np.where(cnt > 0, cnt, np.nan))
         self.box = p.box.copy()
         self.n = p.n
 
@@ -404,8 +406,10 @@ class _Loop:
         if detected and not steady:
             summary["window"]["note"] = ("no steady state detected: T_k trends over the whole record; the means are "
                                          "over the second half and the model comparison holds at the mean state only")
-        if rate > 0 and sel.sum() >= 2:
-            summary["shear"]["profile"] = profile_test(np.array(self.profiles)[sel], rate, float(self.box[1]))
+        if rate != 0 and sel.sum() >= 2:
+            sign = 1.0 if rate > 0 else -1.0  # the linearity test is written for gdot > 0
+            summary["shear"]["profile"] = profile_test(sign * np.array(self.profiles)[sel], abs(rate),
+                                                       float(self.box[1]))
         if self.poly > 0.01:
             summary["input"]["note"] = (f"polydisperse ({100 * self.poly:.1f} % spread of d): the models are for "
                                         "monodisperse spheres of the mean diameter")

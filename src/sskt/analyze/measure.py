@@ -29,6 +29,7 @@ import numpy as np
 from ..dem.engine import quantity_shear as qs
 from ..dem.engine.lees_edwards import build_list_le, build_list_le_brute
 from ..dem.engine.partition import cell_grid, cell_sort
+from ..dem.engine.state import State
 from .reader import Frame, TrajectoryError
 
 #: Columns a frame must have (one of each group).
@@ -60,31 +61,13 @@ class Units:
 
 
 @dataclass
-class Particles:
-    """SI arrays of one frame, in id order, positions in the primary cell (:func:`to_primary_cell`)."""
+class Particles(State):
+    """SI arrays of one frame (a :class:`~sskt.dem.engine.state.State`, particles in id order, positions
+    in the primary cell of :func:`to_primary_cell`) plus the image offset δ ∈ [0, L_x) [m] and the
+    per-atom stress s_ab (N, 6) [J] (xx yy zz xy xz yz) when the file has it."""
 
-    ids: np.ndarray  # (N,) int64
-    x: np.ndarray  # (N, 3) [m], in [0, L)
-    v: np.ndarray  # (N, 3) [m/s] lab frame
-    radius: np.ndarray  # (N,) [m]
-    mass: np.ndarray  # (N,) [kg]
-    omega: np.ndarray | None  # (N, 3) [rad/s]
-    stress: np.ndarray | None  # (N, 6) per-atom stress s_ab [J] (xx yy zz xy xz yz)
-    box: np.ndarray  # (3,) [m]
-    offset: float  # image offset δ ∈ [0, L_x) [m]
-
-    @property
-    def n(self) -> int:
-        return self.x.shape[0]
-
-    @property
-    def volume(self) -> float:
-        return float(np.prod(self.box))
-
-    @property
-    def phi(self) -> float:
-        """Solid volume fraction Σ (4/3)π r³ / V [-]."""
-        return float(np.sum(4.0 / 3.0 * math.pi * self.radius**3) / self.volume)
+    stress: np.ndarray | None = None
+    offset: float = 0.0
 
 
 def _pick(frame: Frame, groups) -> tuple[str, ...] | None:
@@ -120,6 +103,8 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
         raise TrajectoryError(f"{where}: radius must be > 0 (smallest {float(np.min(radius)):.6g} m)")
     if "mass" in cols:
         mass = cols["mass"] * units.mass
+        if np.any(~(mass > 0)):
+            raise TrajectoryError(f"{where}: mass must be > 0 (smallest {float(np.min(mass)):.6g} kg)")
     elif rho is not None:
         mass = rho * 4.0 / 3.0 * math.pi * radius**3
     else:

@@ -157,11 +157,9 @@ def _header_line(fh, where: str, what: str) -> str:
     return line.decode(errors="replace").strip()
 
 
-def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
-    """Frames of a LAMMPS text dump (module docstring)."""
-    path = Path(path)
+def _frames(path: Path, progress, parse) -> Iterator[Frame]:
+    """Frames of ``path``: ``parse(fh, first_line, index, path)`` reads one frame after its first line."""
     index = 0
-    units = None
     with _open(path) as fh:
         while True:
             line = fh.readline()
@@ -169,50 +167,58 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
                 return
             if not line.strip():
                 continue
-            where = f"{path}, frame {index}"
-            step = time = None
-            n = None
-            lo = hi = tilt = None
-            while True:
-                item = line.decode(errors="replace").strip()
-                if not item.startswith("ITEM:"):
-                    raise TrajectoryError(f"{where}: expected an 'ITEM:' line, got {item[:60]!r}")
-                key = item[5:].strip()
-                if key.startswith("TIMESTEP"):
-                    step = _int(_header_line(fh, where, "the time step"), where, "TIMESTEP")
-                    where = f"{path}, frame {index} (step {step})"
-                elif key.startswith("TIME"):
-                    time = _float(_header_line(fh, where, "the time"), where, "TIME")
-                elif key.startswith("UNITS"):
-                    units = _header_line(fh, where, "the units")
-                elif key.startswith("NUMBER OF ATOMS"):
-                    n = _int(_header_line(fh, where, "the number of atoms"), where, "NUMBER OF ATOMS")
-                elif key.startswith("BOX BOUNDS"):
-                    lo, hi, tilt = _lammps_box(fh, key, where)
-                elif key.startswith("ATOMS"):
-                    names = key[5:].split()
-                    break
-                else:  # an ITEM this reader does not use: skip its one value line
-                    _header_line(fh, where, f"the value of ITEM: {key}")
-                line = fh.readline()
-                if not line:
-                    raise TrajectoryError(f"{where}: truncated frame, the file ends inside the header")
-            if n is None:
-                raise TrajectoryError(f"{where}: no 'ITEM: NUMBER OF ATOMS' before 'ITEM: ATOMS'")
-            if lo is None:
-                raise TrajectoryError(f"{where}: no 'ITEM: BOX BOUNDS' before 'ITEM: ATOMS'")
-            if not names:
-                raise TrajectoryError(f"{where}: 'ITEM: ATOMS' names no columns")
-            data = _atoms(fh, n, len(names), None, where)
-            if data.shape[1] != len(names):
-                raise TrajectoryError(f"{where}: atom lines have {data.shape[1]} numbers, the header names "
-                                      f"{len(names)} ({' '.join(names)})")
-            cols = {name: data[:, k] for k, name in enumerate(names)}
-            yield Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=hi - lo, tilt=tilt, columns=cols,
-                        path=str(path), units=units)
+            yield parse(fh, line, index, path)
             if progress is not None:
                 progress(fh.tell())
             index += 1
+
+
+def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
+    """Frames of a LAMMPS text dump (module docstring)."""
+    units: list[str | None] = [None]  # ITEM: UNITS comes with the first frame only
+
+    def parse(fh, line, index, path) -> Frame:
+        where = f"{path}, frame {index}"
+        step = time = n = lo = hi = tilt = None
+        while True:
+            item = line.decode(errors="replace").strip()
+            if not item.startswith("ITEM:"):
+                raise TrajectoryError(f"{where}: expected an 'ITEM:' line, got {item[:60]!r}")
+            key = item[5:].strip()
+            if key.startswith("TIMESTEP"):
+                step = _int(_header_line(fh, where, "the time step"), where, "TIMESTEP")
+                where = f"{path}, frame {index} (step {step})"
+            elif key.startswith("TIME"):
+                time = _float(_header_line(fh, where, "the time"), where, "TIME")
+            elif key.startswith("UNITS"):
+                units[0] = _header_line(fh, where, "the units")
+            elif key.startswith("NUMBER OF ATOMS"):
+                n = _int(_header_line(fh, where, "the number of atoms"), where, "NUMBER OF ATOMS")
+            elif key.startswith("BOX BOUNDS"):
+                lo, hi, tilt = _lammps_box(fh, key, where)
+            elif key.startswith("ATOMS"):
+                names = key[5:].split()
+                break
+            else:  # an ITEM this reader does not use: skip its one value line
+                _header_line(fh, where, f"the value of ITEM: {key}")
+            line = fh.readline()
+            if not line:
+                raise TrajectoryError(f"{where}: truncated frame, the file ends inside the header")
+        if n is None:
+            raise TrajectoryError(f"{where}: no 'ITEM: NUMBER OF ATOMS' before 'ITEM: ATOMS'")
+        if lo is None:
+            raise TrajectoryError(f"{where}: no 'ITEM: BOX BOUNDS' before 'ITEM: ATOMS'")
+        if not names:
+            raise TrajectoryError(f"{where}: 'ITEM: ATOMS' names no columns")
+        data = _atoms(fh, n, len(names), None, where)
+        if data.shape[1] != len(names):
+            raise TrajectoryError(f"{where}: atom lines have {data.shape[1]} numbers, the header names "
+                                  f"{len(names)} ({' '.join(names)})")
+        cols = {name: data[:, k] for k, name in enumerate(names)}
+        return Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=hi - lo, tilt=tilt, columns=cols,
+                     path=str(path), units=units[0])
+
+    return _frames(Path(path), progress, parse)
 
 
 def _int(text: str, where: str, what: str) -> int:
@@ -306,54 +312,46 @@ def _xyz_properties(spec: str, where: str) -> tuple[list[str], list[int], int]:
 
 def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
     """Frames of an extended XYZ file (module docstring)."""
-    path = Path(path)
-    index = 0
-    with _open(path) as fh:
-        while True:
-            line = fh.readline()
-            if not line:
-                return
-            if not line.strip():
-                continue
-            where = f"{path}, frame {index}"
-            n = _int(line.decode(errors="replace").strip(), where, "atom count (line 1 of the frame)")
-            comment = fh.readline()
-            if not comment:
-                raise TrajectoryError(f"{where}: truncated frame, the file ends before the comment line")
-            info = _parse_xyz_comment(comment.decode(errors="replace"), where)
-            step = int(info["step"]) if "step" in info and info["step"].lstrip("-").isdigit() else None
-            if step is not None:
-                where = f"{path}, frame {index} (step {step})"
-            if "lattice" not in info:
-                raise TrajectoryError(f"{where}: no Lattice=\"...\" on the comment line (the periodic cell is needed)")
-            try:
-                lat = np.array([float(x) for x in info["lattice"].split()]).reshape(3, 3)
-            except ValueError:
-                raise TrajectoryError(f"{where}: Lattice must hold 9 numbers, got {info['lattice']!r}") from None
-            pbc = info.get("pbc", "T T T").upper().split()
-            if pbc != ["T", "T", "T"]:
-                raise TrajectoryError(f"{where}: the cell must be periodic in x, y and z (pbc=\"T T T\"), got "
-                                      f"pbc=\"{info.get('pbc')}\"")
-            if abs(lat[0, 1]) + abs(lat[0, 2]) + abs(lat[1, 2]) > 1e-12 * float(np.abs(lat).max()):
-                raise TrajectoryError(f"{where}: the cell is not in LAMMPS' restricted triclinic form (a along x, "
-                                      f"b in the xy plane): Lattice={info['lattice']!r}")
-            lengths = np.array([lat[0, 0], lat[1, 1], lat[2, 2]])
-            if np.any(lengths <= 0):
-                raise TrajectoryError(f"{where}: Lattice gives non-positive edge lengths {lengths.tolist()}")
-            tilt = np.array([lat[1, 0], lat[2, 0], lat[2, 1]])
-            lo = np.zeros(3)
-            if "origin" in info:
-                lo = np.array([float(x) for x in info["origin"].split()])
-            time = float(info["time"]) if "time" in info else None
-            spec = info.get("properties", "species:S:1:pos:R:3")
-            names, usecols, ncols = _xyz_properties(spec, where)
-            data = _atoms(fh, n, ncols, usecols, where)
-            cols = {name: data[:, k] for k, name in enumerate(names)}
-            yield Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=lengths, tilt=tilt, columns=cols,
-                        path=str(path))
-            if progress is not None:
-                progress(fh.tell())
-            index += 1
+
+    def parse(fh, line, index, path) -> Frame:
+        where = f"{path}, frame {index}"
+        n = _int(line.decode(errors="replace").strip(), where, "atom count (line 1 of the frame)")
+        comment = fh.readline()
+        if not comment:
+            raise TrajectoryError(f"{where}: truncated frame, the file ends before the comment line")
+        info = _parse_xyz_comment(comment.decode(errors="replace"), where)
+        step = int(info["step"]) if "step" in info and info["step"].lstrip("-").isdigit() else None
+        if step is not None:
+            where = f"{path}, frame {index} (step {step})"
+        if "lattice" not in info:
+            raise TrajectoryError(f"{where}: no Lattice=\"...\" on the comment line (the periodic cell is needed)")
+        try:
+            lat = np.array([float(x) for x in info["lattice"].split()]).reshape(3, 3)
+        except ValueError:
+            raise TrajectoryError(f"{where}: Lattice must hold 9 numbers, got {info['lattice']!r}") from None
+        pbc = info.get("pbc", "T T T").upper().split()
+        if pbc != ["T", "T", "T"]:
+            raise TrajectoryError(f"{where}: the cell must be periodic in x, y and z (pbc=\"T T T\"), got "
+                                  f"pbc=\"{info.get('pbc')}\"")
+        if abs(lat[0, 1]) + abs(lat[0, 2]) + abs(lat[1, 2]) > 1e-12 * float(np.abs(lat).max()):
+            raise TrajectoryError(f"{where}: the cell is not in LAMMPS' restricted triclinic form (a along x, "
+                                  f"b in the xy plane): Lattice={info['lattice']!r}")
+        lengths = np.array([lat[0, 0], lat[1, 1], lat[2, 2]])
+        if np.any(lengths <= 0):
+            raise TrajectoryError(f"{where}: Lattice gives non-positive edge lengths {lengths.tolist()}")
+        tilt = np.array([lat[1, 0], lat[2, 0], lat[2, 1]])
+        lo = np.zeros(3)
+        if "origin" in info:
+            lo = np.array([float(x) for x in info["origin"].split()])
+        time = float(info["time"]) if "time" in info else None
+        spec = info.get("properties", "species:S:1:pos:R:3")
+        names, usecols, ncols = _xyz_properties(spec, where)
+        data = _atoms(fh, n, ncols, usecols, where)
+        cols = {name: data[:, k] for k, name in enumerate(names)}
+        return Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=lengths, tilt=tilt, columns=cols,
+                     path=str(path))
+
+    return _frames(Path(path), progress, parse)
 
 
 def read_log_thermo(path: str | Path) -> dict[str, np.ndarray]:
