@@ -46,6 +46,7 @@ _COMMANDS: list[tuple[str, list[str]]] = [
     ("dem.cli", ["dem"]),
     ("reproduce.cli", ["reproduce"]),
     ("doctor", ["doctor"]),
+    ("analyze.cli", ["analyze_cmd"]),
 ]
 
 
