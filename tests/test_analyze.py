@@ -167,6 +167,32 @@ def test_contact_across_the_sliding_boundary_is_found(tmp_path):
     assert ana.series["T_e"][0] == pytest.approx(K * xi**2 / (m.mass * 3), rel=1e-5)
 
 
+def test_a_particle_outside_the_sheared_cell_counts_with_its_image_velocity(tmp_path):
+    """LAMMPS dumps positions up to a skin outside the cell between list builds; moved in through the
+    sliding boundary, a particle takes the velocity of its image (v_x − γ̇ L_y)."""
+    L, rate, offset = 0.01, 5.0, 0.0031
+    rng = np.random.default_rng(7)
+    x = rng.uniform(0.1, 0.9, (5, 3)) * L
+    v = rng.normal(0, 0.01, (5, 3))
+    v[:, 0] += rate * (x[:, 1] - L / 2)
+    inside = _dump(tmp_path / "in.dump", [_S(x, v, [L] * 3)], shear_rate=rate, offset=offset)
+    text = inside.read_text().splitlines()
+    atoms = text.index(next(t for t in text if t.startswith("ITEM: ATOMS"))) + 1
+    w = text[atoms].split()  # id type radius mass x y z vx vy vz ...: move particle 1 one row up
+    w[4], w[5], w[7] = repr(float(w[4]) + offset), repr(float(w[5]) + L), repr(float(w[7]) + rate * L)
+    text[atoms] = " ".join(w)
+    outside = tmp_path / "out.dump"
+    outside.write_text("\n".join(text) + "\n")
+    a = analyze(inside, material=LAW, shear_rate=rate, progress=False).series
+    b = analyze(outside, material=LAW, shear_rate=rate, progress=False).series
+    for c in ("T_k", "T_e", "n_contacts", "P_xy"):
+        assert b[c][0] == pytest.approx(a[c][0], rel=1e-9, abs=1e-300)
+    unwrapped = tmp_path / "u.dump"
+    unwrapped.write_text(outside.read_text().replace(" x y z ", " xu yu zu "))
+    with pytest.raises(TrajectoryError, match="image flags"):
+        analyze(unwrapped, material=LAW, shear_rate=rate, progress=False)
+
+
 def test_reduced_units_with_their_scales_give_the_SI_result(tmp_path):
     L = 0.01
     rng = np.random.default_rng(1)

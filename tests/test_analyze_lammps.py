@@ -91,6 +91,12 @@ def test_lammps_shear_dump_agrees_with_the_builtin_engine(tmp_path):
                   progress=False)
     assert ana.summary["shear"]["source"] == "box"
     assert ana.summary["shear"]["shear_rate"] == pytest.approx(RATE, rel=1e-6)
+    # LAMMPS' own peculiar-velocity temperature (compute temp/deform, dof 3N − 3) in the log, over the same
+    # window, is the T_k the reader finds: T_k = k_B T (3N − 3)/(3N m)
+    lg = ana.summary["log_thermo"]
+    assert lg["rows"] >= 30
+    T_log = KB * lg["mean"]["c_T"] * (3 * n - 3) / (3 * n * mat.mass)
+    assert T_log == pytest.approx(ana.summary["mean"]["T_k"], rel=1e-3)
     builtin = run(case, progress=False)
     for q in ("T_k", "T_e", "contacts_per_particle"):
         a, sa = ana.summary["mean"][q], ana.summary["stderr"][q]

@@ -315,7 +315,12 @@ class _Loop:
                                       "given is 0")
             source = "given"
         elif self.profile == "fit":
-            rate, source = fitted_shear_rate(p), "fitted"
+            rate = fitted_shear_rate(p)
+            if p.rows is not None and np.any(p.rows):  # refit with the moved particles' own image velocities
+                p.shift_velocities(rate, where)
+                p.rows = np.zeros_like(p.rows)
+                rate = fitted_shear_rate(p)
+            source = "fitted"
         else:
             brate = self._box_rate(frame, nxt, p)
             if brate is None:
@@ -325,6 +330,7 @@ class _Loop:
                 brate = 0.0
             rate, source = brate, "box"
         self.rate_source = source
+        p.shift_velocities(rate, where)
         self.rates.append(rate)
         mat = self.material
         row, pairs = measure(p, k=mat.k, eta_n=mat.eta_n, shear_rate=rate,
@@ -349,6 +355,23 @@ class _Loop:
             self.profiles.append(np.bincount(b, weights=u, minlength=nb) / np.where(cnt > 0, cnt, np.nan))
         self.box = p.box.copy()
         self.n = p.n
+
+    def _log_window(self, t_from: float, t_to: float) -> dict:
+        """The log's thermo columns (its own units) averaged over the window: block means ± standard errors."""
+        th = self.log_facts.get("thermo", {})
+        if "Step" in th and self.dt is not None:  # exact, where the printed Time is rounded
+            t = th["Step"] * self.dt
+        elif "Time" in th:
+            t = th["Time"] * self.units.time
+        else:
+            return {"note": "the thermo table has neither Time nor Step with a known time step: not averaged"}
+        eps = 1e-9 * max(abs(t_to), abs(t_from))
+        sel = (t >= t_from - eps) & (t <= t_to + eps)
+        out: dict = {"rows": int(sel.sum()), "units": self.log_facts.get("units", "si"), "mean": {}, "stderr": {}}
+        for name, col in th.items():
+            m, se, _ = block_average(col[sel])
+            out["mean"][name], out["stderr"][name] = m, se
+        return out
 
     def finish(self, trajectory, out, t_from, t_to, tolerance) -> Analysis:
         from .compare import compare_models, write_comparison
@@ -414,8 +437,7 @@ class _Loop:
             summary["input"]["note"] = (f"polydisperse ({100 * self.poly:.1f} % spread of d): the models are for "
                                         "monodisperse spheres of the mean diameter")
         if self.log_facts:
-            th = self.log_facts.get("thermo", {})
-            summary["log_thermo_last"] = {k: float(v[-1]) for k, v in th.items() if len(v)}
+            summary["log_thermo"] = self._log_window(t_from, t_to)
         rows = compare_models(mat, mean.get("phi", math.nan), mean["T_k"], stderr["T_k"], mean, stderr,
                               rate, tolerance)
         summary["models"] = {"state": {"phi": mean.get("phi"), "T_k": mean["T_k"], "T_k_stderr": stderr["T_k"],

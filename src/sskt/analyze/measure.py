@@ -68,6 +68,18 @@ class Particles(State):
 
     stress: np.ndarray | None = None
     offset: float = 0.0
+    #: rows of the sliding brick each particle was moved down to enter the cell (None: not known)
+    rows: np.ndarray | None = None
+
+    def shift_velocities(self, shear_rate: float, where: str) -> None:
+        """Give a particle moved down by k rows the velocity of that image, v_x − k γ̇ L_y (conventions §4)."""
+        if shear_rate == 0:
+            return
+        if self.rows is None:
+            raise TrajectoryError(f"{where}: unwrapped positions under shear need the image flags (columns ix iy iz) "
+                                  "to tell which image each velocity belongs to; dump x y z (or add ix iy iz)")
+        if np.any(self.rows):
+            self.v[:, 0] -= self.rows * shear_rate * self.box[1]
 
 
 def _pick(frame: Frame, groups) -> tuple[str, ...] | None:
@@ -122,6 +134,13 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
         r = np.column_stack([frame.lo[0] + r[:, 0] * L[0] + r[:, 1] * t[0] + r[:, 2] * t[1],
                              frame.lo[1] + r[:, 1] * L[1] + r[:, 2] * t[2], frame.lo[2] + r[:, 2] * L[2]])
     r = (r - frame.lo) * units.length
+    known = pos[0] in ("x", "xs")  # stored (wrapped) positions: the velocity is that of this image
+    if not known and all(c in cols for c in ("ix", "iy", "iz")):  # unwrapped: back to the stored image
+        img = np.column_stack([cols[c] for c in ("ix", "iy", "iz")])[order]
+        L, t = frame.lengths * units.length, frame.tilt * units.length
+        r = r - np.column_stack([img[:, 0] * L[0] + img[:, 1] * t[0] + img[:, 2] * t[1],
+                                 img[:, 1] * L[1] + img[:, 2] * t[2], img[:, 2] * L[2]])
+        known = True
     v = np.column_stack([cols[c] for c in VELOCITY_NAMES])[order] * units.velocity
     omega = None
     if all(c in cols for c in OMEGA_NAMES):
@@ -142,19 +161,23 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
     offset = float(xy - box[0] * math.floor(xy / box[0]))
     if offset >= box[0]:
         offset = 0.0
-    x = to_primary_cell(r, box, offset)
+    x, rows = to_primary_cell(r, box, offset)
     for name, a in (("positions", x), ("velocities", v)):
         if not np.all(np.isfinite(a)):
             raise TrajectoryError(f"{where}: non-finite {name}")
     return Particles(ids=ids, x=x, v=np.ascontiguousarray(v), radius=np.ascontiguousarray(radius[order]),
-                     mass=np.ascontiguousarray(mass[order]), omega=omega, stress=stress, box=box, offset=offset)
+                     mass=np.ascontiguousarray(mass[order]), omega=omega, stress=stress, box=box, offset=offset,
+                     rows=rows if known else None)
 
 
-def to_primary_cell(r: np.ndarray, box: np.ndarray, offset: float) -> np.ndarray:
-    """Positions r (N, 3) [m] relative to the cell's lower corner, moved into [0, L_x)×[0, L_y)×[0, L_z).
+def to_primary_cell(r: np.ndarray, box: np.ndarray, offset: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions r (N, 3) [m] relative to the cell's lower corner, moved into [0, L_x)×[0, L_y)×[0, L_z),
+    and the number of rows k each was moved down.
 
     A shift by one row in y is the lattice vector (δ, L_y, 0) (the image offset δ), a shift in x or z
-    one edge: the moved positions are images of the same particles.
+    one edge: the moved positions are images of the same particles (LAMMPS dumps hold positions up to
+    a skin outside the cell between neighbour-list builds; under shear such an image moves with
+    v_x − k γ̇ L_y, see :meth:`Particles.shift_velocities`).
     """
     x = np.array(r, dtype=np.float64, copy=True)
     nb = np.floor(x[:, 1] / box[1])
@@ -165,7 +188,7 @@ def to_primary_cell(r: np.ndarray, box: np.ndarray, offset: float) -> np.ndarray
     for k in range(3):  # rounding: a coordinate equal to the edge is the origin
         col = x[:, k]
         col[(col >= box[k]) | (col < 0.0)] = 0.0
-    return x
+    return x, nb.astype(np.int64)
 
 
 def fitted_shear_rate(p: Particles) -> float:
