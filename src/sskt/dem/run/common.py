@@ -22,7 +22,8 @@ from ..engine.quantity import block_average
 from ..engine.state import State
 from .case import Case
 from .columns import summary_units
-from .io import Series, write_lammps_dump, write_xyz
+from .io import Series
+from .trajectory import write_frame
 
 
 @dataclass
@@ -172,8 +173,9 @@ def skin_hint(steps: int, builds: int, skin_d: float) -> str | None:
     return None
 
 
-def frame_text(state: State, fmt: str) -> str:
-    """One trajectory frame of ``state`` (``fmt``: "lammps" dump text or "xyz"), as text."""
+def frame_text(stepper, fmt: str) -> str:
+    """The stepper's current state as one trajectory frame (``fmt``: "lammps" dump text or "xyz"); a
+    sheared run's box is written with its tilt and peculiar velocities (:mod:`~sskt.dem.run.trajectory`)."""
     buf = io.StringIO()
-    (write_lammps_dump if fmt == "lammps" else write_xyz)(buf, state.step, state)
+    write_frame(buf, fmt, stepper.step, stepper.state(), shear_rate=stepper.shear_rate, offset=stepper.offset)
     return buf.getvalue()

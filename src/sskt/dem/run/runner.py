@@ -46,6 +46,7 @@ from .init import initial_state
 from .io import Series, write_json
 from .sheared import PeriodicAdditions, ShearAdditions
 from .stepper import Stepper, extended
+from .trajectory import trajectory_name
 
 
 class _Log:
@@ -90,7 +91,7 @@ def _open_series(out: Path, series: Series, ck) -> AppendFile:
 
 
 def _open_trajectory(out: Path, case: Case, ck, log) -> AppendFile:
-    path = out / ("trajectory.dump" if case.output.trajectory_format == "lammps" else "trajectory.xyz")
+    path = out / trajectory_name(case.output.trajectory_format)
     if ck is None:
         return AppendFile(path, label="trajectory", fresh=True)
     size = ck.meta.get("trajectory_bytes")
@@ -292,7 +293,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 series_file.write(series.row_text(len(series) - 1))
 
         def dump() -> None:
-            traj_file.write(frame_text(stp.state(), case.output.trajectory_format))
+            traj_file.write(frame_text(stp, case.output.trajectory_format))
 
         def checkpoint() -> None:
             stp.settle()  # a rebuilt list is reproducible from the saved state alone

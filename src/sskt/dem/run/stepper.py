@@ -66,6 +66,11 @@ class Stepper:
         return self.engine.t
 
     @property
+    def offset(self) -> float:
+        """Lees–Edwards image offset δ [m] (0 without shear)."""
+        return self.engine.offset if self.extended else 0.0
+
+    @property
     def box(self) -> np.ndarray:
         """Box edges [m]."""
         return self.engine.box
