@@ -297,8 +297,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
 
         def checkpoint() -> None:
             stp.settle()  # a rebuilt list is reproducible from the saved state alone
-            for f in files:
-                f.sync()
+            if traj_file is not None:  # the series needs no fsync: a resume rebuilds what it lacks
+                traj_file.sync()
             arrays = {"events": np.array(events).reshape(-1, 5), "last_sample": np.int64(last_sample),
                       **stp.save(), **adds.save(), **{"col_" + c: series[c] for c in columns}}
             meta = {"case_hash": case_hash, "n_samples": len(series), "series_bytes": series_file.size,
