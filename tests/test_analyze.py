@@ -153,6 +153,27 @@ def test_T_e_contacts_and_stress_equal_the_direct_sums(tmp_path):
     assert ana.series["coordination"][0] == pytest.approx(2 / 3)
 
 
+def test_contact_stress_from_per_atom_stress_columns(tmp_path):
+    """LAMMPS ``compute s all stress/atom NULL virial``: s_ab = −(per-atom virial), P^col = −Σ s / V."""
+    L, xi = 0.01, 2e-6
+    v = np.array([[1e-3, 0, 0], [-1e-3, 0, 0], [0, 2e-3, 0]])
+    frame = _S(_pair(xi, L), v, [L] * 3)
+    plain = analyze(_dump(tmp_path / "a.dump", [frame]), material=LAW, progress=False).series
+    W = float(plain["p_col"][0]) * 3 * L**3  # the pair's virial r F (along x only)
+    text = (tmp_path / "a.dump").read_text().replace("vz\n", "vz c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_s[6]\n")
+    lines = text.splitlines()
+    k = lines.index(next(t for t in lines if t.startswith("ITEM: ATOMS"))) + 1
+    for i, share in enumerate((0.5, 0.5, 0.0)):
+        lines[k + i] += f" {-share * W!r} 0 0 0 0 0"
+    (tmp_path / "s.dump").write_text("\n".join(lines) + "\n")
+    for mu in (0.0, 0.5):  # with friction, the per-atom stress is the only source of the contact stress
+        got = analyze(tmp_path / "s.dump", material={**LAW, "mu": mu}, stress_columns="c_s", progress=False).series
+        assert got["p_col"][0] == pytest.approx(plain["p_col"][0], rel=1e-12)
+        assert got["P_xx"][0] == pytest.approx(plain["P_xx"][0], rel=1e-12)
+    with pytest.raises(TrajectoryError, match=r"c_t\[1\].*missing"):
+        analyze(tmp_path / "s.dump", material=LAW, stress_columns="c_t", progress=False)
+
+
 def test_contact_across_the_sliding_boundary_is_found(tmp_path):
     L, xi, offset = 0.01, 3e-6, 0.0037
     # A just below y = L; B just above y = 0 at x_A − δ, so that B's image in the row above (x + δ, y + L)
