@@ -1,6 +1,6 @@
 """Every registered kinetic-theory model evaluated at the measured state, against the measured values.
 
-The DEM is the judge: each model of :data:`sskt.models.MODELS` is evaluated at the measured solid
+The DEM is the judge: each model of :data:`sskt.theory.models.MODELS` is evaluated at the measured solid
 fraction φ, the window-mean kinetic temperature T_k and the shear rate γ̇ (nothing is fitted), and
 each prediction is set beside the window mean ± standard error of the same quantity. The model's
 own uncertainty is that of T_k propagated (the model evaluated at T_k ± its standard error). Rows

@@ -3,7 +3,7 @@
 A frame is turned into SI arrays (:func:`frame_arrays`), put into the primary cell of the
 Lees–Edwards geometry (:func:`to_primary_cell`: a LAMMPS-style box with tilt xy is the sliding
 brick with image offset δ = xy mod L_x, conventions §4), and measured by the engine's measurement
-kernels (:mod:`sskt.dem.quantity_shear`; γ̇ = 0 is the periodic box):
+kernels (:mod:`sskt.dem.engine.quantity_shear`; γ̇ = 0 is the periodic box):
 
 * T_k, E_kin and the kinetic stress from the peculiar velocities c = v − γ̇ (y − L_y/2) x̂ (the mean
   of c removed), T_e = Σ k ξ²/(m N) and E_el from the overlaps of the LSD law, contacts per particle
