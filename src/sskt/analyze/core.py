@@ -24,7 +24,8 @@ import numpy as np
 from .._validate import ParameterError
 from ..dem.run.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 from ..dem.engine.quantity import block_average
-from ..dem.run.runner_shear import SHEAR_COLUMNS, profile_bins, profile_test
+from ..dem.run.columns import SHEAR_COLUMNS
+from ..dem.run.sheared import profile_bins, profile_test
 from ..theory.material import Material
 from ..provenance import KEY as PROVENANCE_KEY
 from ..provenance import provenance

@@ -48,6 +48,9 @@ _SHEAR = (
     ("dissipation_sliding", "W", "power dissipated by Coulomb sliding"),
 )
 
+#: Columns that only the trajectory analysis (:mod:`sskt.analyze`) adds.
+_ANALYSIS = (("phi", "-", "solid volume fraction"),)
+
 #: The contract columns of every series (SI units).
 SERIES_COLUMNS = tuple(c[0] for c in _CONTRACT)
 #: The pressure-tensor components that follow them.
@@ -57,9 +60,9 @@ SHEAR_COLUMNS = tuple(c[0] for c in _SHEAR)
 #: Contract columns that need contact-event tracking (absent from LAMMPS runs without it).
 EVENT_COLUMNS = ("collision_rate", "binary_fraction", "mean_contact_duration")
 #: Unit of every column.
-UNITS = {name: unit for name, unit, _ in _CONTRACT + _TENSOR + _SHEAR}
+UNITS = {name: unit for name, unit, _ in _CONTRACT + _TENSOR + _SHEAR + _ANALYSIS}
 #: One-line meaning of every column.
-DESCRIPTIONS = {name: text for name, _, text in _CONTRACT + _TENSOR + _SHEAR}
+DESCRIPTIONS = {name: text for name, _, text in _CONTRACT + _TENSOR + _SHEAR + _ANALYSIS}
 
 #: Start of the units line of ``series.csv`` (a comment line, right after the header row).
 UNITS_PREFIX = "# units: "
