@@ -426,7 +426,10 @@ class _Loop:
             "shear": {"shear_rate": rate, "source": self.rate_source,
                       "convention": "c = v - gdot (y - L_y/2) x, mean of c removed; tau = -P_xy"},
         }
-        if detected and not steady:
+        if detected and not steady and len(t) < 4 * MSER_BATCH:
+            summary["window"]["note"] = (f"{len(t)} frames are too few to detect a steady state (at least "
+                                         f"{4 * MSER_BATCH}): the whole record is averaged")
+        elif detected and not steady:
             summary["window"]["note"] = ("no steady state detected: T_k trends over the whole record; the means are "
                                          "over the second half and the model comparison holds at the mean state only")
         if rate != 0 and sel.sum() >= 2:
