@@ -76,6 +76,9 @@ def test_round_trip_of_a_sheared_run_with_the_rate_from_the_box_tilt(sheared):
     assert ana.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=1e-9)
     a, b = _on_common_times(res, ana, "T_k")
     np.testing.assert_allclose(b, a, rtol=1e-9)
+    with_case = analyze(traj, case=case, progress=False)  # the case's Δt, γ̇, box and N (checked)
+    np.testing.assert_allclose(_on_common_times(res, with_case, "T_e")[1], _on_common_times(res, ana, "T_e")[1],
+                               rtol=1e-12)
     fit = analyze(traj, material=LAW, profile="fit", progress=False)
     assert fit.summary["shear"]["source"] == "fitted"
     assert fit.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=0.2)

@@ -340,10 +340,13 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         if np.any(lengths <= 0):
             raise TrajectoryError(f"{where}: Lattice gives non-positive edge lengths {lengths.tolist()}")
         tilt = np.array([lat[1, 0], lat[2, 0], lat[2, 1]])
-        lo = np.zeros(3)
-        if "origin" in info:
-            lo = np.array([float(x) for x in info["origin"].split()])
-        time = float(info["time"]) if "time" in info else None
+        try:
+            lo = np.array([float(x) for x in info["origin"].split()]) if "origin" in info else np.zeros(3)
+            time = float(info["time"]) if "time" in info else None
+        except ValueError:
+            raise TrajectoryError(f"{where}: Origin= or Time= is not numeric: {comment.decode(errors="replace")[:120]!r}") from None
+        if lo.shape != (3,):
+            raise TrajectoryError(f"{where}: Origin must hold 3 numbers, got {info['origin']!r}")
         spec = info.get("properties", "species:S:1:pos:R:3")
         names, usecols, ncols = _xyz_properties(spec, where)
         data = _atoms(fh, n, ncols, usecols, where)
