@@ -344,7 +344,8 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
             lo = np.array([float(x) for x in info["origin"].split()]) if "origin" in info else np.zeros(3)
             time = float(info["time"]) if "time" in info else None
         except ValueError:
-            raise TrajectoryError(f"{where}: Origin= or Time= is not numeric: {comment.decode(errors="replace")[:120]!r}") from None
+            text = comment.decode(errors="replace").strip()[:120]
+            raise TrajectoryError(f"{where}: Origin= or Time= is not numeric: {text!r}") from None
         if lo.shape != (3,):
             raise TrajectoryError(f"{where}: Origin must hold 3 numbers, got {info['origin']!r}")
         spec = info.get("properties", "species:S:1:pos:R:3")
