@@ -9,7 +9,7 @@ kernels (:mod:`sskt.dem.engine.quantity_shear`; γ̇ = 0 is the periodic box):
   of c removed), T_e = Σ k ξ²/(m N) and E_el from the overlaps of the LSD law, contacts per particle
   and the coordination number Z = 2 N_c/N, the contact stress Σ r F/V of the LSD normal law
   (frictionless contacts: the dashpot force from the relative velocities in the frame), T_r and
-  E_rot from the angular velocities.
+  E_rot from the angular velocities (solid spheres, I = 2 m r²/5).
 * With friction the tangential forces depend on a spring history that no frame holds: the contact
   stress then comes only from per-atom stress columns (LAMMPS ``compute stress/atom NULL virial``:
   s_ab = −(virial per atom) in pressure·volume units, so P^col_ab = −Σ s_ab / V), or is absent.
