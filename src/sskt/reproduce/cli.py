@@ -17,7 +17,10 @@ from .core import SIZES
 @click.option("--force", is_flag=True, help="Re-run recipes whose result.json exists (DEM runs stay cached).")
 @click.option("--list", "list_", is_flag=True, help="List the recipes and exit.")
 @click.option("--progress/--no-progress", default=False, help="Show DEM progress bars.")
-def reproduce(recipe, size, out, force, list_, progress):
+@click.option("--g0", "g0", type=click.Choice(["torquato", "chialvo-sundaresan"]), default=None,
+              help="g0 the shear recipes (table2, fig7) show first; the verdicts under both appear side by side "
+                   "[default: torquato].")
+def reproduce(recipe, size, out, force, list_, progress, g0):
     """Run a recipe (fig1 ... fig9, table2, h-exact, corrected) or 'all', writing figures, CSVs, cases,
     result.json, and for 'all' the report (report.html, report.md) with one row per claim of the paper."""
     from .core import RECIPES
@@ -33,8 +36,9 @@ def reproduce(recipe, size, out, force, list_, progress):
         return
     assert size in SIZES
     log = lambda msg: click.echo(msg, err=True)  # noqa: E731  (progress on stderr, tables on stdout)
+    options = {"g0": g0} if g0 else {}
     if recipe == "all":
-        results = run_all(out, size, force=force, progress=progress, log=log)
+        results = run_all(out, size, force=force, progress=progress, log=log, options=options)
         click.echo(claims_text(results))
         failed = [rid for rid, res in results.items() if res.get("status") == "error"]
         if failed:  # a claim that does not hold is a result; a recipe that crashed is a failure
@@ -42,7 +46,7 @@ def reproduce(recipe, size, out, force, list_, progress):
         return
     if recipe not in ids:
         raise click.BadParameter(f"{recipe!r} is unknown: choose one of {', '.join(ids)} or 'all'", param_hint="RECIPE")
-    res = run_recipe(recipe, out, size, force=force, progress=progress, log=log)
+    res = run_recipe(recipe, out, size, force=force, progress=progress, log=log, options=options)
     if recipe == "fig9":
         from .cooling import fig9_table
 

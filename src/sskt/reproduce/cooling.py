@@ -23,8 +23,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .. import Material, model
-from .core import FAILS, HOLDS, UNTESTED, Context, Unavailable, block_mean, claim, figure, flows_function, fnum, \
-    recipe, rms_rel_err, save_figure, seed_mean, unavailable_note, write_csv
+from .core import ERR_SEEDS, Context, Sample, Unavailable, block_mean, claim, derive, figure, flows_function, fnum, \
+    not_measured, recipe, rms, rms_rel_err, save_figure, seed_mean, unavailable_note, write_csv
 from .gas import STYLE, stiffness_for
 
 PHI, E, RHO = 0.2, 0.99, 2500.0
@@ -75,8 +75,9 @@ def dem_cooling(ctx: Context, mat: Material, phi: float, T_k0: float, tau_max: f
     th, th_se = seed_mean([r["T_k"][:m] / T0 for r in runs])
     te, te_se = seed_mean([r["T_e"][:m] / T0 for r in runs])
     rate = (8.0 / mat.d) * (1 - mat.e**2) * phi * _model("classical", mat).g0(phi) * math.sqrt(T0 / math.pi)
+    sample = Sample.from_seeds([{"theta": r["T_k"][:m] / T0, "Te": r["T_e"][:m] / T0} for r in runs])
     return {"t": t, "tau": rate * t, "theta": th, "theta_se": th_se, "Te": te, "Te_se": te_se, "T_k0": T0,
-            "kappa0": _model("classical", mat).tc_over_tf(phi, T0), "n_seeds": len(runs)}
+            "kappa0": _model("classical", mat).tc_over_tf(phi, T0), "n_seeds": len(runs), "_sample": sample}
 
 
 def theory_cooling(name: str, mat: Material, phi: float, T_k0: float, t, literal: bool = False) -> dict:
@@ -132,8 +133,20 @@ def _errors(dem, th, names, key="theta") -> dict:
     return out
 
 
+def _rms_fn(dem, th, name, key="theta"):
+    """``fn(means)``: RMS relative error of model ``name``'s curve against the seed-mean DEM curve."""
+    sel = dem["t"] > 0
+    return lambda m: rms_rel_err(th[name][key][sel], m[key][sel])
+
+
+def _end_fn(th, name):
+    """``fn(means)``: the model's T_k over the DEM's at the last sample, minus 1."""
+    return lambda m: th[name]["theta"][-1] / m["theta"][-1] - 1
+
+
 def _end_err(dem, th, name) -> tuple[float, float]:
-    return (float(th[name]["theta"][-1] / dem["theta"][-1] - 1), float(dem["theta_se"][-1] / dem["theta"][-1]))
+    """Model/DEM − 1 of T_k at the last sample, and its standard error over seeds."""
+    return derive(_end_fn(th, name), dem["_sample"])
 
 
 def _write(ctx, fname, blocks, header):
@@ -152,7 +165,7 @@ def _write(ctx, fname, blocks, header):
 
 # ------------------------------------------------------------------------------------------ fig 8
 def _theory_or_note(fn):
-    """Run fn(); on a missing layer return (None, reason)."""
+    """Run fn(); when the DEM engine cannot run a case (:class:`Unavailable`) return (None, reason)."""
     try:
         return fn(), None
     except Unavailable as exc:
@@ -165,6 +178,7 @@ def fig8(ctx: Context) -> dict:
     d = cooling_diameter()
     fig, ax = figure(2)
     blocks, metrics, missing = {}, {"low": {}, "high": {}}, []
+    fits = {"low": {}, "high": {}}  # (DEM, theory) of each case, for the claims' errors
     tau_line = np.linspace(0, max(sz["tau_high"], sz["tau_low"]), 100)
     for j, (which, T0, ks, tau_max) in enumerate((("low", T_LOW, sz["k_low"], sz["tau_low"]),
                                                  ("high", T_HIGH, sz["k_high"], sz["tau_high"]))):
@@ -183,6 +197,7 @@ def fig8(ctx: Context) -> dict:
             end, end_se = _end_err(dem, th, "classical")
             metrics[which][f"{k:g}"] = {"kappa0": dem["kappa0"], "classical_rms_rel_err": err,
                                         "classical_end_rel_err": end, "end_rel_se": end_se, "tau_end": float(dem["tau"][-1])}
+            fits[which][f"{k:g}"] = (dem, th)
         a.plot(tau_line, (1 + tau_line / 2) ** -2, "k-", label="classical KT (Haff)")
         a.set(xlabel="τ = (8/d)(1−e²)φ g0 √(T_k0/π) t", ylabel="T_k / T_k0",
               title=f"fig8{'ab'[j]}: T_k0 = {T0:g} m²/s²")
@@ -192,26 +207,35 @@ def fig8(ctx: Context) -> dict:
     claims = []
     low = metrics["low"]
     if low:
-        kmin = min(low, key=lambda k: low[k]["kappa0"] * 0 + float(k))  # the softest low-T case is the hardest test
-        worst = max(low, key=lambda k: abs(low[k]["classical_end_rel_err"]))
-        m = low[worst]
+        ks = list(low)
+        fns = [_end_fn(fits["low"][k][1], "classical") for k in ks]
+        worst, worst_se = derive(lambda *m: max(abs(f(x)) for f, x in zip(fns, m)), *[fits["low"][k][0]["_sample"] for k in ks])
         claims.append(claim("kt-low", "classical KT matches DEM when t_c/t_f < 0.05 (fig. 8a; Haff's law)",
-                            "KT matches; k has almost no impact", 100 * m["classical_end_rel_err"], 100 * m["end_rel_se"],
-                            HOLDS if abs(m["classical_end_rel_err"]) <= 0.05 else FAILS,
-                            f"|KT/DEM − 1| of T_k at tau = {m['tau_end']:.2g} ≤ 5 % (value in %; k = {worst} N/m, "
-                            f"t_c/t_f0 = {m['kappa0']:.3f})"))
-        del kmin
+                            "KT matches; k has almost no impact",
+                            quantity=(f"largest |KT/DEM − 1| of T_k at the last sample (τ = {low[ks[0]]['tau_end']:.2g}) over "
+                                      f"k = {', '.join(ks)} N/m (t_c/t_f0 ≤ {max(v['kappa0'] for v in low.values()):.3f})"),
+                            measured=100 * worst, error=100 * worst_se, unit="%", error_kind=ERR_SEEDS, test="<",
+                            threshold=5.0))
+        if len(ks) >= 2:
+            spread, spread_se = derive(lambda *m: max(x["theta"][-1] for x in m) / min(x["theta"][-1] for x in m) - 1,
+                                       *[fits["low"][k][0]["_sample"] for k in ks])
+            claims.append(claim("k-no-impact-low", "at t_c/t_f < 0.05 the stiffness has almost no impact on cooling (fig. 8a)",
+                                "'k has almost no impact'",
+                                quantity=f"largest over smallest DEM T_k/T_k0 at τ = {low[ks[0]]['tau_end']:.2g} among k = {', '.join(ks)} N/m, − 1",
+                                measured=100 * spread, error=100 * spread_se, unit="%", error_kind=ERR_SEEDS, test="<",
+                                threshold=5.0))
     high = metrics["high"]
     if high:
         soft = min(high, key=lambda k: float(k))
         m = high[soft]
         claims.append(claim("kt-fails-high", "classical KT fails at t_c/t_f > 0.1 in cooling (fig. 8b)",
-                            "'the classical KT model can fail at low solid volume fractions'", 100 * m["classical_end_rel_err"],
-                            100 * m["end_rel_se"], HOLDS if abs(m["classical_end_rel_err"]) > 0.05 else FAILS,
-                            f"|KT/DEM − 1| of T_k at tau = {m['tau_end']:.2g} > 5 % (value in %; k = {soft} N/m, "
-                            f"t_c/t_f0 = {m['kappa0']:.3f})"))
+                            "'the classical KT model can fail at low solid volume fractions'",
+                            quantity=f"KT/DEM − 1 of T_k at τ = {m['tau_end']:.2g} (k = {soft} N/m, t_c/t_f0 = {m['kappa0']:.3f})",
+                            measured=100 * m["classical_end_rel_err"], error=100 * m["end_rel_se"], unit="%",
+                            error_kind=ERR_SEEDS, test="|x|>", threshold=5.0))
     else:
-        claims.append(claim("kt-fails-high", "classical KT fails at t_c/t_f > 0.1 in cooling", "", None, None, UNTESTED, "", "; ".join(missing)))
+        claims.append(not_measured("kt-fails-high", "classical KT fails at t_c/t_f > 0.1 in cooling", "",
+                                   "KT/DEM − 1 of T_k at the last sample", "; ".join(missing), error_kind=ERR_SEEDS))
     return {"title": "Homogeneous cooling vs classical KT (fig. 8)", "choices": _choices(ctx, d), "metrics": metrics,
             "claims": claims, "figures": [png], "missing": missing}
 
@@ -223,7 +247,7 @@ def fig9(ctx: Context) -> dict:
     d = cooling_diameter()
     fig, ax = figure(2)
     blocks, missing = {}, []
-    errs, table = {}, []
+    errs, table, fits = {}, [], {}
     for i, k in enumerate(sz["k_high"]):
         got, why = _theory_or_note(lambda: _curves(ctx, k, T_HIGH, sz["tau_high"], COOLING_MODELS))
         if got is None:
@@ -240,6 +264,7 @@ def fig9(ctx: Context) -> dict:
         e_te = _errors(dem, th, tuple(n for n in COOLING_MODELS if n not in ("classical", "berzi-jenkins")), key="Te")
         rs = dem["theta_se"][1:] / dem["theta"][1:]
         rel_se = float(np.mean(rs[np.isfinite(rs)])) if np.isfinite(rs).any() else math.nan
+        fits[f"{k:g}"] = (dem, th)
         errs[f"{k:g}"] = {"kappa0": dem["kappa0"], "theta_rms_rel_err": e_theta, "Te_rms_rel_err": e_te,
                           "dem_theta_rel_se_mean": rel_se,
                           "theta_end_rel_err": {n: _end_err(dem, th, n)[0] for n in COOLING_MODELS},
@@ -267,35 +292,58 @@ def fig9(ctx: Context) -> dict:
     _write(ctx, "fig9.csv", blocks, {"phi": PHI, "e": E, "d [m]": d, "rho [kg/m^3]": RHO, "T_k0 [m^2/s^2]": T_HIGH})
     claims = []
     if errs:
-        beats = {k: v["theta_rms_rel_err"]["sskt"] < v["theta_rms_rel_err"]["classical"] for k, v in errs.items()}
+        ks = list(errs)
         soft = min(errs, key=float)
         v = errs[soft]
+        dem_s, th_s = fits[soft]
+        gaps = [(_rms_fn(*fits[k], "classical"), _rms_fn(*fits[k], "sskt")) for k in ks]
+        beat, beat_se = derive(lambda *m: min(kt(x) - sk(x) for (kt, sk), x in zip(gaps, m)), *[fits[k][0]["_sample"] for k in ks])
         claims.append(claim("sskt-beats-kt", "SSKT beats classical KT in cooling (fig. 9a)", "SSKT 'provides better predictions'",
-                            100 * v["theta_rms_rel_err"]["sskt"], 100 * v["dem_theta_rel_se_mean"],
-                            HOLDS if all(beats.values()) else FAILS,
-                            "RMS rel. error of T_k(τ) smaller for SSKT than for classical KT at every k (value: SSKT's, %, "
-                            f"k = {soft} N/m; KT's {100 * v['theta_rms_rel_err']['classical']:.1f} %)", unit="%"))
-        te = v["Te_rms_rel_err"]
+                            quantity=("smallest over k = " + ", ".join(ks) + " N/m of (KT's RMS relative error of T_k(τ) "
+                                      "minus SSKT's)" + f" (at k = {soft}: KT {100 * v['theta_rms_rel_err']['classical']:.1f} %, "
+                                      f"SSKT {100 * v['theta_rms_rel_err']['sskt']:.1f} %)"),
+                            measured=100 * beat, error=100 * beat_se, unit="%", error_kind=ERR_SEEDS, test=">", threshold=0.0))
+        tk, tk_se = derive(_rms_fn(dem_s, th_s, "sskt"), dem_s["_sample"])
+        te, te_se = derive(_rms_fn(dem_s, th_s, "sskt", "Te"), dem_s["_sample"])
         # fig. 9b's claim has two parts; each gets its own row so the number shown is the one judged
         claims.append(claim("sskt-9b-Tk", f"SSKT 'correctly predicts' T_k at t_c/t_f = {v['kappa0']:.2f} (fig. 9b)",
-                            "SSKT correct; B&J fails; extended B&J closer", 100 * v["theta_rms_rel_err"]["sskt"],
-                            100 * v["dem_theta_rel_se_mean"], HOLDS if v["theta_rms_rel_err"]["sskt"] <= 0.05 else FAILS,
-                            "SSKT RMS rel. error of T_k(τ) ≤ 5 % (value, %)", unit="%"))
+                            "SSKT correct; B&J fails; extended B&J closer",
+                            quantity=f"SSKT's RMS relative error of T_k(τ) against the DEM (k = {soft} N/m)",
+                            measured=100 * tk, error=100 * tk_se, unit="%", error_kind=ERR_SEEDS, test="<", threshold=5.0))
         claims.append(claim("sskt-9b-Te", f"SSKT 'correctly predicts' T_e at t_c/t_f = {v['kappa0']:.2f} (fig. 9b)",
-                            "SSKT correct (squares: T_e)", 100 * te["sskt"], None,
-                            HOLDS if te["sskt"] <= 0.15 else FAILS,
-                            f"SSKT RMS rel. error of T_e(τ) ≤ 15 % (value, %; sskt-corrected: {100 * te['sskt-corrected']:.1f} %)",
-                            unit="%"))
+                            "SSKT correct (squares: T_e)",
+                            quantity=(f"SSKT's RMS relative error of T_e(τ) against the DEM (k = {soft} N/m; sskt-corrected: "
+                                      f"{100 * v['Te_rms_rel_err']['sskt-corrected']:.1f} %)"),
+                            measured=100 * te, error=100 * te_se, unit="%", error_kind=ERR_SEEDS, test="<", threshold=15.0))
         order = v["theta_rms_rel_err"]
+        f_bj, f_ext, f_sk = (_rms_fn(dem_s, th_s, n) for n in ("berzi-jenkins", "berzi-jenkins-extended", "sskt"))
+        gap, gap_se = derive(lambda m: min(f_bj(m) - f_ext(m), f_ext(m) - f_sk(m)), dem_s["_sample"])
         claims.append(claim("bj-order", "B&J worse than extended B&J, which is worse than SSKT (fig. 9b)",
-                            "B&J > extended B&J > SSKT in error", 100 * order["berzi-jenkins-extended"], None,
-                            HOLDS if order["berzi-jenkins"] > order["berzi-jenkins-extended"] > order["sskt"] else FAILS,
-                            f"RMS rel. errors: B&J {100 * order['berzi-jenkins']:.1f} %, extended {100 * order['berzi-jenkins-extended']:.1f} % "
-                            f"(value), SSKT {100 * order['sskt']:.1f} %", unit="%"))
+                            "B&J > extended B&J > SSKT in error",
+                            quantity=(f"smaller of (B&J − extended B&J) and (extended B&J − SSKT) in RMS relative error of T_k(τ) "
+                                      f"(B&J {100 * order['berzi-jenkins']:.1f} %, extended {100 * order['berzi-jenkins-extended']:.1f} %, "
+                                      f"SSKT {100 * order['sskt']:.1f} %; k = {soft} N/m)"),
+                            measured=100 * gap, error=100 * gap_se, unit="%", error_kind=ERR_SEEDS, test=">", threshold=0.0))
     else:
-        claims.append(claim("sskt-beats-kt", "SSKT beats classical KT in cooling", "", None, None, UNTESTED, "", "; ".join(missing)))
+        claims.append(not_measured("sskt-beats-kt", "SSKT beats classical KT in cooling", "",
+                                   "KT's RMS error minus SSKT's", "; ".join(missing), error_kind=ERR_SEEDS))
     return {"title": "Homogeneous cooling: SSKT and the other models vs DEM (fig. 9)", "choices": _choices(ctx, d),
-            "metrics": {"by_k": errs, "table": table}, "claims": claims, "figures": [png], "missing": missing}
+            "metrics": {"by_k": errs, "table": table, "vs_corrected": _vs_corrected(fits)}, "claims": claims,
+            "figures": [png], "missing": missing}
+
+
+def _vs_corrected(fits: dict) -> list[dict]:
+    """fig9: the paper's SSKT against sskt-corrected in T_k(τ) and T_e(τ) at each k, errors over seeds."""
+    out = []
+    for k, (dem, th) in fits.items():
+        for key, label in (("theta", "T_k(τ)"), ("Te", "T_e(τ)")):
+            fs, fc = _rms_fn(dem, th, "sskt", key), _rms_fn(dem, th, "sskt-corrected", key)
+            sk, sk_se = derive(fs, dem["_sample"])
+            co, co_se = derive(fc, dem["_sample"])
+            diff, diff_se = derive(lambda m: fs(m) - fc(m), dem["_sample"])
+            out.append({"where": f"fig9 cooling, k = {k} N/m (t_c/t_f0 = {dem['kappa0']:.2f})", "quantity": label,
+                        "sskt": sk, "sskt_se": sk_se, "corrected": co, "corrected_se": co_se, "diff": diff, "diff_se": diff_se})
+    return out
 
 
 def _pct(x, signed=False) -> str:
@@ -356,6 +404,7 @@ def h_exact(ctx: Context) -> dict:
             mR, seR = seed_mean([[r] for r in R])
             pts.append({"e": e, "kappa_target": kappa, "kappa_mean": float(np.mean(kap)), "R": float(mR[0]),
                         "R_se": float(seR[0]), "H_paper": mat.H, "H_exact": mat.H_exact,
+                        "_sample": Sample.from_seeds([{"R": r} for r in R]),
                         "R_corrected_model": float(np.mean(Rc)), "n_collisions_per_particle_f0": f0 * dur})
     fig, ax = figure()
     for i, e in enumerate(es):
@@ -369,18 +418,35 @@ def h_exact(ctx: Context) -> dict:
                  title="h-exact: φ = 0.3 cooling (-- printed H, : H_exact, x corrected)")
     ax[0, 0].legend(fontsize=7)
     png = save_figure(fig, ctx.out / "h-exact.png")
-    write_csv(ctx.out / "h-exact.csv", {k: [p[k] for p in pts] for k in pts[0]},
+    write_csv(ctx.out / "h-exact.csv", {k: [p[k] for p in pts] for k in pts[0] if not k.startswith("_")},
               {"phi": phi, "d [m]": d, "rho [kg/m^3]": RHO, "T_k0 [m^2/s^2]": T0, "N": n, "seeds": list(seeds),
                "window": "t >= 5 t_c until T_k ~ 0.3 T_k0"})
     claims = []
     for e in es:
         p = min((p for p in pts if p["e"] == e), key=lambda p: p["kappa_target"])
-        closer = "H_exact" if abs(p["R"] - p["H_exact"]) < abs(p["R"] - p["H_paper"]) else "printed H"
+        dev, dev_se = derive(lambda m: m["R"] / p["H_paper"] - 1, p["_sample"])
         claims.append(claim(f"h-e{e:g}", f"printed H (Eq. 3.9) holds at e = {e:g}: (T_e/T_k)/(t_c/t_f) = {p['H_paper']:.4f}",
                             f"'the relation ... is still valid at e < 1' (printed H = {p['H_paper']:.4f}; H_exact = {p['H_exact']:.4f})",
-                            p["R"], p["R_se"], HOLDS if abs(p["R"] / p["H_paper"] - 1) <= 0.05 else FAILS,
-                            f"DEM within 5 % of the printed H at t_c/t_f ≈ {p['kappa_mean']:.3f}; closer to {closer}"))
-    return {"title": "Printed H vs H_exact at e < 1", "metrics": {"points": pts}, "claims": claims, "figures": [png],
+                            quantity=(f"DEM (T_e/T_k)/(t_c/t_f) over the printed H − 1 at t_c/t_f ≈ {p['kappa_mean']:.3f} "
+                                      f"(DEM {p['R']:.4f} ± {p['R_se']:.2g})"),
+                            measured=100 * dev, error=100 * dev_se, unit="%", error_kind=ERR_SEEDS, test="|x|<", threshold=5.0))
+        closer, closer_se = derive(lambda m: abs(m["R"] - p["H_paper"]) - abs(m["R"] - p["H_exact"]), p["_sample"])
+        claims.append(claim(f"h-exact-e{e:g}", f"H_exact = (1−e²)/(2|ln e|) describes the DEM better than the printed H at e = {e:g}",
+                            "beyond the paper (conventions §2)",
+                            quantity=f"|DEM − printed H| − |DEM − H_exact| of (T_e/T_k)/(t_c/t_f) at t_c/t_f ≈ {p['kappa_mean']:.3f}",
+                            measured=closer, error=closer_se, error_kind=ERR_SEEDS, test=">", threshold=0.0))
+    vs = []
+    for e in es:
+        q = [p for p in pts if p["e"] == e]
+        fs = lambda *m, q=q: rms([p["H_paper"] / x["R"] - 1 for p, x in zip(q, m)])  # noqa: E731
+        fc = lambda *m, q=q: rms([p["R_corrected_model"] / x["R"] - 1 for p, x in zip(q, m)])  # noqa: E731
+        samples = [p["_sample"] for p in q]
+        (sk, sk_se), (co, co_se) = derive(fs, *samples), derive(fc, *samples)
+        diff, diff_se = derive(lambda *m: fs(*m) - fc(*m), *samples)
+        vs.append({"where": f"h-exact cooling, e = {e:g}", "quantity": "(T_e/T_k)/(t_c/t_f)", "sskt": sk, "sskt_se": sk_se,
+                   "corrected": co, "corrected_se": co_se, "diff": diff, "diff_se": diff_se})
+    pts = [{k: v for k, v in p.items() if not k.startswith("_")} for p in pts]
+    return {"title": "Printed H vs H_exact at e < 1", "metrics": {"points": pts, "vs_corrected": vs}, "claims": claims, "figures": [png],
             "choices": {"particles": f"d = {d:g} m, rho = {RHO:g} kg/m^3, T_k0 = {T0:g} m^2/s^2, phi = {phi}; k from the target t_c/t_f",
                         "run": f"N = {n}, seeds {list(seeds)}, cooling until T_k ≈ 0.3 T_k0, window from 5 t_c",
                         "errors": "standard error over seeds"}}

@@ -7,20 +7,20 @@ the keys of :data:`RESULT_KEYS`; ``claims`` holds one row per claim of the paper
 
 DEM runs go through :meth:`Context.dem`, which calls the built-in engine ``sskt.dem.run`` (contract:
 ``run(case, *, out, progress) -> Result`` with ``Result.series`` holding the columns of
-:data:`SERIES_COLUMNS`, SI units) and caches each run by the hash of its resolved case, its backend
-and the DEM engine's source digest (an upgraded engine re-runs), so recipes that share a run (figs 2–5 share the e = 1 gases) do it once and ``all`` is resumable. When the engine
-or a feature it needs (Lees–Edwards shear) is missing, :class:`Unavailable` is raised and the recipe
-reports what it could not measure instead of faking it.
+:data:`SERIES_COLUMNS`, SI units) for periodic and sheared (Lees–Edwards) cases alike, and caches each
+run by the hash of its resolved case, its backend and the DEM engine's source digest (an edited engine
+re-runs), so recipes that share a run (figs 2–5 share the e = 1 gases) do it once and ``all`` is
+resumable. A case the engine refuses (:class:`Unavailable`) is reported as not measured, never faked.
 
-Theory curves of flows (cooling, steady shear, regime maps) come from ``sskt.flows``; the recipes call
-it through :func:`flows_function`, which raises :class:`Unavailable` while that layer is missing.
+Every claim row carries its measured value, the standard error of the kind it names, its threshold and
+a three-way verdict (:mod:`sskt.reproduce.stats`). Every ``result.json`` carries the provenance block
+of :mod:`sskt.provenance`, and each of its DEM runs the hash of its resolved case.
 """
 
 from __future__ import annotations
 
 import csv
 import functools
-import hashlib
 import importlib
 import json
 import math
@@ -30,6 +30,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+
+from .. import provenance
 
 SIZES = ("tiny", "quick", "full")
 
@@ -42,11 +44,13 @@ SERIES_COLUMNS = (
 #: keys every result.json has
 RESULT_KEYS = ("recipe", "title", "size", "status", "choices", "metrics", "claims", "figures", "missing", "runtime_s")
 
-HOLDS, FAILS, UNTESTED = "holds", "does not hold", "not measured"
+from .stats import (  # noqa: F401  (re-exported: the recipes' vocabulary)
+    ERR_BLOCKS, ERR_COUNT, ERR_JACKKNIFE, ERR_NONE_MODELS, ERR_NONE_QUOTED, ERR_RATIO, ERR_SEEDS, FAILS, HOLDS, TESTS,
+    UNDECIDED, UNTESTED, VERDICTS, Sample, derive, judge, margin, mean_se, rms)
 
 
 class Unavailable(RuntimeError):
-    """A layer (DEM engine, a DEM feature, a flow solver) this recipe needs is not available yet."""
+    """The DEM engine cannot run a case this recipe needs (it raised NotImplementedError)."""
 
 
 # ---------------------------------------------------------------------------------------- registry
@@ -125,25 +129,60 @@ def pm(x, err, digits: int = 3) -> str:
     return f"{fnum(x, digits)} ± {err:.2g}"
 
 
-def claim(id: str, statement: str, paper: str, measured: float | None, error: float | None, verdict: str,
-          criterion: str, note: str = "", unit: str | None = None) -> dict:
-    """One row of the claims table: the paper's claim, our number ± error (in ``unit``), and the verdict.
+def criterion_text(test: str, threshold: float, unit: str = "", center: float = 0.0) -> str:
+    """'holds if |value| < 5 %'-style text of a test (see :data:`sskt.reproduce.stats.TESTS`)."""
+    def num(x):
+        return f"{x:g}{(' ' + unit) if unit else ''}"
 
-    ``unit`` defaults to "%" when the criterion says the value is in per cent.
+    lhs = "value" if center == 0 else f"value − {center:g}"
+    if test.startswith("|x|"):
+        lhs = f"|{lhs}|"
+    return f"holds if {lhs} {test[-1]} {num(threshold)}"
+
+
+def claim(id: str, statement: str, paper: str, *, quantity: str, measured: float | None, error: float | None,
+          error_kind: str, test: str, threshold: float, unit: str = "", center: float = 0.0, note: str = "",
+          verdict: str | None = None, criterion: str | None = None) -> dict:
+    """One row of the claims table: the paper's claim, the number that judges it, its error and verdict.
+
+    ``quantity`` says what ``measured`` is (in ``unit``); ``error`` is its standard error, of the kind
+    ``error_kind`` names (one of the ``ERR_*`` texts of :mod:`sskt.reproduce.stats`). The verdict is
+    :func:`~sskt.reproduce.stats.judge` of ``test`` against ``threshold``: "holds", "does not hold",
+    or "undecided" when the threshold lies within two standard errors of the value (also when a
+    statistical error was expected and could not be estimated); "not measured" without a value.
+    Claims judged by counting (``error_kind`` :data:`~sskt.reproduce.stats.ERR_COUNT`) pass their
+    ``verdict`` and the ``criterion`` text that states how it was reached.
     """
-    if unit is None:
-        unit = "%" if any(w in criterion for w in ("value in %", "(value, %", "(%)", "in %)")) else ""
+    if test not in TESTS:
+        raise ValueError(f"claim {id}: test {test!r} is unknown: choose one of {', '.join(TESTS)}")
+    measured, error = _finite_or_none(measured), _finite_or_none(error)
+    if verdict is None:
+        verdict = judge(measured, error, test, threshold, center=center, needs_error=not error_kind.startswith("none"))
+    elif verdict not in VERDICTS:
+        raise ValueError(f"claim {id}: verdict {verdict!r} is not one of {VERDICTS}")
+    if measured is None:
+        verdict = UNTESTED
     return {
-        "id": id, "statement": statement, "paper": paper, "measured": _finite_or_none(measured),
-        "error": _finite_or_none(error), "unit": unit, "verdict": verdict, "criterion": criterion, "note": note,
+        "id": id, "statement": statement, "paper": paper, "quantity": quantity, "measured": measured,
+        "error": error, "unit": unit, "error_kind": error_kind, "test": test, "threshold": float(threshold),
+        "center": float(center), "criterion": criterion or criterion_text(test, threshold, unit, center),
+        "margin_se": margin(measured, error, test, threshold, center), "verdict": verdict, "note": note,
     }
 
 
-def verdict_within(value, err, target, tol_rel: float) -> str:
-    """HOLDS when |value/target − 1| ≤ tol_rel, UNTESTED when value is missing."""
-    if value is None or not math.isfinite(value):
-        return UNTESTED
-    return HOLDS if abs(value / target - 1.0) <= tol_rel else FAILS
+def not_measured(id: str, statement: str, paper: str, quantity: str, why: str, *, test: str = "|x|<",
+                 threshold: float = 0.0, unit: str = "", error_kind: str = ERR_BLOCKS, criterion: str | None = None) -> dict:
+    """A claim row for a claim that this run could not measure (``why`` says what was missing)."""
+    return claim(id, statement, paper, quantity=quantity, measured=None, error=None, error_kind=error_kind,
+                 test=test, threshold=threshold, unit=unit, note=why, criterion=criterion)
+
+
+def by_g0(rows: dict[str, dict]) -> dict:
+    """One claim evaluated under several g0 (``{g0 name: claim row}``): the first row, with the
+    measured value, error and verdict of every g0 under ``"by_g0"``."""
+    first = dict(next(iter(rows.values())))
+    first["by_g0"] = {name: {k: r[k] for k in ("measured", "error", "verdict", "margin_se")} for name, r in rows.items()}
+    return first
 
 
 def _finite_or_none(x):
@@ -155,32 +194,19 @@ def _finite_or_none(x):
 
 # ---------------------------------------------------------------------------------------- adapters
 def flows_function(name: str) -> Callable:
-    """``sskt.flows.<name>`` (the flow-solver layer), or :class:`Unavailable` while it is missing."""
-    try:
-        flows = importlib.import_module("sskt.flows")
-    except ModuleNotFoundError as exc:
-        raise Unavailable(f"sskt.flows is not available yet ({exc.name} missing): no theory curve for {name}") from None
-    fn = getattr(flows, name, None)
-    if fn is None:
-        raise Unavailable(f"sskt.flows.{name} is not available yet")
-    return fn
+    """``sskt.flows.<name>``: the flow solver a recipe draws its theory curves from."""
+    return getattr(importlib.import_module("sskt.flows"), name)
 
 
 def dem_engine() -> Callable:
-    """The built-in DEM engine's ``run``, or :class:`Unavailable`."""
-    try:
-        dem = importlib.import_module("sskt.dem")
-    except ModuleNotFoundError as exc:  # pragma: no cover
-        raise Unavailable(f"sskt.dem is not available ({exc.name})") from None
-    run = getattr(dem, "run", None)
-    if run is None:
-        raise Unavailable("the built-in DEM engine (sskt.dem.run) is not available yet")
-    return run
+    """The built-in DEM engine's ``run``."""
+    return importlib.import_module("sskt.dem").run
 
 
-def case_hash(case_dict: dict) -> str:
-    text = json.dumps(case_dict, sort_keys=True, default=str)
-    return hashlib.sha1(text.encode()).hexdigest()[:12]
+def cache_key(case_dict: dict, backend: str) -> str:
+    """Folder name of a DEM run in the cache: the first 16 hex digits of the provenance case hash of
+    the case together with its backend and the DEM engine's source digest."""
+    return provenance.case_hash({**case_dict, "_backend": backend, "_engine": _engine_version()})[:16]
 
 
 def _series_to_arrays(series) -> dict[str, np.ndarray]:
@@ -200,6 +226,7 @@ class Context:
     progress: bool = False
     log: Callable[[str], None] = print
     engine: Callable | None = None  # override of sskt.dem.run (tests)
+    options: dict = field(default_factory=dict)  # recipe options (``g0`` of the shear recipes)
     dem_runs: list = field(default_factory=list)
     dem_seconds: float = 0.0
 
@@ -223,32 +250,30 @@ class Context:
     def dem(self, case_dict: dict, tag: str, events: bool = False) -> dict[str, np.ndarray]:
         """Run (or load from the cache) one DEM case; returns its series as column → array (SI).
 
-        The resolved case is written to ``<recipe>/cases/<tag>.toml``. Raises :class:`Unavailable`
-        when the engine, or the flow kind the case asks for, does not exist yet. Sheared cases go to
-        the built-in engine once it lists "shear" in ``sskt.dem.FLOW_KINDS``; until then to the LAMMPS
-        backend (``sskt.dem.lammps.run_case``, same case file) when LAMMPS is installed; ``events``
-        asks it to track contacts (collision rate, durations; slower).
+        The resolved case is written to ``<recipe>/cases/<tag>.toml``; the run's entry in
+        :attr:`dem_runs` records its tag, cache key, the provenance hash of the resolved case, backend,
+        size and wall time. ``events`` is kept for callers that need contact events (the built-in engine
+        always records them). Raises :class:`Unavailable` when the engine cannot run the case.
         """
         from ..dem import case_from_dict
 
+        del events
         case_dict = json.loads(json.dumps(case_dict))  # deep copy, plain types
-        shear = case_dict.get("flow", {}).get("kind") == "shear"
-        backend = "injected" if self.engine is not None else (
-            "lammps" if shear and not _engine_supports_shear() else "builtin")
+        backend = "injected" if self.engine is not None else "builtin"
         # the same case on another engine, or on another version of the engine, is another run: an
         # upgraded or edited DEM never silently reuses series made by the old one
-        key = case_hash({**case_dict, "_backend": backend, "_engine": _engine_version()})
+        key = cache_key(case_dict, backend)
         folder = self.cache / key
         case_dict.setdefault("output", {})["folder"] = str(folder)
         case = case_from_dict(case_dict, source=tag)
         (self.out / "cases").mkdir(exist_ok=True)
         (self.out / "cases" / f"{tag}.toml").write_text(case.to_toml())
         store = folder / "series.npz"
-        if store.exists():
+        if store.exists() and (folder / "meta.json").exists():
             data = dict(np.load(store))
             meta = json.loads((folder / "meta.json").read_text())
         else:
-            run = self.engine or (_lammps_shear_runner(events) if backend == "lammps" else dem_engine())
+            run = self.engine or dem_engine()
             t0 = time.perf_counter()
             try:
                 result = run(case, out=folder, progress=self.progress)
@@ -257,15 +282,27 @@ class Context:
             wall = time.perf_counter() - t0
             data = _series_to_arrays(result.series)
             folder.mkdir(parents=True, exist_ok=True)
-            np.savez_compressed(store, **data)
+            _atomic_savez(store, data)
             meta = {"wall_s": wall, "n_particles": case.system.n_particles, "n_steps": case.n_steps, "tag": tag,
-                    "backend": backend}
-            (folder / "meta.json").write_text(json.dumps(meta))
+                    "backend": backend, "case_hash": provenance.case_hash(case), "sskt": provenance.sskt_version()}
             (folder / "case.toml").write_text(case.to_toml())
+            _atomic_write(folder / "meta.json", json.dumps(meta))
             self.log(f"    DEM {tag} ({backend}): N = {case.system.n_particles}, {case.n_steps} steps, {wall:.1f} s")
             self.dem_seconds += wall
-        self.dem_runs.append({"tag": tag, "hash": key, **meta})
+        self.dem_runs.append({"tag": tag, "key": key, **meta})
         return data
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def _atomic_savez(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez_compressed(tmp, **data)
+    tmp.replace(path)
 
 
 @functools.lru_cache(maxsize=1)
@@ -274,30 +311,6 @@ def _engine_version() -> str:
     from ..dem._numba_cache import source_digest
 
     return source_digest()[:12]
-
-
-def _lammps_shear_runner(events: bool):
-    """``run``-like callable on the LAMMPS backend, or :class:`Unavailable`."""
-    try:
-        from ..dem import lammps
-    except ImportError as exc:  # pragma: no cover
-        raise Unavailable(f"DEM shear: the built-in engine has none yet and the LAMMPS backend does not import ({exc})") from None
-    ok, why = lammps.find_lammps().can_run(1)
-    if not ok:
-        raise Unavailable(f"DEM shear: the built-in engine has none yet and LAMMPS is not available ({why})")
-
-    def run(case, out=None, progress=False):
-        return lammps.run_case(case, out=out, progress=progress, track_contacts=events)
-
-    return run
-
-
-def _engine_supports_shear() -> bool:
-    try:
-        dem = importlib.import_module("sskt.dem")
-    except ModuleNotFoundError:  # pragma: no cover
-        return False
-    return "shear" in tuple(getattr(dem, "FLOW_KINDS", ())) or bool(getattr(dem, "SUPPORTS_SHEAR", False))
 
 
 # ---------------------------------------------------------------------------------------- output
@@ -341,7 +354,8 @@ def _jsonable(x):
 
 
 def write_json(path: Path, data: dict) -> Path:
-    Path(path).write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    """Write ``data`` as indented JSON (NaN and infinities as null), atomically."""
+    _atomic_write(Path(path), json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
     return Path(path)
 
 

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .core import HOLDS, FAILS, UNTESTED, Context, claim, figure, rms_rel_err, recipe, save_figure, write_csv
+from .core import ERR_COUNT, FAILS, HOLDS, UNDECIDED, Context, claim, figure, recipe, rms_rel_err, save_figure, write_csv
 
 MODELS = ("classical", "berzi-jenkins", "berzi-jenkins-extended", "sskt", "sskt-corrected")
 SOURCES = ("fig2b", "fig4", "fig5", "fig9", "h-exact")
@@ -74,14 +74,24 @@ def corrected(ctx: Context) -> dict:
         ax[0, 0].set(ylabel="RMS relative error vs DEM [%]", yscale="log", title="corrected: which closure to trust where")
         ax[0, 0].legend(fontsize=7)
     png = save_figure(fig, ctx.out / "corrected.png")
-    wins = [r for r in rows if r["sskt"] is not None and r["sskt-corrected"] is not None]
-    n_better = sum(1 for r in wins if r["sskt-corrected"] < r["sskt"])
+    vs = [c for rid in SOURCES if res.get(rid) for c in res[rid].get("metrics", {}).get("vs_corrected", [])]
+    write_csv(ctx.out / "corrected_vs_sskt.csv", {k: [c.get(k) for c in vs] for k in (
+        "where", "quantity", "sskt", "sskt_se", "corrected", "corrected_se", "diff", "diff_se")},
+        {"value": "RMS relative error against the DEM; diff = SSKT's − sskt-corrected's (positive: corrected closer)",
+         "errors": "jackknife standard errors (time blocks of each run, or seeds)"})
+    better = sum(1 for c in vs if c["diff"] is not None and c["diff_se"] is not None and c["diff"] > 2 * c["diff_se"])
+    worse = sum(1 for c in vs if c["diff"] is not None and c["diff_se"] is not None and c["diff"] < -2 * c["diff_se"])
+    n = len(vs)
+    verdict = HOLDS if better > n / 2 else FAILS if worse >= n / 2 else UNDECIDED
     claims = [claim("corrected-better", "sskt-corrected (H_exact, T_e from reduced f) beats the paper's SSKT against our DEM",
-                    "beyond the paper", n_better, None,
-                    (HOLDS if n_better > len(wins) / 2 else FAILS) if wins else UNTESTED,
-                    f"number of comparisons (of {len(wins)}) where sskt-corrected has the smaller RMS error")]
+                    "beyond the paper", quantity=(f"comparisons (of {n}) where sskt-corrected's RMS error is smaller by more than "
+                                                  f"2 SE of the difference ({worse} where it is larger by more than 2 SE)"),
+                    measured=better if n else None, error=None, error_kind=ERR_COUNT, test=">", threshold=n / 2,
+                    verdict=verdict, criterion=f"holds if more than half of the {n} comparisons are resolved in its favour; "
+                                               "does not hold if half or more are resolved against it")]
     return {"title": "Which closure to trust where", "metrics": {"rows": rows}, "claims": claims, "figures": [png],
-            "missing": missing, "choices": {"errors": "RMS relative error over each recipe's DEM points"}}
+            "missing": missing, "choices": {"errors": "RMS relative error over each recipe's DEM points; the verdict counts "
+                                                      "the comparisons resolved at 2 standard errors"}}
 
 
 def corrected_table(result: dict) -> str:

@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from .. import Material, model
-from .core import FAILS, HOLDS, UNTESTED, Context, block_mean, claim, figure, fnum, pm, recipe, rms_rel_err, \
-    save_figure, write_csv
+from .core import ERR_JACKKNIFE, Context, Sample, block_mean, claim, derive, figure, fnum, not_measured, pm, recipe, \
+    rms, rms_rel_err, save_figure, write_csv
 
 D, RHO, T0 = 1e-3, 2500.0, 1e-2
 MODEL_NAMES = ("classical", "berzi-jenkins", "sskt", "sskt-corrected")
@@ -88,15 +88,60 @@ def analyse_gas(series: dict, mat: Material, phi: float, n: int, t_avg: float) -
         out["tDEM_tc"], out["tDEM_tc_se"] = block_mean(s["mean_contact_duration"] / mat.contact_time)
     for c in ("p_kin", "p_col"):
         out[c], out[c + "_se"] = block_mean(s[c])
-    out["models"] = {}
+    cols = {"T_k": s["T_k"], "T_e": s["T_e"], "Te_Tk": s["T_e"] / s["T_k"], "p_kin": s["p_kin"], "p_col": s["p_col"]}
+    for c, src in (("f", "collision_rate"), ("P_binary", "binary_fraction")):
+        if src in s:
+            cols[c] = s[src]
+    if "collision_rate" in s:
+        cols["f_fKT"] = s["collision_rate"] / f_kt
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cols["eq317"] = s["T_e"] / (s["T_k"] * ncol)
+    out["_sample"] = Sample.from_series(cols)
+    out["models"], out["rel"], out["_model_objs"] = {}, {}, {}
     for name in MODEL_NAMES:
         m = model(name, mat)
+        out["_model_objs"][name] = m
         T = out["T_k"]
         out["models"][name] = {
             "Te_Tk": m.elastic_temperature(phi, T) / T, "f_fKT": m.frequency_ratio(phi, T),
             "f": m.collision_frequency(phi, T), "p_kin": m.kinetic_pressure(phi, T), "p_col": m.collisional_pressure(phi, T),
         }
+        # model at the measured T_k over the DEM value − 1, with the jackknife error of both
+        out["rel"][name] = {q: list(derive(model_rel(m, phi, q), out["_sample"])) for q in MODEL_QUANTITIES if q in cols}
     return out
+
+
+#: what a model predicts of a gas, as (model method, DEM column): model(φ, T_k) against the DEM mean
+MODEL_QUANTITIES = {
+    "Te_Tk": (lambda m, phi, T: m.elastic_temperature(phi, T) / T, "Te_Tk"),
+    "f_fKT": (lambda m, phi, T: m.frequency_ratio(phi, T), "f_fKT"),
+    "f": (lambda m, phi, T: m.collision_frequency(phi, T), "f"),
+    "p_col": (lambda m, phi, T: m.collisional_pressure(phi, T), "p_col"),
+    "p_kin": (lambda m, phi, T: m.kinetic_pressure(phi, T), "p_kin"),
+}
+
+
+def model_rel(m, phi: float, quantity: str):
+    """``fn(means)``: the model's ``quantity`` at the measured T_k over the DEM's mean, minus 1."""
+    pred, col = MODEL_QUANTITIES[quantity]
+    return lambda mm: float(pred(m, phi, mm["T_k"])) / mm[col] - 1.0
+
+
+def rel_stat(pts, name: str, quantity: str, stat=rms) -> tuple[float, float]:
+    """``stat`` (default RMS) over the points of model ``name``'s relative error in ``quantity``, and its
+    jackknife error (each point an independent run)."""
+    mats = [p["_model_objs"][name] for p in pts]
+    fns = [model_rel(m, p["phi"], quantity) for m, p in zip(mats, pts)]
+    return derive(lambda *means: stat([f(mm) for f, mm in zip(fns, means)]), *[p["_sample"] for p in pts])
+
+
+def rel_diff(pts, worse: str, better: str, quantity: str) -> tuple[float, float]:
+    """RMS relative error of model ``worse`` minus that of ``better`` (positive: ``better`` is closer),
+    with its jackknife error (the two share the DEM points)."""
+    fw = [model_rel(p["_model_objs"][worse], p["phi"], quantity) for p in pts]
+    fb = [model_rel(p["_model_objs"][better], p["phi"], quantity) for p in pts]
+    return derive(lambda *means: rms([f(m) for f, m in zip(fw, means)]) - rms([f(m) for f, m in zip(fb, means)]),
+                  *[p["_sample"] for p in pts])
 
 
 def gas_sizes(ctx: Context) -> dict:
@@ -147,13 +192,25 @@ def _point_columns(pts, keys) -> dict:
     return cols
 
 
-def _model_errors(pts, quantity: str, names=MODEL_NAMES) -> dict:
-    dem = np.array([p.get(quantity, math.nan) for p in pts])
-    return {n: rms_rel_err([p["models"][n][quantity] for p in pts], dem) for n in names}
+def _model_errors(pts, quantity: str, names=MODEL_NAMES) -> tuple[dict, dict]:
+    """RMS relative error of each model over the points, and its jackknife standard error."""
+    got = {n: rel_stat(pts, n, quantity) for n in names} if pts else {n: (math.nan, math.nan) for n in names}
+    return {n: v[0] for n, v in got.items()}, {n: v[1] for n, v in got.items()}
+
+
+def vs_corrected(pts, where: str, quantity: str, label: str) -> dict:
+    """The paper's SSKT against sskt-corrected in ``quantity`` over the points: both RMS relative
+    errors and their difference (SSKT − corrected, positive: corrected closer) with jackknife errors."""
+    sk, sk_se = rel_stat(pts, "sskt", quantity)
+    co, co_se = rel_stat(pts, "sskt-corrected", quantity)
+    diff, diff_se = rel_diff(pts, "sskt", "sskt-corrected", quantity)
+    return {"where": where, "quantity": label, "sskt": sk, "sskt_se": sk_se, "corrected": co, "corrected_se": co_se,
+            "diff": diff, "diff_se": diff_se}
 
 
 def _strip(pts):
-    return [{k: v for k, v in p.items() if k != "series"} for p in pts]
+    """The points without their series and in-memory objects (for result.json)."""
+    return [{k: v for k, v in p.items() if k != "series" and not k.startswith("_")} for p in pts]
 
 
 # ------------------------------------------------------------------------------------------ fig 1
@@ -183,20 +240,18 @@ def fig1(ctx: Context) -> dict:
     png = save_figure(fig, ctx.out / "fig1.png")
     write_csv(ctx.out / "fig1.csv", _point_columns(pts, ["T_g0", "T_k", "T_k_se", "kappa", "Ncol_N", "Ncol_N_se", "eq317", "eq317_se"]),
               {"phi": phi, "e": 1.0, "k [N/m]": k, "N": n, "H": mat.H})
-    vals = np.array([p["eq317"] for p in pts])
-    errs = np.array([p["eq317_se"] for p in pts])
-    mean = float(vals.mean())
-    err = float(np.sqrt(np.nansum(errs**2)) / len(errs))
-    worst = float(np.max(np.abs(vals / mat.H - 1)))
+    mean, err = derive(lambda *m: np.mean([x["eq317"] for x in m]), *[p["_sample"] for p in pts])
+    worst, worst_se = derive(lambda *m: max(abs(x["eq317"] / mat.H - 1) for x in m), *[p["_sample"] for p in pts])
     del H
     return {
         "title": "N T_e/(N_col T_k) vs time at several T_g0 (e = 1, phi = 0.2)",
         "choices": _choices(ctx, f"fig1: k = {k:.4g} N/m fixed, T_g0 = {', '.join(f'{t:g}' for t in T_list)} m^2/s^2, N = {n}"),
         "metrics": {"H": mat.H, "ratio_mean": mean, "ratio_mean_se": err, "max_rel_dev": worst, "points": _strip(pts)},
         "claims": [claim("eq3.17", "Eq. 3.17: N T_e/(N_col T_k) = H at e = 1, whatever T_g",
-                         "'good agreement' with H (= 1 at e = 1)", mean, err,
-                         HOLDS if worst <= 0.05 else FAILS, "every T_g0 within 5 % of H",
-                         f"largest deviation {100 * worst:.1f} %")],
+                         "'good agreement' with H (= 1 at e = 1)",
+                         quantity=f"largest |(N T_e/(N_col T_k))/H − 1| over T_g0 = {', '.join(f'{t:g}' for t in T_list)} m²/s²",
+                         measured=100 * worst, error=100 * worst_se, unit="%", error_kind=ERR_JACKKNIFE,
+                         test="|x|<", threshold=5.0, note=f"mean over T_g0 {mean:.4f} ± {err:.2g} (H = {mat.H:.4f})")],
         "figures": [png],
     }
 
@@ -220,19 +275,26 @@ def fig2a(ctx: Context) -> dict:
     ax[0, 0].legend(fontsize=7)
     png = save_figure(fig, ctx.out / "fig2a.png")
     write_csv(ctx.out / "fig2a.csv", cols, {"phi": 0.3, "e": 1.0, "kappa_targets": list(kappas)})
-    rel = [p["models"]["sskt"]["Te_Tk"] / p["Te_Tk"] - 1 for p in pts]
-    rel_se = [p["Te_Tk_se"] / p["Te_Tk"] for p in pts]
+    rel = [p["rel"]["sskt"]["Te_Tk"][0] for p in pts]
+    rel_se = [p["rel"]["sskt"]["Te_Tk"][1] for p in pts]
+    f_first, f_last = (model_rel(pts[i]["_model_objs"]["sskt"], 0.3, "Te_Tk") for i in (0, -1))
+    grow, grow_se = derive(lambda a, b: abs(f_last(b)) - abs(f_first(a)), pts[0]["_sample"], pts[-1]["_sample"])
     return {
         "title": "T_e/T_k vs time (phi = 0.3, e = 1) vs Eq. 3.18",
         "choices": _choices(ctx, "phi = 0.3 (the paper does not state it for fig. 2a)"),
         "metrics": {"kappa": [p["kappa"] for p in pts], "Te_Tk": [p["Te_Tk"] for p in pts],
                     "Te_Tk_se": [p["Te_Tk_se"] for p in pts], "eq318_rel_err": rel, "eq318_rel_err_se": rel_se},
         "claims": [claim("eq3.18-small", "Eq. 3.18 T_e/T_k = H t_c/t_f 'matches very well' at the smallest t_c/t_f",
-                         f"t_c/t_f = {kappas[0]}: very good", 100 * rel[0], 100 * rel_se[0],
-                         HOLDS if abs(rel[0]) <= 0.05 else FAILS, "model within 5 % of DEM (value: model/DEM − 1 in %)"),
+                         f"t_c/t_f = {kappas[0]}: very good",
+                         quantity=f"Eq. 3.18 at the DEM's T_k over the DEM's T_e/T_k − 1 (measured t_c/t_f = {pts[0]['kappa']:.3f})",
+                         measured=100 * rel[0], error=100 * rel_se[0], unit="%", error_kind=ERR_JACKKNIFE,
+                         test="|x|<", threshold=5.0),
                    claim("eq3.18-deteriorates", "Eq. 3.18 deteriorates as t_c/t_f grows",
-                         "error grows with t_c/t_f", 100 * rel[-1], 100 * rel_se[-1],
-                         HOLDS if abs(rel[-1]) > abs(rel[0]) else FAILS, "|error| at the largest t_c/t_f > at the smallest (%)")],
+                         "error grows with t_c/t_f",
+                         quantity=(f"|Eq. 3.18/DEM − 1| at t_c/t_f = {pts[-1]['kappa']:.3f} minus that at "
+                                   f"{pts[0]['kappa']:.3f} (at the largest: {100 * rel[-1]:+.1f} ± {100 * rel_se[-1]:.1f} %)"),
+                         measured=100 * grow, error=100 * grow_se, unit="%", error_kind=ERR_JACKKNIFE,
+                         test=">", threshold=0.0)],
         "figures": [png],
     }
 
@@ -267,22 +329,27 @@ def fig2b(ctx: Context) -> dict:
     # the paper's 10 % claim at t_c/t_f = 0.4: the phi = 0.3 point nearest 0.4 (or any phi if none)
     cand = [p for p in pts if p["phi"] == 0.3] or pts
     p4 = min(cand, key=lambda p: abs(p["kappa"] - 0.4))
-    rel = p4["models"]["sskt"]["Te_Tk"] / p4["Te_Tk"] - 1
-    rel_se = p4["Te_Tk_se"] / p4["Te_Tk"] * (1 + rel)
+    rel, rel_se = p4["rel"]["sskt"]["Te_Tk"]
     dil = [p for p in pts if p["phi"] <= 0.1]
     claims = [claim("te-10pct", "SSKT T_e/T_k within 10 % of DEM at t_c/t_f ≈ 0.4",
-                    "< 10 % difference at t_c/t_f = 0.4", 100 * rel, 100 * rel_se, HOLDS if abs(rel) <= 0.10 else FAILS,
-                    f"|model/DEM − 1| ≤ 10 % (value in %; phi = {p4['phi']:g}, measured t_c/t_f = {p4['kappa']:.3f})")]
+                    "< 10 % difference at t_c/t_f = 0.4",
+                    quantity=f"SSKT at the DEM's T_k over the DEM's T_e/T_k − 1 (φ = {p4['phi']:g}, measured t_c/t_f = {p4['kappa']:.3f})",
+                    measured=100 * rel, error=100 * rel_se, unit="%", error_kind=ERR_JACKKNIFE, test="|x|<", threshold=10.0)]
     if dil:
         pd = max(dil, key=lambda p: p["kappa"])
+        kt = model("classical", pd["_model_objs"]["sskt"].material)
+        dev, dev_se = derive(lambda m: m["Te_Tk"] / (mat1.H * kt.tc_over_tf(pd["phi"], m["T_k"])) - 1, pd["_sample"])
         claims.append(claim("te-dilute", "Eq. 3.18 at phi = 0.1 (beyond the paper's fit range)",
-                            "dots for phi = 0.1–0.5 follow H t_c/t_f", pd["Te_Tk_over_kappa"], pd["Te_Tk_over_kappa_se"],
-                            HOLDS if abs(pd["Te_Tk_over_kappa"] - 1) <= 0.10 else FAILS,
-                            f"(T_e/T_k)/(t_c/t_f) within 10 % of H = 1 at t_c/t_f = {pd['kappa']:.3f}"))
+                            "dots for phi = 0.1–0.5 follow H t_c/t_f",
+                            quantity=f"(T_e/T_k)/(H t_c/t_f) − 1 of the DEM at φ = {pd['phi']:g}, measured t_c/t_f = {pd['kappa']:.3f}",
+                            measured=100 * dev, error=100 * dev_se, unit="%", error_kind=ERR_JACKKNIFE, test="|x|<",
+                            threshold=10.0))
+    rms_te, rms_te_se = _model_errors(pts, "Te_Tk")
     return {
         "title": "T_e/T_k vs t_c/t_f, phi = 0.1-0.5 (e = 1)",
         "choices": _choices(ctx),
-        "metrics": {"model_rms_rel_err_Te_Tk": _model_errors(pts, "Te_Tk"), "points": _strip(pts)},
+        "metrics": {"model_rms_rel_err_Te_Tk": rms_te, "model_rms_rel_err_Te_Tk_se": rms_te_se, "points": _strip(pts),
+                    "vs_corrected": [vs_corrected(pts, "fig2b gases, e = 1", "Te_Tk", "T_e/T_k")]},
         "claims": claims, "figures": [png],
     }
 
@@ -305,19 +372,27 @@ def fig3(ctx: Context) -> dict:
     cols["exp_m2kappa"] = [math.exp(-2 * p["kappa"]) for p in pts]
     write_csv(ctx.out / "fig3.csv", cols, {"e": 1.0, "definition": "contacts whose partners touched no third particle during the contact"})
     dev = np.array([p["P_binary"] - math.exp(-2 * p["kappa"]) for p in pts])
-    i = int(np.argmax(np.abs(dev))) if len(dev) else 0
     cand = [p for p in pts if p["phi"] == 0.3] or pts
     p4 = min(cand, key=lambda p: abs(p["kappa"] - 0.4)) if cand else None
-    claims = [
-        claim("p-binary", "P_binary = exp(−2 t_c/t_f) (Eq. 3.19)", "Eq. 3.19 from probability analysis",
-              float(dev[i]) if len(dev) else None, pts[i]["P_binary_se"] if pts else None,
-              (HOLDS if abs(dev[i]) <= 0.05 else FAILS) if len(dev) else UNTESTED,
-              "largest |DEM − exp(−2 t_c/t_f)| ≤ 0.05 (value: that difference)"),
-        claim("nonbinary-65", "about 65 % of collisions are non-binary at t_c/t_f = 0.4", "≈ 65 %",
-              100 * (1 - p4["P_binary"]) if p4 else None, 100 * p4["P_binary_se"] if p4 else None,
-              (HOLDS if abs(100 * (1 - p4["P_binary"]) - 65) <= 10 else FAILS) if p4 else UNTESTED,
-              f"DEM non-binary % within 10 points of 65 % (at measured t_c/t_f = {p4['kappa']:.3f}, phi = {p4['phi']:g})" if p4 else ""),
-    ]
+    kts = [model("classical", p["_model_objs"]["sskt"].material) for p in pts]
+
+    def worst_dev(*means):  # t_c/t_f from each run's own T_k, so its error enters too
+        return max(abs(m["P_binary"] - math.exp(-2 * kt.tc_over_tf(p["phi"], m["T_k"]))) for m, kt, p in zip(means, kts, pts))
+
+    if pts:
+        wd, wd_se = derive(worst_dev, *[p["_sample"] for p in pts])
+        nb, nb_se = derive(lambda m: 100 * (1 - m["P_binary"]), p4["_sample"])
+        claims = [
+            claim("p-binary", "P_binary = exp(−2 t_c/t_f) (Eq. 3.19)", "Eq. 3.19 from probability analysis",
+                  quantity=f"largest |DEM P_binary − exp(−2 t_c/t_f)| over {len(pts)} gases (t_c/t_f from the DEM's T_k)",
+                  measured=wd, error=wd_se, error_kind=ERR_JACKKNIFE, test="|x|<", threshold=0.05),
+            claim("nonbinary-65", "about 65 % of collisions are non-binary at t_c/t_f = 0.4", "≈ 65 %",
+                  quantity=f"DEM non-binary share of contacts at measured t_c/t_f = {p4['kappa']:.3f}, φ = {p4['phi']:g}",
+                  measured=nb, error=nb_se, unit="%", center=65.0, error_kind=ERR_JACKKNIFE, test="|x|<", threshold=10.0),
+        ]
+    else:
+        claims = [not_measured("p-binary", "P_binary = exp(−2 t_c/t_f) (Eq. 3.19)", "Eq. 3.19",
+                               "largest |DEM P_binary − exp(−2 t_c/t_f)|", "the engine records no contact events")]
     return {"title": "Binary collisions vs t_c/t_f", "choices": _choices(ctx),
             "metrics": {"max_abs_dev": float(np.max(np.abs(dev))) if len(dev) else None, "points": _strip(pts)},
             "claims": claims, "figures": [png]}
@@ -354,21 +429,25 @@ def fig4(ctx: Context) -> dict:
     for n in MODEL_NAMES:
         cols[f"f_fKT_{n}"] = [p["models"][n]["f_fKT"] for p in pts]
     write_csv(ctx.out / "fig4.csv", cols, {"e": 1.0, "f_DEM": "new contacts per particle per second (paper's convention)"})
-    err = _model_errors(pts, "f_fKT")
+    err, err_se = _model_errors(pts, "f_fKT")
     resc = np.array([(1 + (1 - p["phi"]) * p["kappa"]) * p["f_fKT"] - 1 for p in pts])
     worst = float(np.max(np.abs(resc))) if len(resc) else math.nan
-    iw = int(np.argmax(np.abs(resc))) if len(resc) else 0
+    diff, diff_se = rel_diff(pts, "berzi-jenkins", "sskt", "f_fKT") if pts else (math.nan, math.nan)
+    where = f"{len(pts)} gases at φ = {', '.join(f'{p:g}' for p in phis)}"
     return {
         "title": "Reduced collision frequency f/f_KT", "choices": _choices(ctx),
-        "metrics": {"model_rms_rel_err_f_fKT": err, "rescaled_max_abs_dev": worst, "points": _strip(pts)},
+        "metrics": {"model_rms_rel_err_f_fKT": err, "model_rms_rel_err_f_fKT_se": err_se, "rescaled_max_abs_dev": worst,
+                    "vs_corrected": [vs_corrected(pts, "fig4 gases, phi >= 0.3", "f_fKT", "f/f_KT")] if pts else [],
+                    "points": _strip(pts)},
         "claims": [
             claim("f-sskt", "f/f_KT = 1/(1+(1−φ) t_c/t_f) at φ = 0.3–0.5", "'nicely correlated' by the DEM",
-                  100 * err["sskt"], None, HOLDS if err["sskt"] <= 0.05 else FAILS,
-                  f"RMS relative error ≤ 5 % (value in %; worst rescaled deviation {100 * worst:.1f} % "
-                  f"± {100 * pts[iw]['f_fKT_se']:.1f} %)" if pts else ""),
+                  quantity=f"RMS over {where} of SSKT's f/f_KT at the DEM's T_k over the DEM's − 1",
+                  measured=100 * err["sskt"], error=100 * err_se["sskt"], unit="%", error_kind=ERR_JACKKNIFE,
+                  test="<", threshold=5.0, note=f"largest rescaled deviation {100 * worst:.1f} %"),
             claim("f-sskt-vs-bj", "SSKT's frequency closer to the DEM than Berzi & Jenkins'", "SSKT 'matches better'",
-                  100 * err["berzi-jenkins"], None, HOLDS if err["sskt"] < err["berzi-jenkins"] else FAILS,
-                  f"RMS error of B&J (value, %) > SSKT's ({100 * err['sskt']:.1f} %)"),
+                  quantity=(f"RMS relative error of B&J's f/f_KT minus SSKT's over {where} (B&J "
+                            f"{100 * err['berzi-jenkins']:.1f} %, SSKT {100 * err['sskt']:.1f} %)"),
+                  measured=100 * diff, error=100 * diff_se, unit="%", error_kind=ERR_JACKKNIFE, test=">", threshold=0.0),
         ],
         "figures": [png],
     }
@@ -398,20 +477,25 @@ def fig5(ctx: Context) -> dict:
         for q in ("f", "p_col"):
             cols[f"{q}_{n}"] = [p["models"][n][q] for p in pts]
     write_csv(ctx.out / "fig5.csv", cols, {"phi": 0.3, "e": 1.0, "d [m]": D, "rho [kg/m^3]": RHO})
-    errs = {q: _model_errors(pts, q) for q in ("f", "p_col", "p_kin")}
-    pc_worst = float(max(abs(p["models"]["sskt"]["p_col"] / p["p_col"] - 1) for p in pts)) if pts else math.nan
+    both = {q: _model_errors(pts, q) for q in ("f", "p_col", "p_kin")}
+    errs = {q: v[0] for q, v in both.items()}
+    pc_worst, pc_worst_se = rel_stat(pts, "sskt", "p_col", stat=lambda r: max(abs(x) for x in r))
+    diff, diff_se = rel_diff(pts, "classical", "sskt", "p_col")
     return {
         "title": "f, p_kin, p_col at phi = 0.3", "choices": _choices(ctx),
-        "metrics": {"model_rms_rel_err": errs, "points": _strip(pts)},
+        "metrics": {"model_rms_rel_err": errs, "model_rms_rel_err_se": {q: v[1] for q, v in both.items()},
+                    "vs_corrected": [vs_corrected(pts, "fig5 gases, phi = 0.3", q, q) for q in ("f", "p_col")] if pts else [],
+                    "points": _strip(pts)},
         "claims": [
             claim("pcol-sskt", "SSKT p_col (reduced-frequency Table 1 form) within 10 % of the DEM at φ = 0.3",
-                  "p_col 'varies along with the reduced collision frequency'", 100 * pc_worst, None,
-                  HOLDS if pc_worst <= 0.10 else FAILS,
-                  "largest |SSKT/DEM − 1| of p_col over the points (value in %; models at the DEM T_k)"),
+                  "p_col 'varies along with the reduced collision frequency'",
+                  quantity=f"largest |SSKT/DEM − 1| of p_col over {len(pts)} gases, SSKT at the DEM's T_k",
+                  measured=100 * pc_worst, error=100 * pc_worst_se, unit="%", error_kind=ERR_JACKKNIFE, test="<",
+                  threshold=10.0),
             claim("pcol-reduced", "p_col follows the reduced frequency (SSKT beats classical KT)", "p_col varies with f",
-                  100 * errs["p_col"]["sskt"], None,
-                  HOLDS if errs["p_col"]["sskt"] < errs["p_col"]["classical"] else FAILS,
-                  f"SSKT RMS rel. error (value, %) < classical KT's ({100 * errs['p_col']['classical']:.1f} %)"),
+                  quantity=(f"RMS relative error of classical KT's p_col minus SSKT's (KT {100 * errs['p_col']['classical']:.1f} %, "
+                            f"SSKT {100 * errs['p_col']['sskt']:.1f} %)"),
+                  measured=100 * diff, error=100 * diff_se, unit="%", error_kind=ERR_JACKKNIFE, test=">", threshold=0.0),
         ],
         "figures": [png],
     }

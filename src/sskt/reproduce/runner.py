@@ -8,6 +8,7 @@ import traceback
 from pathlib import Path
 from typing import Callable
 
+from .. import provenance
 from .core import RECIPES, RESULT_KEYS, Context, Unavailable, write_json
 
 
@@ -28,13 +29,32 @@ def result_path(out: Path, rid: str) -> Path:
     return Path(out) / rid / "result.json"
 
 
+#: options a recipe run accepts (``options`` of :func:`run_recipe`) and their allowed values
+OPTIONS = {"g0": ("torquato", "chialvo-sundaresan")}
+
+
+def check_options(options: dict | None) -> dict:
+    """``options`` with every key and value checked against :data:`OPTIONS` (ValueError naming it)."""
+    options = dict(options or {})
+    for k, v in options.items():
+        if k not in OPTIONS:
+            raise ValueError(f"option {k!r} is unknown: choose one of {', '.join(OPTIONS)}")
+        if v not in OPTIONS[k]:
+            raise ValueError(f"option {k} = {v!r} is not allowed: choose one of {', '.join(OPTIONS[k])}")
+    return options
+
+
 def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = False, progress: bool = False,
-               log: Callable[[str], None] = print, engine=None) -> dict:
+               log: Callable[[str], None] = print, engine=None, options: dict | None = None) -> dict:
     """Run one recipe into ``out/<rid>/`` and return its result dict (also written as result.json).
 
-    A finished recipe (result.json of the same size present) is loaded, not re-run, unless ``force``.
-    DEM runs are cached in ``out/_dem`` by case hash and shared between recipes.
+    A finished recipe (result.json of the same size and options present) is loaded, not re-run,
+    unless ``force``. DEM runs are cached in ``out/_dem`` by case hash and shared between recipes.
+    ``options``: ``{"g0": "torquato" | "chialvo-sundaresan"}``, the g0 the shear recipes (table2,
+    fig7) show first (both are evaluated and shown side by side). result.json carries the provenance
+    block (:mod:`sskt.provenance`) under ``"provenance"``.
     """
+    options = check_options(options)
     _load_all()
     if rid not in RECIPES:
         raise ValueError(f"recipe {rid!r} is unknown: choose one of {', '.join(RECIPES)} or 'all'")
@@ -42,11 +62,11 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
     path = result_path(out, rid)
     if path.exists() and not force:
         old = json.loads(path.read_text())
-        if old.get("size") == size and old.get("status") != "error":
+        if old.get("size") == size and old.get("status") != "error" and old.get("options", {}) == options:
             log(f"{rid}: done already ({path}), skipped")
             return old
     rec = RECIPES[rid]
-    ctx = Context(out=out / rid, size=size, cache=out / "_dem", progress=progress, log=log, engine=engine)
+    ctx = Context(out=out / rid, size=size, cache=out / "_dem", progress=progress, log=log, engine=engine, options=options)
     log(f"{rid}: {rec.title} [{size}]")
     t0 = time.perf_counter()
     try:
@@ -62,8 +82,10 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
         status = "error"
         log(f"{rid}: ERROR {type(exc).__name__}: {exc}")
     res.setdefault("title", rec.title)
-    res.update({"recipe": rid, "size": size, "command": f"sskt reproduce {rid} --{size} --out {out}", "status": status, "runtime_s": time.perf_counter() - t0,
-                "dem_runs": ctx.dem_runs, "dem_seconds": ctx.dem_seconds})
+    opts = "".join(f" --{k.replace('_', '-')} {v}" for k, v in options.items())
+    res.update({"recipe": rid, "size": size, "options": options, "command": f"sskt reproduce {rid} --{size}{opts} --out {out}",
+                "status": status, "runtime_s": time.perf_counter() - t0, "dem_runs": ctx.dem_runs,
+                "dem_seconds": ctx.dem_seconds, provenance.KEY: provenance.provenance(backend="builtin")})
     for key in RESULT_KEYS:
         res.setdefault(key, [] if key in ("claims", "figures", "missing") else {})
     write_json(path, res)
@@ -72,7 +94,7 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
 
 
 def run_all(out: str | Path, size: str = "quick", *, force: bool = False, only: list[str] | None = None,
-            progress: bool = False, log: Callable[[str], None] = print, engine=None) -> dict:
+            progress: bool = False, log: Callable[[str], None] = print, engine=None, options: dict | None = None) -> dict:
     """Run every recipe (dependencies first), skipping finished ones, then write the report."""
     from .report import write_report
 
@@ -80,7 +102,7 @@ def run_all(out: str | Path, size: str = "quick", *, force: bool = False, only: 
     t0 = time.perf_counter()
     results = {}
     for rid in only or recipe_ids():
-        results[rid] = run_recipe(rid, out, size, force=force, progress=progress, log=log, engine=engine)
+        results[rid] = run_recipe(rid, out, size, force=force, progress=progress, log=log, engine=engine, options=options)
     wall = time.perf_counter() - t0
     paths = write_report(out, results, size=size, wall_s=wall)
     log(f"report: {paths[0]} and {paths[1]} ({wall:.0f} s this invocation)")

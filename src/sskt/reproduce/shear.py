@@ -1,9 +1,10 @@
 """Table 2, figures 6 and 7: steady simple shear (Lees–Edwards DEM) and frictional regime maps.
 
 The theory side comes from ``sskt.flows`` (``table2``, ``steady_shear``, ``regime_map``). The DEM side
-runs ``[flow] kind = "shear"`` cases (k* given, strain-controlled) on the built-in engine when it lists
-"shear" in ``sskt.dem.FLOW_KINDS``, else on the LAMMPS backend (same case files), else reports "DEM
-shear not available yet" — nothing is faked. The paper's quoted Table-2 numbers are labelled as such.
+runs ``[flow] kind = "shear"`` cases (k* given, strain-controlled, Lees–Edwards boundaries) on the
+built-in engine. The paper's quoted Table-2 numbers are labelled as such. The models' dense-shear
+numbers depend on g0: every model-dependent claim is evaluated under each g0 of :data:`G0_CHOICES`
+(the ``g0`` option picks the one shown first) and the report shows them side by side.
 
 Parameter choice for the DEM cases (the paper gives φ, e and k* only): d = 1 mm, ρ = 2500 kg/m³,
 γ̇ = 10 s⁻¹, k from k*; frictionless except in fig6.
@@ -16,12 +17,44 @@ import math
 import numpy as np
 
 from .. import Material, model
-from .core import FAILS, HOLDS, UNTESTED, Context, Unavailable, block_mean, claim, figure, flows_function, \
-    recipe, save_figure, unavailable_note, write_csv
+from .core import ERR_BLOCKS, ERR_COUNT, ERR_JACKKNIFE, ERR_NONE_MODELS, ERR_NONE_QUOTED, ERR_RATIO, FAILS, HOLDS, \
+    UNDECIDED, UNTESTED, Context, Sample, Unavailable, block_mean, by_g0, claim, derive, figure, flows_function, \
+    not_measured, recipe, rms, save_figure, unavailable_note, write_csv
 from .gas import STYLE
 
 D, RHO, RATE = 1e-3, 2500.0, 10.0
 SHEAR_MODELS = ("classical", "berzi-jenkins", "sskt", "sskt-corrected")
+
+#: the radial distribution functions the dense-shear verdicts are shown under: name -> (rdf, its
+#: parameters, label). The first is the default; ``sskt reproduce table2 --g0 NAME`` picks another.
+G0_CHOICES = {
+    "torquato": ("torquato", {"phi_c": 0.64}, "Torquato, φ_c = 0.64"),
+    "chialvo-sundaresan": ("chialvo-sundaresan", {"phi_c": 0.634}, "Chialvo–Sundaresan, φ_c = 0.634"),
+}
+DEFAULT_G0 = "torquato"
+REGIME_CRITERION = ("holds if every resolved pair is ordered alike; does not hold if one is not; undecided if no pair "
+                    "is resolved")
+
+
+def g0_order(ctx: Context) -> list[str]:
+    """The g0 names, the one chosen for this run (``ctx.options["g0"]``) first."""
+    first = ctx.options.get("g0", DEFAULT_G0)
+    if first not in G0_CHOICES:
+        raise ValueError(f"g0 {first!r} is unknown: choose one of {', '.join(G0_CHOICES)}")
+    return [first] + [g for g in G0_CHOICES if g != first]
+
+
+def shear_model(name: str, mat: Material, g0: str = DEFAULT_G0):
+    """Model ``name`` with the g0 ``g0`` of :data:`G0_CHOICES`."""
+    rdf, params, _ = G0_CHOICES[g0]
+    return model(name, mat, rdf=rdf, rdf_params=dict(params))
+
+
+def at_dem_T(name: str, mat: Material, phi: float, g0: str, key: str):
+    """``fn(means)``: the model's steady-shear ``key`` (p_star, tau_star, f_over_f_KT) at the DEM's T*."""
+    shear = flows_function("steady_shear")
+    mdl = shear_model(name, mat, g0)
+    return lambda m: float(getattr(shear(mdl, phi, RATE, T_k=m["T_star"] * (D * RATE) ** 2), key))
 
 
 def shear_case(phi: float, k_star: float, e: float, mu: float, n: int, strain: float, seed: int = 1) -> dict:
@@ -49,9 +82,25 @@ def dem_shear_point(ctx: Context, phi, k_star, e, mu, n, strain, tag, events: bo
     out["tau_star"], out["tau_star_se"] = block_mean(s["tau_xy"][sel] / scale_p)
     out["tau_over_p"], out["tau_over_p_se"] = block_mean(s["tau_xy"][sel] / s["p"][sel])
     out["Te_Tk"], out["Te_Tk_se"] = block_mean(s["T_e"][sel] / s["T_k"][sel])
+    cols = {"T_star": s["T_k"][sel] / (D * RATE) ** 2, "p_star": s["p"][sel] / scale_p, "tau_star": s["tau_xy"][sel] / scale_p,
+            "tau_over_p": s["tau_xy"][sel] / s["p"][sel], "Te_Tk": s["T_e"][sel] / s["T_k"][sel]}
     if "mean_contact_duration" in s:
         out["tDEM_tc"], out["tDEM_tc_se"] = block_mean(s["mean_contact_duration"][sel] / mat.contact_time)
+        cols["tDEM_tc"] = s["mean_contact_duration"][sel] / mat.contact_time
+    out["_sample"] = Sample.from_series(cols)
+    out["_material"] = mat
     return out
+
+
+def _public(pt: dict) -> dict:
+    """A DEM point without its in-memory objects (for result.json)."""
+    return {k: v for k, v in pt.items() if not k.startswith("_")}
+
+
+def _model_rel(pt: dict, name: str, g0: str, key: str):
+    """``fn(means)``: model ``name`` (g0 ``g0``) at the DEM's T* over the DEM's ``key`` − 1."""
+    pred = at_dem_T(name, pt["_material"], pt["phi"], g0, key)
+    return lambda m: pred(m) / m[key] - 1
 
 
 # ------------------------------------------------------------------------------------------ table 2
@@ -60,8 +109,12 @@ def table2(ctx: Context) -> dict:
     from ..flows.shear import TABLE2_DEM
 
     t2 = flows_function("table2")
+    g0s = g0_order(ctx)
+    rdf0, params0, label0 = G0_CHOICES[g0s[0]]
     k_stars = ctx.pick(tiny=(1e3, 1e4), quick=(1e3, 1e5), full=(1e3, 1e5, 1e7))  # steps grow as sqrt(k*)
-    rows = t2(models=SHEAR_MODELS, k_stars=tuple(sorted(set(k_stars) | {1e3, 1e7})))
+    rows_by_g0 = {g: t2(models=SHEAR_MODELS, k_stars=tuple(sorted(set(k_stars) | {1e3, 1e7})), rdf=G0_CHOICES[g][0],
+                        rdf_params=dict(G0_CHOICES[g][1])) for g in g0s}
+    rows = rows_by_g0[g0s[0]]
     missing, dem = [], {}
     n = ctx.pick(tiny=250, quick=500, full=2000)
     strain = ctx.pick(tiny=3.0, quick=5.0, full=50.0)
@@ -69,17 +122,28 @@ def table2(ctx: Context) -> dict:
         try:
             dem[ks] = dem_shear_point(ctx, 0.6, ks, 0.7, 0.0, n, strain, f"table2_kstar{ks:g}")
         except Unavailable as exc:
-            missing.append(f"DEM shear not available yet: {exc}")
+            missing.append(f"DEM shear: {exc}")
             break
     for ks, pt in dem.items():  # the models fed our DEM's T*
         mat = Material.from_k_star(d=D, rho=RHO, k_star=ks, shear_rate=RATE, e=0.7)
-        pt["models"] = {}
-        for name in SHEAR_MODELS:
-            m = flows_function("steady_shear")(model(name, mat, rdf="torquato"), 0.6, RATE, T_k=pt["T_star"] * (D * RATE) ** 2)
-            pt["models"][name] = {"p_star": float(m.p_star), "tau_star": float(m.tau_star)}
+        pt["models_by_g0"] = {}
+        for g in g0s:
+            pt["models_by_g0"][g] = {}
+            for name in SHEAR_MODELS:
+                m = flows_function("steady_shear")(shear_model(name, mat, g), 0.6, RATE, T_k=pt["T_star"] * (D * RATE) ** 2)
+                pt["models_by_g0"][g][name] = {"p_star": float(m.p_star), "tau_star": float(m.tau_star),
+                                               "f_over_f_KT": float(m.f_over_f_KT)}
+        pt["models"] = pt["models_by_g0"][g0s[0]]
     cols = {k: [r.get(k, math.nan) for r in rows] for k in rows[0]}
-    write_csv(ctx.out / "table2.csv", cols, {"source": "models: sskt.flows.table2 (Torquato g0, phi_c default); "
+    write_csv(ctx.out / "table2.csv", cols, {"source": f"models: sskt.flows.table2 (g0 {label0}); "
                                              "dem_*: Vescovi & Luding 2016 as quoted by the paper (Table 2)"})
+    if dem:
+        dcols = {k: [pt[k] for pt in dem.values()] for k in ("k_star", "T_star", "T_star_se", "p_star", "p_star_se",
+                                                              "tau_star", "tau_star_se", "tau_over_p", "tau_over_p_se")}
+        for g in g0s:
+            dcols[f"f_over_f_KT_sskt_{g}"] = [pt["models_by_g0"][g]["sskt"]["f_over_f_KT"] for pt in dem.values()]
+        write_csv(ctx.out / "table2_dem.csv", dcols, {"phi": 0.6, "e": 0.7, "N": n, "strain": strain,
+                                                      "f_over_f_KT": "SSKT at the DEM's T*, per g0"})
     fig, ax = figure()
     for i, name in enumerate(SHEAR_MODELS):
         q = [r for r in rows if r["model"] == name]
@@ -89,60 +153,90 @@ def table2(ctx: Context) -> dict:
         ax[0, 0].errorbar(list(dem), [v["p_star"] for v in dem.values()], yerr=[v["p_star_se"] for v in dem.values()],
                           fmt="s", color="tab:blue", label="our DEM")
     else:
-        unavailable_note(ax[0, 0], "our DEM: shear not available yet")
-    ax[0, 0].set(xscale="log", xlabel="k*", ylabel="p* at the DEM's T*", title="table2: φ = 0.6, e = 0.7")
+        unavailable_note(ax[0, 0], "our DEM: no sheared run")
+    ax[0, 0].set(xscale="log", xlabel="k*", ylabel="p* at the DEM's T*", title=f"table2: φ = 0.6, e = 0.7 (g0 {label0})")
     ax[0, 0].legend(fontsize=7)
     png = save_figure(fig, ctx.out / "table2.png")
     quoted = {r["k_star"]: r for r in TABLE2_DEM}
-    sk = {r["k_star"]: r for r in rows if r["model"] == "sskt"}
-    bj = {r["k_star"]: r for r in rows if r["model"] == "berzi-jenkins"}
     claims = []
     if len(dem) >= 2:
         ks = sorted(dem)
         a, b = dem[ks[0]], dem[ks[-1]]
-        diff = b["tau_over_p"] - a["tau_over_p"]
-        se = math.hypot(a["tau_over_p_se"], b["tau_over_p_se"])
-        claims.append(claim("tau-p-k", "τ/p independent of k at φ = 0.6", "0.2926 vs 0.2927 (paper-quoted DEM)",
-                            diff, se, HOLDS if abs(diff) <= max(2 * se, 0.01) else FAILS,
-                            f"our DEM: τ/p(k* = {ks[-1]:g}) − τ/p(k* = {ks[0]:g}) within 2 SE or 0.01"))
+        span = f"k* = {ks[0]:g} and {ks[-1]:g}"
+        r_tp, r_tp_se = derive(lambda x, y: y["tau_over_p"] / x["tau_over_p"] - 1, a["_sample"], b["_sample"])
+        claims.append(claim("tau-p-k", "τ/p independent of k at φ = 0.6", "'the difference between the τ/p values is less than 2 %'",
+                            quantity=f"our DEM τ/p at k* = {ks[-1]:g} over that at {ks[0]:g}, − 1",
+                            measured=100 * r_tp, error=100 * r_tp_se, unit="%", error_kind=ERR_RATIO, test="|x|<",
+                            threshold=2.0))
         # the paper's other half of the argument: T_k does not depend on stiffness (T_soft/T_hard = 1)
-        dev = {k: dem[k]["T_star"] / a["T_star"] - 1 for k in ks[1:]}
-        k_worst = max(dev, key=lambda k: abs(dev[k]))
-        se_T = abs(dev[k_worst] + 1) * math.hypot(a["T_star_se"] / a["T_star"], dem[k_worst]["T_star_se"] / dem[k_worst]["T_star"])
+        others = ks[1:]
+        dev, dev_se = derive(lambda x, *ys: max(abs(y["T_star"] / x["T_star"] - 1) for y in ys), a["_sample"],
+                             *[dem[k]["_sample"] for k in others])
         claims.append(claim("T-k", "T_k independent of k at φ = 0.6", "T* = 0.58 vs 0.66 at k* = 10³, 10⁷ ('less than 11 %')",
-                            100 * dev[k_worst], 100 * se_T, HOLDS if abs(dev[k_worst]) <= 0.11 else FAILS,
-                            f"our DEM: largest |T*(k*)/T*(k* = {ks[0]:g}) − 1| over k* = {', '.join(f'{k:g}' for k in ks[1:])} "
-                            f"≤ 11 % (value in %, at k* = {k_worst:g})"))
+                            quantity=f"largest |T*(k*)/T*(k* = {ks[0]:g}) − 1| over k* = {', '.join(f'{k:g}' for k in others)}",
+                            measured=100 * dev, error=100 * dev_se, unit="%", error_kind=ERR_RATIO, test="|x|<", threshold=11.0))
+        # Table 2's central statement: p and τ change by the ratio of f/f_KT between the two stiffnesses
+        for key, label, pct in (("p_star", "p", 75), ("tau_star", "τ", 72)):
+            rows_g = {}
+            for g in g0s:
+                fa = at_dem_T("sskt", a["_material"], 0.6, g, "f_over_f_KT")
+                fb = at_dem_T("sskt", b["_material"], 0.6, g, "f_over_f_KT")
+                val, err = derive(lambda x, y: (y[key] / x[key]) / (fb(y) / fa(x)) - 1, a["_sample"], b["_sample"])
+                ratio_dem = b[key] / a[key]
+                ratio_f = b["models_by_g0"][g]["sskt"]["f_over_f_KT"] / a["models_by_g0"][g]["sskt"]["f_over_f_KT"]
+                rows_g[g] = claim(f"{label.replace('τ', 'tau')}-ratio-f", f"{label} changes by the ratio of f/f_KT between {span} (Table 2)",
+                                  f"{label}_soft/{label}_hard = f/f_KT; {label} differs by as much as {pct} % between k* = 10³ and 10⁷",
+                                  quantity=(f"our DEM {label}(k* = {ks[-1]:g})/{label}(k* = {ks[0]:g}) = {ratio_dem:.3f} over SSKT's "
+                                            f"f/f_KT ratio {ratio_f:.3f} at the DEM's T*, − 1"),
+                                  measured=100 * val, error=100 * err, unit="%", error_kind=ERR_RATIO, test="|x|<",
+                                  threshold=10.0)
+            claims.append(by_g0(rows_g))
     else:
-        claims.append(claim("tau-p-k", "τ/p independent of k at φ = 0.6",
-                            f"{quoted[1e3]['tau_over_p']} vs {quoted[1e7]['tau_over_p']} (paper-quoted DEM)", None, None,
-                            UNTESTED, "our DEM: τ/p at two k*", "DEM shear not available yet"))
+        claims.append(not_measured("tau-p-k", "τ/p independent of k at φ = 0.6",
+                                   f"{quoted[1e3]['tau_over_p']} vs {quoted[1e7]['tau_over_p']} (paper-quoted DEM)",
+                                   "our DEM τ/p ratio between two k*", "; ".join(missing) or "fewer than two k*",
+                                   threshold=2.0, unit="%", error_kind=ERR_RATIO))
+    for ks in sorted(set(dem) & set(quoted)):
+        a = dem[ks]
+        for key, label in (("T_star", "T*"), ("p_star", "p*"), ("tau_star", "τ*")):
+            ref = quoted[ks][key]
+            val, err = derive(lambda m: m[key] / ref - 1, a["_sample"])
+            claims.append(claim(f"dem-vs-table2-{key}-k{ks:g}", f"our DEM reproduces Table 2's {label} at k* = {ks:g} (check of our DEM)",
+                                f"{label} = {ref} (Vescovi & Luding, paper-quoted)",
+                                quantity=f"our DEM {label} over the quoted value − 1", measured=100 * val, error=100 * err,
+                                unit="%", error_kind=ERR_BLOCKS, test="|x|<", threshold=5.0))
     if 1e3 in dem:
         a = dem[1e3]
-        for key, label in (("T_star", "T*"), ("p_star", "p*"), ("tau_star", "τ*")):
-            ref = quoted[1e3][key]
-            claims.append(claim(f"dem-vs-table2-{key}", f"our DEM reproduces Table 2's {label} at k* = 10³ (check of our DEM)",
-                                f"{label} = {ref} (Vescovi & Luding, paper-quoted)", a[key], a[key + "_se"],
-                                HOLDS if abs(a[key] / ref - 1) <= 0.05 else FAILS, "within 5 % of the quoted value"))
         for name in ("classical", "sskt"):
-            e_m = a["models"][name]["p_star"] / a["p_star"] - 1
-            claims.append(claim(f"{name}-p-ourdem", f"{name} p* at our DEM's T* vs our DEM p* (k* = 10³)",
-                                "SSKT matches, KT over-predicts", 100 * e_m, 100 * a["p_star_se"] / a["p_star"],
-                                HOLDS if (abs(e_m) <= 0.10) == (name == "sskt") else FAILS,
-                                ("|model/DEM − 1| ≤ 10 %" if name == "sskt" else "model/DEM − 1 > 10 %") + " (value in %)"))
-    r = sk[1e3]
-    e_p = r["p_star_at_dem_T"] / r["dem_p_star"] - 1
-    claims.append(claim("table2-sskt-p", "SSKT p* at the DEM's T* matches Table 2 (k* = 10³)",
-                        f"p* = {r['dem_p_star']} (paper-quoted DEM)", 100 * e_p, None, HOLDS if abs(e_p) <= 0.10 else FAILS,
-                        "|SSKT/DEM − 1| ≤ 10 % (value in %), model fed the quoted T*; DEM value is the paper's, not ours"))
-    d_bj = sk[1e3]["p_star_at_dem_T"] / bj[1e3]["p_star_at_dem_T"] - 1
-    claims.append(claim("sskt-vs-bj-shear", "SSKT and Berzi & Jenkins differ little in steady shear",
-                        "'not much difference'", 100 * d_bj, None, HOLDS if abs(d_bj) <= 0.10 else FAILS,
-                        "|p*_SSKT/p*_BJ − 1| ≤ 10 % at k* = 10³, at the quoted DEM T* (value in %)"))
-    return {"title": "Table 2: steady shear at phi = 0.6", "metrics": {"rows": rows, "dem": list(dem.values())},
+            rows_g = {}
+            for g in g0s:
+                val, err = derive(_model_rel(a, name, g, "p_star"), a["_sample"])
+                rows_g[g] = claim(f"{name}-p-ourdem", f"{name} p* at our DEM's T* vs our DEM p* (k* = 10³)",
+                                  "SSKT matches, KT over-predicts", quantity=f"{name} p* at our DEM's T* over our DEM's − 1",
+                                  measured=100 * val, error=100 * err, unit="%", error_kind=ERR_JACKKNIFE,
+                                  test="|x|<" if name == "sskt" else ">", threshold=10.0)
+            claims.append(by_g0(rows_g))
+    rows_p, rows_bj = {}, {}
+    for g in g0s:
+        sk = {r["k_star"]: r for r in rows_by_g0[g] if r["model"] == "sskt"}
+        bj = {r["k_star"]: r for r in rows_by_g0[g] if r["model"] == "berzi-jenkins"}
+        r = sk[1e3]
+        e_p = r["p_star_at_dem_T"] / r["dem_p_star"] - 1
+        rows_p[g] = claim("table2-sskt-p", "SSKT p* at the DEM's T* matches Table 2 (k* = 10³)",
+                          f"p* = {r['dem_p_star']} (paper-quoted DEM)",
+                          quantity="SSKT p* at the quoted T* over the quoted p* − 1", measured=100 * e_p, error=None,
+                          unit="%", error_kind=ERR_NONE_QUOTED, test="|x|<", threshold=10.0)
+        d_bj = sk[1e3]["p_star_at_dem_T"] / bj[1e3]["p_star_at_dem_T"] - 1
+        rows_bj[g] = claim("sskt-vs-bj-shear", "SSKT and Berzi & Jenkins differ little in steady shear", "'not much difference'",
+                           quantity="p*_SSKT/p*_BJ − 1 at k* = 10³, both at the quoted DEM T*", measured=100 * d_bj, error=None,
+                           unit="%", error_kind=ERR_NONE_MODELS, test="|x|<", threshold=10.0)
+    claims += [by_g0(rows_p), by_g0(rows_bj)]
+    return {"title": "Table 2: steady shear at phi = 0.6", "metrics": {"rows": rows, "rows_by_g0": rows_by_g0,
+                                                                       "dem": [_public(v) for v in dem.values()]},
             "claims": claims, "figures": [png], "missing": missing,
             "choices": {"dem": f"d = {D:g} m, rho = {RHO:g} kg/m^3, shear rate {RATE:g} 1/s, N = {n}, strain {strain:g}",
-                        "quoted": "Table 2 DEM numbers are Vescovi & Luding (2016) as quoted by the paper (physics-notes §7)",
+                        "g0": f"{label0} (verdicts under {', '.join(G0_CHOICES[g][2] for g in g0s[1:])} beside it)",
+                        "quoted": "Table 2 DEM numbers are Vescovi & Luding (2016) as quoted by the paper (conventions §7)",
                         "backend": ", ".join(sorted({v["backend"] for v in dem.values()})) or "none"}}
 
 
@@ -177,7 +271,7 @@ def fig6(ctx: Context) -> dict:
                 g["Te_Tk_map"] = float(rmap(mu, e, np.array([ph]), np.array([ks, 1.001 * ks])).ratio[0, 0])
                 got.append(g)
             except Unavailable as exc:
-                missing.append(f"DEM shear not available yet: {exc}")
+                missing.append(f"DEM: {exc}")
                 break
         if got:
             sc = ax[0, j].scatter([g["phi"] for g in got], [g["k_star"] for g in got], c=[g.get("tDEM_tc", math.nan) for g in got],
@@ -190,7 +284,7 @@ def fig6(ctx: Context) -> dict:
                                   linespacing=1.0)
             metrics[f"{mu:g}"]["dem"] = got
         elif pts:
-            unavailable_note(ax[0, j], "DEM t_DEM/t_c: shear not available yet")
+            unavailable_note(ax[0, j], "DEM t_DEM/t_c: no DEM run")
         else:
             unavailable_note(ax[0, j], "DEM t_DEM/t_c points only in --full")
         ax[0, j].set(yscale="log", xlabel="φ", ylabel="k*", title=f"fig6: μ = {mu:g}, e = {e} (φ_c = {r.phi_c:g})")
@@ -203,22 +297,36 @@ def fig6(ctx: Context) -> dict:
                                                                   "Te_Tk_map", "T_star", "p_star", "tau_star")}
         write_csv(ctx.out / "fig6_dem.csv", dcols, {"e": e, "N": n, "strain": strain, "backend": pts[0]["backend"]})
     pairs = [(a, b) for i, a in enumerate(pts) for b in pts[i + 1:] if "tDEM_tc" in a and "tDEM_tc" in b]
+    claims = []
     if pairs:
-        conc = sum(1 for a, b in pairs if (a["tDEM_tc"] - b["tDEM_tc"]) * (a["Te_Tk_map"] - b["Te_Tk_map"]) > 0) / len(pairs)
-        rel = [g["Te_Tk_map"] / g["Te_Tk"] - 1 for g in pts]
-        claims = [claim("regime-map", "SSKT's T_e/T_k and Campbell's t_DEM/t_c rank the flows alike (fig. 6)", "'a very similar profile'",
-                        100 * conc, None, HOLDS if conc == 1.0 else FAILS,
-                        f"per cent of DEM point pairs where t_DEM/t_c and the map's T_e/T_k are ordered alike ({len(pairs)} pairs)"),
-                  claim("regime-te", "the map's T_e/T_k matches the DEM's T_e/T_k at the DEM points", "T_e/T_k = H t_c/t_f in shear",
-                        100 * float(np.sqrt(np.mean(np.square(rel)))), None,
-                        HOLDS if float(np.max(np.abs(rel))) <= 0.2 else FAILS,
-                        "RMS relative error (value in %); holds if every point is within 20 %")]
+        # a pair counts only where the DEM resolves the order of t_DEM/t_c (difference beyond 2 SE)
+        resolved = [(a, b) for a, b in pairs
+                    if abs(a["tDEM_tc"] - b["tDEM_tc"]) > 2 * math.hypot(a["tDEM_tc_se"], b["tDEM_tc_se"])]
+        conc = sum(1 for a, b in resolved if (a["tDEM_tc"] - b["tDEM_tc"]) * (a["Te_Tk_map"] - b["Te_Tk_map"]) > 0)
+        share = 100 * conc / len(resolved) if resolved else None
+        verdict = UNDECIDED if not resolved else (HOLDS if conc == len(resolved) else FAILS)
+        claims.append(claim("regime-map", "SSKT's T_e/T_k and Campbell's t_DEM/t_c rank the flows alike (fig. 6)",
+                            "'a very similar profile'",
+                            quantity=(f"share of DEM point pairs ordered alike by t_DEM/t_c and the map's T_e/T_k, among the "
+                                      f"{len(resolved)} of {len(pairs)} pairs whose t_DEM/t_c differ by more than 2 SE"),
+                            measured=share, error=None, unit="%", error_kind=ERR_COUNT, test=">", threshold=100.0,
+                            verdict=verdict, criterion=REGIME_CRITERION))
+        fns = [(lambda ratio: (lambda m: ratio / m["Te_Tk"] - 1))(g["Te_Tk_map"]) for g in pts]
+        worst, worst_se = derive(lambda *m: max(abs(f(x)) for f, x in zip(fns, m)), *[g["_sample"] for g in pts])
+        claims.append(claim("regime-te", "the map's T_e/T_k matches the DEM's T_e/T_k at the DEM points", "T_e/T_k = H t_c/t_f in shear",
+                            quantity=f"largest |map T_e/T_k over DEM T_e/T_k − 1| over {len(pts)} frictional sheared runs "
+                                     f"(RMS {100 * rms([f(g['_sample'].full) for f, g in zip(fns, pts)]):.1f} %)",
+                            measured=100 * worst, error=100 * worst_se, unit="%", error_kind=ERR_JACKKNIFE, test="<",
+                            threshold=20.0))
     else:
         note = "; ".join(sorted(set(missing))) or "no DEM points at this size"
-        claims = [claim("regime-map", "SSKT's T_e/T_k and Campbell's t_DEM/t_c rank the flows alike (fig. 6)", "'a very similar profile'",
-                        None, None, UNTESTED, "DEM t_DEM/t_c at a set of (φ, k*) points", note)]
+        claims.append(not_measured("regime-map", "SSKT's T_e/T_k and Campbell's t_DEM/t_c rank the flows alike (fig. 6)",
+                                   "'a very similar profile'", "share of DEM point pairs ordered alike", note,
+                                   error_kind=ERR_COUNT, unit="%", criterion=REGIME_CRITERION))
+    for mu in mus:
+        metrics[f"{mu:g}"]["dem"] = [_public(g) for g in metrics[f"{mu:g}"].get("dem", [])]
     return {"title": "Regime maps", "metrics": metrics, "claims": claims, "figures": [png], "missing": sorted(set(missing)),
-            "choices": {"phi_c": "flows' documented defaults (unverified, physics-notes §8)",
+            "choices": {"phi_c": "flows' documented defaults (unverified, conventions §8)",
                         "dem": f"frictional LSD (mu as in the panel), e = {e}, N = {n}, strain {strain:g}, d = {D:g} m, "
                                f"rho = {RHO:g} kg/m^3, shear rate {RATE:g} 1/s; DEM points {len(dem_pts)}"}}
 
@@ -227,6 +335,8 @@ def fig6(ctx: Context) -> dict:
 @recipe("fig7", "p* and tau* vs phi for k* = 1e3, 1e4, 1e5 (e = 0.7): DEM and the models")
 def fig7(ctx: Context) -> dict:
     shear = flows_function("steady_shear")
+    g0s = g0_order(ctx)
+    label0 = G0_CHOICES[g0s[0]][2]
     k_stars = (1e3, 1e4, 1e5)
     phi = np.linspace(0.1, 0.6, 26)
     fig, ax = figure(2)
@@ -239,7 +349,7 @@ def fig7(ctx: Context) -> dict:
     for i, ks in enumerate(k_stars):
         mat = Material.from_k_star(d=D, rho=RHO, k_star=ks, shear_rate=RATE, e=0.7)
         for name in SHEAR_MODELS:
-            r = shear(model(name, mat, rdf="torquato"), phi, RATE)
+            r = shear(shear_model(name, mat, g0s[0]), phi, RATE)
             cols[f"p_star_{name}_k{ks:g}"] = r.p_star
             cols[f"tau_star_{name}_k{ks:g}"] = r.tau_star
             if name in ("sskt", "classical"):
@@ -253,12 +363,12 @@ def fig7(ctx: Context) -> dict:
             try:
                 pt = dem_shear_point(ctx, ph, ks, 0.7, 0.0, n, strain, f"fig7_phi{ph:g}_kstar{ks:g}")
             except Unavailable as exc:
-                missing.append(f"DEM shear not available yet: {exc}")
+                missing.append(f"DEM: {exc}")
                 break
             T_k = pt["T_star"] * (D * RATE) ** 2
             pt["models"] = {}
             for name in SHEAR_MODELS:
-                m = shear(model(name, mat, rdf="torquato"), ph, RATE, T_k=T_k)
+                m = shear(shear_model(name, mat, g0s[0]), ph, RATE, T_k=T_k)
                 pt["models"][name] = {"p_star": float(m.p_star), "tau_star": float(m.tau_star)}
             dem.append(pt)
         q = [p for p in dem if p["k_star"] == ks]
@@ -270,18 +380,19 @@ def fig7(ctx: Context) -> dict:
                     ax[0, j].plot([p["phi"] for p in q], [p["models"][name][key] for p in q], mk, color=f"C{i}", ms=9,
                                   label=f"{STYLE[name]['label']} at DEM T*" if j == 0 else None)
     if not dem:
-        unavailable_note(ax[0, 0], "DEM: shear not available yet;\ncurves use each model's own T*")
+        unavailable_note(ax[0, 0], "no DEM run;\ncurves use each model's own T*")
     ax[0, 0].set(yscale="log", xlabel="φ", ylabel="p*", title="fig7a: e = 0.7 (lines: models' own T*)")
     ax[0, 1].set(yscale="log", xlabel="φ", ylabel="τ*", title="fig7b (x: KT, +: SSKT, at the DEM T*)")
     ax[0, 0].legend(fontsize=6)
     png = save_figure(fig, ctx.out / "fig7.png")
-    write_csv(ctx.out / "fig7.csv", cols, {"e": 0.7, "T*": "each model's own steady-state T*", "g0": "Torquato"})
+    write_csv(ctx.out / "fig7.csv", cols, {"e": 0.7, "T*": "each model's own steady-state T*", "g0": label0})
     if dem:
         dcols = {k: [p[k] for p in dem] for k in ("phi", "k_star", "T_star", "T_star_se", "p_star", "p_star_se", "tau_star", "tau_star_se")}
         for name in SHEAR_MODELS:
             for key in ("p_star", "tau_star"):
                 dcols[f"{key}_{name}_at_dem_T"] = [p["models"][name][key] for p in dem]
-        write_csv(ctx.out / "fig7_dem.csv", dcols, {"e": 0.7, "backend": dem[0]["backend"], "N": n, "strain": strain})
+        write_csv(ctx.out / "fig7_dem.csv", dcols, {"e": 0.7, "backend": dem[0]["backend"], "N": n, "strain": strain,
+                                                    "g0": label0})
     errs = {}
     for name in SHEAR_MODELS:
         for key in ("p_star", "tau_star"):
@@ -289,21 +400,55 @@ def fig7(ctx: Context) -> dict:
     claims = []
     if dem:
         dense = max(dem, key=lambda p: (p["phi"], -p["k_star"]))
-        kt_e = dense["models"]["classical"]["p_star"] / dense["p_star"] - 1
-        sk_e = dense["models"]["sskt"]["p_star"] / dense["p_star"] - 1
-        se = dense["p_star_se"] / dense["p_star"]
-        claims.append(claim("kt-overpredicts-dense", "classical KT over-predicts p at large φ (fig. 7)", "KT over-predicts p and τ",
-                            100 * kt_e, 100 * se, HOLDS if kt_e > 0.10 else FAILS,
-                            f"KT/DEM − 1 of p* > 10 % at φ = {dense['phi']:g}, k* = {dense['k_star']:g} (value in %), at the DEM T*"))
-        claims.append(claim("sskt-shear-p", "SSKT matches the DEM pressure at large φ (fig. 7)", "SSKT matches the DEM",
-                            100 * sk_e, 100 * se, HOLDS if abs(sk_e) <= 0.10 else FAILS,
-                            f"|SSKT/DEM − 1| of p* ≤ 10 % at φ = {dense['phi']:g}, k* = {dense['k_star']:g} (value in %), at the DEM T*"))
+        dilute = min(dem, key=lambda p: (p["phi"], -p["k_star"]))
+        where = f"φ = {dense['phi']:g}, k* = {dense['k_star']:g}"
+        for key, label in (("p_star", "p"), ("tau_star", "τ")):
+            kt_rows, sk_rows = {}, {}
+            for g in g0s:
+                v, e = derive(_model_rel(dense, "classical", g, key), dense["_sample"])
+                kt_rows[g] = claim(f"kt-overpredicts-dense-{label.replace('τ', 'tau')}",
+                                   f"classical KT over-predicts {label} at large φ (fig. 7)", "KT over-predicts p and τ",
+                                   quantity=f"KT/DEM − 1 of {label}* at {where}, KT at the DEM's T*", measured=100 * v,
+                                   error=100 * e, unit="%", error_kind=ERR_JACKKNIFE, test=">", threshold=10.0)
+                v, e = derive(_model_rel(dense, "sskt", g, key), dense["_sample"])
+                sk_rows[g] = claim(f"sskt-shear-{label.replace('τ', 'tau')}", f"SSKT matches the DEM {label} at large φ (fig. 7)",
+                                   "SSKT matches the DEM",
+                                   quantity=f"SSKT/DEM − 1 of {label}* at {where}, SSKT at the DEM's T*", measured=100 * v,
+                                   error=100 * e, unit="%", error_kind=ERR_JACKKNIFE, test="|x|<", threshold=10.0)
+            claims += [by_g0(kt_rows), by_g0(sk_rows)]
+        if dilute["phi"] <= 0.3:
+            rows_g = {}
+            for g in g0s:
+                fk, fs = _model_rel(dilute, "classical", g, "p_star"), _model_rel(dilute, "sskt", g, "p_star")
+                v, e = derive(lambda m: max(abs(fk(m)), abs(fs(m))), dilute["_sample"])
+                rows_g[g] = claim("dilute-shear-both", "at small φ both KT and SSKT match the DEM (fig. 7)",
+                                  "'the results from both KT model and SSKT model could match the DEM results well'",
+                                  quantity=f"larger of |KT/DEM − 1| and |SSKT/DEM − 1| of p* at φ = {dilute['phi']:g}, "
+                                           f"k* = {dilute['k_star']:g}", measured=100 * v, error=100 * e, unit="%",
+                                  error_kind=ERR_JACKKNIFE, test="<", threshold=10.0)
+            claims.append(by_g0(rows_g))
+        phi_d = dense["phi"]
+        same = sorted((p for p in dem if p["phi"] == phi_d), key=lambda p: p["k_star"])
+        if len(same) >= 2:
+            soft, stiff = same[0], same[-1]
+            rows_g = {}
+            for g in g0s:
+                fa, fb = _model_rel(soft, "classical", g, "p_star"), _model_rel(stiff, "classical", g, "p_star")
+                v, e = derive(lambda x, y: fa(x) - fb(y), soft["_sample"], stiff["_sample"])
+                rows_g[g] = claim("kt-softer-worse", "smaller k increases the KT discrepancy (fig. 7)",
+                                  "'smaller k results in larger t_c/t_f and further increases the discrepancy'",
+                                  quantity=f"KT/DEM − 1 of p* at k* = {soft['k_star']:g} minus that at {stiff['k_star']:g} (φ = {phi_d:g})",
+                                  measured=100 * v, error=100 * e, unit="%", error_kind=ERR_JACKKNIFE, test=">", threshold=0.0)
+            claims.append(by_g0(rows_g))
     else:
-        claims.append(claim("kt-overpredicts-dense", "classical KT over-predicts p and τ at large φ (fig. 7)",
-                            "KT over-predicts", None, None, UNTESTED, "DEM p*, τ* vs φ", "; ".join(sorted(set(missing)))))
+        claims.append(not_measured("kt-overpredicts-dense-p", "classical KT over-predicts p and τ at large φ (fig. 7)",
+                                   "KT over-predicts", "KT/DEM − 1 of p*", "; ".join(sorted(set(missing))),
+                                   test=">", threshold=10.0, unit="%"))
+    dem = [_public(p) for p in dem]
     return {"title": "p*, tau* vs phi", "metrics": {"dem": dem, "rel_err_at_dem_T": errs}, "claims": claims, "figures": [png],
             "missing": sorted(set(missing)),
             "choices": {"models": "lines: each model's own steady T*; markers: models fed the DEM-measured T_k (as the paper)",
+                        "g0": f"{label0} (verdicts under {', '.join(G0_CHOICES[g][2] for g in g0s[1:])} beside it)",
                         "dem": f"d = {D:g} m, rho = {RHO:g} kg/m^3, shear rate {RATE:g} 1/s, N = {n}, strain {strain:g} "
                                "(first third discarded), frictionless, e = 0.7"}}
 
