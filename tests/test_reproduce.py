@@ -97,24 +97,50 @@ def test_cached_runs_are_not_reused_by_another_engine_version(tmp_path, monkeypa
     assert len(calls) == 2 * n  # every run made again, none taken from the old cache
 
 
-def test_missing_engine_is_reported_not_faked(tmp_path, monkeypatch):
-    import sskt.reproduce.core as core
+def test_a_case_the_engine_refuses_is_reported_not_faked(tmp_path):
+    def refusing(case, out=None, progress=False):
+        raise NotImplementedError("this contact law")
 
-    def unavailable():
-        raise core.Unavailable("the built-in DEM engine (sskt.dem.run) is not available yet")
-
-    monkeypatch.setattr(core, "dem_engine", unavailable)
-    res = run_recipe("fig3", tmp_path, "tiny", log=lambda m: None)
-    assert res["status"] == "skipped" and "not available" in res["missing"][0]
+    res = run_recipe("fig3", tmp_path, "tiny", engine=refusing, log=lambda m: None)
+    assert res["status"] == "skipped" and "cannot run" in res["missing"][0] and res["claims"] == []
 
 
-def test_shear_dem_is_skipped_until_supported(tmp_path):
-    res = run_recipe("table2", tmp_path, "tiny", log=lambda m: None)
-    assert res["status"] in ("partial", "ok")
-    if res["status"] == "partial":
-        assert any("shear not available" in m for m in res["missing"])
-        tau_p = [c for c in res["claims"] if c["id"] == "tau-p-k"][0]
-        assert tau_p["verdict"] == "not measured" and tau_p["measured"] is None
+def test_result_json_carries_provenance_and_case_hashes(tmp_path):
+    from sskt import provenance
+
+    res = run_recipe("fig1", tmp_path, "tiny", engine=_fake_engine, log=lambda m: None)
+    data = json.loads((tmp_path / "fig1" / "result.json").read_text())
+    block = data["provenance"]
+    assert block["sskt"] == provenance.sskt_version() and block["backend"]["name"] == "builtin"
+    assert {"numpy", "numba"} <= set(block["versions"])
+    for run in res["dem_runs"]:
+        assert len(run["case_hash"]) == 64
+    # the hash is that of the resolved case the run was given
+    from sskt.dem import load_case
+
+    tag = res["dem_runs"][0]["tag"]
+    assert provenance.case_hash(load_case(tmp_path / "fig1" / "cases" / f"{tag}.toml")) == res["dem_runs"][0]["case_hash"]
+
+
+def test_every_claim_states_value_error_threshold_and_error_kind(tmp_path):
+    from sskt.reproduce.stats import TESTS, VERDICTS
+
+    res = run_recipe("fig2a", tmp_path, "tiny", engine=_fake_engine, log=lambda m: None)
+    assert res["claims"]
+    for c in res["claims"]:
+        assert c["verdict"] in VERDICTS and c["test"] in TESTS and isinstance(c["threshold"], float)
+        assert c["error_kind"] and c["quantity"] and c["criterion"].startswith("holds if")
+
+
+def test_options_are_checked_and_rerun_on_change(tmp_path):
+    with pytest.raises(ValueError, match="option g0 = 'ideal-gas' is not allowed"):
+        run_recipe("fig1", tmp_path, "tiny", engine=_fake_engine, options={"g0": "ideal-gas"}, log=lambda m: None)
+    with pytest.raises(ValueError, match="option 'phi_c' is unknown"):
+        run_recipe("fig1", tmp_path, "tiny", engine=_fake_engine, options={"phi_c": 0.6}, log=lambda m: None)
+    logs = []
+    run_recipe("fig1", tmp_path, "tiny", engine=_fake_engine, log=logs.append)
+    run_recipe("fig1", tmp_path, "tiny", engine=_fake_engine, options={"g0": "chialvo-sundaresan"}, log=logs.append)
+    assert not any("done already" in m for m in logs)  # another option is another result
 
 
 # ------------------------------------------------------------------------------------------ real engine
@@ -140,7 +166,8 @@ def test_all_tiny_writes_everything(tiny_all):
             assert (out / rid / f).stat().st_size > 1000
         assert list((out / rid).glob("*.csv")), rid
         for c in data["claims"]:
-            assert c["verdict"] in ("holds", "does not hold", "not measured")
+            assert c["verdict"] in ("holds", "does not hold", "undecided", "not measured")
+        assert data["provenance"]["backend"]["name"] == "builtin"
     text = (out / "report.md").read_text()
     assert "| fig9 |" in text and "![fig9](fig9/fig9.png)" in text
     assert (out / "report.html").read_text().count("<img") >= len(RECIPE_IDS)
@@ -177,6 +204,60 @@ def test_cli_fig9_prints_table(tiny_all, capsys):
     assert main(["reproduce", "fig9", "--tiny", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "sskt-corrected" in text and "T_k rms" in text and "SSKT beats classical KT" in text
+
+
+@needs_engine
+def test_report_shows_every_claim_with_its_numbers(tiny_all):
+    out, results = tiny_all
+    html = (out / "report.html").read_text()
+    md = (out / "report.md").read_text()
+    report = json.loads((out / "report.json").read_text())
+    assert report["provenance"]["sskt"] and report["provenance"]["backend"]["name"] == "builtin"
+    assert 'id="provenance"' in html and "Provenance" in md
+    rows = [c for r in results.values() for c in r["claims"]]
+    assert len(report["rows"]) == len(rows)
+    for c in rows:
+        assert c["criterion"] in html.replace("&lt;", "<").replace("&gt;", ">")
+        assert c["error_kind"] in md
+    for text in (html, md):
+        assert "LAMMPS" not in text and "fall back" not in text  # every run is on the built-in engine
+        assert "built-in engine (sskt " in text
+    counts = report["counts"]
+    assert sum(counts.values()) == len(rows)
+    assert f"{counts['undecided']} undecided" in md
+
+
+@needs_engine
+def test_table2_central_statement_and_g0_side_by_side(tiny_all):
+    out, results = tiny_all
+    claims = {c["id"]: c for c in results["table2"]["claims"]}
+    for cid in ("p-ratio-f", "tau-ratio-f"):
+        c = claims[cid]
+        assert c["measured"] is not None and c["error"] is not None and c["error"] > 0
+        assert list(c["by_g0"]) == ["torquato", "chialvo-sundaresan"]
+        assert c["by_g0"]["torquato"]["measured"] != c["by_g0"]["chialvo-sundaresan"]["measured"]
+    assert "tau-p-k" in claims and "T-k" in claims
+    md = (out / "report.md").read_text()
+    assert "Dense-shear verdicts under each g0" in md
+    assert "Torquato, φ_c = 0.64" in md and "Chialvo–Sundaresan, φ_c = 0.634" in md
+
+
+@needs_engine
+def test_g0_option_puts_its_verdicts_first(tiny_all, capsys):
+    from sskt.cli import main
+
+    out, results = tiny_all
+    assert main(["reproduce", "table2", "--tiny", "--g0", "chialvo-sundaresan", "--out", str(out / "cs")]) == 0
+    data = json.loads((out / "cs" / "table2" / "result.json").read_text())
+    c = {c["id"]: c for c in data["claims"]}["p-ratio-f"]
+    assert list(c["by_g0"]) == ["chialvo-sundaresan", "torquato"]
+    assert c["measured"] == c["by_g0"]["chialvo-sundaresan"]["measured"]
+    base = {c["id"]: c for c in results["table2"]["claims"]}["p-ratio-f"]
+    assert c["by_g0"]["torquato"]["measured"] == pytest.approx(base["measured"])
+    assert data["options"] == {"g0": "chialvo-sundaresan"} and "--g0 chialvo-sundaresan" in data["command"]
+    capsys.readouterr()
+    assert main(["reproduce", "table2", "--tiny", "--g0", "hard-spheres", "--out", str(out / "cs")]) == 2
+    assert "hard-spheres" in capsys.readouterr().err
 
 
 def test_cli_list(capsys):

@@ -1,13 +1,26 @@
-"""The validation report: ``report.md`` and ``report.html`` with every figure and the claims table."""
+"""The validation report: ``report.html``, ``report.md`` and ``report.json`` from the recipes' results.
+
+Both documents are rendered from the Jinja2 templates in ``sskt/reproduce/templates/`` with one
+context (:func:`report_context`): the provenance block of the run, the verdict counts, one row per
+claim of the paper (statement, the quantity that judges it, measured value ± error, the error used,
+threshold, verdict), the dense-shear claims under each g0 side by side, and every recipe's figures,
+choices and DEM backend. ``report.json`` holds the same context as data.
+"""
 
 from __future__ import annotations
 
 import datetime as _dt
-import html
 import json
+import math
 from pathlib import Path
 
-from .core import FAILS, HOLDS, RECIPES, UNTESTED, pm
+import jinja2
+
+from .. import provenance
+from .core import RECIPES, VERDICTS, _atomic_write, fnum, pm, write_json
+
+#: CSS class of each verdict in the HTML report
+VERDICT_CLASS = {"holds": "holds", "does not hold": "fails", "undecided": "undecided", "not measured": "untested"}
 
 
 def claims_rows(results: dict) -> list[dict]:
@@ -20,17 +33,19 @@ def claims_rows(results: dict) -> list[dict]:
 
 
 def measured_text(row: dict) -> str:
-    """'value ± error unit' of a claim row."""
-    text = pm(row["measured"], row["error"])
-    return f"{text} {row['unit']}" if row.get("unit") and row["measured"] is not None else text
+    """'value ± error unit' of a claim row ('n/a' when not measured)."""
+    if row.get("measured") is None:
+        return "n/a"
+    text = pm(row["measured"], row.get("error"))
+    return f"{text} {row['unit']}" if row.get("unit") else text
 
 
 def claims_text(results: dict) -> str:
     """Plain-text claims table for the terminal."""
     rows = claims_rows(results)
-    lines = [f"{'recipe':<10}{'verdict':<15}{'measured':>22}  claim"]
+    lines = [f"{'recipe':<10}{'verdict':<15}{'measured':>22}  {'criterion':<28}claim"]
     for r in rows:
-        lines.append(f"{r['recipe']:<10}{r['verdict']:<15}{measured_text(r):>22}  {r['statement']}")
+        lines.append(f"{r['recipe']:<10}{r['verdict']:<15}{measured_text(r):>22}  {r.get('criterion', ''):<28}{r['statement']}")
     return "\n".join(lines)
 
 
@@ -43,67 +58,98 @@ def _load_results(out: Path) -> dict:
     return res
 
 
+def _backends(res: dict) -> list[str]:
+    """'builtin (sskt 0.1.0)'-style names of the DEM backends a recipe's runs used."""
+    seen = []
+    for run in res.get("dem_runs", []):
+        b = run.get("backend", "?")
+        name = f"built-in engine (sskt {run.get('sskt', '?')})" if b == "builtin" else b
+        if name not in seen:
+            seen.append(name)
+    return seen
+
+
+def _g0_labels() -> dict[str, str]:
+    from .shear import G0_CHOICES
+
+    return {k: v[2] for k, v in G0_CHOICES.items()}
+
+
+def report_context(out, results: dict, *, size: str = "quick", wall_s: float | None = None) -> dict:
+    """Everything the report templates show, as plain data."""
+    out = Path(out)
+    rows = claims_rows(results)
+    for r in rows:
+        r["measured_text"] = measured_text(r)
+        r["verdict_class"] = VERDICT_CLASS.get(r["verdict"], "untested")
+    counts = {v: sum(1 for r in rows if r["verdict"] == v) for v in VERDICTS}
+    labels = _g0_labels()
+    g0_names = []
+    for r in rows:
+        for g in r.get("by_g0", {}):
+            if g not in g0_names:
+                g0_names.append(g)
+    g0_rows = []
+    for r in rows:
+        if "by_g0" not in r:
+            continue
+        cells = []
+        for g in g0_names:
+            c = r["by_g0"].get(g)
+            if c is None:
+                cells.append({"text": "—", "verdict": "not measured", "verdict_class": "untested"})
+            else:
+                cells.append({"text": measured_text({**r, **c}), "verdict": c["verdict"],
+                              "verdict_class": VERDICT_CLASS.get(c["verdict"], "untested")})
+        g0_rows.append({**r, "cells": cells})
+    recipes = []
+    for rid, res in results.items():
+        recipes.append({
+            "id": rid, "title": res.get("title", ""), "status": res.get("status", "?"),
+            "runtime_s": float(res.get("runtime_s") or 0.0), "n_dem_runs": len(res.get("dem_runs", [])),
+            "dem_seconds": float(res.get("dem_seconds") or 0.0), "backends": _backends(res),
+            "choices": {k: str(v) for k, v in (res.get("choices") or {}).items()},
+            "missing": list(res.get("missing", [])), "figures": [f"{rid}/{f}" for f in res.get("figures", [])],
+            "command": res.get("command", ""), "commit": (res.get(provenance.KEY) or {}).get("git", {}).get("commit"),
+        })
+    backends = sorted({b for rec in recipes for b in rec["backends"]})
+    block = provenance.provenance(backend="builtin", extra_versions={"jinja2": provenance.package_version("jinja2")})
+    total_rt = sum(rec["runtime_s"] for rec in recipes)
+    runs = {run.get("key", run.get("tag")): run for res in results.values() for run in res.get("dem_runs", [])}
+    dem_s = sum(float(run.get("wall_s") or 0.0) for run in runs.values())  # each run once, cached or not
+    return {
+        "title": f"sskt reproduction of Duan & Feng — validation report ({size})",
+        "size": size, "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "provenance": block, "provenance_json": json.dumps(block, indent=2),
+        "counts": counts, "n_claims": len(rows), "n_recipes": len(results), "rows": rows,
+        "g0_names": [labels.get(g, g) for g in g0_names], "g0_rows": g0_rows,
+        "recipes": recipes, "backends": backends, "total_runtime_s": total_rt, "dem_seconds": dem_s,
+        "wall_s": wall_s, "undecided_se": 2, "n_dem_runs": len(runs),
+    }
+
+
+def _env() -> jinja2.Environment:
+    env = jinja2.Environment(loader=jinja2.PackageLoader("sskt.reproduce", "templates"),
+                             autoescape=jinja2.select_autoescape(["html.j2"]), undefined=jinja2.StrictUndefined,
+                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+    env.filters["md"] = lambda x: str(x).replace("|", "\\|").replace("\n", " ")
+    env.filters["num"] = lambda x, d=3: fnum(x, d)
+    env.filters["secs"] = lambda x: "n/a" if x is None or not math.isfinite(x) else f"{x:.0f} s"
+    return env
+
+
+def render(template: str, context: dict) -> str:
+    """Render ``templates/<template>`` with ``context``."""
+    return _env().get_template(template).render(**context)
+
+
 def write_report(out, results: dict | None = None, *, size: str = "quick", wall_s: float | None = None) -> tuple[Path, Path]:
-    """Write ``out/report.md`` and ``out/report.html`` from the recipes' result.json files."""
+    """Write ``out/report.html``, ``out/report.md`` and ``out/report.json`` from the recipes' results
+    (read from ``out/<recipe>/result.json`` when not given); returns the paths of the HTML and markdown."""
     out = Path(out)
     results = results or _load_results(out)
-    rows = claims_rows(results)
-    n = {v: sum(1 for r in rows if r["verdict"] == v) for v in (HOLDS, FAILS, UNTESTED)}
-    total_rt = sum(r.get("runtime_s", 0.0) for r in results.values())
-    dem_s = sum(r.get("dem_seconds", 0.0) for r in results.values())
-    stamp = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
-    md = [f"# sskt reproduction of Duan & Feng — validation report ({size})", "",
-          f"Generated {stamp}. Recipes: {len(results)}; claims: {n[HOLDS]} hold, {n[FAILS]} do not hold, "
-          f"{n[UNTESTED]} not measured. Sum of recipe run times {total_rt:.0f} s (DEM {dem_s:.0f} s of it)"
-          + (f"; this invocation {wall_s:.0f} s." if wall_s is not None else "."), "",
-          "The DEM is the judge (sskt's built-in Numba engine; each run records its backend — sheared cases fall back",
-          "to sskt's LAMMPS backend only where the built-in engine has no Lees–Edwards): the models are evaluated at the DEM-measured state and",
-          "nothing is tuned toward the theory. Errors are standard errors (block averages of a steady window, or",
-          "the spread over independent seeds); 'measured' is what the criterion column names.", "",
-          "## Claims", "", "| recipe | claim | paper | measured | verdict | criterion | note |", "|---|---|---|---|---|---|---|"]
-    for r in rows:
-        cells = [r["recipe"], r["statement"], r["paper"], measured_text(r), f"**{r['verdict']}**", r["criterion"], r.get("note", "")]
-        md.append("| " + " | ".join(str(c).replace("|", "\\|").replace("\n", " ") for c in cells) + " |")
-    md += ["", "## Recipes", ""]
-    for rid, res in results.items():
-        md += [f"### {rid}: {res.get('title', '')}", "",
-               f"Status: **{res.get('status')}**, {res.get('runtime_s', 0):.1f} s, {len(res.get('dem_runs', []))} DEM runs "
-               f"(files in `{rid}/`: figure, CSV of every plotted point, `cases/*.toml`, `result.json`).", ""]
-        for k, v in (res.get("choices") or {}).items():
-            md.append(f"- {k}: {v}")
-        for m in res.get("missing", []):
-            md.append(f"- **missing**: {m}")
-        md.append("")
-        for f in res.get("figures", []):
-            md += [f"![{rid}]({rid}/{f})", ""]
-    md_text = "\n".join(md) + "\n"
-    (out / "report.md").write_text(md_text)
-
-    h = ["<!doctype html><html><head><meta charset='utf-8'><title>sskt reproduction report</title><style>",
-         "body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em}table{border-collapse:collapse;font-size:13px}",
-         "td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}.holds{background:#d4edda}",
-         ".does{background:#f8d7da}.not{background:#fff3cd}img{max-width:100%}</style></head><body>",
-         f"<h1>sskt reproduction of Duan &amp; Feng — validation report ({html.escape(size)})</h1>",
-         f"<p>{html.escape(md[2])}</p><p>The DEM is the judge: models are evaluated at the DEM-measured state; nothing is "
-         "tuned toward the theory. Errors are standard errors (block averages or independent seeds).</p>",
-         "<h2>Claims</h2><table><tr><th>recipe</th><th>claim</th><th>paper</th><th>measured</th><th>verdict</th>"
-         "<th>criterion</th><th>note</th></tr>"]
-    for r in rows:
-        cls = r["verdict"].split()[0]
-        h.append("<tr>" + "".join(f"<td>{html.escape(str(x))}</td>" for x in (r["recipe"], r["statement"], r["paper"],
-                 measured_text(r))) + f"<td class='{cls}'><b>{html.escape(r['verdict'])}</b></td>"
-                 + "".join(f"<td>{html.escape(str(x))}</td>" for x in (r["criterion"], r.get("note", ""))) + "</tr>")
-    h.append("</table><h2>Recipes</h2>")
-    for rid, res in results.items():
-        h.append(f"<h3>{html.escape(rid)}: {html.escape(res.get('title', ''))}</h3><p>Status <b>{html.escape(str(res.get('status')))}</b>, "
-                 f"{res.get('runtime_s', 0):.1f} s</p><ul>")
-        for k, v in (res.get("choices") or {}).items():
-            h.append(f"<li>{html.escape(k)}: {html.escape(str(v))}</li>")
-        for m in res.get("missing", []):
-            h.append(f"<li><b>missing</b>: {html.escape(m)}</li>")
-        h.append("</ul>")
-        for f in res.get("figures", []):
-            h.append(f"<img src='{html.escape(rid)}/{html.escape(f)}' alt='{html.escape(rid)}'>")
-    h.append("</body></html>")
-    (out / "report.html").write_text("\n".join(h) + "\n")
+    ctx = report_context(out, results, size=size, wall_s=wall_s)
+    _atomic_write(out / "report.html", render("report.html.j2", ctx))
+    _atomic_write(out / "report.md", render("report.md.j2", ctx))
+    write_json(out / "report.json", {k: v for k, v in ctx.items() if k not in ("provenance_json",)})
     return out / "report.html", out / "report.md"
