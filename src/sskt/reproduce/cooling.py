@@ -316,6 +316,11 @@ def fig9(ctx: Context) -> dict:
                                       f"{100 * v['Te_rms_rel_err']['sskt-corrected']:.1f} %)"),
                             measured=100 * te, error=100 * te_se, unit="%", error_kind=ERR_SEEDS, test="<", threshold=15.0))
         order = v["theta_rms_rel_err"]
+        bj, bj_se = derive(_rms_fn(dem_s, th_s, "berzi-jenkins"), dem_s["_sample"])
+        claims.append(claim("bj-fails-cooling", f"Berzi & Jenkins does not agree with the DEM in cooling at t_c/t_f = {v['kappa0']:.2f} (fig. 9b)",
+                            "'its prediction does not agree with the DEM simulations results'",
+                            quantity=f"Berzi & Jenkins' RMS relative error of T_k(τ) against the DEM (k = {soft} N/m)",
+                            measured=100 * bj, error=100 * bj_se, unit="%", error_kind=ERR_SEEDS, test=">", threshold=5.0))
         f_bj, f_ext, f_sk = (_rms_fn(dem_s, th_s, n) for n in ("berzi-jenkins", "berzi-jenkins-extended", "sskt"))
         gap, gap_se = derive(lambda m: min(f_bj(m) - f_ext(m), f_ext(m) - f_sk(m)), dem_s["_sample"])
         claims.append(claim("bj-order", "B&J worse than extended B&J, which is worse than SSKT (fig. 9b)",

@@ -444,6 +444,7 @@ def fig4(ctx: Context) -> dict:
                   quantity=f"RMS over {where} of SSKT's f/f_KT at the DEM's T_k over the DEM's − 1",
                   measured=100 * err["sskt"], error=100 * err_se["sskt"], unit="%", error_kind=ERR_JACKKNIFE,
                   test="<", threshold=5.0, note=f"largest rescaled deviation {100 * worst:.1f} %"),
+            _below_kt(pts),
             claim("f-sskt-vs-bj", "SSKT's frequency closer to the DEM than Berzi & Jenkins'", "SSKT 'matches better'",
                   quantity=(f"RMS relative error of B&J's f/f_KT minus SSKT's over {where} (B&J "
                             f"{100 * err['berzi-jenkins']:.1f} %, SSKT {100 * err['sskt']:.1f} %)"),
@@ -451,6 +452,19 @@ def fig4(ctx: Context) -> dict:
         ],
         "figures": [png],
     }
+
+
+def _below_kt(pts) -> dict:
+    """Claim row: the DEM's collision frequency falls below f_KT at the largest t_c/t_f measured."""
+    if not pts:
+        return not_measured("f-below-kt", "the DEM's collision frequency falls below f_KT as t_c/t_f grows", "",
+                            "1 − DEM f/f_KT", "no contact events", test=">", unit="%")
+    p = max(pts, key=lambda p: p["kappa"])
+    v, e = derive(lambda m: 1 - m["f_fKT"], p["_sample"])
+    return claim("f-below-kt", "the DEM's collision frequency falls below f_KT as t_c/t_f grows (fig. 4a)",
+                 "'the actual collision frequency is less than the value predicted by the classical KT'",
+                 quantity=f"1 − DEM f/f_KT at the largest measured t_c/t_f = {p['kappa']:.3f} (φ = {p['phi']:g})",
+                 measured=100 * v, error=100 * e, unit="%", error_kind=ERR_JACKKNIFE, test=">", threshold=0.0)
 
 
 # ------------------------------------------------------------------------------------------ fig 5
@@ -481,6 +495,7 @@ def fig5(ctx: Context) -> dict:
     errs = {q: v[0] for q, v in both.items()}
     pc_worst, pc_worst_se = rel_stat(pts, "sskt", "p_col", stat=lambda r: max(abs(x) for x in r))
     diff, diff_se = rel_diff(pts, "classical", "sskt", "p_col")
+    f_diff, f_diff_se = rel_diff(pts, "classical", "sskt", "f")
     return {
         "title": "f, p_kin, p_col at phi = 0.3", "choices": _choices(ctx),
         "metrics": {"model_rms_rel_err": errs, "model_rms_rel_err_se": {q: v[1] for q, v in both.items()},
@@ -492,6 +507,11 @@ def fig5(ctx: Context) -> dict:
                   quantity=f"largest |SSKT/DEM − 1| of p_col over {len(pts)} gases, SSKT at the DEM's T_k",
                   measured=100 * pc_worst, error=100 * pc_worst_se, unit="%", error_kind=ERR_JACKKNIFE, test="<",
                   threshold=10.0),
+            claim("f-sskt-vs-kt", "SSKT's collision frequency matches the DEM's reduced frequency better than KT's (fig. 5a)",
+                  "SSKT 'could match the reduced collision frequency better as t_c/t_f increases'",
+                  quantity=(f"RMS relative error of classical KT's f minus SSKT's over {len(pts)} gases at φ = 0.3 "
+                            f"(KT {100 * errs['f']['classical']:.1f} %, SSKT {100 * errs['f']['sskt']:.1f} %)"),
+                  measured=100 * f_diff, error=100 * f_diff_se, unit="%", error_kind=ERR_JACKKNIFE, test=">", threshold=0.0),
             claim("pcol-reduced", "p_col follows the reduced frequency (SSKT beats classical KT)", "p_col varies with f",
                   quantity=(f"RMS relative error of classical KT's p_col minus SSKT's (KT {100 * errs['p_col']['classical']:.1f} %, "
                             f"SSKT {100 * errs['p_col']['sskt']:.1f} %)"),

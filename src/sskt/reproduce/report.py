@@ -18,6 +18,7 @@ import jinja2
 
 from .. import provenance
 from .core import RECIPES, VERDICTS, _atomic_write, fnum, pm, write_json
+from .stats import ERROR_KINDS
 
 #: CSS class of each verdict in the HTML report
 VERDICT_CLASS = {"holds": "holds", "does not hold": "fails", "undecided": "undecided", "not measured": "untested"}
@@ -125,6 +126,7 @@ def report_context(out, results: dict, *, size: str = "quick", wall_s: float | N
         "g0_names": [labels.get(g, g) for g in g0_names], "g0_rows": g0_rows,
         "recipes": recipes, "backends": backends, "total_runtime_s": total_rt, "dem_seconds": dem_s,
         "wall_s": wall_s, "undecided_se": 2, "n_dem_runs": len(runs),
+        "error_kinds": {k: ERROR_KINDS.get(k, k) for k in dict.fromkeys(r["error_kind"] for r in rows)},
     }
 
 

@@ -38,16 +38,26 @@ UNDECIDED_SE = 2.0
 
 N_BLOCKS = 8
 
-#: the errors a criterion can use (each claim row names one)
-ERR_BLOCKS = f"standard error of the DEM block average ({N_BLOCKS} blocks of the steady window)"
-ERR_JACKKNIFE = (f"jackknife standard error over the DEM's {N_BLOCKS} time blocks of each run, independent runs "
-                 "in quadrature (propagates the DEM value's error and that of the measured state the model is fed)")
-ERR_RATIO = (f"propagated standard error of a ratio of independent DEM runs (jackknife over {N_BLOCKS} time "
-             "blocks of each run)")
-ERR_SEEDS = "jackknife standard error over independent seeds (leave one seed out)"
-ERR_NONE_MODELS = "none: both sides are model values at given inputs (no statistical error)"
-ERR_NONE_QUOTED = "none: the DEM value is the paper-quoted one, which has no error; the model is fed quoted inputs"
-ERR_COUNT = "none: a count of comparisons, each one decided at two standard errors"
+#: the errors a criterion can use: each claim row names one by its short label; :data:`ERROR_KINDS`
+#: holds what each label means (the report prints it as a legend)
+ERR_BLOCKS = "DEM block SE"
+ERR_JACKKNIFE = "jackknife, DEM time blocks"
+ERR_RATIO = "propagated, ratio of DEM runs"
+ERR_SEEDS = "jackknife, seeds"
+ERR_NONE_MODELS = "none: models only"
+ERR_NONE_QUOTED = "none: quoted DEM value"
+ERR_COUNT = "none: a count at 2 SE"
+ERROR_KINDS = {
+    ERR_BLOCKS: f"standard error of the DEM block average ({N_BLOCKS} consecutive blocks of the steady window)",
+    ERR_JACKKNIFE: (f"jackknife standard error over the {N_BLOCKS} time blocks of each DEM run, independent runs in "
+                    "quadrature: carries the error of the DEM value and of the measured state the model is fed"),
+    ERR_RATIO: (f"standard error of a ratio of independent DEM runs, propagated by the jackknife over the {N_BLOCKS} "
+                "time blocks of each run"),
+    ERR_SEEDS: "jackknife standard error over independent seeds (leave one seed out)",
+    ERR_NONE_MODELS: "no statistical error: both sides are model values at given inputs",
+    ERR_NONE_QUOTED: "no statistical error: the DEM value is the paper-quoted one, and the model is fed quoted inputs",
+    ERR_COUNT: "a count of comparisons, each decided at two standard errors of its own difference",
+}
 
 #: the tests a criterion applies to its value x (and ``center`` c, default 0)
 TESTS = {
