@@ -210,7 +210,7 @@ def cache_key(case_dict: dict, backend: str) -> str:
 
 
 def _series_to_arrays(series) -> dict[str, np.ndarray]:
-    if not isinstance(series, dict) and hasattr(series, "columns"):  # sskt.dem.io.Series or a DataFrame
+    if not isinstance(series, dict) and hasattr(series, "columns"):  # sskt.dem.run.io.Series or a DataFrame
         series = {c: series[c] for c in series.columns}
     return {str(k): np.asarray(v, dtype=float) for k, v in dict(series).items()}
 

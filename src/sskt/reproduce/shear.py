@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from .. import Material, model
+from ..theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature, temperature_from_reduced
 from .core import ERR_BLOCKS, ERR_COUNT, ERR_JACKKNIFE, ERR_NONE_MODELS, ERR_NONE_QUOTED, ERR_RATIO, FAILS, HOLDS, \
     UNDECIDED, UNTESTED, Context, Sample, Unavailable, block_mean, by_g0, claim, derive, figure, flows_function, \
     not_measured, recipe, rms, save_figure, unavailable_note, write_csv
@@ -54,14 +55,14 @@ def at_dem_T(name: str, mat: Material, phi: float, g0: str, key: str):
     """``fn(means)``: the model's steady-shear ``key`` (p_star, tau_star, f_over_f_KT) at the DEM's T*."""
     shear = flows_function("steady_shear")
     mdl = shear_model(name, mat, g0)
-    return lambda m: float(getattr(shear(mdl, phi, RATE, T_k=m["T_star"] * (D * RATE) ** 2), key))
+    return lambda m: float(getattr(shear(mdl, phi, RATE, T_k=temperature_from_reduced(m["T_star"], D, RATE)), key))
 
 
 def shear_case(phi: float, k_star: float, e: float, mu: float, n: int, strain: float, seed: int = 1) -> dict:
     return {
         "material": {"d": D, "rho": RHO, "k_star": float(k_star), "e": float(e), "mu": float(mu)},
         "system": {"n_particles": int(n), "phi": float(phi), "seed": int(seed)},
-        "initial": {"T_k": float(0.5 * (D * RATE) ** 2)},
+        "initial": {"T_k": float(temperature_from_reduced(0.5, D, RATE))},
         "run": {"dt_per_contact": 50.0, "strain": float(strain), "sample_every": float(strain / 100 / RATE)},
         "flow": {"kind": "shear", "shear_rate": RATE, "steady_after_strain": float(strain / 3)},
     }
@@ -74,16 +75,16 @@ def dem_shear_point(ctx: Context, phi, k_star, e, mu, n, strain, tag, events: bo
     out_backend = ctx.dem_runs[-1].get("backend", "?")
     t0 = case["flow"]["steady_after_strain"] / RATE
     sel = s["t"] >= t0
-    scale_p = RHO * D**2 * RATE**2
     mat = Material.from_k_star(d=D, rho=RHO, k_star=k_star, shear_rate=RATE, e=e, mu=mu)
     out = {"phi": phi, "k_star": k_star, "e": e, "mu": mu, "backend": out_backend, "n_particles": n, "strain": strain}
-    out["T_star"], out["T_star_se"] = block_mean(s["T_k"][sel] / (D * RATE) ** 2)
-    out["p_star"], out["p_star_se"] = block_mean(s["p"][sel] / scale_p)
-    out["tau_star"], out["tau_star_se"] = block_mean(s["tau_xy"][sel] / scale_p)
+    out["T_star"], out["T_star_se"] = block_mean(reduced_temperature(s["T_k"][sel], D, RATE))
+    out["p_star"], out["p_star_se"] = block_mean(reduced_pressure(s["p"][sel], RHO, D, RATE))
+    out["tau_star"], out["tau_star_se"] = block_mean(reduced_shear_stress(s["tau_xy"][sel], RHO, D, RATE))
     out["tau_over_p"], out["tau_over_p_se"] = block_mean(s["tau_xy"][sel] / s["p"][sel])
     out["Te_Tk"], out["Te_Tk_se"] = block_mean(s["T_e"][sel] / s["T_k"][sel])
-    cols = {"T_star": s["T_k"][sel] / (D * RATE) ** 2, "p_star": s["p"][sel] / scale_p, "tau_star": s["tau_xy"][sel] / scale_p,
-            "tau_over_p": s["tau_xy"][sel] / s["p"][sel], "Te_Tk": s["T_e"][sel] / s["T_k"][sel]}
+    cols = {"T_star": reduced_temperature(s["T_k"][sel], D, RATE), "p_star": reduced_pressure(s["p"][sel], RHO, D, RATE),
+            "tau_star": reduced_shear_stress(s["tau_xy"][sel], RHO, D, RATE), "tau_over_p": s["tau_xy"][sel] / s["p"][sel],
+            "Te_Tk": s["T_e"][sel] / s["T_k"][sel]}
     if "mean_contact_duration" in s:
         out["tDEM_tc"], out["tDEM_tc_se"] = block_mean(s["mean_contact_duration"][sel] / mat.contact_time)
         cols["tDEM_tc"] = s["mean_contact_duration"][sel] / mat.contact_time
@@ -130,7 +131,7 @@ def table2(ctx: Context) -> dict:
         for g in g0s:
             pt["models_by_g0"][g] = {}
             for name in SHEAR_MODELS:
-                m = flows_function("steady_shear")(shear_model(name, mat, g), 0.6, RATE, T_k=pt["T_star"] * (D * RATE) ** 2)
+                m = flows_function("steady_shear")(shear_model(name, mat, g), 0.6, RATE, T_k=temperature_from_reduced(pt["T_star"], D, RATE))
                 pt["models_by_g0"][g][name] = {"p_star": float(m.p_star), "tau_star": float(m.tau_star),
                                                "f_over_f_KT": float(m.f_over_f_KT)}
         pt["models"] = pt["models_by_g0"][g0s[0]]
@@ -365,7 +366,7 @@ def fig7(ctx: Context) -> dict:
             except Unavailable as exc:
                 missing.append(f"DEM: {exc}")
                 break
-            T_k = pt["T_star"] * (D * RATE) ** 2
+            T_k = temperature_from_reduced(pt["T_star"], D, RATE)
             pt["models"] = {}
             for name in SHEAR_MODELS:
                 m = shear(shear_model(name, mat, g0s[0]), ph, RATE, T_k=T_k)
