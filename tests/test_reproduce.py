@@ -17,9 +17,6 @@ import pytest
 from sskt.reproduce import RECIPE_IDS, RESULT_KEYS, recipe_ids, run_all, run_recipe
 from sskt.reproduce.core import Context, block_mean, seed_mean
 
-pytest.importorskip("sskt.dem")
-HAS_ENGINE = hasattr(__import__("sskt.dem", fromlist=["run"]), "run")
-needs_engine = pytest.mark.skipif(not HAS_ENGINE, reason="built-in DEM engine not available")
 
 
 def _finite_numbers(x):
@@ -97,12 +94,12 @@ def test_cached_runs_are_not_reused_by_another_engine_version(tmp_path, monkeypa
     assert len(calls) == 2 * n  # every run made again, none taken from the old cache
 
 
-def test_a_case_the_engine_refuses_is_reported_not_faked(tmp_path):
-    def refusing(case, out=None, progress=False):
-        raise NotImplementedError("this contact law")
+def test_a_failing_engine_is_an_error_not_a_result(tmp_path):
+    def failing(case, out=None, progress=False):
+        raise RuntimeError("disk full")
 
-    res = run_recipe("fig3", tmp_path, "tiny", engine=refusing, log=lambda m: None)
-    assert res["status"] == "skipped" and "cannot run" in res["missing"][0] and res["claims"] == []
+    res = run_recipe("fig3", tmp_path, "tiny", engine=failing, log=lambda m: None)
+    assert res["status"] == "error" and "disk full" in res["missing"][0] and res["claims"] == []
 
 
 def test_result_json_carries_provenance_and_case_hashes(tmp_path):
@@ -146,14 +143,11 @@ def test_options_are_checked_and_rerun_on_change(tmp_path):
 # ------------------------------------------------------------------------------------------ real engine
 @pytest.fixture(scope="module")
 def tiny_all(tmp_path_factory):
-    if not HAS_ENGINE:
-        pytest.skip("built-in DEM engine not available")
     out = tmp_path_factory.mktemp("reproduce")
     results = run_all(out, "tiny", log=lambda m: None)
     return out, results
 
 
-@needs_engine
 def test_all_tiny_writes_everything(tiny_all):
     out, results = tiny_all
     assert set(RECIPE_IDS) <= set(results)
@@ -173,7 +167,6 @@ def test_all_tiny_writes_everything(tiny_all):
     assert (out / "report.html").read_text().count("<img") >= len(RECIPE_IDS)
 
 
-@needs_engine
 def test_fig9_sskt_beats_classical(tiny_all):
     _, results = tiny_all
     by_k = results["fig9"]["metrics"]["by_k"]
@@ -182,7 +175,6 @@ def test_fig9_sskt_beats_classical(tiny_all):
         assert err["sskt"] < err["classical"]
 
 
-@needs_engine
 def test_fig8_haff_in_stiff_limit(tiny_all):
     _, results = tiny_all
     for v in results["fig8"]["metrics"]["low"].values():
@@ -190,13 +182,11 @@ def test_fig8_haff_in_stiff_limit(tiny_all):
         assert abs(v["classical_end_rel_err"]) < 0.05
 
 
-@needs_engine
 def test_fig1_eq317_near_one(tiny_all):
     _, results = tiny_all
     assert abs(results["fig1"]["metrics"]["ratio_mean"] - 1.0) < 0.1
 
 
-@needs_engine
 def test_cli_fig9_prints_table(tiny_all, capsys):
     from sskt.cli import main
 

@@ -24,8 +24,8 @@ from scipy.optimize import brentq
 
 from .. import Material, model
 from ..theory.scales import haff_rate
-from .core import ERR_SEEDS, Context, Sample, Unavailable, block_mean, claim, derive, figure, flows_function, fnum, \
-    not_measured, recipe, rms, rms_rel_err, save_figure, seed_mean, unavailable_note, write_csv
+from .core import ERR_SEEDS, Context, Sample, block_mean, claim, derive, figure, flows_function, fnum, \
+    recipe, rms, rms_rel_err, save_figure, seed_mean, write_csv
 from .gas import STYLE, stiffness_for
 
 PHI, E, RHO = 0.2, 0.99, 2500.0
@@ -165,14 +165,6 @@ def _write(ctx, fname, blocks, header):
 
 
 # ------------------------------------------------------------------------------------------ fig 8
-def _theory_or_note(fn):
-    """Run fn(); when the DEM engine cannot run a case (:class:`Unavailable`) return (None, reason)."""
-    try:
-        return fn(), None
-    except Unavailable as exc:
-        return None, str(exc)
-
-
 @recipe("fig8", "Homogeneous cooling, phi = 0.2, e = 0.99: DEM vs classical KT at low and high T_k0")
 def fig8(ctx: Context) -> dict:
     sz = _sizes(ctx)
@@ -185,12 +177,7 @@ def fig8(ctx: Context) -> dict:
                                                  ("high", T_HIGH, sz["k_high"], sz["tau_high"]))):
         a = ax[0, j]
         for i, k in enumerate(ks):
-            got, why = _theory_or_note(lambda: _curves(ctx, k, T0, tau_max, ("classical",)))
-            if got is None:
-                missing.append(why)
-                unavailable_note(a, why)
-                break
-            mat, dem, th = got
+            mat, dem, th = _curves(ctx, k, T0, tau_max, ("classical",))
             blocks[f"{which}_k{k:g}"] = (dem, th)
             a.errorbar(dem["tau"], dem["theta"], yerr=dem["theta_se"], fmt="o", ms=3, color=f"C{i}",
                        label=f"DEM k = {k:g} N/m (t_c/t_f0 = {dem['kappa0']:.3f})")
@@ -234,9 +221,6 @@ def fig8(ctx: Context) -> dict:
                             quantity=f"KT/DEM − 1 of T_k at τ = {m['tau_end']:.2g} (k = {soft} N/m, t_c/t_f0 = {m['kappa0']:.3f})",
                             measured=100 * m["classical_end_rel_err"], error=100 * m["end_rel_se"], unit="%",
                             error_kind=ERR_SEEDS, test="|x|>", threshold=5.0))
-    else:
-        claims.append(not_measured("kt-fails-high", "classical KT fails at t_c/t_f > 0.1 in cooling", "",
-                                   "KT/DEM − 1 of T_k at the last sample", "; ".join(missing), error_kind=ERR_SEEDS))
     return {"title": "Homogeneous cooling vs classical KT (fig. 8)", "choices": _choices(ctx, d), "metrics": metrics,
             "claims": claims, "figures": [png], "missing": missing}
 
@@ -250,12 +234,7 @@ def fig9(ctx: Context) -> dict:
     blocks, missing = {}, []
     errs, table, fits = {}, [], {}
     for i, k in enumerate(sz["k_high"]):
-        got, why = _theory_or_note(lambda: _curves(ctx, k, T_HIGH, sz["tau_high"], COOLING_MODELS))
-        if got is None:
-            missing.append(why)
-            unavailable_note(ax[0, 0], why)
-            break
-        mat, dem, th = got
+        mat, dem, th = _curves(ctx, k, T_HIGH, sz["tau_high"], COOLING_MODELS)
         blocks[f"k{k:g}"] = (dem, th)
         c = f"C{i}"
         ax[0, 0].errorbar(dem["tau"], dem["theta"], yerr=dem["theta_se"], fmt="o", ms=3, color=c,
@@ -330,9 +309,6 @@ def fig9(ctx: Context) -> dict:
                                       f"(B&J {100 * order['berzi-jenkins']:.1f} %, extended {100 * order['berzi-jenkins-extended']:.1f} %, "
                                       f"SSKT {100 * order['sskt']:.1f} %; k = {soft} N/m)"),
                             measured=100 * gap, error=100 * gap_se, unit="%", error_kind=ERR_SEEDS, test=">", threshold=0.0))
-    else:
-        claims.append(not_measured("sskt-beats-kt", "SSKT beats classical KT in cooling", "",
-                                   "KT's RMS error minus SSKT's", "; ".join(missing), error_kind=ERR_SEEDS))
     return {"title": "Homogeneous cooling: SSKT and the other models vs DEM (fig. 9)", "choices": _choices(ctx, d),
             "metrics": {"by_k": errs, "table": table, "vs_corrected": _vs_corrected(fits)}, "claims": claims,
             "figures": [png], "missing": missing}

@@ -10,7 +10,7 @@ DEM runs go through :meth:`Context.dem`, which calls the built-in engine ``sskt.
 :data:`SERIES_COLUMNS`, SI units) for periodic and sheared (Lees–Edwards) cases alike, and caches each
 run by the hash of its resolved case, its backend and the DEM engine's source digest (an edited engine
 re-runs), so recipes that share a run (figs 2–5 share the e = 1 gases) do it once and ``all`` is
-resumable. A case the engine refuses (:class:`Unavailable`) is reported as not measured, never faked.
+resumable.
 
 Every claim row carries its measured value, the standard error of the kind it names, its threshold and
 a three-way verdict (:mod:`sskt.reproduce.stats`). Every ``result.json`` carries the provenance block
@@ -47,10 +47,6 @@ RESULT_KEYS = ("recipe", "title", "size", "status", "choices", "metrics", "claim
 from .stats import (  # noqa: F401  (re-exported: the recipes' vocabulary)
     ERR_BLOCKS, ERR_COUNT, ERR_JACKKNIFE, ERR_NONE_MODELS, ERR_NONE_QUOTED, ERR_RATIO, ERR_SEEDS, FAILS, HOLDS, TESTS,
     UNDECIDED, UNTESTED, VERDICTS, Sample, derive, judge, margin, mean_se, rms)
-
-
-class Unavailable(RuntimeError):
-    """The DEM engine cannot run a case this recipe needs (it raised NotImplementedError)."""
 
 
 # ---------------------------------------------------------------------------------------- registry
@@ -251,9 +247,9 @@ class Context:
         """Run (or load from the cache) one DEM case; returns its series as column → array (SI).
 
         The resolved case is written to ``<recipe>/cases/<tag>.toml``; the run's entry in
-        :attr:`dem_runs` records its tag, cache key, the provenance hash of the resolved case, backend,
+        ``dem_runs`` records its tag, cache key, the provenance hash of the resolved case, backend,
         size and wall time. ``events`` is kept for callers that need contact events (the built-in engine
-        always records them). Raises :class:`Unavailable` when the engine cannot run the case.
+        always records them).
         """
         from ..dem import case_from_dict
 
@@ -275,10 +271,7 @@ class Context:
         else:
             run = self.engine or dem_engine()
             t0 = time.perf_counter()
-            try:
-                result = run(case, out=folder, progress=self.progress)
-            except NotImplementedError as exc:
-                raise Unavailable(f"the DEM engine cannot run {tag}: {exc}") from None
+            result = run(case, out=folder, progress=self.progress)
             wall = time.perf_counter() - t0
             data = _series_to_arrays(result.series)
             folder.mkdir(parents=True, exist_ok=True)
@@ -380,6 +373,6 @@ def save_figure(fig, path: Path) -> str:
 
 
 def unavailable_note(ax, text: str) -> None:
-    """Write a 'not available' note on an axis instead of a curve that does not exist."""
+    """Write a note on an axis where there is no curve to draw (for example no DEM points at this size)."""
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=8, wrap=True,
             bbox={"facecolor": "#fff3cd", "edgecolor": "#c8a100"})

@@ -19,7 +19,7 @@ import numpy as np
 from .. import Material, model
 from ..theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature, temperature_from_reduced
 from .core import ERR_BLOCKS, ERR_COUNT, ERR_JACKKNIFE, ERR_NONE_MODELS, ERR_NONE_QUOTED, ERR_RATIO, FAILS, HOLDS, \
-    UNDECIDED, UNTESTED, Context, Sample, Unavailable, block_mean, by_g0, claim, derive, figure, flows_function, \
+    UNDECIDED, UNTESTED, Context, Sample, block_mean, by_g0, claim, derive, figure, flows_function, \
     not_measured, recipe, rms, save_figure, unavailable_note, write_csv
 from .gas import STYLE
 
@@ -120,11 +120,7 @@ def table2(ctx: Context) -> dict:
     n = ctx.pick(tiny=250, quick=500, full=2000)
     strain = ctx.pick(tiny=3.0, quick=5.0, full=50.0)
     for ks in k_stars:
-        try:
-            dem[ks] = dem_shear_point(ctx, 0.6, ks, 0.7, 0.0, n, strain, f"table2_kstar{ks:g}")
-        except Unavailable as exc:
-            missing.append(f"DEM shear: {exc}")
-            break
+        dem[ks] = dem_shear_point(ctx, 0.6, ks, 0.7, 0.0, n, strain, f"table2_kstar{ks:g}")
     for ks, pt in dem.items():  # the models fed our DEM's T*
         mat = Material.from_k_star(d=D, rho=RHO, k_star=ks, shear_rate=RATE, e=0.7)
         pt["models_by_g0"] = {}
@@ -267,13 +263,9 @@ def fig6(ctx: Context) -> dict:
         pts = [p for p in dem_pts if p[0] == mu]
         got = []
         for _, ph, ks in pts:
-            try:
-                g = dem_shear_point(ctx, ph, ks, e, mu, n, strain, f"fig6_mu{mu:g}_phi{ph:g}_kstar{ks:g}", events=True)
-                g["Te_Tk_map"] = float(rmap(mu, e, np.array([ph]), np.array([ks, 1.001 * ks])).ratio[0, 0])
-                got.append(g)
-            except Unavailable as exc:
-                missing.append(f"DEM: {exc}")
-                break
+            g = dem_shear_point(ctx, ph, ks, e, mu, n, strain, f"fig6_mu{mu:g}_phi{ph:g}_kstar{ks:g}", events=True)
+            g["Te_Tk_map"] = float(rmap(mu, e, np.array([ph]), np.array([ks, 1.001 * ks])).ratio[0, 0])
+            got.append(g)
         if got:
             sc = ax[0, j].scatter([g["phi"] for g in got], [g["k_star"] for g in got], c=[g.get("tDEM_tc", math.nan) for g in got],
                                   s=60, edgecolors="k", zorder=3, vmin=1.0, vmax=2.5)
@@ -361,11 +353,7 @@ def fig7(ctx: Context) -> dict:
         for ph, kk in dem_pts:
             if kk != ks:
                 continue
-            try:
-                pt = dem_shear_point(ctx, ph, ks, 0.7, 0.0, n, strain, f"fig7_phi{ph:g}_kstar{ks:g}")
-            except Unavailable as exc:
-                missing.append(f"DEM: {exc}")
-                break
+            pt = dem_shear_point(ctx, ph, ks, 0.7, 0.0, n, strain, f"fig7_phi{ph:g}_kstar{ks:g}")
             T_k = temperature_from_reduced(pt["T_star"], D, RATE)
             pt["models"] = {}
             for name in SHEAR_MODELS:

@@ -7,7 +7,7 @@ jackknife (Efron & Tibshirani, *An Introduction to the Bootstrap*, ch. 11):
 
 * a :class:`Sample` is one independent piece of data: one DEM run split into ``B`` consecutive time
   blocks, or a set of independent seeds. It holds the means of its columns over all the data
-  (:attr:`Sample.full`) and the ``B`` leave-one-out means (:attr:`Sample.reps`);
+  (``Sample.full``) and the ``B`` leave-one-out means (``Sample.reps``);
 * :func:`derive` evaluates any function ``fn(*means)`` of the samples' means and its standard error
 
   .. math:: \\sigma^2 = \\sum_s \\frac{B_s-1}{B_s}\\sum_{r=1}^{B_s}\\bigl(f_{s,r}-\\bar f_{s,\\cdot}\\bigr)^2,
