@@ -196,7 +196,6 @@ def test_cli_fig9_prints_table(tiny_all, capsys):
     assert "sskt-corrected" in text and "T_k rms" in text and "SSKT beats classical KT" in text
 
 
-@needs_engine
 def test_report_shows_every_claim_with_its_numbers(tiny_all):
     out, results = tiny_all
     html = (out / "report.html").read_text()
@@ -217,7 +216,6 @@ def test_report_shows_every_claim_with_its_numbers(tiny_all):
     assert f"{counts['undecided']} undecided" in md
 
 
-@needs_engine
 def test_table2_central_statement_and_g0_side_by_side(tiny_all):
     out, results = tiny_all
     claims = {c["id"]: c for c in results["table2"]["claims"]}
@@ -232,7 +230,6 @@ def test_table2_central_statement_and_g0_side_by_side(tiny_all):
     assert "Torquato, φ_c = 0.64" in md and "Chialvo–Sundaresan, φ_c = 0.634" in md
 
 
-@needs_engine
 def test_g0_option_puts_its_verdicts_first(tiny_all, capsys):
     from sskt.cli import main
 
