@@ -76,6 +76,9 @@ def test_round_trip_of_a_sheared_run_with_the_rate_from_the_box_tilt(sheared):
     assert ana.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=1e-9)
     a, b = _on_common_times(res, ana, "T_k")
     np.testing.assert_allclose(b, a, rtol=1e-9)
+    with_case = analyze(traj, case=case, progress=False)  # the case's Δt, γ̇, box and N (checked)
+    np.testing.assert_allclose(_on_common_times(res, with_case, "T_e")[1], _on_common_times(res, ana, "T_e")[1],
+                               rtol=1e-12)
     fit = analyze(traj, material=LAW, profile="fit", progress=False)
     assert fit.summary["shear"]["source"] == "fitted"
     assert fit.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=0.2)
@@ -353,6 +356,7 @@ def test_cli_writes_series_summary_and_comparison(tmp_path, capsys):
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
     assert s["provenance"]["sskt"] and s["input"]["frames"] == 8
+    assert "too few to detect a steady state" in s["window"]["note"] and s["window"]["n_samples"] == 8
     rows = json.loads((out / "comparison.json").read_text())["rows"]
     assert {r["model"] for r in rows} >= {"classical", "sskt", "sskt-corrected", "berzi-jenkins"}
     r = next(r for r in rows if r["model"] == "classical" and r["quantity"] == "p_kin")
