@@ -43,6 +43,7 @@ class Result:
         Contact-duration histogram over the whole run (``counts``, ``edges_over_tc``).
     log : list of str
     already_finished : bool
+        True when ``resume`` found the run finished (its files were left as they were).
     """
 
     series: Series
@@ -51,7 +52,6 @@ class Result:
     case: Case
     histogram: dict = field(default_factory=dict)
     log: list = field(default_factory=list)
-    #: True when ``resume`` found the run already finished (its files were left as they were)
     already_finished: bool = False
 
 
