@@ -101,13 +101,19 @@ def test_coarse_time_step_warns(tmp_path, capsys):
 
 def test_a_too_coarse_step_for_the_speeds_is_a_one_line_error(tmp_path, capsys):
     """Particles that cross the skin between two list builds lose contacts: the run stops with a
-    message that says so and what to change (exit 1), not with a traceback."""
-    case_file = write_case(tmp_path / "hot.toml", {**BASE, "initial": {"T_k": 1e5}})
+    message that says so and what to change (exit 1), not with a traceback. An initial temperature
+    the step cannot resolve at all is refused before the first step (exit 2)."""
+    case_file = write_case(tmp_path / "hot.toml", {**BASE, "initial": {"T_k": 20.0}, "neighbor": {"skin": 0.002}})
     rc = main(["dem", "run", str(case_file), "--out", str(tmp_path / "o"), "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1
     assert len(err) == 1 and err[0].startswith("sskt: error:")
     assert "time step is too coarse" in err[0] and "dt_per_contact" in err[0]
+    case_file = write_case(tmp_path / "hotter.toml", {**BASE, "initial": {"T_k": 1e5}})
+    rc = main(["dem", "run", str(case_file), "--out", str(tmp_path / "o2"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1
+    assert "[initial] T_k = 1e+05" in err[0] and "must be below" in err[0]
 
 
 def test_cli_errors_for_missing_file_and_resume(tmp_path, capsys):

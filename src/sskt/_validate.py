@@ -7,7 +7,11 @@ parameter, the value it got and the allowed range, so that the CLI can print it 
 from __future__ import annotations
 
 import math
+import os
+import tempfile
+from pathlib import Path
 
+import click
 import numpy as np
 
 
@@ -98,3 +102,117 @@ def _unit(unit: str) -> str:
 def scalar_or_array(arr: np.ndarray):
     """Return a Python float for 0-d input, the array otherwise."""
     return float(arr) if np.ndim(arr) == 0 else arr
+
+
+# ---------------------------------------------------------------------------- magnitudes
+#: Range of every dimensional input at the public interface (SI units): inside it every derived scale
+#: (masses ρd³, contact times, pressures ρT, dissipation ρT^{3/2}/d, ...) stays a normal float64.
+SI_MIN = 1e-30
+SI_MAX = 1e30
+
+
+def magnitude(name: str, value, unit: str = "") -> np.ndarray:
+    """Return ``value`` as float64 after checking SI_MIN <= value <= SI_MAX (a dimensional scale)."""
+    return in_range(name, value, SI_MIN, SI_MAX, low_open=False, high_open=False, unit=unit)
+
+
+def at_most(name: str, value, high: float, unit: str = "", *, low: float = 0.0) -> np.ndarray:
+    """Return ``value`` as float64 after checking low <= value <= high."""
+    return in_range(name, value, low, high, low_open=False, high_open=False, unit=unit)
+
+
+def all_finite(what: str, values: dict) -> None:
+    """Raise ParameterError naming the first non-finite entry of ``values`` ({name: number})."""
+    for key, val in values.items():
+        if not np.all(np.isfinite(np.asarray(val, dtype=np.float64))):
+            raise ParameterError(f"{what}: {key} = {_fmt(val)} is not representable in float64 at these inputs")
+
+
+# ---------------------------------------------------------------------------- command-line numbers
+class FiniteFloat(click.ParamType):
+    """A click option type: a finite float (``nan``/``inf`` and booleans refused, naming the option)."""
+
+    name = "float"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, bool):
+            self.fail(f"{value!r} is a boolean, not a number", param, ctx)
+        if isinstance(value, (int, float)):
+            out = float(value)
+        elif isinstance(value, str):
+            try:
+                out = float(value)
+            except ValueError:
+                self.fail(f"{value!r} is not a number", param, ctx)
+        else:
+            self.fail(f"{value!r} ({type(value).__name__}) is not a number", param, ctx)
+        if not math.isfinite(out):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return out
+
+
+#: Use as ``type=FLOAT`` for every float option of the CLI.
+FLOAT = FiniteFloat()
+
+
+# ---------------------------------------------------------------------------- files
+def read_toml(path, what: str = "file") -> dict:
+    """Read a TOML file; every failure is a ParameterError that names the file and says what is wrong."""
+    import tomllib
+
+    path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"{what} {str(path)!r} is a folder, not a TOML file")
+    if not path.is_file():
+        raise ParameterError(f"{what} {str(path)!r} does not exist")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ParameterError(f"{what} {path}: cannot be read ({exc.strerror or exc})") from None
+    if b"\x00" in raw:
+        raise ParameterError(f"{what} {path}: is a binary file, not TOML text")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ParameterError(f"{what} {path}: is not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}); "
+                             "TOML files must be UTF-8") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{what} {path}: not valid TOML: {exc}") from None
+
+
+def writable_folder(path, option: str = "--out") -> Path:
+    """Create folder ``path`` (and its parents) and check that a file can be written in it.
+
+    Called up front by every command that writes, so that an unwritable location (a read-only file
+    system, a path under a file, ``/dev/null``, missing permission) is refused before any work with
+    one line naming the path; returns the path.
+    """
+    path = Path(path)
+    label = f"{option} {path}" if option else str(path)
+    if path.exists() and not path.is_dir():
+        raise ParameterError(f"{label}: cannot write output there: it is a file, not a folder")
+    for parent in path.parents:  # a file on the way ("out.csv/run") cannot hold a folder
+        if parent.exists():
+            if not parent.is_dir():
+                raise ParameterError(f"{label}: cannot write output there: {parent} is a file, not a folder")
+            break
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".sskt-write-test-", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ParameterError(f"{label}: cannot write output there: {exc.strerror or exc}") from None
+    return path
+
+
+def os_error_line(exc: OSError) -> str:
+    """One line for an OSError met while reading or writing: the path and the reason."""
+    reason = exc.strerror or str(exc)
+    if exc.filename is not None:
+        where = str(exc.filename) + (f" -> {exc.filename2}" if exc.filename2 is not None else "")
+        return f"{where}: {reason}"
+    return reason

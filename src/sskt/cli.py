@@ -7,12 +7,13 @@ exit code (2 for bad input), never a traceback.
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 
 import click
 
-from ._validate import ParameterError, RunError
+from ._validate import ParameterError, RunError, os_error_line
 
 
 class SsktGroup(click.Group):
@@ -58,13 +59,17 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     click.echo(f"sskt: warning: {message}", err=True)
 
 
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sskt`` console script; returns the exit code."""
     _register()
     shown = warnings.showwarning
     warnings.showwarning = _show_warning
     try:
-        cli.main(args=argv, prog_name="sskt", standalone_mode=False)
+        rc = cli.main(args=argv, prog_name="sskt", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except click.Abort:
@@ -73,18 +78,31 @@ def main(argv: list[str] | None = None) -> int:
     except click.ClickException as exc:
         click.echo(f"sskt: error: {exc.format_message()}", err=True)
         return exc.exit_code
-    except (ParameterError, ValueError, FileNotFoundError) as exc:
-        click.echo(f"sskt: error: {exc}", err=True)
+    except (ParameterError, ValueError) as exc:
+        click.echo(f"sskt: error: {_one_line(exc)}", err=True)
         return 2
+    except FileNotFoundError as exc:  # a path given that does not exist
+        click.echo(f"sskt: error: {os_error_line(exc)}", err=True)
+        return 2
+    except OSError as exc:  # reading or writing failed (disk full, permissions, ...): where, and why
+        click.echo(f"sskt: error: {os_error_line(exc)}", err=True)
+        return 1
     except RunError as exc:  # the input was valid but the run cannot go on (the message says why)
         click.echo(f"sskt: error: {exc}", err=True)
         return 1
     except KeyboardInterrupt:
         click.echo("sskt: interrupted", err=True)
         return 130
+    except Exception as exc:  # a bug: one line for the user, the traceback with SSKT_TRACEBACK=1
+        if os.environ.get("SSKT_TRACEBACK"):
+            raise
+        click.echo(f"sskt: internal error: {type(exc).__name__}: {_one_line(exc)} (please report it; "
+                   "SSKT_TRACEBACK=1 shows the traceback)", err=True)
+        return 3
     finally:
         warnings.showwarning = shown
-    return 0
+    # without standalone mode click returns the code of a command's Exit instead of raising it
+    return rc if isinstance(rc, int) and not isinstance(rc, bool) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

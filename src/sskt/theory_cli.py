@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from . import _validate as v
 from .theory.material import Material
 from .theory.models import MODELS, TABLE1, model
 from .theory.rdf import RDFS
@@ -36,11 +37,11 @@ def material_options(f):
     """Click options shared by the commands that take a material (SI units)."""
     for opt in reversed(
         [
-            click.option("--d", "d", type=float, required=True, help="particle diameter [m]"),
-            click.option("--rho", type=float, required=True, help="particle density [kg/m^3]"),
-            click.option("--k", "k", type=float, required=True, help="normal stiffness [N/m]"),
-            click.option("--e", "e", type=float, required=True, help="normal restitution, 0 < e <= 1"),
-            click.option("--mu", type=float, default=0.0, show_default=True, help="friction coefficient [-]"),
+            click.option("--d", "d", type=v.FLOAT, required=True, help="particle diameter [m]"),
+            click.option("--rho", type=v.FLOAT, required=True, help="particle density [kg/m^3]"),
+            click.option("--k", "k", type=v.FLOAT, required=True, help="normal stiffness [N/m]"),
+            click.option("--e", "e", type=v.FLOAT, required=True, help="normal restitution, 0 < e <= 1"),
+            click.option("--mu", type=v.FLOAT, default=0.0, show_default=True, help="friction coefficient [-]"),
         ]
     ):
         f = opt(f)
@@ -52,7 +53,7 @@ def model_options(f):
     for opt in reversed(
         [
             click.option("--rdf", default="torquato", show_default=True, type=click.Choice(list(RDFS)), help="g0(phi)"),
-            click.option("--phi-c", type=float, default=None, help="g0 divergence phi_c (torquato, chialvo-sundaresan)"),
+            click.option("--phi-c", type=v.FLOAT, default=None, help="g0 divergence phi_c (torquato, chialvo-sundaresan)"),
             click.option("--J", "J", default="dense", show_default=True, type=click.Choice(["dense", "garzo-dufty"])),
         ]
     ):
@@ -86,9 +87,9 @@ def format_table(results: dict[str, dict]) -> str:
 
 @click.command()
 @material_options
-@click.option("--phi", type=float, required=True, help="solid volume fraction [-]")
-@click.option("--T-k", "T_k", type=float, required=True, help="kinetic granular temperature [m^2/s^2]")
-@click.option("--shear-rate", type=float, default=0.0, show_default=True, help="shear rate [1/s]")
+@click.option("--phi", type=v.FLOAT, required=True, help="solid volume fraction [-]")
+@click.option("--T-k", "T_k", type=v.FLOAT, required=True, help="kinetic granular temperature [m^2/s^2]")
+@click.option("--shear-rate", type=v.FLOAT, default=0.0, show_default=True, help="shear rate [1/s]")
 @model_options
 @click.option(
     "--models", default=",".join(TABLE1), show_default=True, help=f"comma-separated, from: {', '.join(MODELS)}"
@@ -98,9 +99,15 @@ def format_table(results: dict[str, dict]) -> str:
 def predict(d, rho, k, e, mu, phi, T_k, shear_rate, rdf, phi_c, J, models, as_json, out):
     """Evaluate the closures of every model at one state (phi, T_k[, shear rate])."""
     material = Material(d=d, rho=rho, k=k, e=e, mu=mu)
+    T_k = float(v.at_most("T_k", T_k, v.SI_MAX, "[m^2/s^2]"))
+    shear_rate = float(v.at_most("shear_rate", shear_rate, v.SI_MAX, "[1/s]"))
     names = [n.strip() for n in models.split(",") if n.strip()]
     built = build_models(material, names, rdf, phi_c, J)
+    if out is not None:
+        v.writable_folder(out)
     results = {n: m.summary(phi, T_k, shear_rate) for n, m in built.items()}
+    for n, res in results.items():  # the inputs are in range; a closure that still overflows says so
+        v.all_finite(f"model {n} at phi = {phi:g}, T_k = {T_k:g} m^2/s^2", res)
     if as_json:
         click.echo(json.dumps(results, indent=2))
     else:
@@ -124,9 +131,17 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results) 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    any_model = next(iter(built.values()))
+    # sweep: T_k such that t_c/t_f spans 1e-3 .. 1 at this phi (t_c/t_f ∝ T_k^1/2), checked before writing
+    x_here = any_model.tc_over_tf(phi, T_k)
+    kappa = any_model.tc_over_tf(phi, 1.0)  # t_c/t_f at T_k = 1 m^2/s^2 (also at T_k = 0, where x_here = 0)
+    T_sweep = (np.logspace(-3, 0, 121) / kappa) ** 2
+    if not (np.all(np.isfinite(T_sweep)) and T_sweep[-1] <= v.SI_MAX):
+        raise v.ParameterError(
+            f"--out: the sweep t_c/t_f = 1e-3 .. 1 at phi = {phi:g} needs T_k up to {T_sweep[-1]:.3g} m^2/s^2, beyond "
+            f"{v.SI_MAX:g}: with this material no such sweep is representable (leave out --out)")
     out.mkdir(parents=True, exist_ok=True)
     params = {"material": material.as_dict(), "phi": phi, "T_k": T_k, "shear_rate": shear_rate}
-    any_model = next(iter(built.values()))
     params["rdf"] = any_model.rdf_name
     params["rdf_params"] = any_model.rdf_params
     with open(out / "predict.csv", "w", newline="") as fh:
@@ -136,9 +151,6 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results) 
             w.writerow([label, unit] + [repr(results[n][key]) for n in results])
     (out / "predict.json").write_text(json.dumps({"parameters": params, "results": results}, indent=2))
 
-    # sweep: T_k such that t_c/t_f spans 1e-3 .. 1 at this phi (t_c/t_f ∝ T_k^1/2)
-    x_here = any_model.tc_over_tf(phi, T_k)
-    T_sweep = T_k * (np.logspace(-3, 0, 121) / x_here) ** 2
     x = any_model.tc_over_tf(phi, T_sweep)
     cols = {"tc_over_tf": x, "T_k": T_sweep}
     for n, m in built.items():
@@ -164,7 +176,8 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results) 
         ax.set_xscale("log")
         ax.set_xlabel("$t_c/t_f$")
         ax.set_ylabel(yl)
-        ax.axvline(x_here, color="0.6", lw=0.8, ls=":")
+        if x_here > 0:
+            ax.axvline(x_here, color="0.6", lw=0.8, ls=":")
         ax.grid(alpha=0.3)
     axes[0].legend(frameon=False)
     fig.suptitle(f"phi = {phi:g}, e = {material.e:g}, k = {material.k:g} N/m, d = {material.d:g} m (dotted: given T_k)")

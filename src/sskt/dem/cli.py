@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from .._validate import ParameterError
+from .._validate import ParameterError, writable_folder
 
 
 @click.group("dem")
@@ -27,8 +27,9 @@ def dem() -> None:
 @click.option("--track-contacts", is_flag=True,
               help="--backend lammps: also measure contact events (collision rate, durations; 1 rank, slower)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
+@click.option("--yes", is_flag=True, help="run even if longer than the step limit (10^8 steps) without asking")
 def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threads: int | None, backend: str,
-            np_ranks: int, track_contacts: bool, quiet: bool) -> None:
+            np_ranks: int, track_contacts: bool, quiet: bool, yes: bool) -> None:
     """Run CASE_FILE (TOML); write series.csv, summary.json, case.resolved.toml, run.log and checkpoints."""
     from .run.case import load_case
     from .run.runner import run
@@ -36,7 +37,8 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
     if resume is not None:
         if not (resume / "checkpoint.npz").is_file() or not (resume / "case.resolved.toml").is_file():
             raise ParameterError(f"--resume {resume}: no checkpoint.npz and case.resolved.toml there")
-        res = run(None, resume=resume, out=out, progress=not quiet, threads=threads, backend=backend)
+        writable_folder(out if out is not None else resume, "--out" if out is not None else "--resume")
+        res = run(None, resume=resume, out=out, progress=not quiet, threads=threads, backend=backend, confirm=yes)
     else:
         if case_file is None:
             raise ParameterError("give a CASE_FILE (or --resume DIR)")
@@ -45,7 +47,9 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
         opts = {"np": np_ranks, "track_contacts": track_contacts} if backend == "lammps" else None
         if backend != "lammps" and (np_ranks != 1 or track_contacts):
             raise ParameterError("--np and --track-contacts need --backend lammps")
-        res = run(case, out=folder, progress=not quiet, threads=threads, backend=backend, backend_options=opts)
+        writable_folder(folder, "--out" if out is not None else f"{case_file}: [output] folder")
+        res = run(case, out=folder, progress=not quiet, threads=threads, backend=backend, backend_options=opts,
+                  confirm=yes)
         out = folder
     s = res.summary
     m = s["mean"]

@@ -10,7 +10,7 @@ exit code 2.
 
 from __future__ import annotations
 
-import tomllib
+import math
 from pathlib import Path
 
 import click
@@ -28,12 +28,29 @@ from .shear import CORRELATION_LENGTHS, TABLE2_DEM, TABLE2_E, TABLE2_PHI, format
 
 
 # ---------------------------------------------------------------------------- shared helpers
+def _config_value(path: str, key: str, value, param: click.Parameter):
+    """A value of a --config file checked strictly against its option's type (a TOML boolean is not a
+    number, a string is not a number, a number is not a flag); lists are kept for list options."""
+    kind = param.type
+    if getattr(param, "is_flag", False) or isinstance(kind, click.types.BoolParamType):
+        ok, want = isinstance(value, bool), "true or false"
+    elif isinstance(kind, (click.types.IntParamType, click.IntRange)):
+        ok, want = isinstance(value, int) and not isinstance(value, bool), "an integer"
+    elif isinstance(kind, (click.types.FloatParamType, v.FiniteFloat)):
+        ok, want = isinstance(value, (int, float)) and not isinstance(value, bool), "a number"
+    elif isinstance(value, list):  # a comma-separated option given as a TOML list
+        ok = all(isinstance(x, (int, float, str)) and not isinstance(x, bool) for x in value)
+        want = "a list of numbers or names"
+    else:
+        ok, want = isinstance(value, str), "a string"
+    if not ok:
+        raise click.BadParameter(f"key {key!r} in {path} must be {want}, got {value!r} ({type(value).__name__})",
+                                 param_hint="--config")
+    return value
+
+
 def _load_config(path: str, command: click.Command) -> dict:
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise click.BadParameter(f"{path} is not valid TOML: {exc}", param_hint="--config") from None
+    data = v.read_toml(path, "config file")
     flat: dict = {}
     for key, value in data.items():
         if isinstance(value, dict):  # one level of grouping, e.g. [material]
@@ -42,6 +59,7 @@ def _load_config(path: str, command: click.Command) -> dict:
         else:
             flat[key] = value
     keys: dict[str, str] = {}  # option flag without "--", "_" for "-", lower case → parameter name
+    params = {p.name: p for p in command.params}
     for p in command.params:
         if isinstance(p, click.Option) and p.name != "config":
             for opt in p.opts:
@@ -53,10 +71,11 @@ def _load_config(path: str, command: click.Command) -> dict:
         if name is None:
             allowed = ", ".join(sorted(keys))
             raise click.BadParameter(f"unknown key {key!r} in {path}; allowed keys: {allowed}", param_hint="--config")
-        if isinstance(value, list):
-            value = ",".join(str(x) for x in value)
         if isinstance(value, dict):
             raise click.BadParameter(f"key {key!r} in {path} must be a value, not a table", param_hint="--config")
+        value = _config_value(path, key, value, params[name])
+        if isinstance(value, list):
+            value = ",".join(str(x) for x in value)
         out[name] = value
     return out
 
@@ -97,6 +116,9 @@ def floats(name: str, text) -> list[float]:
         raise v.ParameterError(f"{name} must be comma-separated numbers, got {text!r}") from None
     if not vals:
         raise v.ParameterError(f"{name} is empty")
+    bad = [x for x in vals if not math.isfinite(x)]
+    if bad:
+        raise v.ParameterError(f"{name} = {text!r}: every value must be a finite number, got {bad[0]!r}")
     return vals
 
 
@@ -118,8 +140,8 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
 @click.command()
 @config_option
 @material_options
-@click.option("--phi", type=float, default=0.2, show_default=True, help="solid volume fraction [-]")
-@click.option("--T-k0", "T_k0", type=float, required=True, help="initial kinetic temperature [m^2/s^2]")
+@click.option("--phi", type=v.FLOAT, default=0.2, show_default=True, help="solid volume fraction [-]")
+@click.option("--T-k0", "T_k0", type=v.FLOAT, required=True, help="initial kinetic temperature [m^2/s^2]")
 @click.option(
     "--models",
     "model_names",
@@ -128,7 +150,7 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
     help=f"comma-separated, from: {', '.join(MODELS)}",
 )
 @click.option("--k-values", default="", help="extra SSKT curves at these stiffnesses [N/m], comma-separated")
-@click.option("--tau-max", type=float, default=20.0, show_default=True, help="end of the rescaled time (or of t f_KT0 at e = 1)")
+@click.option("--tau-max", type=v.FLOAT, default=20.0, show_default=True, help="end of the rescaled time (or of t f_KT0 at e = 1)")
 @click.option("--n-points", type=click.IntRange(2, 100000), default=201, show_default=True)
 @model_options
 @out_option("sskt-out/cooling")
@@ -138,6 +160,7 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
     v.positive("T_k0", T_k0, "[m^2/s^2]")
     v.positive("tau_max", tau_max)
     built = build_models(material, names(model_names), rdf, phi_c, J)
+    v.writable_folder(out)
     curves = [(n, m) for n, m in built.items()]
     for kv in floats("k_values", k_values) if k_values else []:
         mk = Material(d=d, rho=rho, k=kv, e=e, mu=mu)
@@ -191,18 +214,18 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
 # ---------------------------------------------------------------------------- sskt shear
 @click.command()
 @config_option
-@click.option("--e", "e", type=float, default=TABLE2_E, show_default=True, help="normal restitution, 0 < e < 1")
-@click.option("--d", "d", type=float, default=1.0, show_default=True, help="particle diameter [m]")
-@click.option("--rho", type=float, default=1.0, show_default=True, help="particle density [kg/m^3]")
-@click.option("--shear-rate", type=float, default=1.0, show_default=True, help="shear rate [1/s]")
+@click.option("--e", "e", type=v.FLOAT, default=TABLE2_E, show_default=True, help="normal restitution, 0 < e < 1")
+@click.option("--d", "d", type=v.FLOAT, default=1.0, show_default=True, help="particle diameter [m]")
+@click.option("--rho", type=v.FLOAT, default=1.0, show_default=True, help="particle density [kg/m^3]")
+@click.option("--shear-rate", type=v.FLOAT, default=1.0, show_default=True, help="shear rate [1/s]")
 @click.option("--k-star", "k_star", default="1e3,1e7", show_default=True, help="reduced stiffnesses k/(rho d^3 gamma^2), comma-separated")
-@click.option("--phi-point", type=float, default=TABLE2_PHI, show_default=True, help="phi of the summary table [-]")
-@click.option("--phi-min", type=float, default=0.3, show_default=True)
-@click.option("--phi-max", type=float, default=0.62, show_default=True)
+@click.option("--phi-point", type=v.FLOAT, default=TABLE2_PHI, show_default=True, help="phi of the summary table [-]")
+@click.option("--phi-min", type=v.FLOAT, default=0.3, show_default=True)
+@click.option("--phi-max", type=v.FLOAT, default=0.62, show_default=True)
 @click.option("--n-phi", type=click.IntRange(2, 10000), default=33, show_default=True)
 @click.option("--models", "model_names", default="classical,berzi-jenkins,sskt", show_default=True, help=f"from: {', '.join(MODELS)}")
 @click.option("--ell", default="paper", show_default=True, type=click.Choice(list(CORRELATION_LENGTHS)), help="correlation length l = L/d")
-@click.option("--g0-f", type=float, default=None, help="g0 at phi_f = 0.49 for --ell paper (default: the g0's own)")
+@click.option("--g0-f", type=v.FLOAT, default=None, help="g0 at phi_f = 0.49 for --ell paper (default: the g0's own)")
 @model_options
 @out_option("sskt-out/shear")
 def shear(e, d, rho, shear_rate, k_star, phi_point, phi_min, phi_max, n_phi, model_names, ell, g0_f, rdf, phi_c, J, out):
@@ -215,6 +238,7 @@ def shear(e, d, rho, shear_rate, k_star, phi_point, phi_min, phi_max, n_phi, mod
     if not phi_min < phi_max:
         raise v.ParameterError(f"phi_min = {phi_min:g} must be below phi_max = {phi_max:g}")
     mods = names(model_names)
+    v.writable_folder(out)
     phis = np.linspace(phi_min, phi_max, n_phi)
     results, labels = [], []
     for kx in ks:
@@ -266,15 +290,15 @@ def shear(e, d, rho, shear_rate, k_star, phi_point, phi_min, phi_max, n_phi, mod
 @click.command("regime-map")
 @config_option
 @click.option("--mu", "mu_list", default="0.1,0.5,1.0", show_default=True, help="friction coefficients, one panel each")
-@click.option("--e", "e", type=float, default=0.7, show_default=True, help="particle normal restitution (in H, t_c, J)")
+@click.option("--e", "e", type=v.FLOAT, default=0.7, show_default=True, help="particle normal restitution (in H, t_c, J)")
 @click.option("--phi-c", "phi_c_list", default="", help="phi_c(mu), comma-separated, one per mu (default: documented table)")
 @click.option("--levels", default=",".join(str(x) for x in LEVELS), show_default=True, help="T_e/T_k contour levels")
 @click.option("--H", "H", default="paper", show_default=True, type=click.Choice(["paper", "exact"]))
-@click.option("--k-star-min", type=float, default=1.0, show_default=True)
-@click.option("--k-star-max", type=float, default=1e10, show_default=True)
+@click.option("--k-star-min", type=v.FLOAT, default=1.0, show_default=True)
+@click.option("--k-star-max", type=v.FLOAT, default=1e10, show_default=True)
 @click.option("--n-k-star", type=click.IntRange(2, 100000), default=161, show_default=True)
-@click.option("--phi-min", type=float, default=0.05, show_default=True)
-@click.option("--phi-max", type=float, default=None, help="default: phi_c(mu) - 0.002")
+@click.option("--phi-min", type=v.FLOAT, default=0.05, show_default=True)
+@click.option("--phi-max", type=v.FLOAT, default=None, help="default: phi_c(mu) - 0.002")
 @click.option("--n-phi", type=click.IntRange(2, 100000), default=120, show_default=True)
 @out_option("sskt-out/regime-map")
 def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_k_star, phi_min, phi_max, n_phi, out):
@@ -290,6 +314,7 @@ def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_
     if not k_star_min < k_star_max:
         raise v.ParameterError(f"k_star_min = {k_star_min:g} must be below k_star_max = {k_star_max:g}")
     ks = np.logspace(np.log10(k_star_min), np.log10(k_star_max), n_k_star)
+    v.writable_folder(out)
     maps = []
     for mu, pc in zip(mus, pcs):
         top = pc - 0.002 if phi_max is None else phi_max

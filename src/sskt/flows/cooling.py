@@ -54,6 +54,22 @@ def rescaled_time_rate(model: KineticModel, phi: float, T_k0: float) -> float:
     return float(haff_rate(model.material, phi, T_k0, g0=model.g0(phi)))
 
 
+def cooling_tau_limit(T_k0: float) -> float:
+    """Largest rescaled time τ [-] to which :func:`homogeneous_cooling` integrates from T_k0 [m^2/s^2].
+
+    The solver evaluates θ^{3/2} T_k0 (θ = T_k/T_k0); it must stay a normal float64, and θ ≥ 1e-200.
+    Every model cools no faster than Haff's law θ = (1 + τ/2)^{-2} (its dissipation relative to
+    Haff's is R ≤ 1), so the τ at which Haff's θ reaches that floor bounds them all.
+
+    Examples
+    --------
+    >>> f"{cooling_tau_limit(1e-2):.3g}"
+    '2e+96'
+    """
+    theta_min = max(1e-200, (1e-290 / float(T_k0)) ** (2.0 / 3.0))
+    return 2.0 * (theta_min**-0.5 - 1.0)
+
+
 def haff_theta(tau):
     """Haff's law in rescaled time, θ = T_k/T_k0 = (1 + τ/2)^{-2} [-] (physics-notes §5).
 
@@ -254,6 +270,14 @@ def homogeneous_cooling(
         t_out = times("t", t)
         tau_out = rate * t_out
 
+    tau_end = float(tau_out[-1])
+    tau_lim = cooling_tau_limit(T_k0)
+    if rate > 0.0 and not tau_end <= tau_lim:
+        name = "tau" if tau is not None else f"t = {float(t_out[-1]):.4g} s, i.e. tau"
+        raise v.ParameterError(
+            f"{name} = {tau_end:.4g} is out of range: must be in [0, {tau_lim:.4g}] at T_k0 = {T_k0:.4g} m^2/s^2 "
+            f"(by then T_k/T_k0 < {(1.0 + 0.5 * tau_lim) ** -2:.3g} under Haff's law, and the softer models cool "
+            "more slowly: beyond it T_k leaves the range float64 integrates)")
     rho = model.material.rho
 
     def rhs(_t, u):

@@ -32,6 +32,9 @@ def reproduce(recipe, size, out, force, list_, progress):
             click.echo("\nusage: sskt reproduce RECIPE|all [--quick|--full] [--out DIR]")
         return
     assert size in SIZES
+    from .._validate import writable_folder
+
+    writable_folder(out)
     log = lambda msg: click.echo(msg, err=True)  # noqa: E731  (progress on stderr, tables on stdout)
     if recipe == "all":
         results = run_all(out, size, force=force, progress=progress, log=log)

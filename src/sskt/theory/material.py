@@ -51,11 +51,12 @@ class Material:
     _ln_e: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "d", float(v.positive("d", self.d, "[m]")))
-        object.__setattr__(self, "rho", float(v.positive("rho", self.rho, "[kg/m^3]")))
-        object.__setattr__(self, "k", float(v.positive("k", self.k, "[N/m]")))
+        # every scale within [SI_MIN, SI_MAX]: masses, contact times and stresses stay representable
+        object.__setattr__(self, "d", float(v.magnitude("d", self.d, "[m]")))
+        object.__setattr__(self, "rho", float(v.magnitude("rho", self.rho, "[kg/m^3]")))
+        object.__setattr__(self, "k", float(v.magnitude("k", self.k, "[N/m]")))
         object.__setattr__(self, "e", float(v.restitution(self.e)))
-        object.__setattr__(self, "mu", float(v.non_negative("mu", self.mu)))
+        object.__setattr__(self, "mu", float(v.at_most("mu", self.mu, v.SI_MAX)))
         object.__setattr__(self, "_ln_e", math.log(self.e))
 
     # ------------------------------------------------------------------ masses
@@ -132,11 +133,15 @@ class Material:
     @classmethod
     def from_k_star(cls, d: float, rho: float, k_star: float, shear_rate: float, e: float, mu: float = 0.0) -> "Material":
         """Material with k = k* ρ d³ γ̇² [N/m], for reduced shear-flow parameters."""
-        ks = float(v.positive("k_star", k_star))
-        g = float(v.positive("shear_rate", shear_rate, "[1/s]"))
-        d = float(v.positive("d", d, "[m]"))
-        rho = float(v.positive("rho", rho, "[kg/m^3]"))
-        return cls(d=d, rho=rho, k=scales.stiffness_from_reduced(ks, rho, d, g), e=e, mu=mu)
+        ks = float(v.magnitude("k_star", k_star))
+        g = float(v.magnitude("shear_rate", shear_rate, "[1/s]"))
+        d = float(v.magnitude("d", d, "[m]"))
+        rho = float(v.magnitude("rho", rho, "[kg/m^3]"))
+        k = scales.stiffness_from_reduced(ks, rho, d, g)  # each factor within [SI_MIN, SI_MAX]: no overflow
+        if not v.SI_MIN <= k <= v.SI_MAX:
+            raise v.ParameterError(f"k_star = {ks:g} at d = {d:g} m, rho = {rho:g} kg/m^3, shear_rate = {g:g} 1/s gives "
+                                   f"k = {k:.4g} N/m: must be in [{v.SI_MIN:g}, {v.SI_MAX:g}] N/m")
+        return cls(d=d, rho=rho, k=k, e=e, mu=mu)
 
     def as_dict(self) -> dict:
         """The defining parameters (SI) as a plain dict."""

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from ..._validate import RunError
-from . import quantity, simulate
+from . import guard, quantity, simulate
 from .contact import ContactParams
 from .partition import ACTIVE_ABOVE, HIST_FIELDS, INACTIVE, cell_grid, force_planes, initial_capacity
 from .state import State
@@ -105,6 +105,7 @@ class Engine(EngineCommon):
         self.dt = float(dt)
         self.skin = float(skin)
         self.log = log or (lambda msg: None)
+        guard.check_state(state, params.k, self.dt, what="state")  # before any kernel sees it
         n = state.n
         self.n = n
         self.box = state.box.copy()
@@ -280,6 +281,10 @@ class Engine(EngineCommon):
                 self._grow(mx, total)
                 continue
             self._check(status)
+        vmax = self.vmax if math.isfinite(self.vmax) else float(np.sqrt(np.einsum("ij,ij->i", self.v, self.v)).max())
+        problem = guard.too_fast(self.step, self.params.k, self.dt, self.radius, self.mass, vmax)
+        if problem:
+            raise EngineError(problem)
 
     @property
     def t(self) -> float:

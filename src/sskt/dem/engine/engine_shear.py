@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import guard
 from . import quantity_shear as qs
 from . import simulate_shear as ss
 from .contact import ContactParams
@@ -58,6 +59,7 @@ class ShearEngine(EngineCommon):
         self.dt = float(dt)
         self.skin = float(skin)
         self.log = log or (lambda msg: None)
+        guard.check_state(state, params.k, self.dt, shear_rate=self.shear_rate, what="state")
         n = state.n
         self.n = n
         self.box = state.box.copy()
@@ -259,6 +261,12 @@ class ShearEngine(EngineCommon):
                 self._grow(mx)
                 continue
             self._check(status)
+        c = self.vecs[0].copy()  # peculiar velocities: less the imposed profile
+        c[:, 0] -= self.shear_rate * (self.x[:, 1] - 0.5 * float(self.box[1]))
+        problem = guard.too_fast(self.step, self.params.k, self.dt, self.radius, self.mass,
+                                 float(np.sqrt(np.einsum("ij,ij->i", c, c)).max()))
+        if problem:
+            raise EngineError(problem)
 
     # ------------------------------------------------------------------ measuring
     def measure(self, d: float | None = None, rho: float | None = None) -> dict:

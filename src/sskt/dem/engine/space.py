@@ -7,6 +7,8 @@ here with the same signatures plus the shear offset.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -25,14 +27,23 @@ def min_image(d: float, length: float, inv_length: float) -> float:
 
 @njit(inline="always", cache=True)
 def wrap(x: float, length: float) -> float:
-    """Position x [m] shifted into [0, L) (one box length at most, as after one time step)."""
+    """Position x [m] shifted into [0, L).
+
+    After a resolved time step x is at most one box length outside, and one shift does it; a state too
+    fast for its step (which the engine then stops, :mod:`sskt.dem.engine.guard`) is wrapped by any
+    number of box lengths, so that no cell index computed from x can fall outside the cell grid.
+    """
     if x >= length:
         x -= length
-        if x >= length:  # guard the rounding case x == L after the shift
-            x = 0.0
+        if x >= length:  # more than one box length (a state too fast for its step), or x == L after rounding
+            x -= length * math.floor(x / length)
+            if x >= length or x < 0.0:
+                x = 0.0
     elif x < 0.0:
         x += length
-        if x >= length:  # -tiny + L rounds to L
+        if x < 0.0:  # more than one box length
+            x -= length * math.floor(x / length)
+        if x >= length or x < 0.0:  # -tiny + L rounds to L
             x = 0.0
     return x
 

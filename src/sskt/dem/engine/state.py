@@ -14,6 +14,7 @@ has them resumes bit-identically. ``n_touching[i]`` is the number of contacts of
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -143,7 +144,17 @@ class State:
 
     @classmethod
     def load(cls, path: str | Path) -> "State":
-        """Read a state written by :meth:`save`."""
+        """Read a state written by :meth:`save`; a file that is not one is a ParameterError naming it."""
+        from ..._validate import ParameterError
+
+        try:
+            return cls._load(path)
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            what = f"array {exc} is missing" if isinstance(exc, KeyError) else (str(exc) or type(exc).__name__)
+            raise ParameterError(f"state file {path}: not a readable sskt state ({what})") from None
+
+    @classmethod
+    def _load(cls, path: str | Path) -> "State":
         with np.load(Path(path)) as z:
             return cls(
                 x=z["x"], v=z["v"], radius=z["radius"], mass=z["mass"], box=z["box"], t=float(z["t"]),

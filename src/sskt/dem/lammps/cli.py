@@ -15,10 +15,13 @@ import click
 def deck(case_file: Path, out: Path, np_ranks: int, walltime: str) -> None:
     """Write a LAMMPS run folder for CASE_FILE (in.lammps, data.lammps, case.resolved.toml, run.slurm)
     without running it; run it with `mpirun -np N lmp -in in.lammps` there, then `sskt dem collect`."""
+    from ..._validate import writable_folder
     from ..run.case import load_case
     from .run import prepare
 
-    folder = prepare(load_case(case_file), out, np=np_ranks, walltime=walltime)
+    case = load_case(case_file)
+    writable_folder(out)
+    folder = prepare(case, out, np=np_ranks, walltime=walltime)
     click.echo(f"wrote {folder}: cd {folder} && mpirun -np {np_ranks} lmp -in in.lammps  (or sbatch run.slurm)")
 
 
@@ -26,8 +29,10 @@ def deck(case_file: Path, out: Path, np_ranks: int, walltime: str) -> None:
 @click.argument("folder", type=click.Path(file_okay=False, exists=True, path_type=Path))
 def collect(folder: Path) -> None:
     """Turn the output of a LAMMPS run in FOLDER (from `sskt dem deck`) into series.csv and summary.json."""
+    from ..._validate import writable_folder
     from .run import collect as _collect
 
+    writable_folder(folder, "FOLDER")
     res = _collect(folder)
     m = res.summary["mean"]
     click.echo(f"wrote {folder}/series.csv, summary.json: {len(res.series)} samples; window means "

@@ -38,33 +38,47 @@ the resolved case back so that a run records exactly what it simulated.
 from __future__ import annotations
 
 import math
-import tomllib
 import warnings
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 
-from ..._validate import ParameterError
+from ..._validate import SI_MAX, SI_MIN, ParameterError, read_toml
 from ...theory.material import Material
+from .limits import MAX_STEPS, check_initial_speed, friction_resolution
 from ...theory.scales import stiffness_from_reduced
 
 #: Highest solid fraction the initialiser can reach with a disordered packing.
 PHI_MAX_INIT = 0.62
 
 
+def _integral(value):
+    """An integral float (TOML ``n_particles = 1e5``) as an int; anything else unchanged (strictly checked)."""
+    if isinstance(value, float) and value.is_integer() and abs(value) < 2**63:
+        return int(value)
+    return value
+
+
+#: An integer key: an int or an integral float, never a boolean or a string.
+Int = Annotated[int, BeforeValidator(_integral)]
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    # strict: a TOML boolean is not a number and a string is not a number or an integer (no coercion);
+    # no inf/nan anywhere
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, strict=True, allow_inf_nan=False)
 
 
 class MaterialSection(_Section):
-    d: float = Field(gt=0, description="particle diameter [m]")
-    rho: float = Field(gt=0, description="particle density [kg/m^3]")
-    k: float | None = Field(default=None, gt=0, description="normal stiffness [N/m]")
-    k_star: float | None = Field(default=None, gt=0, description="reduced stiffness k/(rho d^3 shear_rate^2) [-]")
+    d: float = Field(ge=SI_MIN, le=SI_MAX, description="particle diameter [m]")
+    rho: float = Field(ge=SI_MIN, le=SI_MAX, description="particle density [kg/m^3]")
+    k: float | None = Field(default=None, ge=SI_MIN, le=SI_MAX, description="normal stiffness [N/m]")
+    k_star: float | None = Field(default=None, ge=SI_MIN, le=SI_MAX,
+                                 description="reduced stiffness k/(rho d^3 shear_rate^2) [-]")
     e: float = Field(gt=0, le=1, description="normal restitution [-]")
-    mu: float = Field(default=0.0, ge=0, description="Coulomb friction [-]")
+    mu: float = Field(default=0.0, ge=0, le=SI_MAX, description="Coulomb friction [-]")
 
     @model_validator(mode="after")
     def _one_stiffness(self):
@@ -76,21 +90,21 @@ class MaterialSection(_Section):
 
 
 class SystemSection(_Section):
-    n_particles: int = Field(ge=2, le=50_000_000, description="number of particles")
+    n_particles: Int = Field(ge=2, le=50_000_000, description="number of particles")
     phi: float = Field(gt=0, le=PHI_MAX_INIT, description="solid volume fraction [-]; the initialiser packs up to 0.62")
-    seed: int = Field(default=0, ge=0, description="random seed of the initial state")
+    seed: Int = Field(default=0, ge=0, description="random seed of the initial state")
 
 
 class InitialSection(_Section):
-    T_k: float = Field(gt=0, description="initial kinetic granular temperature [m^2/s^2]")
+    T_k: float = Field(gt=0, le=SI_MAX, description="initial kinetic granular temperature [m^2/s^2]")
 
 
 class RunSection(_Section):
-    dt_per_contact: float = Field(default=50.0, gt=1, description="time steps per contact duration, n = t_c/dt")
+    dt_per_contact: float = Field(default=50.0, gt=1, le=1e9, description="time steps per contact duration, n = t_c/dt")
     duration: float | None = Field(default=None, gt=0, description="simulated time [s]")
     strain: float | None = Field(default=None, gt=0, description="total shear strain (shear flows) [-]")
     sample_every: float | None = Field(default=None, gt=0, description="sampling interval [s]")
-    sample_every_steps: int | None = Field(default=None, ge=1, description="sampling interval [steps]")
+    sample_every_steps: Int | None = Field(default=None, ge=1, description="sampling interval [steps]")
     average_after: float = Field(default=0.0, ge=0, description="start of the averaging window [s]")
 
 
@@ -104,19 +118,19 @@ class OutputSection(_Section):
 
 class FlowSection(_Section):
     kind: Literal["periodic", "shear"] = "periodic"
-    shear_rate: float | None = Field(default=None, gt=0, description="imposed shear rate [1/s]")
+    shear_rate: float | None = Field(default=None, ge=SI_MIN, le=SI_MAX, description="imposed shear rate [1/s]")
     steady_after_strain: float = Field(default=0.0, ge=0, description="strain discarded before averaging [-]")
 
 
 class ContactSection(_Section):
     clip_attractive: bool = Field(default=False, description="clip the attractive dashpot force to zero")
-    kt_over_kn: float = Field(default=2.0 / 7.0, gt=0, description="tangential/normal stiffness ratio")
-    etat_over_etan: float = Field(default=0.5, ge=0, description="tangential/normal damping ratio")
+    kt_over_kn: float = Field(default=2.0 / 7.0, gt=0, le=SI_MAX, description="tangential/normal stiffness ratio")
+    etat_over_etan: float = Field(default=0.5, ge=0, le=SI_MAX, description="tangential/normal damping ratio")
 
 
 class NeighborSection(_Section):
     skin: float = Field(default=0.1, gt=0, le=1.0, description="Verlet skin [d]")
-    threads: int = Field(default=0, ge=0, description="Numba threads (0: all available)")
+    threads: Int = Field(default=0, ge=0, description="Numba threads (0: all available)")
 
 
 class Case(_Section):
@@ -154,7 +168,41 @@ class Case(_Section):
             raise ValueError(
                 f"[system] n_particles = {self.system.n_particles} at phi = {self.system.phi:g} makes a periodic box "
                 f"of edge {edge:.3g} d; it must exceed 2 (1 + skin) d = {need:.3g} d: use n_particles >= {n_min}")
+        self._check_scales()
+        for problem in (check_initial_speed(self), friction_resolution(self)):
+            if problem:
+                raise ValueError(problem)
         return self
+
+    def _check_scales(self) -> None:
+        """Derived scales the run needs: representable, and step counts that can be counted."""
+        if self.material.k_star is not None and not SI_MIN <= self.k <= SI_MAX:
+            raise ValueError(f"[material] k_star = {self.material.k_star:g} at shear_rate = {self.flow.shear_rate:g} 1/s "
+                             f"gives k = {self.k:.4g} N/m: must be in [{SI_MIN:g}, {SI_MAX:g}] N/m")
+        dt = self.dt
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"the time step t_c/dt_per_contact = {dt!r} s is not representable: lower [run] dt_per_contact")
+        intervals = [("[run] duration" if self.run.duration is not None else "[run] strain", self.duration),
+                     ("[run] sample_every", self.run.sample_every or 0.0),
+                     ("[output] checkpoint_every", self.output.checkpoint_every),
+                     ("[output] trajectory_every", self.output.trajectory_every)]
+        for name, seconds in intervals:
+            steps = seconds / dt
+            if not steps <= MAX_STEPS:
+                value = self.run.strain if name == "[run] strain" else seconds
+                raise ValueError(f"{name} = {value:.4g} is {steps:.4g} time steps of {dt:.4g} s: must be at most "
+                                 f"{MAX_STEPS:.4g} steps ({MAX_STEPS * dt:.4g} s)")
+        # the averaging window must hold samples: it starts before the end of the run
+        t_end = self.n_steps * dt
+        t_from, why = self.run.average_after, f"[run] average_after = {self.run.average_after:g} s"
+        if self.flow.kind == "shear" and self.flow.steady_after_strain / self.flow.shear_rate > t_from:
+            t_from = self.flow.steady_after_strain / self.flow.shear_rate
+            why = (f"[flow] steady_after_strain = {self.flow.steady_after_strain:g} "
+                   f"(t = {t_from:.4g} s at {self.flow.shear_rate:g} 1/s)")
+        if t_from >= t_end:
+            total = (f"total strain {t_end * self.flow.shear_rate:.4g}, " if self.flow.kind == "shear" else "")
+            raise ValueError(f"{why} starts the averaging window at or after the end of the run ({total}"
+                             f"t_end = {t_end:.4g} s): the window would hold no sample; it must start before t_end")
 
     # ------------------------------------------------------------------ derived
     @property
@@ -223,6 +271,35 @@ def _describe(section, key) -> str:
     return (info.description or "") if info is not None else ""
 
 
+#: Messages of pydantic's strict type errors (TOML types: a boolean is not a number, a string is not an integer).
+_TYPE_MESSAGES = {
+    "float_type": "must be a number (a TOML float or integer, not a boolean or a string)",
+    "int_type": "must be an integer (not a boolean, a string or a fractional number)",
+    "int_from_float": "must be an integer (not a fractional number)",
+    "bool_type": "must be true or false",
+    "string_type": "must be a string (in quotes)",
+    "finite_number": "must be a finite number (not inf or nan)",
+    "literal_error": None,
+}
+_TYPE_MESSAGES = {k: v for k, v in _TYPE_MESSAGES.items() if v}
+
+
+def _range(section, key) -> str:
+    """The allowed interval of ``[section] key`` from its schema, e.g. ``(0, 1]``."""
+    sec = Case.model_fields.get(str(section))
+    model = getattr(sec, "annotation", None) if sec is not None else None
+    info = getattr(model, "model_fields", {}).get(str(key))
+    lo, hi, lb, hb = "-inf", "inf", "(", ")"
+    for m in getattr(info, "metadata", []) if info is not None else []:
+        for attr, br in (("gt", "("), ("ge", "[")):
+            if getattr(m, attr, None) is not None:
+                lo, lb = f"{getattr(m, attr):g}", br
+        for attr, br in (("lt", ")"), ("le", "]")):
+            if getattr(m, attr, None) is not None:
+                hi, hb = f"{getattr(m, attr):g}", br
+    return f"{lb}{lo}, {hi}{hb}"
+
+
 def _format_errors(err: ValidationError, source: str) -> str:
     lines = []
     for item in err.errors():
@@ -237,6 +314,11 @@ def _format_errors(err: ValidationError, source: str) -> str:
         else:
             where = "case"
         msg = item.get("msg", "invalid")
+        kind = item.get("type", "")
+        if kind in _TYPE_MESSAGES:
+            msg = _TYPE_MESSAGES[kind]
+        elif kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal") and len(loc) >= 2:
+            msg = f"is out of range: must be in {_range(loc[0], loc[1])}"
         if item.get("type") == "extra_forbidden":
             msg = "unknown key"
         elif item.get("type") == "missing":
@@ -245,7 +327,7 @@ def _format_errors(err: ValidationError, source: str) -> str:
             msg = msg[len("Value error, ") :]
         inp = item.get("input")
         got = "" if item.get("type") in ("missing", "extra_forbidden") or isinstance(inp, dict) else f" (got {inp!r})"
-        lines.append(f"{where}: {msg}{got}")
+        lines.append(f"{where}: {msg}{got}" if where != "case" else f"{msg}{got}")
     return f"{source}: " + "; ".join(lines)
 
 
@@ -271,10 +353,4 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
 def load_case(path: str | Path) -> Case:
     """Read and validate a TOML case file; see the module docstring for its sections."""
     path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"case file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"{path}: not valid TOML: {err}") from None
-    return case_from_dict(data, source=str(path))
+    return case_from_dict(read_toml(path, "case file"), source=str(path))

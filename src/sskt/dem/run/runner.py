@@ -28,6 +28,7 @@ from .case import Case, load_case
 from .common import Result, drive, dump_frame, summarize
 from .init import initial_state
 from .io import SERIES_COLUMNS, Series, write_json
+from .limits import check_run
 from .runner_shear import run_shear
 
 
@@ -92,7 +93,7 @@ def _save_checkpoint(out: Path, engine: Engine, case: Case, series: Series, even
 def run(case: Case | str | Path, *, state: State | None = None, out: str | Path | None = None,
         progress: bool = True, resume: str | Path | None = None, backend: str = "builtin",
         threads: int | None = None, stop_after_steps: int | None = None,
-        backend_options: dict | None = None) -> Result:
+        backend_options: dict | None = None, confirm: bool = False) -> Result:
     """Run a DEM case and return its :class:`Result`.
 
     Parameters
@@ -115,12 +116,16 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     backend_options : dict, optional
         Passed to the backend: for "lammps", ``np`` (MPI ranks), ``track_contacts``, ``via``
         (see :func:`sskt.dem.lammps.run`).
+    confirm : bool
+        The run is meant even though it is longer than :data:`sskt.dem.run.limits.STEP_LIMIT` steps
+        (``--yes`` on the command line); without it such a run is refused before it starts.
     """
     if resume is not None:
         resume = Path(resume)
         case = load_case(resume / "case.resolved.toml")
     elif not isinstance(case, Case):
         case = load_case(case)
+    check_run(case, confirm=confirm, state=state, backend=backend)  # length, memory, a given state
     if backend == "lammps":
         from .. import lammps  # owned by the LAMMPS backend
 

@@ -46,14 +46,15 @@ from typing import Any, Callable, Literal
 import click
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..._validate import ParameterError
+from ..._validate import ParameterError, read_toml, writable_folder
 from .case import Case, case_from_dict
+from .limits import check_run
 
 __all__ = ["SweepSpec", "SweepPoint", "load_sweep", "expand", "run_sweep", "sweep"]
 
 
 class SweepSection(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)  # types as in case files: no coercion
     folder: str = Field(default="runs/sweep", description="sweep folder")
     workers: int = Field(default=1, ge=1, description="worker processes")
     backend: Literal["builtin", "lammps"] = "builtin"
@@ -111,9 +112,7 @@ def sweep_from_dict(data: dict, source: str = "sweep", root: Path | None = None)
     if "case" in base_in:
         path = Path(base_in.pop("case"))
         path = path if path.is_absolute() else root / path
-        if not path.is_file():
-            raise ParameterError(f"{source}: [base] case file {str(path)!r} does not exist")
-        base = tomllib.loads(path.read_text())
+        base = read_toml(path, f"{source}: [base] case file")
     base = _merge(base, base_in)
     grid = data.get("grid", {})
     if not grid:
@@ -129,12 +128,7 @@ def sweep_from_dict(data: dict, source: str = "sweep", root: Path | None = None)
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file."""
     path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"sweep file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"{path}: not valid TOML: {err}") from None
+    data = read_toml(path, "sweep file")
     return sweep_from_dict(data, source=str(path), root=path.parent.resolve())
 
 
@@ -194,7 +188,8 @@ def run_point(case_toml: str, folder: str, backend: str, np: int) -> dict:
     from .runner import run as dem_run  # the engine entry point, imported in the worker
 
     case = case_from_dict(tomllib.loads(case_toml))
-    kwargs: dict[str, Any] = {"out": folder, "progress": False}
+    # the sweep checked every point's length before starting (run_sweep), so it is meant here
+    kwargs: dict[str, Any] = {"out": folder, "progress": False, "confirm": True}
     if backend != "builtin":
         kwargs["backend"] = backend
         kwargs["backend_options"] = {"np": np}
@@ -252,14 +247,20 @@ def _worker_threads(case: Case, workers: int) -> Case:
 
 
 def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[..., dict] | None = None,
-              echo: Callable[[str], None] = lambda s: None) -> list[dict]:
+              echo: Callable[[str], None] = lambda s: None, confirm: bool = False) -> list[dict]:
     """Run every unfinished grid point; returns one status dict per point (also in summary.csv).
 
     ``runner(case_toml, folder, backend, np) -> summary`` runs one case in a worker process (default
-    :func:`run_point`); it must be picklable (a module-level function).
+    :func:`run_point`); it must be picklable (a module-level function). Every point is checked as
+    :func:`sskt.dem.run` would before any runs (a point longer than the step limit needs ``confirm``).
     """
     points = expand(spec)
-    spec.folder.mkdir(parents=True, exist_ok=True)
+    for p in points:
+        try:
+            check_run(p.case, confirm=confirm, backend=spec.settings.backend)
+        except ParameterError as exc:
+            raise ParameterError(f"{spec.source} [grid] point {p.case_id}: {exc}") from None
+    writable_folder(spec.folder, f"{spec.source}: [sweep] folder")
     table = spec.folder / "summary.csv"
     workers = workers or spec.settings.workers
     runner = runner or run_point
@@ -311,9 +312,10 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
 
 @click.command("sweep")
 @click.argument("sweep_file", type=click.Path(dir_okay=False))
-@click.option("--workers", type=int, default=None, help="worker processes (default: [sweep] workers)")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="worker processes (default: [sweep] workers)")
 @click.option("--dry-run", is_flag=True, help="list the cases and whether each is finished, run nothing")
-def sweep(sweep_file: str, workers: int | None, dry_run: bool) -> None:
+@click.option("--yes", is_flag=True, help="run cases longer than the step limit (10^8 steps) without asking")
+def sweep(sweep_file: str, workers: int | None, dry_run: bool, yes: bool) -> None:
     """Run a grid of DEM cases (SWEEP_FILE: [sweep], [base], [grid]); skips finished cases,
     continues after an interruption, gathers every summary into <folder>/summary.csv."""
     spec = load_sweep(sweep_file)
@@ -321,8 +323,9 @@ def sweep(sweep_file: str, workers: int | None, dry_run: bool) -> None:
         for p in expand(spec):
             click.echo(f"{'done ' if is_finished(p) else 'to do'}  {p.case_id}  ({p.case.n_steps} steps)")
         return
-    res = run_sweep(spec, workers=workers, echo=click.echo)
+    res = run_sweep(spec, workers=workers, echo=click.echo, confirm=yes)
     failed = [r for r in res if r["status"] == "failed"]
     click.echo(f"sweep: table in {spec.folder / 'summary.csv'}" + (f"; {len(failed)} failed" if failed else ""))
-    if failed:
-        raise click.exceptions.Exit(1)
+    if failed:  # after every other case has run: exit 1, naming the failed cases
+        raise click.ClickException(
+            f"{len(failed)} of {len(res)} sweep cases failed: " + "; ".join(f"{r['case_id']} ({r['error']})" for r in failed))

@@ -1,0 +1,163 @@
+"""What the built-in engines refuse to start from, and the speeds at which they stop.
+
+The engines integrate linear spring–dashpot contacts with a fixed time step Δt. They can represent a
+state only if
+
+* every position lies in the box [0, L) and every position, velocity and carried force is finite;
+* the fastest particle (peculiar speed v_max, streaming part removed under shear) is resolved:
+
+  - a head-on hit of a particle at rest overlaps it by at most v_max/ω₀ (ω₀ = √(k/m_eff), undamped);
+    this must stay below the smallest contact distance d_min = 2 r_min, or the centres pass through
+    each other and the contact pushes them on instead of apart;
+  - two such particles approach by 2 v_max Δt in one step, which must stay below d_min/2, or a pair can
+    step over a contact it never sees.
+
+:func:`speed_limit` is that bound; :func:`check_state` applies it (and the rest) to a state before the
+first step (a :class:`~sskt.ParameterError`), :func:`too_fast` to the velocities reached during a
+run (the engine raises its EngineError: a state that heated beyond it, e.g. through an instability,
+stops with one clear line rather than corrupting memory). The periodic box is wrapped by any number of box
+lengths (:func:`sskt.dem.engine.space.wrap`), so even an unresolved step cannot write outside an array.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..._validate import ParameterError
+
+#: Largest overlap of a head-on hit at the fastest speed, as a fraction of d_min (centres meet at 1).
+OVERLAP_LIMIT = 1.0
+#: Largest approach of two particles in one step, as a fraction of d_min.
+STEP_LIMIT = 0.5
+
+
+def speed_limit(k: float, mass_min: float, radius_min: float, dt: float) -> float:
+    """Largest peculiar speed [m/s] the engine resolves (module docstring).
+
+    .. math:: v_{lim} = \\min\\big(d_{min}\\,\\omega_0,\\; d_{min}/(4\\Delta t)\\big),
+              \\qquad \\omega_0 = \\sqrt{2k/m_{min}}
+
+    Parameters
+    ----------
+    k : float [N/m]
+        Normal stiffness.
+    mass_min, radius_min : float [kg], [m]
+        Smallest particle mass and radius (ω₀ of the lightest pair, contact distance 2 r_min).
+    dt : float [s]
+        Time step.
+    """
+    d_min = 2.0 * radius_min
+    omega0 = math.sqrt(2.0 * k / mass_min)
+    return min(OVERLAP_LIMIT * d_min * omega0, STEP_LIMIT * d_min / (2.0 * dt))
+
+
+def _why(v: float, k: float, mass_min: float, radius_min: float, dt: float) -> str:
+    d_min = 2.0 * radius_min
+    omega0 = math.sqrt(2.0 * k / mass_min)
+    return (f"a head-on hit would overlap {v / omega0 / d_min:.3g} d (limit {OVERLAP_LIMIT:g} d) and two such "
+            f"particles approach {2.0 * v * dt / d_min:.3g} d per step (limit {STEP_LIMIT:g} d)")
+
+
+def _peculiar_speeds(x: np.ndarray, v: np.ndarray, shear_rate: float, box: np.ndarray) -> np.ndarray:
+    if shear_rate:
+        c = np.array(v, dtype=np.float64, copy=True)
+        c[:, 0] -= shear_rate * (x[:, 1] - 0.5 * float(box[1]))
+    else:
+        c = v
+    return np.sqrt(np.einsum("ij,ij->i", c, c))
+
+
+def check_state(state, k: float, dt: float, *, shear_rate: float = 0.0, what: str = "initial state") -> None:
+    """Refuse a state the engine cannot integrate (module docstring); raises ParameterError.
+
+    Parameters
+    ----------
+    state : State
+    k : float [N/m]
+        Normal stiffness.
+    dt : float [s]
+        Time step.
+    shear_rate : float [1/s]
+        Imposed shear rate (its streaming velocity is not peculiar).
+    what : str
+        How the message names the state.
+    """
+    box = state.box
+    if not np.all(np.isfinite(box)) or np.any(box <= 0):
+        raise ParameterError(f"{what}: box edges must be finite and > 0 m, got {box.tolist()}")
+    for name in ("x", "v", "v_half", "force", "omega", "omega_half", "torque"):
+        arr = getattr(state, name, None)
+        if arr is None:
+            continue
+        bad = ~np.isfinite(arr).all(axis=-1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ParameterError(f"{what}: {name} of particle {int(state.ids[i])} is not finite "
+                                 f"({np.asarray(arr[i]).tolist()}); every {name} must be a finite number")
+    outside = ((state.x < 0.0) | (state.x >= box)).any(axis=1)
+    if outside.any():
+        i = int(np.argmax(outside))
+        raise ParameterError(f"{what}: particle {int(state.ids[i])} at {state.x[i].tolist()} m lies outside the box "
+                             f"[0, L) with L = {box.tolist()} m; positions must be wrapped into the box")
+    if not (np.isfinite(state.radius).all() and np.isfinite(state.mass).all()):
+        raise ParameterError(f"{what}: radius and mass must be finite")
+    speeds = _peculiar_speeds(state.x, state.v, shear_rate, box)
+    i = int(np.argmax(speeds))
+    vmax = float(speeds[i])
+    r_min, m_min = float(state.radius.min()), float(state.mass.min())
+    lim = speed_limit(k, m_min, r_min, dt)
+    if not vmax < lim:
+        raise ParameterError(
+            f"{what}: particle {int(state.ids[i])} moves at {vmax:.4g} m/s, faster than the {lim:.4g} m/s that the "
+            f"stiffness k = {k:.4g} N/m and the time step dt = {dt:.4g} s resolve: {_why(vmax, k, m_min, r_min, dt)}; "
+            "lower the velocities ([initial] T_k) or raise k or [run] dt_per_contact")
+
+
+def coincident_pairs(state, fraction: float = 0.5) -> np.ndarray:
+    """Pairs (i, j) (indices into the state) whose centres are closer than ``fraction`` (r_i + r_j).
+
+    A k-d tree over the periodic box (O(N log N)); for states given by a user, where two particles at
+    one position (no contact normal) or nearly so (an overlap no LSD contact represents) are mistakes.
+    """
+    from scipy.spatial import cKDTree
+
+    box = np.asarray(state.box, dtype=np.float64)
+    tree = cKDTree(state.x, boxsize=box)
+    r_max = float(state.radius.max())
+    pairs = tree.query_pairs(2.0 * r_max * fraction, output_type="ndarray")
+    if pairs.size == 0:
+        return pairs.reshape(0, 2)
+    d = state.x[pairs[:, 0]] - state.x[pairs[:, 1]]
+    d -= box * np.rint(d / box)
+    dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+    close = dist < fraction * (state.radius[pairs[:, 0]] + state.radius[pairs[:, 1]])
+    return pairs[close]
+
+
+def check_overlaps(state, what: str = "given state") -> None:
+    """Refuse a state with two particles (nearly) at one position; raises ParameterError."""
+    pairs = coincident_pairs(state)
+    if pairs.size:
+        i, j = (int(p) for p in pairs[0])
+        d = state.x[i] - state.x[j]
+        d -= state.box * np.rint(d / state.box)
+        dist = float(np.sqrt(d @ d))
+        kind = "at the same position" if dist == 0.0 else f"{dist:.4g} m apart"
+        raise ParameterError(
+            f"{what}: particles {int(state.ids[i])} and {int(state.ids[j])} are {kind} (contact distance "
+            f"{state.radius[i] + state.radius[j]:.4g} m; {len(pairs)} such pair(s)): centres must be more than half a "
+            "contact distance apart")
+
+
+def too_fast(step: int, k: float, dt: float, radius: np.ndarray, mass: np.ndarray, vmax: float) -> str | None:
+    """The message that stops a run whose fastest particle (peculiar speed ``vmax`` [m/s] after step
+    ``step``) moves faster than the step resolves, or None. The engine raises it as its EngineError."""
+    r_min, m_min = float(radius.min()), float(mass.min())
+    lim = speed_limit(k, m_min, r_min, dt)
+    if vmax < lim:
+        return None
+    return (f"step {step}: a particle moves at {vmax:.4g} m/s, faster than the {lim:.4g} m/s that k = {k:.4g} N/m "
+            f"and dt = {dt:.4g} s resolve ({_why(vmax, k, m_min, r_min, dt)}): the run went unstable or heated "
+            "beyond what the contact model represents; raise [run] dt_per_contact or k, or lower the energy input")

@@ -1,0 +1,163 @@
+"""What a DEM run must pass before its first step: its length, its memory and its initial speeds.
+
+* :data:`STEP_LIMIT` steps: a longer run is refused unless the caller says it is meant (``--yes`` on
+  the command line, ``confirm=True`` in :func:`sskt.dem.run`): 10⁸ steps is days of CPU even for a
+  small box, and a duration or a step count given in the wrong unit is a common mistake. More than
+  :data:`MAX_STEPS` steps (where the step counter and the time t = step Δt stop being exact) are
+  refused always.
+* the memory estimate (:func:`memory_estimate`) must fit in the memory the machine has available
+  (:func:`available_memory`); the message gives both.
+* the initial temperature must be one the engine resolves: the fastest of N Maxwellian particles
+  (at most q_N √T_k but for a chance of 1 %, :func:`speed_quantile`) below the engine's speed limit
+  (:func:`sskt.dem.engine.guard.speed_limit`): see :func:`hottest_T_k`.
+* with friction, the tangential spring and dashpot must be resolved by the step (:func:`friction_resolution`).
+
+The first two need the machine and the caller's intent and are checked by :func:`check_run`; the
+last two depend on the case alone and are part of its validation (:mod:`sskt.dem.run.case`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+from ..._validate import ParameterError
+from ..engine.guard import check_overlaps, check_state, speed_limit
+
+#: Steps a run may take without confirmation.
+STEP_LIMIT = 100_000_000
+#: Steps no run may take (2^53: the last integer a float64 step index or time holds exactly).
+MAX_STEPS = 2**53
+#: Largest ω Δt of the tangential spring and of the tangential dashpot rate (frictional runs).
+FRICTION_OMEGA_DT = 1.0
+
+
+def speed_quantile(n: int) -> float:
+    """q_N: the speed, in units of √T_k, that the fastest of N Maxwellian particles exceeds with a
+    chance of 1 % [-].
+
+    The speed |c|/√T_k of a Maxwellian is χ-distributed with 3 degrees of freedom; q_N solves
+    P(|c| > q_N √T_k) = 0.01/N. About 4.6 at N = 100, 5.5 at 10⁴, 6.3 at 10⁶.
+    """
+    from scipy.stats import chi
+
+    return float(chi(3).isf(0.01 / max(int(n), 1)))
+
+
+def hottest_T_k(case) -> float:
+    """The highest [initial] T_k [m^2/s^2] whose fastest particle the engine resolves (module docstring)."""
+    mat = case.material_obj()
+    lim = speed_limit(mat.k, mat.mass, 0.5 * mat.d, case.dt)
+    return (lim / speed_quantile(case.system.n_particles)) ** 2
+
+
+def check_initial_speed(case) -> str | None:
+    """The problem with [initial] T_k, or None (see :func:`hottest_T_k`)."""
+    T_max = hottest_T_k(case)
+    T = case.initial.T_k
+    if T < T_max:
+        return None
+    mat = case.material_obj()
+    q = speed_quantile(case.system.n_particles)
+    v = q * math.sqrt(T)
+    lim = speed_limit(mat.k, mat.mass, 0.5 * mat.d, case.dt)
+    omega0 = math.sqrt(2.0 * mat.k / mat.mass)
+    return (f"[initial] T_k = {T:.4g} m^2/s^2 is too hot for the stiffness and the time step: the fastest of "
+            f"{case.system.n_particles} particles moves at up to {v:.4g} m/s ({q:.3g} sqrt(T_k)), above the {lim:.4g} m/s "
+            f"the engine resolves (a head-on hit would overlap {v / omega0 / mat.d:.3g} d, two such particles approach "
+            f"{2 * v * case.dt / mat.d:.3g} d per step; limits 1 d and 0.5 d): T_k must be below {T_max:.4g} m^2/s^2, "
+            "or raise [material] k or [run] dt_per_contact")
+
+
+def friction_resolution(case) -> str | None:
+    """The problem with the tangential contact parameters of a frictional case, or None.
+
+    The tangential spring of two equal spheres oscillates at ω_t = √(7 k_t / (2 k)) ω₀ (effective mass
+    (2/7) m_eff with rotation); its dashpot relaxes at 7 (η_t/η_n) β ω₀. Both times Δt must stay below
+    :data:`FRICTION_OMEGA_DT`, or the explicit step is unstable (an infinite k_t makes every force NaN).
+    """
+    if case.material.mu <= 0:
+        return None
+    mat = case.material_obj()
+    dt = case.dt
+    r, re = case.contact.kt_over_kn, case.contact.etat_over_etan
+    w_t = math.sqrt(3.5 * r) * mat.omega0 * dt
+    if not w_t < FRICTION_OMEGA_DT:
+        r_max = (FRICTION_OMEGA_DT / (mat.omega0 * dt)) ** 2 / 3.5
+        return (f"[contact] kt_over_kn = {r:.4g} (tangential/normal stiffness ratio): the tangential spring oscillates "
+                f"{w_t:.3g} rad per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in (0, {r_max:.4g}] "
+                f"at [run] dt_per_contact = {case.run.dt_per_contact:g} (raise it for stiffer tangential springs)")
+    w_d = 7.0 * re * mat.beta * mat.omega0 * dt
+    if not w_d < FRICTION_OMEGA_DT:
+        re_max = FRICTION_OMEGA_DT / (7.0 * mat.beta * mat.omega0 * dt)
+        return (f"[contact] etat_over_etan = {re:.4g} (tangential/normal damping ratio): the tangential dashpot relaxes "
+                f"{w_d:.3g} per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in [0, {re_max:.4g}] "
+                f"at [run] dt_per_contact = {case.run.dt_per_contact:g}")
+    return None
+
+
+def memory_estimate(case) -> int:
+    """Bytes a built-in run of ``case`` holds at its peak (engine arrays, list, series), an estimate.
+
+    Per particle: about 220 B of state and scratch arrays plus 44 B per neighbour-list entry (two
+    buffers of indices and contact history) and 4 B per slot of the build rows (periodic engine;
+    the Lees–Edwards/frictional engine carries spins and a full list: twice that), and 30 % for the
+    initial packing and the state copies; plus 16 B per number of the sampled series (about 40
+    columns per sample).
+    """
+    n = case.system.n_particles
+    phi = case.system.phi
+    cut = 1.0 + case.neighbor.skin  # list cutoff in diameters
+    entries = 8.0 * phi * cut**3 * 0.75
+    rows = 8.0 * phi * cut**3 * 1.5 * 1.5 + 6
+    per_particle = 220.0 + 44.0 * entries + 4.0 * rows
+    if case.flow.kind == "shear" or case.material.mu > 0:
+        per_particle *= 2.0
+    n_samples = case.n_steps // max(1, case.sample_every_steps) + 2
+    return int(1.3 * n * per_particle + 16.0 * 40 * n_samples)
+
+
+def available_memory() -> int | None:
+    """Memory available to a new process [bytes] (MemAvailable of /proc/meminfo, or free pages), or None."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gib(b: float) -> str:
+    return f"{b / 2**30:.3g} GiB" if b >= 2**27 else f"{b / 2**20:.3g} MiB"
+
+
+def check_run(case, *, confirm: bool = False, state=None, backend: str = "builtin") -> None:
+    """Refuse a run that is too long (unless ``confirm``), too large for memory, or starts from a
+    given ``state`` with particles (nearly) at one position; raises ParameterError."""
+    steps = case.n_steps
+    if steps > MAX_STEPS:
+        raise ParameterError(
+            f"[run] duration {case.duration:.4g} s is {steps:.4g} time steps of {case.dt:.4g} s: at most {MAX_STEPS:.4g} "
+            "steps can be counted exactly; shorten the run")
+    if steps > STEP_LIMIT and not confirm:
+        raise ParameterError(
+            f"[run] duration {case.duration:.4g} s is {steps:,} time steps of {case.dt:.4g} s, more than the "
+            f"{STEP_LIMIT:,} a run takes without confirmation: pass --yes (confirm=True in Python) if this is meant, "
+            "or shorten [run] duration (strain) or lower [run] dt_per_contact")
+    if backend == "builtin":
+        need = memory_estimate(case)
+        have = available_memory()
+        if have is not None and need > have:
+            raise ParameterError(
+                f"the run needs about {_gib(need)} of memory ([system] n_particles = {case.system.n_particles}, "
+                f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples) but {_gib(have)} are available: "
+                "use fewer particles or sample less often")
+    if state is not None:
+        shear_rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
+        check_state(state, case.k, case.dt, shear_rate=shear_rate or 0.0, what="given state")
+        check_overlaps(state, what="given state")

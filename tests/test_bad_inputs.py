@@ -1,0 +1,708 @@
+"""Bad input, command by command: one line that names the parameter or the file, a non-zero exit, no
+traceback, and promptly.
+
+Each row of the tables is (command line, files it reads, expected exit code, words the message must
+contain). Most rows run in-process through :func:`sskt.cli.main` (cheap); the inputs that used to crash
+the interpreter (a segmentation fault, a heap-corruption abort) run in a subprocess, so that a crash
+would fail the test instead of the test session. ``test_row_counts`` prints how many rows each command
+has.
+"""
+
+from __future__ import annotations
+
+import collections
+import errno
+import math
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomli_w
+
+from sskt.cli import main
+
+#: seconds an in-process row may take (refusals are immediate; the limit catches a hang)
+PROMPT_S = 60
+
+BASE = {
+    "material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9},
+    "system": {"n_particles": 200, "phi": 0.2, "seed": 1},
+    "initial": {"T_k": 0.01},
+    "run": {"duration": 1e-3},
+}
+SHEAR = {
+    "material": {"d": 1e-3, "rho": 2500.0, "k_star": 1e4, "e": 0.7, "mu": 0.3},
+    "system": {"n_particles": 200, "phi": 0.5, "seed": 1},
+    "initial": {"T_k": 1e-6},
+    "run": {"strain": 1.0},
+    "flow": {"kind": "shear", "shear_rate": 10.0},
+}
+MAT = ["--d", "1e-3", "--rho", "2500", "--k", "1e3", "--e", "0.9"]
+PREDICT = ["predict", *MAT, "--phi", "0.3", "--T-k", "0.01"]
+COOLING = ["cooling", *MAT, "--T-k0", "0.01", "--n-points", "5"]
+SHEAR_CMD = ["shear", "--n-phi", "3"]
+REGIME = ["regime-map", "--n-k-star", "3", "--n-phi", "3", "--mu", "0.5"]
+
+
+# ---------------------------------------------------------------------------- building the rows
+def _set(data: dict, dotted: str, value) -> dict:
+    out = {s: dict(v) if isinstance(v, dict) else v for s, v in data.items()}
+    sec, key = dotted.split(".")
+    out.setdefault(sec, {})
+    if value is _DROP:
+        out[sec].pop(key, None)
+    else:
+        out[sec][key] = value
+    return out
+
+
+_DROP = object()
+
+#: (dotted key, kind, low end refused or None, high end refused or None); every key of the case schema
+CASE_KEYS = [
+    ("material.d", float, 0.0, 1e300), ("material.rho", float, -1.0, 1e300), ("material.k", float, 0.0, 1e31),
+    ("material.e", float, 0.0, 1.5), ("material.mu", float, -0.1, 1e31),
+    ("system.n_particles", int, 1, 10**8), ("system.phi", float, 0.0, 0.7), ("system.seed", int, -1, None),
+    ("initial.T_k", float, 0.0, 1e300),
+    ("run.dt_per_contact", float, 1.0, 1e10), ("run.duration", float, 0.0, None),
+    ("run.sample_every", float, 0.0, None), ("run.sample_every_steps", int, 0, None),
+    ("run.average_after", float, -1.0, None),
+    ("output.trajectory_every", float, -1.0, None), ("output.checkpoint_every", float, -1.0, None),
+    ("contact.kt_over_kn", float, 0.0, 1e31), ("contact.etat_over_etan", float, -1.0, 1e31),
+    ("neighbor.skin", float, 0.0, 2.0), ("neighbor.threads", int, -1, None),
+]
+SHEAR_KEYS = [("material.k_star", float, 0.0, 1e31), ("run.strain", float, 0.0, None),
+              ("flow.shear_rate", float, 0.0, 1e31), ("flow.steady_after_strain", float, -1.0, None)]
+BOOL_KEYS = ["output.contact_histogram", "contact.clip_attractive"]
+STR_KEYS = ["output.folder", "output.trajectory_format", "flow.kind"]
+
+#: values of the wrong type or not finite, for a numeric key
+NOT_A_NUMBER = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf, "true": True, "false": False,
+                "string": "1", "list": [1.0], "table": {"x": 1.0}}
+
+
+def case_rows() -> list[tuple[str, dict, list[str]]]:
+    """(id, case data, words) for every key of the case schema and every bad value."""
+    rows = []
+    for keys, base in ((CASE_KEYS, BASE), (SHEAR_KEYS, SHEAR)):
+        for dotted, kind, low, high in keys:
+            sec, key = dotted.split(".")
+            words = [f"[{sec}] {key}"]
+            for name, bad in NOT_A_NUMBER.items():
+                rows.append((f"{dotted}={name}", _set(base, dotted, bad), words))
+            if kind is int:
+                rows.append((f"{dotted}=fraction", _set(base, dotted, 2.5), words + ["integer"]))
+            if low is not None:
+                rows.append((f"{dotted}=low", _set(base, dotted, low), words + ["range"]))
+            if high is not None:
+                rows.append((f"{dotted}=high", _set(base, dotted, high), words + ["range"]))
+    for dotted in BOOL_KEYS:
+        sec, key = dotted.split(".")
+        for name, bad in {"one": 1, "string": "true", "float": 0.0}.items():
+            rows.append((f"{dotted}={name}", _set(BASE, dotted, bad), [f"[{sec}] {key}", "true or false"]))
+    for dotted in STR_KEYS:
+        sec, key = dotted.split(".")
+        for name, bad in {"number": 1, "bool": True}.items():
+            rows.append((f"{dotted}={name}", _set(BASE, dotted, bad), [f"[{sec}] {key}"]))
+    rows.append(("flow.kind=unknown", _set(BASE, "flow.kind", "couette"), ["[flow] kind"]))
+    rows.append(("output.trajectory_format=unknown", _set(BASE, "output.trajectory_format", "vtk"),
+                 ["[output] trajectory_format"]))
+    # keys and sections
+    for dotted in ("material.d", "material.rho", "material.e", "system.n_particles", "system.phi", "initial.T_k"):
+        sec, key = dotted.split(".")
+        rows.append((f"{dotted}=missing", _set(BASE, dotted, _DROP), [f"[{sec}] {key}", "missing"]))
+    rows.append(("material.k=missing", _set(BASE, "material.k", _DROP), ["stiffness", "k"]))
+    rows.append(("unknown key", _set(BASE, "material.diameter", 1e-3), ["[material] diameter", "unknown key"]))
+    rows.append(("unknown section", {**BASE, "materials": {"d": 1.0}}, ["[materials]", "unknown key"]))
+    rows.append(("section not a table", {**BASE, "run": 1.0}, ["[run]"]))
+    return rows
+
+
+def derived_rows() -> list[tuple[str, dict, list[str]]]:
+    """Cases whose keys are each valid but which the engine cannot represent or integrate together."""
+    rows = []
+    for T in (1e3, 1e4, 1e5, 1e8, 1e12, 1e30):
+        rows.append((f"hot T_k={T:g}", _set(BASE, "initial.T_k", T), ["[initial] T_k", "must be below", "m^2/s^2"]))
+    soft = _set(BASE, "material.k", 1e-2)
+    rows.append(("hot for a soft k", _set(soft, "initial.T_k", 1e-2), ["[initial] T_k", "must be below"]))
+    rows.append(("hot, coarse step", _set(_set(BASE, "run.dt_per_contact", 2.0), "initial.T_k", 20.0),
+                 ["[initial] T_k"]))
+    fric = _set(BASE, "material.mu", 0.5)
+    for r in (1e3, 1e8, 1e30):
+        rows.append((f"kt_over_kn={r:g} with friction", _set(fric, "contact.kt_over_kn", r),
+                     ["[contact] kt_over_kn", "must be in"]))
+    for r in (1e3, 1e30):
+        rows.append((f"etat_over_etan={r:g} with friction", _set(fric, "contact.etat_over_etan", r),
+                     ["[contact] etat_over_etan", "must be in"]))
+    rows.append(("kt_over_kn=inf with friction", _set(fric, "contact.kt_over_kn", math.inf), ["[contact] kt_over_kn"]))
+    rows.append(("average_after beyond the end", _set(BASE, "run.average_after", 1.0),
+                 ["[run] average_after", "end of the run", "t_end"]))
+    rows.append(("average_after past the last sample", _set(BASE, "run.average_after", 1.001e-3), ["[run] average_after"]))
+    rows.append(("steady_after_strain beyond the strain", _set(SHEAR, "flow.steady_after_strain", 5.0),
+                 ["[flow] steady_after_strain", "total strain"]))
+    for dur in (1e300, 1e100):
+        rows.append((f"duration={dur:g}", _set(BASE, "run.duration", dur), ["[run] duration", "steps"]))
+    rows.append(("strain=1e300", _set(SHEAR, "run.strain", 1e300), ["[run] strain", "steps"]))
+    for key in ("run.sample_every", "output.checkpoint_every", "output.trajectory_every"):
+        sec, k = key.split(".")
+        rows.append((f"{key}=1e300", _set(BASE, key, 1e300), [f"[{sec}] {k}", "steps"]))
+    rows.append(("k_star gives k out of range", _set(_set(SHEAR, "material.k_star", 1e30), "flow.shear_rate", 1e20),
+                 ["k_star", "N/m"]))
+    rows.append(("both k and k_star", _set(SHEAR, "material.k", 1.0), ["k_star"]))
+    rows.append(("k_star without shear", _set(_set(BASE, "material.k", _DROP), "material.k_star", 1e3), ["k_star"]))
+    rows.append(("strain without shear", _set(_set(BASE, "run.duration", _DROP), "run.strain", 1.0), ["[run] strain"]))
+    rows.append(("duration and strain", _set(SHEAR, "run.duration", 1.0), ["duration", "strain"]))
+    rows.append(("shear without rate", _set(SHEAR, "flow.shear_rate", _DROP), ["shear_rate"]))
+    rows.append(("rate without shear", _set(BASE, "flow.shear_rate", 1.0), ["shear_rate"]))
+    rows.append(("two sampling keys", _set(_set(BASE, "run.sample_every", 1e-4), "run.sample_every_steps", 10),
+                 ["sample_every"]))
+    rows.append(("box too small", _set(BASE, "system.n_particles", 2), ["n_particles", "box"]))
+    return rows
+
+
+def write_case(path: Path, data: dict) -> Path:
+    path.write_text(tomli_w.dumps(data))
+    return path
+
+
+def run_main(argv: list[str], capsys) -> tuple[int, str, str]:
+    """sskt.cli.main in-process, with an alarm against a hang."""
+
+    def hang(*_):
+        raise TimeoutError(f"sskt {' '.join(argv)} took more than {PROMPT_S} s")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(PROMPT_S)
+    try:
+        rc = main(argv)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line(rc: int, err: str, code: int, words: list[str]) -> None:
+    assert rc == code, f"exit {rc} (expected {code}): {err}"
+    assert "Traceback" not in err and "internal error" not in err, err
+    lines = [ln for ln in err.strip().splitlines() if not ln.startswith("sskt: warning:")]
+    assert len(lines) == 1 and lines[0].startswith("sskt: error:"), err
+    for w in words:
+        assert w.lower() in lines[0].lower(), f"{w!r} not in: {lines[0]}"
+
+
+# ---------------------------------------------------------------------------- sskt dem run / deck / sweep
+CASE_ROWS = case_rows() + derived_rows()
+
+
+@pytest.mark.parametrize("name,data,words", CASE_ROWS, ids=[r[0] for r in CASE_ROWS])
+def test_dem_run_refuses_bad_case(tmp_path, capsys, name, data, words):
+    case = write_case(tmp_path / "case.toml", data)
+    rc, out, err = run_main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, [str(case)] + words)
+    assert not (tmp_path / "o" / "series.csv").exists()
+
+
+DECK_ROWS = [r for r in CASE_ROWS if r[0].endswith(("=nan", "=true", "=string", "=high")) or r[0].startswith("hot")]
+
+
+@pytest.mark.parametrize("name,data,words", DECK_ROWS, ids=[r[0] for r in DECK_ROWS])
+def test_dem_deck_refuses_bad_case(tmp_path, capsys, name, data, words):
+    case = write_case(tmp_path / "case.toml", data)
+    rc, out, err = run_main(["dem", "deck", str(case), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line(rc, err, 2, [str(case)] + words)
+
+
+SWEEP_GRID_ROWS = [(n, d, w) for n, d, w in CASE_ROWS if n.endswith(("=nan", "=true", "=string", "=low"))
+                   and d is not SHEAR and "shear" not in str(d.get("flow", {}))]
+
+
+@pytest.mark.parametrize("name,data,words", SWEEP_GRID_ROWS, ids=[r[0] for r in SWEEP_GRID_ROWS])
+def test_dem_sweep_names_the_bad_grid_point(tmp_path, capsys, name, data, words):
+    dotted = name.split("=")[0]
+    sec, key = dotted.split(".")
+    from sskt.dem import Case
+
+    good = BASE.get(sec, {}).get(key, Case.model_fields[sec].annotation.model_fields[key].default)
+    values = [data[sec][key]] if good is None else [good, data[sec][key]]
+    sweep = {"sweep": {"folder": str(tmp_path / "sw")}, "base": BASE, "grid": {dotted: values}}
+    f = tmp_path / "sweep.toml"
+    f.write_text(tomli_w.dumps(sweep))
+    rc, out, err = run_main(["dem", "sweep", str(f)], capsys)
+    assert_one_line(rc, err, 2, [str(f), "[grid] point"] + words)
+
+
+def _sweep_file(tmp_path, **over) -> dict:
+    data = {"sweep": {"folder": str(tmp_path / "sw")}, "base": BASE, "grid": {"system.phi": [0.1, 0.2]}}
+    for k, v in over.items():
+        data[k] = v
+    return data
+
+
+SWEEP_ROWS = [
+    ("workers=true", {"sweep": {"workers": True}}, ["[sweep]", "workers"]),
+    ("workers=string", {"sweep": {"workers": "2"}}, ["[sweep]", "workers"]),
+    ("workers=0", {"sweep": {"workers": 0}}, ["[sweep]", "workers"]),
+    ("workers=1.5", {"sweep": {"workers": 1.5}}, ["[sweep]", "workers"]),
+    ("np=true", {"sweep": {"np": True}}, ["[sweep]", "np"]),
+    ("backend=1", {"sweep": {"backend": 1}}, ["[sweep]", "backend"]),
+    ("backend unknown", {"sweep": {"backend": "gromacs"}}, ["[sweep]", "backend"]),
+    ("folder=1", {"sweep": {"folder": 1}}, ["[sweep]", "folder"]),
+    ("unknown sweep key", {"sweep": {"threads": 2}}, ["[sweep]", "threads"]),
+    ("unknown section", {"runs": {}}, ["unknown section", "runs"]),
+    ("empty grid", {"grid": {}}, ["[grid]", "empty"]),
+    ("grid key without section", {"grid": {"phi": [0.1]}}, ["[grid]", "phi"]),
+    ("grid value not a list", {"grid": {"system.phi": 0.1}}, ["[grid]", "list"]),
+    ("grid empty list", {"grid": {"system.phi": []}}, ["[grid]", "list"]),
+    ("grid unknown key", {"grid": {"system.radius": [1.0]}}, ["[grid] point", "[system] radius"]),
+    ("base case missing", {"base": {"case": "nope.toml"}}, ["[base] case file", "nope.toml", "does not exist"]),
+    ("too long without --yes", {"grid": {"run.duration": [1e-3, 1e3]}}, ["[grid] point", "--yes", "steps"]),
+    ("folder under a file", {"sweep": {"folder": "/etc/hostname/sw"}}, ["[sweep] folder", "/etc/hostname"]),
+    ("folder /dev/null", {"sweep": {"folder": "/dev/null"}}, ["[sweep] folder", "/dev/null"]),
+]
+
+
+@pytest.mark.parametrize("name,over,words", SWEEP_ROWS, ids=[r[0] for r in SWEEP_ROWS])
+def test_dem_sweep_refuses_bad_sweep_file(tmp_path, capsys, name, over, words):
+    data = _sweep_file(tmp_path)
+    for sec, val in over.items():
+        data[sec] = {**data[sec], **val} if sec == "sweep" else val
+    f = tmp_path / "sweep.toml"
+    f.write_text(tomli_w.dumps(data))
+    rc, out, err = run_main(["dem", "sweep", str(f)], capsys)
+    assert_one_line(rc, err, 2, words)
+    assert not (tmp_path / "sw" / "summary.csv").exists()
+
+
+# ---------------------------------------------------------------------------- broken files, every reader
+BROKEN = {
+    "binary": b"\x00\x01\x02\xff\xfe",
+    "latin-1": "[material]\nd = 1e-3 # diamètre\n".encode("latin-1"),
+    "bad toml": b"[material\nd = 1e-3\n",
+    "duplicate key": b"[material]\nd = 1\nd = 2\n",
+    "utf-16": "[material]\nd = 1e-3\n".encode("utf-16"),
+}
+BROKEN_WORDS = {"binary": ["binary"], "latin-1": ["UTF-8", "line 2"], "bad toml": ["not valid TOML"],
+                "duplicate key": ["not valid TOML"], "utf-16": ["binary"]}
+READERS = {  # command line with {f} for the broken file
+    "dem run": ["dem", "run", "{f}", "--out", "{tmp}/o"],
+    "dem deck": ["dem", "deck", "{f}", "--out", "{tmp}/o"],
+    "dem sweep": ["dem", "sweep", "{f}"],
+    "dem sweep base": ["dem", "sweep", "{tmp}/sweep.toml"],
+    "cooling --config": ["cooling", "--config", "{f}", *MAT, "--T-k0", "0.01", "--out", "{tmp}/o"],
+    "shear --config": ["shear", "--config", "{f}", "--out", "{tmp}/o"],
+    "regime-map --config": ["regime-map", "--config", "{f}", "--out", "{tmp}/o"],
+}
+FILE_ROWS = [(r, b) for r in READERS for b in BROKEN]
+
+
+@pytest.mark.parametrize("reader,broken", FILE_ROWS, ids=[f"{r}:{b}" for r, b in FILE_ROWS])
+def test_broken_files_are_named(tmp_path, capsys, reader, broken):
+    f = tmp_path / "broken.toml"
+    f.write_bytes(BROKEN[broken])
+    if reader == "dem sweep base":
+        (tmp_path / "sweep.toml").write_text(tomli_w.dumps(
+            {"sweep": {"folder": str(tmp_path / "sw")}, "base": {"case": str(f)}, "grid": {"system.phi": [0.1]}}))
+    argv = [a.format(f=f, tmp=tmp_path) for a in READERS[reader]]
+    rc, out, err = run_main(argv, capsys)
+    assert_one_line(rc, err, 2, [str(f)] + BROKEN_WORDS[broken])
+
+
+MISSING_ROWS = [
+    ("dem run: no file", ["dem", "run", "{tmp}/nope.toml"], ["nope.toml", "does not exist"]),
+    ("dem run: a folder", ["dem", "run", "{tmp}"], [""]),
+    ("dem run: no case", ["dem", "run"], ["CASE_FILE"]),
+    ("dem run --resume: empty folder", ["dem", "run", "--resume", "{tmp}"], ["--resume", "checkpoint"]),
+    ("dem run --resume: a file", ["dem", "run", "--resume", "{tmp}/case.toml"], ["--resume"]),
+    ("dem sweep: no file", ["dem", "sweep", "{tmp}/nope.toml"], ["nope.toml", "does not exist"]),
+    ("dem deck: no file", ["dem", "deck", "{tmp}/nope.toml", "--out", "{tmp}/o"], ["nope.toml", "does not exist"]),
+    ("dem collect: no folder", ["dem", "collect", "{tmp}/nope"], ["nope"]),
+    ("dem collect: empty folder", ["dem", "collect", "{tmp}"], [""]),
+    ("cooling --config: no file", ["cooling", "--config", "{tmp}/nope.toml"], ["nope.toml"]),
+    ("dem run --np without lammps", ["dem", "run", "{tmp}/case.toml", "--np", "2", "--out", "{tmp}/o"], ["--np"]),
+    ("dem run --threads -1", ["dem", "run", "{tmp}/case.toml", "--threads", "-1"], ["--threads"]),
+    ("dem run --backend x", ["dem", "run", "{tmp}/case.toml", "--backend", "x"], ["--backend"]),
+    ("dem sweep --workers 0", ["dem", "sweep", "{tmp}/case.toml", "--workers", "0"], ["--workers"]),
+    ("reproduce: unknown recipe", ["reproduce", "fig99", "--out", "{tmp}/r"], ["fig99"]),
+]
+
+
+@pytest.mark.parametrize("name,argv,words", MISSING_ROWS, ids=[r[0] for r in MISSING_ROWS])
+def test_missing_files_and_bad_options(tmp_path, capsys, name, argv, words):
+    write_case(tmp_path / "case.toml", BASE)
+    rc, out, err = run_main([a.format(tmp=tmp_path) for a in argv], capsys)
+    assert_one_line(rc, err, 2, words)
+
+
+# ---------------------------------------------------------------------------- numbers on the command line
+def _option_rows(cmd: str, base: list[str], options: dict[str, list[str]]) -> list[tuple[str, list[str], list[str]]]:
+    rows = []
+    for opt, bad_values in options.items():
+        for bad in bad_values:
+            argv = list(base)
+            if opt in argv:
+                argv[argv.index(opt) + 1] = bad
+            else:
+                argv += [opt, bad]
+            rows.append((f"{cmd} {opt} {bad}", argv, [opt.lstrip("-").replace("-", "_").lower()[:4]]))
+    return rows
+
+
+NON_FINITE = ["nan", "inf", "-inf", "1e400", "abc", "true", ""]
+OPTION_ROWS = (
+    _option_rows("predict", PREDICT, {
+        "--d": NON_FINITE + ["0", "-1", "1e31", "1e-31"], "--rho": NON_FINITE + ["0", "1e31"],
+        "--k": NON_FINITE + ["0", "1e300"], "--e": NON_FINITE + ["0", "1.5"], "--mu": NON_FINITE + ["-1", "1e31"],
+        "--phi": NON_FINITE + ["0", "-0.1", "0.7", "1"], "--T-k": NON_FINITE + ["-1", "1e31", "1e300"],
+        "--shear-rate": NON_FINITE + ["-1", "1e300"], "--phi-c": NON_FINITE + ["0.2"]})
+    + _option_rows("cooling", COOLING, {
+        "--d": NON_FINITE + ["0", "1e300"], "--rho": ["nan", "0"], "--k": ["inf", "-1", "1e300"], "--e": ["nan", "2"],
+        "--phi": NON_FINITE + ["0", "0.9"], "--T-k0": NON_FINITE + ["0", "-1"],
+        "--tau-max": NON_FINITE + ["0", "-1", "1e100", "1e300"], "--n-points": ["1", "1e9", "abc", "2.5"],
+        "--k-values": ["nan", "1,inf", "abc", "-1", "1e300"], "--phi-c": ["nan", "0.1"]})
+    + _option_rows("shear", SHEAR_CMD, {
+        "--e": NON_FINITE + ["0", "1", "1.5"], "--d": ["nan", "0", "1e300"], "--rho": ["inf", "-1"],
+        "--shear-rate": NON_FINITE + ["0", "1e300"], "--k-star": ["nan", "1,inf", "0", "-1", "abc", ""],
+        "--phi-min": ["nan", "0.7"], "--phi-max": ["inf", "0.1"], "--n-phi": ["1", "abc"],
+        "--phi-point": ["nan", "inf"], "--g0-f": ["nan", "inf"]})
+    + _option_rows("regime-map", REGIME, {
+        "--mu": ["nan", "1,inf", "abc", ""], "--e": NON_FINITE + ["0", "2"], "--phi-c": ["nan", "0.5,0.6"],
+        "--levels": ["nan", "inf", "abc"], "--k-star-min": ["nan", "0", "-1", "1e20"], "--k-star-max": ["inf", "0.5"],
+        "--n-k-star": ["1", "abc"], "--phi-min": ["nan", "0.7"], "--phi-max": ["inf", "0.01"]})
+)
+
+
+@pytest.mark.parametrize("name,argv,words", OPTION_ROWS, ids=[r[0] for r in OPTION_ROWS])
+def test_theory_commands_refuse_bad_numbers(tmp_path, capsys, name, argv, words):
+    if argv[0] != "predict":
+        argv = argv + ["--out", str(tmp_path / "o")]
+    rc, out, err = run_main(argv, capsys)
+    assert_one_line(rc, err, 2, [])
+    assert "nan" not in out.lower().split() and "inf" not in out.lower().split()
+
+
+@pytest.mark.parametrize("argv", [
+    ["predict", *MAT, "--phi", "0.3", "--T-k", "1e30"],
+    ["predict", "--d", "1e-30", "--rho", "1e30", "--k", "1e-30", "--e", "0.9", "--phi", "0.6", "--T-k", "1e30",
+     "--shear-rate", "1e30"],
+    ["predict", "--d", "1e30", "--rho", "1e-30", "--k", "1e30", "--e", "1e-300", "--phi", "1e-9", "--T-k", "1e-300"],
+    ["predict", *MAT, "--phi", "0.3", "--T-k", "0", "--json"],
+], ids=["T_k=1e30", "extreme-high", "extreme-low", "T_k=0"])
+def test_predict_extremes_print_no_nan(capsys, argv):
+    """Extreme but representable inputs: numbers, never nan or inf."""
+    rc, out, err = run_main(argv, capsys)
+    assert rc == 0, err
+    assert "nan" not in out.lower() and "inf" not in out.lower().replace("infinity", "")
+
+
+CONFIG_ROWS = [
+    ("cooling", {"e": True}, ["'e'", "number"]), ("cooling", {"material": {"e": True}}, ["'e'", "number"]),
+    ("cooling", {"e": "0.9"}, ["'e'", "number"]), ("cooling", {"n_points": 2.5}, ["n_points", "integer"]),
+    ("cooling", {"n_points": True}, ["n_points", "integer"]), ("cooling", {"n_points": "5"}, ["n_points", "integer"]),
+    ("cooling", {"tau_max": math.inf}, ["tau-max", "finite"]), ("cooling", {"tau_max": math.nan}, ["tau-max"]),
+    ("cooling", {"tau_max": 1e300}, ["tau = 1e+300", "out of range"]),
+    ("cooling", {"k_values": [1e3, True]}, ["k_values"]), ("cooling", {"models": 1}, ["models", "string"]),
+    ("cooling", {"rdf": True}, ["rdf", "string"]), ("cooling", {"bogus": 1}, ["bogus", "unknown key"]),
+    ("cooling", {"material": {"sub": {"e": 1}}}, ["sub"]),
+    ("shear", {"e": False}, ["'e'", "number"]), ("shear", {"n_phi": 3.0}, ["n_phi", "integer"]),
+    ("shear", {"k_star": [1e3, "x"]}, ["k_star"]), ("shear", {"ell": 2}, ["ell", "string"]),
+    ("shear", {"phi_min": "0.3"}, ["phi_min", "number"]),
+    ("regime-map", {"n_k_star": True}, ["n_k_star", "integer"]), ("regime-map", {"e": "0.7"}, ["'e'", "number"]),
+    ("regime-map", {"mu": [0.5, False]}, ["mu"]), ("regime-map", {"H": 1}, ["'h'", "string"]),
+    ("regime-map", {"k_star_max": math.inf}, ["k-star-max", "finite"]),
+]
+
+
+@pytest.mark.parametrize("cmd,config,words", CONFIG_ROWS, ids=[f"{c[0]} {c[1]}" for c in CONFIG_ROWS])
+def test_config_files_are_typed_strictly(tmp_path, capsys, cmd, config, words):
+    f = tmp_path / "config.toml"
+    f.write_text(tomli_w.dumps(config))
+    base = {"cooling": COOLING, "shear": SHEAR_CMD, "regime-map": REGIME}[cmd]
+    drop = ("--e", "0.9") if cmd == "cooling" and ("e" in config or "e" in config.get("material", {})) else ()
+    argv = [cmd, "--config", str(f)] + [a for a in base[1:] if a not in drop]
+    rc, out, err = run_main(argv + ["--out", str(tmp_path / "o")], capsys)
+    assert_one_line(rc, err, 2, words)
+
+
+# ---------------------------------------------------------------------------- where the output goes
+WRITERS = {
+    "predict --out": PREDICT + ["--out", "{o}"],
+    "cooling --out": COOLING + ["--out", "{o}"],
+    "shear --out": SHEAR_CMD + ["--out", "{o}"],
+    "regime-map --out": REGIME + ["--out", "{o}"],
+    "dem run --out": ["dem", "run", "{tmp}/case.toml", "--out", "{o}", "--quiet"],
+    "dem run [output] folder": ["dem", "run", "{tmp}/folder.toml", "--quiet"],
+    "dem deck --out": ["dem", "deck", "{tmp}/case.toml", "--out", "{o}"],
+    "dem sweep [sweep] folder": ["dem", "sweep", "{tmp}/sweep.toml"],
+    "reproduce --out": ["reproduce", "fig1", "--out", "{o}"],
+}
+PLACES = {
+    "/dev/null": ("/dev/null", ["/dev/null"]),
+    "under a file": ("{tmp}/case.toml/out", ["case.toml"]),
+    "under /dev/null": ("/dev/null/out", ["/dev/null"]),
+    "in /proc": ("/proc/sskt-out", ["/proc/sskt-out"]),
+    "a file": ("{tmp}/case.toml", ["case.toml"]),
+}
+WRITE_ROWS = [(w, p) for w in WRITERS for p in PLACES]
+
+
+@pytest.mark.parametrize("writer,place", WRITE_ROWS, ids=[f"{w}:{p}" for w, p in WRITE_ROWS])
+def test_unwritable_output_is_refused_up_front(tmp_path, capsys, writer, place):
+    write_case(tmp_path / "case.toml", BASE)
+    target = PLACES[place][0].format(tmp=tmp_path)
+    write_case(tmp_path / "folder.toml", _set(BASE, "output.folder", target))
+    (tmp_path / "sweep.toml").write_text(tomli_w.dumps(
+        {"sweep": {"folder": target}, "base": BASE, "grid": {"system.phi": [0.1, 0.2]}}))
+    argv = [a.format(tmp=tmp_path, o=target) for a in WRITERS[writer]]
+    rc, out, err = run_main(argv, capsys)
+    assert_one_line(rc, err, 2, [w.format(tmp=tmp_path) for w in PLACES[place][1]])
+
+
+@pytest.mark.parametrize("writer", list(WRITERS), ids=list(WRITERS))
+def test_permission_denied_is_refused_up_front(tmp_path, capsys, monkeypatch, writer):
+    """Tests run as root, which may write anywhere: the refusal of a folder without permission is
+    checked by making the write probe fail as it would for another user."""
+    import tempfile
+
+    def denied(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied", kwargs.get("dir") or args[-1])
+
+    write_case(tmp_path / "case.toml", BASE)
+    target = str(tmp_path / "locked")
+    write_case(tmp_path / "folder.toml", _set(BASE, "output.folder", target))
+    (tmp_path / "sweep.toml").write_text(tomli_w.dumps(
+        {"sweep": {"folder": target}, "base": BASE, "grid": {"system.phi": [0.1, 0.2]}}))
+    monkeypatch.setattr(tempfile, "mkstemp", denied)
+    rc, out, err = run_main([a.format(tmp=tmp_path, o=target) for a in WRITERS[writer]], capsys)
+    assert_one_line(rc, err, 2, ["locked", "Permission denied"])
+
+
+DISK_FULL = {
+    "predict --out": ("sskt.theory_cli", "write_prediction"),
+    "cooling --out": ("sskt.flows.plotting", "write_figure"),
+    "shear --out": ("sskt.flows.plotting", "write_figure"),
+    "regime-map --out": ("sskt.flows.plotting", "write_figure"),
+}
+
+
+@pytest.mark.parametrize("writer", list(DISK_FULL), ids=list(DISK_FULL))
+def test_a_later_os_error_is_one_line_naming_the_path(tmp_path, capsys, monkeypatch, writer):
+    import importlib
+
+    mod, attr = DISK_FULL[writer]
+    where = str(tmp_path / "o" / "file.csv")
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", where)
+
+    monkeypatch.setattr(importlib.import_module(mod), attr, full)
+    rc, out, err = run_main([a.format(tmp=tmp_path, o=tmp_path / "o") for a in WRITERS[writer]], capsys)
+    assert_one_line(rc, err, 1, [where, "No space left on device"])
+
+
+# ---------------------------------------------------------------------------- long runs need --yes
+def test_a_run_beyond_the_step_limit_needs_yes(tmp_path, capsys):
+    from sskt.dem import case_from_dict
+
+    data = _set(BASE, "run.duration", 1e3)
+    steps = case_from_dict(data).n_steps
+    case = write_case(tmp_path / "long.toml", data)
+    rc, out, err = run_main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, ["[run] duration", f"{steps:,}", "--yes"])
+
+
+def test_python_run_beyond_the_step_limit_needs_confirm():
+    from sskt._validate import ParameterError
+    from sskt.dem import case_from_dict, run
+
+    with pytest.raises(ParameterError, match="confirm=True"):
+        run(case_from_dict(_set(BASE, "run.duration", 1e3)), progress=False)
+
+
+def test_a_run_beyond_memory_is_refused_with_the_estimate(tmp_path, capsys, monkeypatch):
+    from sskt.dem.run import limits
+
+    monkeypatch.setattr(limits, "available_memory", lambda: 50_000)
+    case = write_case(tmp_path / "case.toml", BASE)
+    rc, out, err = run_main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, ["memory", "MiB", "n_particles = 200"])
+
+
+def test_the_memory_estimate_is_about_what_the_engine_holds():
+    """The estimate is within a factor 2 of the engine's own array bytes (and above them)."""
+    from sskt.dem import case_from_dict, initial_state
+    from sskt.dem.engine.contact import ContactParams
+    from sskt.dem.engine.engine import Engine
+    from sskt.dem.run.limits import memory_estimate
+
+    case = case_from_dict(_set(BASE, "system.n_particles", 2000))
+    eng = Engine(initial_state(case), ContactParams.from_material(case.material_obj()), case.dt,
+                 case.neighbor.skin * case.material.d)
+    est = memory_estimate(case)
+    assert eng.memory_bytes() < est < 2.5 * eng.memory_bytes()
+
+
+# ---------------------------------------------------------------------------- given states (Python)
+def _state(n=64, box=8e-3, seed=0):
+    from sskt.dem import State
+
+    rng = np.random.default_rng(seed)
+    g = np.arange(4) * (box / 4) + box / 8
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)[:n]
+    m = 2500.0 * math.pi * 1e-9 / 6
+    return State(x=x, v=0.01 * rng.standard_normal((n, 3)), radius=np.full(n, 5e-4), mass=np.full(n, m),
+                 box=np.full(3, box))
+
+
+STATE_ROWS = [
+    ("NaN velocity", lambda s: s.v.__setitem__((3, 1), math.nan), ["velocity", "v of particle 3", "finite"]),
+    ("inf velocity", lambda s: s.v.__setitem__((5, 0), math.inf), ["v of particle 5"]),
+    ("NaN position", lambda s: s.x.__setitem__((2, 2), math.nan), ["x of particle 2"]),
+    ("outside the box", lambda s: s.x.__setitem__((7, 0), -1e-3), ["particle 7", "outside the box"]),
+    ("beyond the box", lambda s: s.x.__setitem__((7, 1), 9e-3), ["particle 7", "outside the box"]),
+    ("coincident", lambda s: s.x.__setitem__(9, s.x[8]), ["particles", "same position"]),
+    ("nearly coincident", lambda s: s.x.__setitem__(9, s.x[8] + 1e-5), ["particles", "apart"]),
+    ("too fast", lambda s: s.v.__setitem__((4, 0), 1e4), ["particle 4", "m/s", "resolve"]),
+]
+
+
+@pytest.mark.parametrize("name,spoil,words", STATE_ROWS, ids=[r[0] for r in STATE_ROWS])
+def test_a_bad_given_state_is_refused_before_any_step(tmp_path, name, spoil, words):
+    from sskt._validate import ParameterError
+    from sskt.dem import case_from_dict, run
+
+    case = case_from_dict(_set(_set(BASE, "system.n_particles", 64), "system.phi", 0.13))
+    state = _state()
+    spoil(state)
+    with pytest.raises(ParameterError) as info:
+        run(case, state=state, out=tmp_path / "o", progress=False)
+    msg = str(info.value).replace("velocity", "v")
+    for w in words:
+        assert w.replace("velocity", "v") in msg, msg
+    assert not (tmp_path / "o" / "series.csv").exists()
+
+
+def test_an_engine_that_heats_mid_run_stops_with_one_clear_error():
+    """A state heated far beyond what the step resolves (here by hand, in a run by an instability)
+    stops the engine with its error, before the wrap or the cell sort can go wrong."""
+    from sskt.dem.engine.contact import ContactParams
+    from sskt.dem.engine.engine import Engine, EngineError
+    from sskt.dem import case_from_dict, initial_state
+
+    case = case_from_dict(BASE)
+    eng = Engine(initial_state(case), ContactParams.from_material(case.material_obj()), case.dt,
+                 case.neighbor.skin * case.material.d)
+    eng.advance(5)
+    eng.v *= 1e5  # |v| ~ 10 m/s -> 1e6 m/s: several box lengths per step
+    eng.vmax = math.inf
+    with pytest.raises(EngineError, match="faster than|too coarse for these speeds"):
+        eng.advance(3)
+    # a state as fast but without contacts to lose: the speed check itself stops it
+    eng2 = Engine(initial_state(case), ContactParams.from_material(case.material_obj()), case.dt,
+                  case.neighbor.skin * case.material.d)
+    eng2.advance(1)
+    eng2.v[:] = 0.0
+    eng2.v[0] = [1e6, 0.0, 0.0]  # one particle a few box lengths per step, through empty space
+    eng2.vmax = math.inf
+    with pytest.raises(EngineError, match="faster than"):
+        eng2.advance(1)
+
+
+def test_wrap_handles_any_number_of_box_lengths():
+    from sskt.dem.engine.space import wrap
+
+    L = 2.0
+    for x in (-7.3, -2.0, -1e-17, 0.0, 1.999, 2.0, 4.5, 1e6, -1e6):
+        y = wrap(x, L)
+        assert 0.0 <= y < L, (x, y)
+        gap = abs(y - x % L)
+        assert min(gap, L - gap) < 1e-9 * max(1.0, abs(x)), (x, y)
+
+
+# ---------------------------------------------------------------------------- solvers (Python)
+def test_cooling_to_an_absurd_tau_is_refused_promptly():
+    from sskt import Material
+    from sskt._validate import ParameterError
+    from sskt.flows import homogeneous_cooling
+
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
+    for tau in (1e97, 1e150, 1e300):
+        with pytest.raises(ParameterError, match=r"tau = .* is out of range: must be in \[0, "):
+            homogeneous_cooling("sskt", 0.2, 1e-2, tau=[0.0, tau], material=mat)
+    r = homogeneous_cooling("sskt", 0.2, 1e-2, tau=[0.0, 1e90], material=mat)
+    assert np.all(np.isfinite(r.theta)) and 0 < r.theta[-1] < 1e-170
+
+
+# ---------------------------------------------------------------------------- crashes, in a subprocess
+CRASH_ROWS = [
+    ("hot T_k=1e8", _set(BASE, "initial.T_k", 1e8), ["[initial] T_k"]),
+    ("hot T_k=1e10 shear", _set(SHEAR, "initial.T_k", 1e10), ["[initial] T_k"]),
+    ("kt_over_kn=inf, friction", _set(_set(BASE, "material.mu", 0.5), "contact.kt_over_kn", math.inf),
+     ["[contact] kt_over_kn"]),
+    ("kt_over_kn=1e300, friction", _set(_set(BASE, "material.mu", 0.5), "contact.kt_over_kn", 1e300),
+     ["[contact] kt_over_kn"]),
+    ("d=1e300", _set(BASE, "material.d", 1e300), ["[material] d"]),
+    ("duration=inf", _set(BASE, "run.duration", math.inf), ["[run] duration"]),
+    ("steps=1e10", _set(BASE, "run.duration", 1e10 * 1.6e-6), ["--yes"]),
+]
+
+
+@pytest.mark.parametrize("name,data,words", CRASH_ROWS, ids=[r[0] for r in CRASH_ROWS])
+def test_inputs_that_crashed_the_process_are_refused(tmp_path, name, data, words):
+    case = write_case(tmp_path / "case.toml", data)
+    p = subprocess.run([sys.executable, "-m", "sskt", "dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"],
+                       capture_output=True, text=True, timeout=120)
+    assert_one_line(p.returncode, p.stderr, 2, words)
+
+
+# ---------------------------------------------------------------------------- a sweep with a failing case
+def failing_runner(case_toml: str, folder: str, backend: str, np: int) -> dict:
+    import tomllib
+
+    data = tomllib.loads(case_toml)
+    if data["system"]["phi"] > 0.15:
+        raise RuntimeError("this case fails")
+    return {"mean": {"T_k": 1.0}, "run": {"backend": backend}}
+
+
+def test_sweep_exits_nonzero_and_names_the_failed_cases(tmp_path, capsys, monkeypatch):
+    import importlib
+
+    sweep_mod = importlib.import_module("sskt.dem.run.sweep")
+
+    monkeypatch.setattr(sweep_mod, "run_point", failing_runner)
+    f = tmp_path / "sweep.toml"
+    f.write_text(tomli_w.dumps({"sweep": {"folder": str(tmp_path / "sw")}, "base": BASE,
+                                "grid": {"system.phi": [0.1, 0.2, 0.3]}}))
+    rc, out, err = run_main(["dem", "sweep", str(f)], capsys)
+    assert_one_line(rc, err, 1, ["2 of 3", "phi=0.2", "phi=0.3", "this case fails"])
+    assert "done   phi=0.1" in out  # the others ran
+
+
+# ---------------------------------------------------------------------------- the tally
+def test_row_counts(capsys):
+    """How many bad inputs each command is tried with (printed with ``pytest -s``)."""
+    tally = collections.Counter()
+    tally["dem run"] += len(CASE_ROWS) + len(CRASH_ROWS) + 3 + len(STATE_ROWS)
+    tally["dem deck"] += len(DECK_ROWS)
+    tally["dem sweep"] += len(SWEEP_GRID_ROWS) + len(SWEEP_ROWS) + 1
+    for r, _ in FILE_ROWS:
+        tally[" ".join(r.split()[:2]) if r.startswith("dem") else r.split()[0]] += 1
+    for name, argv, _ in MISSING_ROWS:
+        tally[" ".join(argv[:2]) if argv[0] == "dem" else argv[0]] += 1
+    for name, argv, _ in OPTION_ROWS:
+        tally[argv[0]] += 1
+    for cmd, _, _ in CONFIG_ROWS:
+        tally[cmd] += 1
+    for w, _ in WRITE_ROWS:
+        tally[" ".join(w.split()[:2]) if w.startswith("dem") else w.split()[0]] += 1
+    for w in list(WRITERS) + list(DISK_FULL):
+        tally[" ".join(w.split()[:2]) if w.startswith("dem") else w.split()[0]] += 1
+    tally["cooling"] += 1
+    with capsys.disabled():
+        print("\nbad inputs tried, by command: " + ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
+              + f"; total {sum(tally.values())}")
+    assert sum(tally.values()) > 400
