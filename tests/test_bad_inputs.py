@@ -686,7 +686,8 @@ def test_sweep_exits_nonzero_and_names_the_failed_cases(tmp_path, capsys, monkey
 def test_row_counts(capsys):
     """How many bad inputs each command is tried with (printed with ``pytest -s``)."""
     tally = collections.Counter()
-    tally["dem run"] += len(CASE_ROWS) + len(CRASH_ROWS) + 3 + len(STATE_ROWS)
+    tally["dem run"] += len(CASE_ROWS) + len(CRASH_ROWS) + 2  # + the step and memory limits
+    tally["python api"] += len(STATE_ROWS) + 5 + 4  # given states, FrictionParams, confirm, heating, wrap, tau
     tally["dem deck"] += len(DECK_ROWS)
     tally["dem sweep"] += len(SWEEP_GRID_ROWS) + len(SWEEP_ROWS) + 1
     for r, _ in FILE_ROWS:
@@ -701,8 +702,37 @@ def test_row_counts(capsys):
         tally[" ".join(w.split()[:2]) if w.startswith("dem") else w.split()[0]] += 1
     for w in list(WRITERS) + list(DISK_FULL):
         tally[" ".join(w.split()[:2]) if w.startswith("dem") else w.split()[0]] += 1
-    tally["cooling"] += 1
     with capsys.disabled():
         print("\nbad inputs tried, by command: " + ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
               + f"; total {sum(tally.values())}")
     assert sum(tally.values()) > 400
+
+
+ENGINE_SCRIPT = """
+import dataclasses, math, sys
+from sskt._validate import ParameterError
+from sskt.dem import case_from_dict, initial_state
+from sskt.dem.engine.contact import ContactParams
+from sskt.dem.engine.engine_shear import ShearEngine
+from sskt.dem.engine.friction import FrictionParams
+case = case_from_dict({"material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9, "mu": 0.5},
+                       "system": {"n_particles": 200, "phi": 0.2, "seed": 1}, "initial": {"T_k": 0.01},
+                       "run": {"duration": 1e-3}})
+mat = case.material_obj()
+fp = dataclasses.replace(FrictionParams.from_material(mat), **{sys.argv[1]: float(sys.argv[2])})
+try:
+    ShearEngine(initial_state(case), ContactParams.from_material(mat), case.dt, 1e-4, friction=fp)
+except ParameterError as exc:
+    print(exc)
+    sys.exit(2)
+"""
+
+
+@pytest.mark.parametrize("field,value", [("k_t", "inf"), ("k_t", "1e12"), ("eta_t", "nan"), ("eta_t", "1e6"),
+                                         ("mu", "inf")])
+def test_the_frictional_engine_refuses_unresolvable_tangential_parameters(field, value):
+    """Python users can build FrictionParams by hand: the engine itself refuses what it cannot
+    integrate (k_t = inf ended in a segmentation fault inside the kernel)."""
+    p = subprocess.run([sys.executable, "-c", ENGINE_SCRIPT, field, value], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2, p.stderr[-2000:]
+    assert field in p.stdout or "tangential" in p.stdout, p.stdout

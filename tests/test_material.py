@@ -102,5 +102,5 @@ def test_invalid_material_names_parameter(kwargs, name):
 def test_error_message_states_range():
     with pytest.raises(ParameterError, match=r"must be in \(0, 1\]"):
         Material(d=1e-3, rho=2500.0, k=1e3, e=1.5)
-    with pytest.raises(ParameterError, match=r"must be > 0 \[N/m\]"):
+    with pytest.raises(ParameterError, match=r"must be in \[1e-30, 1e\+30\] \[N/m\]"):
         Material(d=1e-3, rho=2500.0, k=-1, e=0.5)

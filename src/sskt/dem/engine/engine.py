@@ -13,7 +13,7 @@ from typing import Callable
 import numba
 import numpy as np
 
-from ..._validate import RunError
+from ..._validate import ParameterError, RunError
 from . import guard, quantity, simulate
 from .contact import ContactParams
 from .partition import ACTIVE_ABOVE, HIST_FIELDS, INACTIVE, cell_grid, force_planes, initial_capacity
@@ -106,6 +106,9 @@ class Engine(EngineCommon):
         self.skin = float(skin)
         self.log = log or (lambda msg: None)
         guard.check_state(state, params.k, self.dt, what="state")  # before any kernel sees it
+        problem = guard.contact_problem(params, None, float(state.mass.min()), self.dt)
+        if problem:
+            raise ParameterError(problem)
         n = state.n
         self.n = n
         self.box = state.box.copy()

@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..._validate import ParameterError
 from . import guard
 from . import quantity_shear as qs
 from . import simulate_shear as ss
@@ -60,6 +61,9 @@ class ShearEngine(EngineCommon):
         self.skin = float(skin)
         self.log = log or (lambda msg: None)
         guard.check_state(state, params.k, self.dt, shear_rate=self.shear_rate, what="state")
+        problem = guard.contact_problem(params, friction, float(state.mass.min()), self.dt)
+        if problem:
+            raise ParameterError(problem)
         n = state.n
         self.n = n
         self.box = state.box.copy()

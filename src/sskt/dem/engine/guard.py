@@ -53,6 +53,39 @@ def speed_limit(k: float, mass_min: float, radius_min: float, dt: float) -> floa
     return min(OVERLAP_LIMIT * d_min * omega0, STEP_LIMIT * d_min / (2.0 * dt))
 
 
+#: Largest ω Δt of the tangential spring and of the tangential dashpot rate (frictional runs).
+FRICTION_OMEGA_DT = 1.0
+
+
+def tangential_rates(k_t: float, eta_t: float, mass_min: float, dt: float) -> tuple[float, float]:
+    """ω_t Δt of the tangential spring and η_t Δt/m_t of its dashpot [-] for the lightest pair.
+
+    With rotation the contact point of two equal spheres has the effective mass m_t = (2/7) m_eff
+    (m_eff = m/2), so ω_t = √(k_t/m_t); the explicit step is stable, and the spring resolved, only
+    while both stay below :data:`FRICTION_OMEGA_DT` (an infinite k_t makes every force NaN).
+    """
+    m_t = (2.0 / 7.0) * 0.5 * mass_min
+    return math.sqrt(k_t / m_t) * dt, eta_t / m_t * dt
+
+
+def contact_problem(params, friction, mass_min: float, dt: float) -> str | None:
+    """What the engine cannot integrate in the contact parameters (non-finite or negative values, a
+    tangential spring or dashpot the step does not resolve), or None."""
+    values = {"k": params.k, "eta_n": params.eta_n}
+    if friction is not None:
+        values.update(mu=friction.mu, k_t=friction.k_t, eta_t=friction.eta_t)
+    for name, val in values.items():
+        if not (math.isfinite(val) and val >= 0.0):
+            return f"contact parameter {name} = {val!r} must be finite and >= 0"
+    if friction is not None and friction.mu > 0:
+        w_t, w_d = tangential_rates(friction.k_t, friction.eta_t, mass_min, dt)
+        if not (w_t < FRICTION_OMEGA_DT and w_d < FRICTION_OMEGA_DT):
+            return (f"the tangential spring k_t = {friction.k_t:.4g} N/m turns {w_t:.3g} rad and its dashpot "
+                    f"eta_t = {friction.eta_t:.4g} kg/s relaxes {w_d:.3g} per step of {dt:.4g} s: the step resolves at "
+                    f"most {FRICTION_OMEGA_DT:g} each; lower k_t or eta_t or the time step")
+    return None
+
+
 def _why(v: float, k: float, mass_min: float, radius_min: float, dt: float) -> str:
     d_min = 2.0 * radius_min
     omega0 = math.sqrt(2.0 * k / mass_min)

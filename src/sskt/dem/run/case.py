@@ -300,6 +300,17 @@ def _range(section, key) -> str:
     return f"{lb}{lo}, {hi}{hb}"
 
 
+def _toml(value) -> str:
+    """A value as it reads in a TOML file (true, inf, "text")."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if value != value else ("inf" if value > 0 else "-inf")
+    if isinstance(value, str):
+        return '"' + value.replace('"', '\\"') + '"'
+    return repr(value)
+
+
 def _format_errors(err: ValidationError, source: str) -> str:
     lines = []
     for item in err.errors():
@@ -326,7 +337,7 @@ def _format_errors(err: ValidationError, source: str) -> str:
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
         inp = item.get("input")
-        got = "" if item.get("type") in ("missing", "extra_forbidden") or isinstance(inp, dict) else f" (got {inp!r})"
+        got = "" if item.get("type") in ("missing", "extra_forbidden") or isinstance(inp, dict) else f" (got {_toml(inp)})"
         lines.append(f"{where}: {msg}{got}" if where != "case" else f"{msg}{got}")
     return f"{source}: " + "; ".join(lines)
 

@@ -23,14 +23,12 @@ import os
 from pathlib import Path
 
 from ..._validate import ParameterError
-from ..engine.guard import check_overlaps, check_state, speed_limit
+from ..engine.guard import FRICTION_OMEGA_DT, check_overlaps, check_state, speed_limit, tangential_rates
 
 #: Steps a run may take without confirmation.
 STEP_LIMIT = 100_000_000
 #: Steps no run may take (2^53: the last integer a float64 step index or time holds exactly).
 MAX_STEPS = 2**53
-#: Largest ω Δt of the tangential spring and of the tangential dashpot rate (frictional runs).
-FRICTION_OMEGA_DT = 1.0
 
 
 def speed_quantile(n: int) -> float:
@@ -73,24 +71,24 @@ def check_initial_speed(case) -> str | None:
 def friction_resolution(case) -> str | None:
     """The problem with the tangential contact parameters of a frictional case, or None.
 
-    The tangential spring of two equal spheres oscillates at ω_t = √(7 k_t / (2 k)) ω₀ (effective mass
-    (2/7) m_eff with rotation); its dashpot relaxes at 7 (η_t/η_n) β ω₀. Both times Δt must stay below
-    :data:`FRICTION_OMEGA_DT`, or the explicit step is unstable (an infinite k_t makes every force NaN).
+    The tangential spring of two equal spheres oscillates at ω_t = √(7 k_t / (2 k)) ω₀ and its dashpot
+    relaxes at 7 (η_t/η_n) β ω₀ (:func:`sskt.dem.engine.guard.tangential_rates`); both times Δt must
+    stay below :data:`~sskt.dem.engine.guard.FRICTION_OMEGA_DT`, and the message gives the largest
+    ratios that do.
     """
     if case.material.mu <= 0:
         return None
     mat = case.material_obj()
     dt = case.dt
     r, re = case.contact.kt_over_kn, case.contact.etat_over_etan
-    w_t = math.sqrt(3.5 * r) * mat.omega0 * dt
+    w_t, w_d = tangential_rates(r * mat.k, re * mat.eta_n, mat.mass, dt)
     if not w_t < FRICTION_OMEGA_DT:
-        r_max = (FRICTION_OMEGA_DT / (mat.omega0 * dt)) ** 2 / 3.5
+        r_max = r * (FRICTION_OMEGA_DT / w_t) ** 2
         return (f"[contact] kt_over_kn = {r:.4g} (tangential/normal stiffness ratio): the tangential spring oscillates "
                 f"{w_t:.3g} rad per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in (0, {r_max:.4g}] "
                 f"at [run] dt_per_contact = {case.run.dt_per_contact:g} (raise it for stiffer tangential springs)")
-    w_d = 7.0 * re * mat.beta * mat.omega0 * dt
     if not w_d < FRICTION_OMEGA_DT:
-        re_max = FRICTION_OMEGA_DT / (7.0 * mat.beta * mat.omega0 * dt)
+        re_max = re * FRICTION_OMEGA_DT / w_d
         return (f"[contact] etat_over_etan = {re:.4g} (tangential/normal damping ratio): the tangential dashpot relaxes "
                 f"{w_d:.3g} per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in [0, {re_max:.4g}] "
                 f"at [run] dt_per_contact = {case.run.dt_per_contact:g}")
