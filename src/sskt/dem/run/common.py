@@ -19,7 +19,8 @@ from ...theory.scales import tc_over_tf
 from ..engine.quantity import block_average
 from ..engine.state import State
 from .case import Case
-from .io import Series, write_lammps_dump, write_xyz
+from .io import Series
+from .trajectory import write_frame
 
 
 @dataclass
@@ -159,10 +160,7 @@ def skin_hint(steps: int, builds: int, skin_d: float) -> str | None:
 
 
 def dump_frame(fh, engine, case: Case) -> None:
-    """Write the engine's current state as one trajectory frame (LAMMPS dump or XYZ, ``[output]``)."""
-    st = engine.to_state()
-    if case.output.trajectory_format == "lammps":
-        write_lammps_dump(fh, engine.step, st)
-    else:
-        write_xyz(fh, engine.step, st)
-    fh.flush()
+    """Write the engine's current state as one trajectory frame (``[output] trajectory_format``); a
+    sheared engine's box is written with its tilt and peculiar velocities (:mod:`~sskt.dem.run.trajectory`)."""
+    write_frame(fh, case.output.trajectory_format, engine.step, engine.to_state(),
+                shear_rate=getattr(engine, "shear_rate", 0.0), offset=getattr(engine, "offset", 0.0))

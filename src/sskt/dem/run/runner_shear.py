@@ -43,6 +43,7 @@ from ..engine.quantity import block_average
 from ..engine.state import State
 from .case import Case, load_case
 from .common import Result, drive, dump_frame, summarize
+from .trajectory import trajectory_name, truncate_trajectory
 from .init import initial_state
 from .io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 
@@ -153,7 +154,10 @@ def run_shear(case: Case | str | Path, *, state: State | None = None, out: str |
     nbins = profile_bins(case)
     traj = None
     if out is not None and Tr:
-        name = "trajectory.dump" if case.output.trajectory_format == "lammps" else "trajectory.xyz"
+        name = trajectory_name(case.output.trajectory_format)
+        if resume is not None:
+            with np.load(resume / "checkpoint.npz") as z:
+                truncate_trajectory(out / name, case.output.trajectory_format, int(z["step"]))
         traj = open(out / name, "a" if resume is not None else "w")
 
     if resume is not None:
