@@ -45,6 +45,7 @@ PREDICT = ["predict", *MAT, "--phi", "0.3", "--T-k", "0.01"]
 COOLING = ["cooling", *MAT, "--T-k0", "0.01", "--n-points", "5"]
 SHEAR_CMD = ["shear", "--n-phi", "3"]
 REGIME = ["regime-map", "--n-k-star", "3", "--n-phi", "3", "--mu", "0.5"]
+ANALYZE = ["analyze", "/etc/hostname", "--material", "k=1e3,e=0.9,mu=0", "--quiet"]
 
 
 # ---------------------------------------------------------------------------- building the rows
@@ -327,14 +328,27 @@ MISSING_ROWS = [
     ("dem run --backend x", ["dem", "run", "{tmp}/case.toml", "--backend", "x"], ["--backend"]),
     ("dem sweep --workers 0", ["dem", "sweep", "{tmp}/case.toml", "--workers", "0"], ["--workers"]),
     ("reproduce: unknown recipe", ["reproduce", "fig99", "--out", "{tmp}/r"], ["fig99"]),
+    ("analyze: no file", ["analyze", "{tmp}/nope.xyz", "--material", "k=1,e=0.9,mu=0", "--out", "{tmp}/a"], ["nope.xyz"]),
+    ("analyze: binary trajectory", ["analyze", "{tmp}/bin.xyz", "--material", "k=1,e=0.9,mu=0,d=1e-3,rho=2500",
+                                    "--out", "{tmp}/a", "--quiet"], ["bin.xyz", "neither"]),
+    ("analyze: truncated trajectory", ["analyze", "{tmp}/trunc.xyz", "--material", "k=1,e=0.9,mu=0,d=1e-3,rho=2500",
+                                       "--out", "{tmp}/a", "--quiet"], ["trunc.xyz", "truncated"]),
+    ("analyze: empty trajectory", ["analyze", "{tmp}/empty.xyz", "--material", "k=1,e=0.9,mu=0,d=1e-3,rho=2500",
+                                   "--out", "{tmp}/a", "--quiet"], ["empty.xyz"]),
+    ("analyze: binary case", ["analyze", "{tmp}/trunc.xyz", "--case", "{tmp}/bin.xyz", "--out", "{tmp}/a"],
+     ["bin.xyz", "binary"]),
+    ("analyze: no material", ["analyze", "{tmp}/trunc.xyz", "--out", "{tmp}/a"], ["material"]),
 ]
 
 
 @pytest.mark.parametrize("name,argv,words", MISSING_ROWS, ids=[r[0] for r in MISSING_ROWS])
 def test_missing_files_and_bad_options(tmp_path, capsys, name, argv, words):
     write_case(tmp_path / "case.toml", BASE)
+    (tmp_path / "bin.xyz").write_bytes(b"\x00\x01\x02binary")
+    (tmp_path / "trunc.xyz").write_text('2\nLattice="1 0 0 0 1 0 0 0 1"\nA 0 0 0\n')
+    (tmp_path / "empty.xyz").write_text("")
     rc, out, err = run_main([a.format(tmp=tmp_path) for a in argv], capsys)
-    assert_one_line(rc, err, 2, words)
+    assert_one_line(rc, err, 2, [w.format(tmp=tmp_path) for w in words])
 
 
 # ---------------------------------------------------------------------------- numbers on the command line
@@ -368,6 +382,12 @@ OPTION_ROWS = (
         "--shear-rate": NON_FINITE + ["0", "1e300"], "--k-star": ["nan", "1,inf", "0", "-1", "abc", ""],
         "--phi-min": ["nan", "0.7"], "--phi-max": ["inf", "0.1"], "--n-phi": ["1", "abc"],
         "--phi-point": ["nan", "inf"], "--g0-f": ["nan", "inf"]})
+    + _option_rows("analyze", ANALYZE, {
+        "--dt": NON_FINITE, "--shear-rate": NON_FINITE, "--t-from": NON_FINITE, "--t-to": NON_FINITE,
+        "--tolerance": NON_FINITE, "--length-scale": NON_FINITE[:4], "--mass-scale": NON_FINITE[:4],
+        "--time-scale": NON_FINITE[:4],
+        "--material": ["k=nan,e=0.9,mu=0", "k=inf,e=0.9,mu=0", "k", "k=1e3,e=0.9,mu=0,zz=1", "k=abc,e=0.9,mu=0"],
+        "--format": ["pdb"], "--units": ["cgs"]})
     + _option_rows("regime-map", REGIME, {
         "--mu": ["nan", "1,inf", "abc", ""], "--e": NON_FINITE + ["0", "2"], "--phi-c": ["nan", "0.5,0.6"],
         "--levels": ["nan", "inf", "abc"], "--k-star-min": ["nan", "0", "-1", "1e20"], "--k-star-max": ["inf", "0.5"],
@@ -438,6 +458,7 @@ WRITERS = {
     "dem deck --out": ["dem", "deck", "{tmp}/case.toml", "--out", "{o}"],
     "dem sweep [sweep] folder": ["dem", "sweep", "{tmp}/sweep.toml"],
     "reproduce --out": ["reproduce", "fig1", "--out", "{o}"],
+    "analyze --out": ["analyze", "{tmp}/case.toml", "--material", "k=1e3,e=0.9,mu=0", "--out", "{o}", "--quiet"],
 }
 PLACES = {
     "/dev/null": ("/dev/null", ["/dev/null"]),

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import click
 
-from .._validate import ParameterError
+from .._validate import FLOAT, ParameterError, writable_folder
 
 _MATERIAL_KEYS = ("d", "rho", "k", "e", "mu")
 
@@ -48,20 +47,20 @@ def parse_material(text: str | None) -> dict:
 @click.option("--log", "log_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="LAMMPS log: its units, timestep and thermo table")
 @click.option("--format", "fmt", type=click.Choice(["lammps", "xyz"]), default=None, help="default: detected")
-@click.option("--dt", type=float, default=None, help="time step [s] (when the frames carry steps but no time)")
-@click.option("--shear-rate", type=float, default=None,
+@click.option("--dt", type=FLOAT, default=None, help="time step [s] (when the frames carry steps but no time)")
+@click.option("--shear-rate", type=FLOAT, default=None,
               help="shear rate [1/s] of the streaming profile u_x = gdot (y - L_y/2) (default: from the box tilt)")
 @click.option("--fit-profile", is_flag=True, help="fit the streaming profile's rate to v_x(y) in each frame")
-@click.option("--t-from", type=float, default=None, help="steady window start [s] (default: detected)")
-@click.option("--t-to", type=float, default=None, help="steady window end [s] (default: the last frame)")
+@click.option("--t-from", type=FLOAT, default=None, help="steady window start [s] (default: detected)")
+@click.option("--t-to", type=FLOAT, default=None, help="steady window end [s] (default: the last frame)")
 @click.option("--units", default="si", show_default=True,
               help="the file's units: si, cgs, micro, nano, or lj with --length-scale, --mass-scale, --time-scale")
-@click.option("--length-scale", type=float, default=None, help="units lj: one length unit in [m]")
-@click.option("--mass-scale", type=float, default=None, help="units lj: one mass unit in [kg]")
-@click.option("--time-scale", type=float, default=None, help="units lj: one time unit in [s]")
+@click.option("--length-scale", type=FLOAT, default=None, help="units lj: one length unit in [m]")
+@click.option("--mass-scale", type=FLOAT, default=None, help="units lj: one mass unit in [kg]")
+@click.option("--time-scale", type=FLOAT, default=None, help="units lj: one time unit in [s]")
 @click.option("--stress-columns", default=None, metavar="PREFIX",
               help="per-atom stress columns PREFIX[1]..PREFIX[6] (compute stress/atom NULL virial) for the contact stress")
-@click.option("--tolerance", type=float, default=0.10, show_default=True, help="relative tolerance of the verdicts")
+@click.option("--tolerance", type=FLOAT, default=0.10, show_default=True, help="relative tolerance of the verdicts")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_rate, fit_profile, t_from, t_to, units,
                 length_scale, mass_scale, time_scale, stress_columns, tolerance, quiet) -> None:
@@ -75,7 +74,7 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
                              "or --case CASE.toml; a trajectory cannot say them and sskt does not guess them")
     if fit_profile and shear_rate is not None:
         raise ParameterError("give either --shear-rate or --fit-profile, not both")
-    _check_out(out)
+    writable_folder(out)
     scales = {"length": length_scale, "mass": mass_scale, "time": time_scale}
     res = analyze(trajectory, material=parse_material(material) or None, case=case_file, out=out, fmt=fmt,
                   log=log_file, dt=dt, shear_rate=shear_rate, profile="fit" if fit_profile else "box", t_from=t_from,
@@ -92,15 +91,6 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
         click.echo(f"sskt: note: {w['note']}", err=True)
     click.echo(f"  events: {s['events']['statement']}")
     click.echo(comparison_text(res.comparison))
-
-
-def _check_out(out: Path) -> None:
-    """Refuse an output folder that cannot be written before any work (one-line error)."""
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"--out {out}: exists and is not a folder")
-    parent = out if out.exists() else next((p for p in out.parents if p.exists()), Path("."))
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(f"--out {out}: {parent} is not writable")
 
 
 analyze_cmd.name = "analyze"
