@@ -14,6 +14,7 @@ has them resumes bit-identically. ``n_touching[i]`` is the number of contacts of
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -153,7 +154,18 @@ class State:
 
     @classmethod
     def load(cls, path: str | Path) -> "State":
-        """Read a state written by :meth:`save`, or the state in a run's ``checkpoint.npz``."""
+        """Read a state written by :meth:`save`, or the state in a run's ``checkpoint.npz``; a file that is
+        not one is a ParameterError naming it."""
+        from ..._validate import ParameterError
+
+        try:
+            return cls._load(path)
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            what = f"array {exc} is missing" if isinstance(exc, KeyError) else (str(exc) or type(exc).__name__)
+            raise ParameterError(f"state file {path}: not a readable sskt state ({what})") from None
+
+    @classmethod
+    def _load(cls, path: str | Path) -> "State":
         with np.load(Path(path)) as z:
             if "x" not in z and "state.x" in z:
                 return cls.from_arrays({k[6:]: z[k] for k in z.files if k.startswith("state.")})

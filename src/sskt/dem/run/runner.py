@@ -44,6 +44,7 @@ from .common import Result, drive, finish_summary, frame_text, summarize
 from .files import AppendFile, FolderLock, os_error, truncate, write_atomic
 from .init import initial_state
 from .io import Series, write_json
+from .limits import check_run
 from .sheared import PeriodicAdditions, ShearAdditions
 from .stepper import Stepper, extended
 from .trajectory import trajectory_name
@@ -138,7 +139,7 @@ def _finished_summary(out: Path, n_total: int) -> dict | None:
 def run(case: Case | str | Path | None, *, state: State | None = None, out: str | Path | None = None,
         progress: bool = True, resume: str | Path | None = None, backend: str = "builtin",
         threads: int | None = None, stop_after_steps: int | None = None,
-        backend_options: dict | None = None) -> Result:
+        backend_options: dict | None = None, confirm: bool = False) -> Result:
     """Run a DEM case and return its :class:`Result`.
 
     Parameters
@@ -162,6 +163,9 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
     backend_options : dict, optional
         Passed to the backend: for "lammps", ``np`` (MPI ranks), ``track_contacts``, ``via``
         (see :func:`sskt.dem.lammps.run`).
+    confirm : bool
+        The run is meant even though it is longer than :data:`sskt.dem.run.limits.STEP_LIMIT` steps
+        (``--yes`` on the command line); without it such a run is refused before it starts.
     """
     if resume is not None:
         resume = Path(resume)
@@ -176,6 +180,7 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
         case = recorded
     elif not isinstance(case, Case):
         case = load_case(case)
+    check_run(case, confirm=confirm, state=state, backend=backend)  # length, memory, a given state
     if backend not in ("builtin", "lammps"):
         raise ValueError(f"backend = {backend!r} is not known: use 'builtin' or 'lammps'")
     if backend == "lammps" and resume is not None:
