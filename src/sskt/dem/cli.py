@@ -36,7 +36,8 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
 
     if resume is not None:
         if not (resume / "case.resolved.toml").is_file():
-            raise ParameterError(f"--resume {resume}: no case.resolved.toml there: not the folder of a run, so no checkpoint to resume from")
+            raise ParameterError(f"--resume {resume}: no case.resolved.toml there: not the folder of a run, so no "
+                                 "checkpoint to resume from")
         writable_folder(out if out is not None else resume, "--out" if out is not None else "--resume")
         res = run(case_file, resume=resume, out=out, progress=not quiet, threads=threads, backend=backend,
                   confirm=yes)
