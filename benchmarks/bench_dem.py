@@ -1,11 +1,14 @@
 """Benchmark of the built-in DEM engine (and LAMMPS on the same case and initial state).
 
-Reference case (issue 4): φ = 0.3, e = 0.9, frictionless LSD, initial t_c/t_f = 0.1, Δt = t_c/50,
+Reference case: φ = 0.3, e = 0.9, frictionless LSD, initial t_c/t_f = 0.1, Δt = t_c/50,
 2000 steps, statistics sampled every 100 steps, skin 0.1 d. Prints particle-steps per second (pps)
 for the built-in engine at 1 and 2 threads and for LAMMPS at 1 and 2 MPI ranks (when
 ``sskt.dem.lammps.benchmark`` is available), their ratios, the cost of the contact statistics, the
 cost per particle-step from N = 10³ to 10⁶, memory per particle (the engine's arrays, and the peak
-resident memory of a whole run) and the Numba compile time.
+resident memory of a whole run) and the Numba compile time; then the four boundary × contact-law
+combinations (periodic or Lees–Edwards sheared at the kinetic-theory balanced rate, frictionless or
+μ = 0.5) in interleaved rounds with their cost relative to periodic frictionless, and LAMMPS on the
+sheared frictional case (:func:`four_combinations`).
 
 Machines here are shared: only ratios taken in one invocation are meaningful.
 
@@ -30,12 +33,16 @@ import time
 import numpy as np
 from numba import njit
 
-from sskt import Material
+from sskt import Material, model
 from sskt.dem import case_from_dict, initial_state
-from sskt.dem.contact import ContactParams
 from sskt.dem import simulate
+from sskt.dem.contact import ContactParams
 from sskt.dem.engine import Engine, set_threads
+from sskt.dem.friction import FrictionParams
+from sskt.dem.lees_edwards import streaming_velocity
 from sskt.dem.runner import T_k_for_tc_over_tf
+from sskt.dem.state import State
+from sskt.flows import steady_shear
 
 MAT = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
 
@@ -139,7 +146,8 @@ def gather_probe(case, state, threads: int, sweeps: int = 5) -> float:
     best = math.inf
     for _ in range(sweeps):
         t0 = time.perf_counter()
-        simulate.kick_drift(eng.x, eng.v, eng.vp, eng.f, eng.inv_mass, eng.box, 0.0, eng.chunk_lo, eng.vmax_chunk,
+        simulate.kick_drift(False, False, eng.x, eng.v, eng.vp, eng.f, eng.w, eng.wp, eng.tq, eng.inv_mass,
+                            eng.inv_inertia, eng.box, 0.0, 0.0, 0.0, eng.chunk_lo, eng.vmax_chunk, eng.cross_chunk,
                             eng.touch[(eng.step + 1) % 2])
         _gather(*args)
         best = min(best, time.perf_counter() - t0)
@@ -363,6 +371,113 @@ def peak_memory_per_particle(n: int, base_n: int = 1000) -> float:
     return (peaks[1] - peaks[0]) / (n - base_n)
 
 
+# ------------------------------------------------------------------ the four boundary × contact-law combinations
+PHI = 0.3
+MU = 0.5
+#: the four combinations, in the order printed; the first is the baseline of the ratios
+COMBINATIONS = ("periodic", "sheared", "periodic frictional", "sheared frictional")
+
+
+def shear_reference_state(n: int):
+    T = T_k_for_tc_over_tf(MAT, PHI, 0.1)
+    case = case_from_dict({
+        "material": MAT.as_dict(), "system": {"n_particles": n, "phi": PHI, "seed": 1}, "initial": {"T_k": T},
+        "run": {"dt_per_contact": 50, "duration": 1.0, "sample_every_steps": 100}, "neighbor": {"skin": 0.1},
+    })
+    return case, initial_state(case), T
+
+
+def balanced_shear_rate(T_k: float) -> float:
+    """γ̇ [1/s] whose steady kinetic-theory temperature equals T_k."""
+    th = steady_shear(model("classical", MAT, J="garzo-dufty"), PHI, 1.0, correlation_length="one")
+    return math.sqrt(T_k / (float(th.T_star) * MAT.d**2))
+
+
+def lammps_case(n: int, steps: int, rate: float, T: float):
+    """The sheared frictional reference case as a case file (for the LAMMPS deck)."""
+    fmat = Material(d=MAT.d, rho=MAT.rho, k=MAT.k, e=MAT.e, mu=MU)
+    return case_from_dict({
+        "material": fmat.as_dict(), "system": {"n_particles": n, "phi": PHI, "seed": 1}, "initial": {"T_k": T},
+        "run": {"dt_per_contact": 50, "strain": steps * MAT.contact_time / 50 * rate, "sample_every_steps": 100},
+        "neighbor": {"skin": 0.1}, "flow": {"kind": "shear", "shear_rate": rate},
+    })
+
+
+def setups(n: int) -> dict:
+    """name -> (state, engine keywords) of the four combinations, from one initial state."""
+    case, st, T0 = shear_reference_state(n)
+    rate = balanced_shear_rate(T0)
+    v = st.v.copy()
+    v[:, 0] += streaming_velocity(st.x[:, 1], rate, st.box)
+    sheared = State(x=st.x, v=v, radius=st.radius, mass=st.mass, box=st.box)
+    fric = FrictionParams.from_material(Material(d=MAT.d, rho=MAT.rho, k=MAT.k, e=MAT.e, mu=MU))
+    return {"case": case, "T0": T0, "rate": rate, "sheared_state": sheared,
+            "periodic": (st, {}), "sheared": (sheared, {"shear_rate": rate}),
+            "periodic frictional": (st, {"friction": fric}),
+            "sheared frictional": (sheared, {"shear_rate": rate, "friction": fric})}
+
+
+def time_combination(case, state, kw: dict, steps: int, threads: int) -> dict:
+    """pps of ``steps`` steps (engine setup and 5 warm-up steps excluded), measuring every 100 steps."""
+    set_threads(threads)
+    eng = Engine(state, ContactParams.from_material(MAT), case.dt, case.neighbor.skin * MAT.d, **kw)
+    eng.advance(5)  # compile / warm (excluded)
+    eng.measure()
+    fused0 = eng.n_fused
+    wall, cpu = timed_steps(eng, steps, lambda e: e.measure())
+    # cpu_pps: particle-steps per CPU-second of all threads (what one uncontended core would give at
+    # 1 thread); on a shared machine the wall-clock pps of 2 threads is not meaningful
+    return {"pps": eng.n * steps / wall, "cpu_pps": eng.n * steps / cpu, "wall_s": wall,
+            "rebuilds": eng.n_rebuilds, "fused": (eng.n_fused - fused0) / steps, "engine": eng}
+
+
+def four_combinations(n: int, steps: int, threads: list[int], rounds: int = 3) -> dict:
+    """Best-of-``rounds`` timings {(combination, threads): result}, all interleaved within each round."""
+    s = setups(n)
+    best: dict = {}
+    for _ in range(max(1, rounds)):
+        for th in threads:
+            for name in COMBINATIONS:
+                st, kw = s[name]
+                r = time_combination(s["case"], st, kw, steps, th)
+                if (name, th) not in best or r["pps"] > best[name, th]["pps"]:
+                    best[name, th] = r
+    m = best["sheared", threads[0]]["engine"].measure()
+    return {"n": n, "steps": steps, "threads": threads, "rounds": rounds, "rate": s["rate"],
+            "T_end_over_T0": m["T_k"] / s["T0"], "best": best, "setups": s}
+
+
+def report_combinations(res: dict, lammps: bool = False) -> dict:
+    """Print the table of :func:`four_combinations` (and LAMMPS on the sheared frictional case); returns the ratios."""
+    n, best = res["n"], res["best"]
+    print(f"\n## four combinations, N = {n:.0e}, {res['steps']} steps, best of {res['rounds']} interleaved rounds "
+          f"(shear rate {res['rate']:.4g} 1/s, T_k(end)/T_k(0) = {res['T_end_over_T0']:.3f} sheared; mu = {MU}; "
+          f"load average {os.getloadavg()[0]:.2f})")
+    ratios = {}
+    for th in res["threads"]:
+        base = best["periodic", th]["pps"]
+        for name in COMBINATIONS:
+            r = best[name, th]
+            ratios[name, th] = base / r["pps"]
+            print(f"  {th} thread{'s' if th > 1 else ' '}  {name:20s} {r['pps']:10.3e} particle-steps/s "
+                  f"({r['rebuilds']} list builds, {100 * r['fused']:.0f} % fused)  cost / periodic frictionless = "
+                  f"{ratios[name, th]:.2f}")
+    if lammps:
+        s = res["setups"]
+        lcase = lammps_case(n, res["steps"], s["rate"], s["T0"])
+        for th in res["threads"]:
+            lm = time_lammps(lcase, s["sheared_state"], res["steps"], th)
+            if not lm.get("available") or not lm.get("pps"):
+                print(f"  LAMMPS {th} rank{'s' if th > 1 else ' '}: skipped ({lm.get('reason')})")
+                continue
+            mine = best["sheared frictional", th]["pps"]
+            ratios["lammps", th] = mine / lm["pps"]
+            print(f"  LAMMPS {th} rank{'s' if th > 1 else ' '} sheared frictional (gran/hooke/history, fix deform): "
+                  f"{lm['pps']:.3e} particle-steps/s ({lm['wall_s']:.2f} s loop) -> built-in {th} thread"
+                  f"{'s' if th > 1 else ''} / LAMMPS = {ratios['lammps', th]:.2f}")
+    return ratios
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default="1e4,1e5", help="N for the reference comparison")
@@ -375,7 +490,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-lammps", action="store_true")
     ap.add_argument("--out", default=None, help="folder for scaling.csv and scaling.png (cost per particle-step)")
     ap.add_argument("--no-compile", action="store_true", help="skip the cold-compile measurement")
-    ap.add_argument("--no-shear", action="store_true", help="skip the Lees-Edwards / friction section")
+    ap.add_argument("--no-shear", action="store_true",
+                    help="skip the four boundary x contact-law combinations (and LAMMPS on the sheared frictional case)")
     ap.add_argument("--repeat", type=int, default=3,
                     help="interleaved rounds of the built-in runs of the reference case (best reported)")
     a = ap.parse_args(argv)
@@ -438,15 +554,10 @@ def main(argv=None) -> int:
     scaling = [int(float(s)) for s in a.scaling.split(",") if s]
     if scaling:
         scaling_report(scaling, a.scaling_steps, threads[0], a.scaling_rounds, lammps=not a.no_lammps, out=a.out)
-    # ---------------------------------------------------------------- shear and friction (issue 5)
+    # ---------------------------------------------------------------- the four combinations
     if not a.no_shear:
-        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-        import bench_dem_shear  # the sheared / frictional kernels on the same reference case
-
-        n0 = int(float(a.sizes.split(",")[0]))
-        print(f"\n## Lees-Edwards shear and friction: reference case N = {n0}, {a.steps} steps "
-              "(shear rate from the kinetic-theory balance, mu = 0.5 for friction)")
-        bench_dem_shear.report(bench_dem_shear.shear_overheads(n0, a.steps, threads))
+        for n in [int(float(s)) for s in a.sizes.split(",") if s]:
+            report_combinations(four_combinations(n, a.steps, threads, a.repeat), lammps=not a.no_lammps)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     print(f"\npeak RSS of this process: {peak / 1e6:.0f} MB")
     return 0

@@ -1,4 +1,4 @@
-"""Frictional contacts: μ = 0 is the frictionless engine exactly, oblique collisions, energy accounting, restart."""
+"""Frictional contacts: μ = 0 is the frictionless law exactly, γ̇ = 0 the periodic boundary exactly, oblique collisions, energy accounting, restart."""
 
 import math
 
@@ -9,7 +9,6 @@ from sskt import Material
 from sskt.dem import case_from_dict, run
 from sskt.dem.contact import ContactParams
 from sskt.dem.engine import Engine
-from sskt.dem.engine_shear import ShearEngine
 from sskt.dem.friction import FrictionParams, sphere_inertia
 from sskt.dem.init import maxwellian, random_packing
 from sskt.dem.lees_edwards import streaming_velocity
@@ -26,36 +25,83 @@ def dense_state(mat, n=500, phi=0.5, seed=2, rate=0.0, T=1e-3):
     return State(x=x, v=v, radius=0.5 * D, mass=mass, box=box)
 
 
-# ------------------------------------------------------------------------------------------ μ = 0
-def test_mu_zero_frictional_kernel_is_the_frictionless_kernel_bit_for_bit():
+# ------------------------------------------------------------------------------------------ invariants
+def _assert_same_run(a, b):
+    assert a.n_rebuilds == b.n_rebuilds and a.n_fused == b.n_fused
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v) and np.array_equal(a.f, b.f)
+    assert np.array_equal(a.ids, b.ids)
+    assert a.take_events().tolist() == b.take_events().tolist()
+    assert np.array_equal(a.duration_histogram()[0], b.duration_histogram()[0])
+    ha, hb = a.hist2[a.cur], b.hist2[b.cur]
+    assert np.array_equal(ha[:, :2], hb[:, :2])  # start step and binary flag of every entry
+
+
+@pytest.mark.parametrize("rate", [0.0, RATE])
+def test_mu_zero_frictional_law_is_the_frictionless_law_bit_for_bit(rate):
+    """μ = 0 with the tangential law and spins on: the same trajectory, events and histories, bit for bit,
+    periodic and sheared."""
     mat = Material.from_k_star(d=D, rho=RHO, k_star=1e4, shear_rate=RATE, e=0.7, mu=0.0)
-    st = dense_state(mat, rate=RATE, T=(D * RATE) ** 2)
+    st = dense_state(mat, rate=rate, T=(D * RATE) ** 2)
     dt, skin = mat.contact_time / 50, 0.1 * D
-    plain = ShearEngine(st, ContactParams.from_material(mat), dt, skin, shear_rate=RATE)
-    fric = ShearEngine(st, ContactParams.from_material(mat), dt, skin, shear_rate=RATE,
-                       friction=FrictionParams.from_material(mat))
+    plain = Engine(st, ContactParams.from_material(mat), dt, skin, shear_rate=rate)
+    fric = Engine(st, ContactParams.from_material(mat), dt, skin, shear_rate=rate,
+                  friction=FrictionParams.from_material(mat))
     for eng in (plain, fric):
         eng.advance(3000)
-    assert np.array_equal(plain.x, fric.x) and np.array_equal(plain.velocities(), fric.velocities())
+    _assert_same_run(plain, fric)
     assert np.all(fric.spins() == 0.0)
-    assert plain.take_events().tolist() == fric.take_events().tolist()
+    assert plain.n_rebuilds > 5 and plain.n_fused > 2000
 
 
-def test_unsheared_frictionless_kernel_reproduces_the_periodic_engine():
-    """γ̇ = 0, μ = 0: the Lees–Edwards kernel is the periodic engine (bit for bit when both build
-    their rows in the same order; in any case to rounding over a short run)."""
-    mat = Material(d=D, rho=RHO, k=1e3, e=0.8)
+@pytest.mark.parametrize("friction", [False, True])
+def test_unsheared_lees_edwards_boundary_is_the_periodic_boundary_bit_for_bit(friction):
+    """γ̇ = 0: the Lees–Edwards kernels (sliding-boundary wrap, image offset, peculiar-speed bound, the
+    half list's shifted seam rows) give the periodic engine's run bit for bit, frictionless and frictional."""
+    mat = Material(d=D, rho=RHO, k=1e3, e=0.8, mu=0.4)
     st = dense_state(mat, T=1e-2)
+    st.omega = np.random.default_rng(5).normal(size=(st.n, 3)) * 1e-1 / D
     dt, skin = mat.contact_time / 50, 0.1 * D
-    per = Engine(st, ContactParams.from_material(mat), dt, skin)
-    she = ShearEngine(st, ContactParams.from_material(mat), dt, skin, shear_rate=0.0)
-    per.advance(400)
-    she.advance(400)
-    a = per.to_state().sorted_by_id()
-    b = she.to_state().sorted_by_id()
-    assert np.allclose(a.x, b.x, rtol=0, atol=1e-12 * D)
-    assert np.allclose(a.v, b.v, rtol=1e-9, atol=1e-12)
-    assert per.take_events()[:3].tolist() == she.take_events()[:3].tolist()
+    fr = FrictionParams.from_material(mat) if friction else None
+    per = Engine(st, ContactParams.from_material(mat), dt, skin, friction=fr)
+    she = Engine(st, ContactParams.from_material(mat), dt, skin, friction=fr, shear_rate=0.0, lees_edwards=True)
+    assert she.sheared and not per.sheared
+    per.advance(1500)
+    she.advance(1500)
+    _assert_same_run(per, she)
+    assert np.array_equal(per.hist2[per.cur], she.hist2[she.cur])
+    if friction:
+        assert np.array_equal(per.spins(), she.spins()) and np.abs(per.spins()).max() > 0
+    assert per.n_rebuilds > 3
+
+
+def test_spring_history_is_independent_of_the_neighbour_list_schedule():
+    """A dense sheared frictional packing with skins 0.1 d and 0.3 d: different rebuild steps, so pairs
+    move between the two partners' rows at different times (the spring negated in the transfer). The
+    two runs agree to rounding; a spring carried with the wrong sign would change the forces at O(1)."""
+    mat = Material.from_k_star(d=D, rho=RHO, k_star=1e4, shear_rate=RATE, e=0.7, mu=0.5)
+    st = dense_state(mat, n=600, phi=0.55, rate=RATE, T=(D * RATE) ** 2)
+    dt = mat.contact_time / 50
+    runs = []
+    for skin in (0.1, 0.3):
+        eng = Engine(st, ContactParams.from_material(mat), dt, skin * D, shear_rate=RATE,
+                     friction=FrictionParams.from_material(mat))
+        eng.advance(400)
+        o = np.argsort(eng.ids)
+        ij, h = eng.contacts()
+        runs.append((eng.x[o], eng.velocities()[o], eng.spins()[o], eng.n_rebuilds, ij, h, eng.ids))
+    (x1, v1, w1, nb1, ij1, h1, id1), (x2, v2, w2, nb2, ij2, h2, id2) = runs
+    assert nb1 > nb2 >= 1
+    assert np.abs(x1 - x2).max() < 1e-9 * D
+    assert np.abs(w1 - w2).max() < 1e-6 * np.abs(w1).max()
+    # the contacts' springs, by particle identities, in the (lower id, higher id) orientation
+    def springs(ij, h, ids):
+        a, b = ids[ij[:, 0]], ids[ij[:, 1]]
+        s = np.where((a < b)[:, None], 1.0, -1.0) * h[:, 2:5]
+        return {(min(p, q), max(p, q)): s[m] for m, (p, q) in enumerate(zip(a.tolist(), b.tolist()))}
+    s1, s2 = springs(ij1, h1, id1), springs(ij2, h2, id2)
+    assert s1.keys() == s2.keys() and len(s1) > 300
+    scale = max(np.abs(v).max() for v in s1.values())
+    assert max(np.abs(s1[k] - s2[k]).max() for k in s1) < 1e-6 * scale
 
 
 # ------------------------------------------------------------------------------------------ one collision
@@ -72,8 +118,8 @@ def spin_collision(e, mu, spin_speed, V=0.5, k=1e3, n_per_tc=200):
     omega = np.array([[0.0, 0.0, spin_speed / r], [0.0, 0.0, 0.0]])
     st = State(x=x, v=v, radius=r, mass=mat.mass, box=np.full(3, L), omega=omega)
     dt = mat.contact_time / n_per_tc
-    eng = ShearEngine(st, ContactParams.from_material(mat), dt, 0.1 * D,
-                      friction=FrictionParams.from_material(mat), steps_per_contact=n_per_tc)
+    eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, steps_per_contact=n_per_tc,
+                 friction=FrictionParams.from_material(mat))
     I = sphere_inertia(mat.mass, r)
 
     def contact_point_velocity():
@@ -165,8 +211,8 @@ def test_frictional_shear_energy_balance():
     """Frictional sheared run: shear work = Δ(kinetic + rotational + elastic) + dissipation (2 %)."""
     mat = Material.from_k_star(d=D, rho=RHO, k_star=1e4, shear_rate=RATE, e=0.7, mu=0.5)
     st = dense_state(mat, n=400, phi=0.45, rate=RATE, T=(D * RATE) ** 2)
-    eng = ShearEngine(st, ContactParams.from_material(mat), mat.contact_time / 50, 0.1 * D, shear_rate=RATE,
-                      friction=FrictionParams.from_material(mat))
+    eng = Engine(st, ContactParams.from_material(mat), mat.contact_time / 50, 0.1 * D, shear_rate=RATE,
+                 friction=FrictionParams.from_material(mat))
     V = float(np.prod(eng.box))
     E, W = [], []
     diss = 0.0

@@ -102,41 +102,105 @@ def test_half_list_lists_every_pair_within_the_cutoff_exactly_once(seed, n, L_ov
     assert np.mean(nbj < rows) > (0.99 if not eng.use_cells else 0.5)
 
 
-def test_bit_identical_for_any_thread_count():
-    """The pair loop's two phases of z-plane chunks fix every sum's order: 1 and 2 threads agree bitwise."""
+@pytest.mark.parametrize("seed,n,L_over_d", [(0, 300, 3.4), (1, 500, 4.5), (2, 2000, 9.0), (3, 60, 2.6)])
+def test_half_list_under_lees_edwards_lists_every_pair_once(seed, n, L_over_d):
+    """Under Lees–Edwards shear, at several image offsets δ: every pair within r_i + r_j + skin of the nearest
+    sliding image is listed exactly once (3, 4 and 8 cells per side, and the brute-force path)."""
+    rng = np.random.default_rng(seed)
+    L = L_over_d * D
+    x = rng.uniform(0, L, size=(n, 3))
+    radius = rng.uniform(0.35, 0.5, size=n) * D
+    mass = RHO * 4.0 / 3.0 * np.pi * radius**3
+    mat = Material(d=D, rho=RHO, k=K, e=0.9)
+    skin = 0.1 * D
+    box = np.full(3, L)
+    for frac in (0.0, 0.37, 0.5, 0.93):
+        rate = 50.0
+        t = frac * L / (rate * L)  # δ = γ̇ L_y t = frac L
+        st = State(x=x, v=np.zeros((n, 3)), radius=radius, mass=mass, box=box, t=t)
+        eng = Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 50, skin=skin, shear_rate=rate)
+        assert eng.offset == pytest.approx(frac * L, abs=1e-12 * L)
+        off, nbj = eng.neighbors()
+        rows = np.repeat(np.arange(n), np.diff(off))
+        pairs = [(min(i, j), max(i, j)) for i, j in zip(rows.tolist(), nbj.tolist())]
+        assert len(pairs) == len(set(pairs)), "a pair is listed twice"
+        # O(N²) over all pairs, nearest Lees–Edwards image (vectorised le_min_image)
+        d = eng.x[:, None, :] - eng.x[None, :, :]
+        ny = np.rint(d[..., 1] / L)
+        d[..., 1] -= L * ny
+        d[..., 0] -= ny * eng.offset
+        d[..., 0] -= L * np.rint(d[..., 0] / L)
+        d[..., 2] -= L * np.rint(d[..., 2] / L)
+        r = np.sqrt((d**2).sum(axis=2))
+        cut = eng.radius[:, None] + eng.radius[None, :] + skin
+        iu, ju = np.nonzero(np.triu(r < cut, k=1))
+        assert set(pairs) == set(zip(iu.tolist(), ju.tolist()))
+        assert len(pairs) > n // 4
+
+
+def _combination(case, st, combo):
+    """(state, engine keywords) of one of the four boundary × contact-law combinations on ``case``."""
+    from sskt.dem.friction import FrictionParams
+    from sskt.dem.lees_edwards import streaming_velocity
+
+    mat = case.material_obj()
+    kw = {}
+    if "sheared" in combo:
+        rate = 3.0 * math.sqrt(case.initial.T_k) / D  # T* ≈ 0.1: the shear matters
+        st = State(x=st.x, v=st.v + np.outer(streaming_velocity(st.x[:, 1], rate, st.box), [1.0, 0.0, 0.0]),
+                   radius=st.radius, mass=st.mass, box=st.box)
+        kw["shear_rate"] = rate
+    if "frictional" in combo:
+        kw["friction"] = FrictionParams.from_material(Material(d=D, rho=RHO, k=mat.k, e=mat.e, mu=0.5))
+    return st, kw
+
+
+COMBINATIONS = ["periodic", "sheared", "periodic frictional", "sheared frictional"]
+
+
+@pytest.mark.parametrize("combo", COMBINATIONS)
+def test_bit_identical_for_any_thread_count(combo):
+    """The pair loop's two phases of z-plane chunks fix every sum's order: 1 and 2 threads agree bitwise,
+    for both boundaries and both contact laws."""
     import numba
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 Numba threads")
     case = make_case(n=3000, phi=0.3, e=0.9, tc_over_tf=0.1)
-    st = initial_state(case)
+    st, kw = _combination(case, initial_state(case), combo)
     mat = case.material_obj()
     out = []
     try:
         for threads in (1, 2):
             set_threads(threads)
-            eng = Engine(st, ContactParams.from_material(mat), dt=case.dt, skin=0.1 * D)
+            eng = Engine(st, ContactParams.from_material(mat), dt=case.dt, skin=0.1 * D, **kw)
             assert eng.fplanes.size - 1 >= 2  # several chunks, so both parts run in parallel
             eng.advance(300)
-            out.append((eng.x.copy(), eng.v.copy(), eng.f.copy(), eng.take_events(), eng.n_rebuilds))
+            out.append((eng.x.copy(), eng.v.copy(), eng.f.copy(), eng.spins(), eng.take_events(), eng.n_rebuilds,
+                        eng.take_dissipation(), eng.hist2[eng.cur].copy(), eng.net_crossings))
     finally:
         set_threads(None)
-    (x1, v1, f1, ev1, nb1), (x2, v2, f2, ev2, nb2) = out
+    (x1, v1, f1, w1, ev1, nb1, d1, h1, c1), (x2, v2, f2, w2, ev2, nb2, d2, h2, c2) = out
     assert nb1 == nb2 > 2 and ev1[0] > 100  # rebuilds and contacts actually happened
     assert np.array_equal(x1, x2) and np.array_equal(v1, v2) and np.array_equal(f1, f2)
-    assert np.array_equal(ev1, ev2)
+    assert np.array_equal(w1, w2) and np.array_equal(h1, h2) and c1 == c2
+    assert np.array_equal(ev1, ev2) and np.array_equal(d1, d2)
+    if "frictional" in combo:
+        assert np.abs(w1).max() > 0
+    if "sheared" in combo:
+        assert c1 != 0 or np.abs(d1).sum() > 0
 
 
-def _fused_and_plain(st, params, dt, steps=300):
+def _fused_and_plain(st, params, dt, steps=300, **kw):
     """The same run with fused steps (on up to 2 threads) and with every step unfused (1 thread)."""
     import numba
 
     try:
         set_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        fused = Engine(st, params, dt=dt, skin=0.1 * D)
+        fused = Engine(st, params, dt=dt, skin=0.1 * D, **kw)
         fused.advance(steps)
         set_threads(1)
-        plain = Engine(st, params, dt=dt, skin=0.1 * D)
+        plain = Engine(st, params, dt=dt, skin=0.1 * D, **kw)
         plain.fuse_steps = False
         plain.advance(steps)
     finally:
@@ -146,8 +210,21 @@ def _fused_and_plain(st, params, dt, steps=300):
     # all steps are fused but the first (no bound yet) and, per rebuild, at most a few before it
     assert fused.n_fused >= steps - 1 - 3 * fused.n_rebuilds
     assert np.array_equal(fused.x, plain.x) and np.array_equal(fused.v, plain.v)
+    assert np.array_equal(fused.spins(), plain.spins())
     assert np.array_equal(fused.take_events(), plain.take_events())
+    assert np.array_equal(fused.take_dissipation(), plain.take_dissipation())
+    assert fused.net_crossings == plain.net_crossings
     return fused, plain
+
+
+@pytest.mark.parametrize("combo", COMBINATIONS[1:])
+def test_fused_steps_equal_unfused_steps_sheared_and_frictional(combo):
+    """Fused = unfused bitwise under Lees–Edwards shear (bound on peculiar speeds, crossings of the sliding
+    boundary inside the sweep) and with the tangential law and spins (torques kicked plane by plane)."""
+    case = make_case(n=3000, phi=0.45, e=0.7, tc_over_tf=0.1)
+    st, kw = _combination(case, initial_state(case), combo)
+    fused, plain = _fused_and_plain(st, ContactParams.from_material(case.material_obj()), case.dt, **kw)
+    assert np.array_equal(fused.f, plain.f) and np.array_equal(fused.hist2[fused.cur], plain.hist2[plain.cur])
 
 
 @pytest.mark.parametrize("n, phi", [(3000, 0.3), (1500, 0.55), (60, 0.3)])

@@ -8,7 +8,7 @@ import pytest
 from sskt import Material
 from sskt.dem import case_from_dict, run
 from sskt.dem.contact import ContactParams
-from sskt.dem.engine_shear import ShearEngine
+from sskt.dem.engine import Engine
 from sskt.dem.init import maxwellian, random_packing
 from sskt.dem.lees_edwards import (brute_force_contacts_le, explicit_image_distance, image_offset, le_min_image,
                                    peculiar, streaming_velocity)
@@ -27,7 +27,7 @@ def sheared_state(n, phi, T_star, seed=1, mat=None):
 
 
 def engine_for(state, mat, rate=RATE, skin=0.1):
-    return ShearEngine(state, ContactParams.from_material(mat), mat.contact_time / 50, skin * D, shear_rate=rate)
+    return Engine(state, ContactParams.from_material(mat), mat.contact_time / 50, skin * D, shear_rate=rate)
 
 
 # ------------------------------------------------------------------------------------------ geometry

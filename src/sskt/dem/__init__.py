@@ -6,8 +6,8 @@ Modules, one per concern: :mod:`~sskt.dem.space` (periodic box), :mod:`~sskt.dem
 :mod:`~sskt.dem.state`, :mod:`~sskt.dem.init` (packings), :mod:`~sskt.dem.engine`,
 :mod:`~sskt.dem.runner` (:func:`run`), :mod:`~sskt.dem.io`. Shear and friction (``[flow] kind =
 "shear"`` or ``mu > 0``): :mod:`~sskt.dem.lees_edwards` (sliding-brick geometry),
-:mod:`~sskt.dem.friction` (tangential law), :mod:`~sskt.dem.simulate_shear` (kernels),
-:mod:`~sskt.dem.engine_shear`, :mod:`~sskt.dem.quantity_shear`, :mod:`~sskt.dem.runner_shear`.
+:mod:`~sskt.dem.friction` (tangential law), both options of the one set of kernels, and
+:mod:`~sskt.dem.runner_shear`.
 """
 
 import os as _os

@@ -1,8 +1,15 @@
 """The built-in engine: owns the state arrays, the neighbour list and the event accumulators.
 
-:class:`Engine` wraps the compiled kernels of :mod:`sskt.dem.simulate`; it handles what must not
-be silent — list-capacity overflow (grow, redo the interrupted step), lost contacts, non-finite
-values — and converts to and from :class:`sskt.dem.state.State`.
+:class:`Engine` wraps the compiled kernels of :mod:`sskt.dem.simulate` for the run's boundary
+(periodic cube, or Lees–Edwards shear at a rate γ̇ > 0) and contact law (frictionless LSD, or LSD
+with the tangential spring, Coulomb limit and spins); both are fixed when the engine is made and
+select the kernels' compiled specialization. It handles what must not be silent — list-capacity
+overflow (grow, redo the interrupted step), lost contacts, non-finite values — and converts to and
+from :class:`sskt.dem.state.State`.
+
+Contact history per pair (``hist`` fields: :data:`sskt.dem.partition.HIST_NAMES_FRICTION` when
+frictional, else the first two) lives in the half list, oriented as its entry (row, partner), and
+goes through a :class:`~sskt.dem.state.State` as i < j rows with the (i, j) orientation's spring.
 """
 
 from __future__ import annotations
@@ -16,7 +23,10 @@ import numpy as np
 from .._validate import RunError
 from . import quantity, simulate
 from .contact import ContactParams
-from .partition import ACTIVE_ABOVE, HIST_FIELDS, INACTIVE, cell_grid, force_planes, initial_capacity
+from .friction import FrictionParams, sphere_inertia
+from .lees_edwards import offset_at
+from .partition import (ACTIVE_ABOVE, HIST_FIELDS, HIST_FIELDS_FRICTION, HIST_SPRING, INACTIVE, cell_grid,
+                        force_planes, initial_capacity)
 from .state import State
 
 #: Contact-duration histogram: bins per t_c and number of bins (last bin: ≥ 3 t_c).
@@ -41,67 +51,42 @@ def _n_chunks(n: int) -> int:
     return int(max(1, min(256, math.ceil(n / 128))))
 
 
-class EngineCommon:
-    """What :class:`Engine` and the Lees–Edwards engine share: contact-event accumulators and the
-    check of a kernel's status code.
-
-    Needs ``self.step``, ``self.acc`` (chunks × 5: begun, ended, ended binary, Σ duration, Σ binary duration, in
-    steps) and ``self.dur_hist`` (chunks × HIST_NBINS), filled by the kernels.
-    """
-
-    def take_events(self) -> np.ndarray:
-        """Event totals since the last call [begun, ended, ended binary, Σ duration, Σ binary duration] (steps)."""
-        tot = self.acc.sum(axis=0)
-        self.acc[:] = 0.0
-        return tot
-
-    def duration_histogram(self) -> tuple[np.ndarray, np.ndarray]:
-        """Counts of ended contacts by duration; bin edges in units of t_c (last bin open)."""
-        edges = np.arange(HIST_NBINS + 1) / HIST_BINS_PER_TC
-        return self.dur_hist.sum(axis=0), edges
-
-    def _check(self, status: int) -> None:
-        if status == simulate.LOST_CONTACT:
-            msg = f"step {self.step}: a live contact is missing from the rebuilt neighbour list"
-            if self.bound > self.skin:
-                # a pair that touched at the last step is now more than a skin apart: it moved
-                # through the skin between two builds, which only a too coarse step allows
-                d = 2.0 * float(np.mean(self.radius))
-                raise EngineError(
-                    f"{msg}: particles moved up to {self.bound / d:.3g} d since the last list build, more than the "
-                    f"skin of {self.skin / d:.3g} d. The time step is too coarse for these speeds (the initial T_k is "
-                    "too high for the stiffness k, or the run went unstable): raise [run] dt_per_contact or "
-                    "[neighbor] skin, or lower [initial] T_k")
-            raise EngineError(f"{msg} (particles moved {self.bound:.3g} m since the last build, skin "
-                              f"{self.skin:.3g} m): please report this as a bug")
-        if status == simulate.NOT_FINITE:
-            raise EngineError(f"step {self.step}: non-finite velocity (time step too large or bad state?): raise "
-                              "[run] dt_per_contact or lower [initial] T_k")
-
-
-class Engine(EngineCommon):
-    """Velocity-Verlet DEM of LSD spheres in a periodic box.
+class Engine:
+    """Velocity-Verlet DEM of LSD spheres (optionally frictional, with spins) in a periodic or a
+    Lees–Edwards sheared box.
 
     Parameters
     ----------
     state : State
-        Initial state (copied). If it carries ``v_half`` and ``force`` (a checkpoint) the run
-        continues bit-identically; otherwise the force at t is computed first.
+        Initial state (copied); lab-frame velocities. If it carries ``v_half`` and ``force`` (and,
+        when frictional, ``omega_half`` and ``torque``: a checkpoint) the run continues
+        bit-identically; otherwise the force at t is computed first.
     params : ContactParams
-        Contact law parameters.
+        Normal contact law parameters.
     dt : float [s]
         Time step.
     skin : float [m]
         Verlet skin.
-    steps_per_contact : float
-        t_c/Δt, used only to bin the contact-duration histogram.
-    log : callable, optional
-        Receives one-line messages (capacity growth, ...).
+    shear_rate : float [1/s]
+        γ̇ ≥ 0 of the Lees–Edwards boundaries (flow x, gradient y); 0: the periodic cube.
+    friction : FrictionParams or None
+        None: frictionless, no spins. Given (even with μ = 0): the tangential law and spins run.
+    lees_edwards : bool, optional
+        Run the Lees–Edwards kernels (default: when γ̇ > 0). With γ̇ = 0 they give the periodic
+        result bit for bit; forcing them on is for tests of that invariant.
     """
 
-    def __init__(self, state: State, params: ContactParams, dt: float, skin: float,
-                 steps_per_contact: float = 50.0, log: Callable[[str], None] | None = None):
+    def __init__(self, state: State, params: ContactParams, dt: float, skin: float, steps_per_contact: float = 50.0,
+                 log: Callable[[str], None] | None = None, *, shear_rate: float = 0.0,
+                 friction: FrictionParams | None = None, lees_edwards: bool | None = None):
         self.params = params
+        self.friction = friction
+        self.frictional = friction is not None
+        self.shear_rate = float(shear_rate)
+        if not self.shear_rate >= 0.0 or not math.isfinite(self.shear_rate):
+            raise ValueError(f"shear_rate = {shear_rate!r} 1/s: must be finite and >= 0")
+        #: Lees–Edwards kernels (a periodic box when γ̇ = 0)
+        self.sheared = bool(self.shear_rate > 0.0 if lees_edwards is None else lees_edwards)
         self.dt = float(dt)
         self.skin = float(skin)
         self.log = log or (lambda msg: None)
@@ -118,12 +103,26 @@ class Engine(EngineCommon):
         self.v = state.v.copy() if state.v_half is None else state.v_half.copy()
         self.f = np.zeros((n, 3)) if state.force is None else state.force.copy()
         self.vp = state.v.copy()
+        # spins: ω(t − Δt/2), predicted ω(t + Δt) and torque (empty when frictionless)
+        if self.frictional:
+            omega = np.zeros((n, 3)) if state.omega is None else state.omega
+            self.w = omega.copy() if state.omega_half is None else state.omega_half.copy()
+            self.wp = omega.copy()
+            self.tq = np.zeros((n, 3)) if state.torque is None else state.torque.copy()
+            self.inertia = sphere_inertia(self.mass, self.radius)
+            self.inv_inertia = 1.0 / self.inertia
+        else:
+            self.w = np.zeros((0, 3))
+            self.wp = np.zeros((0, 3))
+            self.tq = np.zeros((0, 3))
+            self.inertia = np.zeros(0)
+            self.inv_inertia = np.zeros(0)
         self.touch = np.zeros((2, n), dtype=np.int32)
         self.touch[self.step % 2] = state.n_touching
-        cutoff = 2.0 * float(self.radius.max()) + self.skin
-        if cutoff >= 0.5 * float(self.box.min()):
-            raise ValueError(f"box edge {self.box.min():.4g} m must exceed twice the list cutoff {cutoff:.4g} m")
-        ncell = cell_grid(self.box, cutoff)
+        self.rcut = 2.0 * float(self.radius.max()) + self.skin
+        if self.rcut >= 0.5 * float(self.box.min()):
+            raise ValueError(f"box edge {self.box.min():.4g} m must exceed twice the list cutoff {self.rcut:.4g} m")
+        ncell = cell_grid(self.box, self.rcut)
         self.use_cells = bool(np.all(ncell >= 3))
         self.ncell = ncell if self.use_cells else np.ones(3, dtype=np.int64)
         ncells = int(np.prod(self.ncell))
@@ -133,10 +132,11 @@ class Engine(EngineCommon):
         self.inv_order = np.zeros(n, dtype=np.int64)
         self.tmp3 = np.zeros((n, 3))
         self.tmp1 = np.zeros(n)
+        self.hist_fields = HIST_FIELDS_FRICTION if self.frictional else HIST_FIELDS
         d_mean = 2.0 * float(self.radius.mean())
-        cap = initial_capacity(state.phi, cutoff / d_mean)
+        cap = initial_capacity(state.phi, self.rcut / d_mean)
         # a half list: each pair once (half the neighbours within the cutoff, with head-room)
-        self._alloc_list(cap, max(64, int(n * 8.0 * state.phi * (cutoff / d_mean) ** 3 * 0.75)), keep=False)
+        self._alloc_list(cap, max(64, int(n * 8.0 * state.phi * (self.rcut / d_mean) ** 3 * 0.75)), keep=False)
         self.cur = 0
         nchunk = _n_chunks(n)
         self.chunk_lo = np.linspace(0, n, nchunk + 1).round().astype(np.int64)
@@ -145,18 +145,25 @@ class Engine(EngineCommon):
         self.fplanes = force_planes(self.ncell, self.use_cells)
         nplanes = int(self.ncell[2]) if self.use_cells else 1
         self.pstart = np.zeros(nplanes + 1, dtype=np.int64)  # first particle of each z-plane (set by rebuild)
-        #: per pair-loop chunk: max |v|² after the kick [m²/s²], max |F_n| [N], largest contact count
+        #: per pair-loop chunk: max |c|² after the kick [m²/s²], max contact force [N], largest contact count
         self.fbound = np.zeros((self.fplanes.size - 1, 3))
         self.inv_mass_max = float(self.inv_mass.max())
-        #: max |v| after the last kick [m/s] and a bound of max |F|/m after the last pair loop
+        #: max |c| after the last kick [m/s] and a bound of max |F|/m after the last pair loop
         #: [m/s²] (inf: unknown, the next step is not fused; see simulate.advance)
         self.vmax = math.inf
         self.amax = math.inf
-        self.acc = np.zeros((self.fplanes.size - 1, simulate.EV_FIELDS))
-        self.dur_hist = np.zeros((self.fplanes.size - 1, HIST_NBINS))
+        nf = self.fplanes.size - 1
+        self.acc = np.zeros((nf, simulate.EV_FIELDS))
+        self.dur_hist = np.zeros((nf, HIST_NBINS))
+        #: energy dissipated per chunk [J]: normal dashpot, tangential dashpot, Coulomb sliding
+        #: (accumulated in sheared or frictional runs)
+        self.diss = np.zeros((nf, simulate.DISS_FIELDS))
+        #: net upward crossings of the sliding boundary per chunk (unfused kick's chunks, then the sweep's)
+        self.cross_chunk = np.zeros(nchunk + nf, dtype=np.int64)
         self.bins_per_step = HIST_BINS_PER_TC / float(steps_per_contact)
         self.n_overflows = 0
-        #: Contact history and event statistics on (always, except in benchmarks of their cost).
+        #: Contact history and event statistics on (always, except in benchmarks of their cost; a
+        #: frictional run always tracks, since the tangential spring is contact history).
         self.track_contacts = True
         #: Fuse the kick/drift into the pair sweep where no rebuild can fall (bitwise the same
         #: result; off only in benchmarks and tests of the fused step).
@@ -170,7 +177,7 @@ class Engine(EngineCommon):
         self.rebuild()
         if state.contacts_ij.shape[0]:
             self._insert_history(state.contacts_ij, state.contacts_hist)
-        if state.force is None or state.v_half is None:
+        if state.force is None or state.v_half is None or (self.frictional and state.omega_half is None):
             self._initial_force()
 
     # ------------------------------------------------------------------ buffers
@@ -181,7 +188,7 @@ class Engine(EngineCommon):
         self.count = np.zeros(n, dtype=np.int32)
         nbj2 = np.zeros((2, entries), dtype=np.int32)
         rowid = np.zeros(entries, dtype=np.int32)  # row of each entry of the current list
-        hist2 = np.zeros((2, entries, HIST_FIELDS))
+        hist2 = np.zeros((2, entries, self.hist_fields))
         hist2[..., 0] = INACTIVE
         if keep:
             old = self.nbj2.shape[1]
@@ -209,15 +216,26 @@ class Engine(EngineCommon):
         """Bytes held in the engine's arrays."""
         return int(sum(a.nbytes for a in vars(self).values() if isinstance(a, np.ndarray)))
 
+    def _law(self) -> tuple:
+        """(k, η_n, clip, μ, k_t, η_t) as the kernels take it."""
+        p, fr = self.params, self.friction
+        mu, k_t, eta_t = (fr.mu, fr.k_t, fr.eta_t) if fr is not None else (0.0, 0.0, 0.0)
+        return (float(p.k), float(p.eta_n), bool(p.clip_attractive), float(mu), float(k_t), float(eta_t))
+
+    @property
+    def _track(self) -> bool:
+        return bool(self.track_contacts or self.frictional)
+
     # ------------------------------------------------------------------ list
     def rebuild(self) -> None:
         """Sort particles by cell and rebuild the neighbour list now (history carried over)."""
         while True:
             status, mx, total = simulate.rebuild(
-                self.x, self.v, self.vp, self.f, self.radius, self.mass, self.inv_mass, self.ids, self.touch,
-                self.rows, self.count, self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.ncell,
+                self.sheared, self.frictional, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
+                self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch, self.rows, self.count,
+                self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.offset, self.ncell,
                 self.use_cells, self.skin, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3,
-                self.tmp1, self.pstart, self.track_contacts)
+                self.tmp1, self.pstart, self._track)
             if status == simulate.OVERFLOW:
                 self._grow(mx, total)
                 continue
@@ -228,17 +246,21 @@ class Engine(EngineCommon):
         self.n_rebuilds += 1
 
     def _insert_history(self, ij: np.ndarray, values: np.ndarray) -> None:
-        """Put a State's pair history (indices of the state's order) into the current (half) list."""
+        """Put a State's pair history (indices of the state's order, the (i, j) orientation) into the
+        current half list, negating the spring where the pair is listed in j's row."""
         a = self.inv_order[ij[:, 0]]
         b = self.inv_order[ij[:, 1]]
         nbj, off, hist = self.nbj2[self.cur], self.off2[self.cur], self.hist2[self.cur]
-        nf = min(values.shape[1], HIST_FIELDS)
+        nf = min(values.shape[1], self.hist_fields)
         for m in range(a.size):
-            for p, q in ((a[m], b[m]), (b[m], a[m])):  # the pair is listed in one of the two rows
+            for p, q, sign in ((a[m], b[m], 1.0), (b[m], a[m], -1.0)):  # listed in one of the two rows
                 lo = off[p]
                 hit = np.nonzero(nbj[lo: off[p + 1]] == q)[0]
                 if hit.size:
-                    hist[lo + hit[0], :nf] = values[m, :nf]
+                    row = values[m, :nf].copy()
+                    if nf > HIST_SPRING:
+                        row[HIST_SPRING:HIST_SPRING + 3] *= sign
+                    hist[lo + hit[0], :nf] = row
                     break
             else:
                 raise EngineError("state contact history names a pair that is not within the list cutoff")
@@ -246,33 +268,36 @@ class Engine(EngineCommon):
     def _initial_force(self) -> None:
         c = self.cur
         s = self.step
-        self.f[:] = 0.0  # the pair loop accumulates into f and the contact counts
+        self.f[:] = 0.0  # the pair loop accumulates into f, the torques and the contact counts
+        self.tq[:] = 0.0
         self.touch[s % 2] = 0
-        simulate.force_step(self.x, self.vp, self.radius, self.box, self.nbj2[c], self.off2[c], self.rowid,
-                            self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self.params.k,
-                            self.params.eta_n, self.params.clip_attractive, self.dt, s, self.fplanes, self.pstart,
-                            self.acc, self.dur_hist, self.bins_per_step, True, self.fbound, numba.get_num_threads())
+        simulate.force_step(self.sheared, self.frictional, self.x, self.vp, self.wp, self.tq, self.radius, self.box,
+                            self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid, self.hist2[c],
+                            self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self._law(), self.dt, s,
+                            self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
+                            self.fbound, numba.get_num_threads())
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
+        if self.frictional:
+            self.w -= 0.5 * self.dt * self.tq * self.inv_inertia[:, None]
         self.acc[:] = 0.0
+        self.diss[:] = 0.0
 
     # ------------------------------------------------------------------ stepping
     def advance(self, n_steps: int) -> None:
         """Advance ``n_steps`` time steps."""
         left = int(n_steps)
-        p = self.params
+        law = self._law()
         while left > 0:
             (status, done, self.step, self.bound, self.cur, self.pending, self.need, self.vmax, self.amax, mx, total,
              nreb, nfused) = simulate.advance(
-                left, self.step, self.bound, self.cur, self.pending, self.need, self.vmax, self.amax, self.x, self.v,
-                self.vp, self.f,
-                self.radius, self.mass, self.inv_mass, self.ids, self.touch, self.rows, self.count, self.nbj2,
-                self.off2, self.rowid, self.hist2,
-                self.box, self.ncell, self.use_cells, self.skin, self.cell_of, self.cell_start, self.order,
-                self.inv_order, self.tmp3, self.tmp1, self.fplanes, self.pstart, self.fbound, self.inv_mass_max, p.k,
-                p.eta_n, p.clip_attractive,
-                self.dt, self.chunk_lo,
-                self.vmax_chunk, self.acc, self.dur_hist, self.bins_per_step, self.track_contacts,
-                numba.get_num_threads(), self.fuse_steps)
+                self.sheared, self.frictional, left, self.step, self.t0, self.bound, self.cur, self.pending, self.need,
+                self.vmax, self.amax, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
+                self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch, self.rows, self.count,
+                self.nbj2, self.off2, self.rowid, self.hist2, self.box, self.shear_rate, self.ncell, self.use_cells,
+                self.skin, self.rcut, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3, self.tmp1,
+                self.fplanes, self.pstart, self.fbound, self.inv_mass_max, law, self.dt, self.chunk_lo,
+                self.vmax_chunk, self.cross_chunk, self.acc, self.dur_hist, self.diss, self.bins_per_step,
+                self._track, numba.get_num_threads(), self.fuse_steps)
             self.n_rebuilds += nreb
             self.n_fused += nfused
             left -= done
@@ -281,30 +306,100 @@ class Engine(EngineCommon):
                 continue
             self._check(status)
 
+    def _check(self, status: int) -> None:
+        if status == simulate.LOST_CONTACT:
+            msg = f"step {self.step}: a live contact is missing from the rebuilt neighbour list"
+            if self.bound > self.skin:
+                # a pair that touched at the last step is now more than a skin apart: it moved
+                # through the skin between two builds, which only a too coarse step allows
+                d = 2.0 * float(np.mean(self.radius))
+                raise EngineError(
+                    f"{msg}: particles moved up to {self.bound / d:.3g} d since the last list build, more than the "
+                    f"skin of {self.skin / d:.3g} d. The time step is too coarse for these speeds (the initial T_k is "
+                    "too high for the stiffness k, or the run went unstable): raise [run] dt_per_contact or "
+                    "[neighbor] skin, or lower [initial] T_k")
+            raise EngineError(f"{msg} (particles moved {self.bound:.3g} m since the last build, skin "
+                              f"{self.skin:.3g} m): please report this as a bug")
+        if status == simulate.NOT_FINITE:
+            raise EngineError(f"step {self.step}: non-finite velocity (time step too large or bad state?): raise "
+                              "[run] dt_per_contact or lower [initial] T_k")
+
     @property
     def t(self) -> float:
         """Simulated time [s]."""
         return self.t0 + self.step * self.dt
 
+    @property
+    def offset(self) -> float:
+        """Current image offset δ(t) [m] of the box above (same expression as the kernels'; 0 unsheared)."""
+        if not self.sheared:
+            return 0.0
+        return float(offset_at(self.shear_rate, float(self.box[0]), float(self.box[1]), self.t))
+
+    @property
+    def kernel(self) -> str:
+        """The compiled combination this engine runs: boundary and contact law."""
+        return (("lees-edwards" if self.sheared else "periodic") + "/"
+                + ("frictional" if self.frictional else "frictionless"))
+
+    @property
+    def net_crossings(self) -> int:
+        """Net number of crossings through y = L_y (upward minus downward) since the start."""
+        return int(self.cross_chunk.sum())
+
     # ------------------------------------------------------------------ measuring
-    def measure(self) -> dict:
-        """Instantaneous quantities at the current step (see :mod:`sskt.dem.quantity`)."""
+    def measure(self, d: float | None = None, rho: float | None = None) -> dict:
+        """Instantaneous quantities at the current step (see :mod:`sskt.dem.quantity`); the reduced
+        ones (sheared runs) use the diameter d [m] and density ρ [kg/m³] (default: from the particles)."""
         c = self.cur
-        p = self.params
-        kin = quantity.kinetic_sums(self.v, self.f, self.inv_mass, self.mass, self.dt, self.chunk_lo).sum(axis=0)
-        con = quantity.contact_sums(self.x, self.vp, self.radius, self.box, self.nbj2[c], self.off2[c],
-                                    p.k, p.eta_n, p.clip_attractive, self.chunk_lo).sum(axis=0)
-        return quantity.instantaneous(kin, con, self.n, float(np.prod(self.box)))
+        kin = quantity.kinetic_sums(self.x, self.v, self.f, self.inv_mass, self.mass, self.dt, self.shear_rate,
+                                    self.box[1], self.chunk_lo).sum(axis=0)
+        con = quantity.contact_sums(self.sheared, self.frictional, self.x, self.vp, self.wp, self.radius, self.box,
+                                    self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.hist2[c],
+                                    self._law(), self.chunk_lo).sum(axis=0)
+        spin = None
+        if self.frictional:
+            spin = quantity.spin_sums(self.w, self.tq, self.inv_inertia, self.inertia, self.dt,
+                                      self.chunk_lo).sum(axis=0)
+        d = 2.0 * float(self.radius.mean()) if d is None else d
+        rho = float(self.mass.mean() / (np.pi / 6.0 * d**3)) if rho is None else rho
+        return quantity.instantaneous(kin, con, spin, self.n, float(np.prod(self.box)), self.shear_rate, d, rho)
+
+    def take_events(self) -> np.ndarray:
+        """Event totals since the last call [begun, ended, ended binary, Σ duration, Σ binary duration] (steps)."""
+        tot = self.acc.sum(axis=0)
+        self.acc[:] = 0.0
+        return tot
+
+    def take_dissipation(self) -> np.ndarray:
+        """Energy dissipated since the last call [J]: [normal dashpot, tangential dashpot, Coulomb sliding]
+        (accumulated in sheared or frictional runs; zeros in a periodic frictionless one)."""
+        tot = self.diss.sum(axis=0)
+        self.diss[:] = 0.0
+        return tot
+
+    def duration_histogram(self) -> tuple[np.ndarray, np.ndarray]:
+        """Counts of ended contacts by duration; bin edges in units of t_c (last bin open)."""
+        edges = np.arange(HIST_NBINS + 1) / HIST_BINS_PER_TC
+        return self.dur_hist.sum(axis=0), edges
+
+    def velocity_profile(self, nbins: int) -> np.ndarray:
+        """[count, Σ v_x] in nbins slabs of y (full-step lab velocities)."""
+        return quantity.profile_sums(self.x, self.v, self.f, self.inv_mass, self.dt, self.box[1], int(nbins))
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray]:
-        """Live contacts (i < j) in the current particle order and their history rows."""
+        """Live contacts (i < j) in the current particle order and their history rows (the spring of
+        the (i, j) orientation)."""
         c = self.cur
         nbj, off, hist = self.nbj2[c], self.off2[c], self.hist2[c]
         total = int(off[-1])
         i = np.repeat(np.arange(self.n), np.diff(off))
         e = np.nonzero(hist[:total, 0] > ACTIVE_ABOVE)[0]
         i, j = i[e], nbj[e].astype(np.int64)
-        return np.stack([np.minimum(i, j), np.maximum(i, j)], axis=1).astype(np.int64), hist[e, :].copy()
+        h = hist[e, :].copy()
+        if self.hist_fields > HIST_SPRING:
+            h[i > j, HIST_SPRING:HIST_SPRING + 3] *= -1.0
+        return np.stack([np.minimum(i, j), np.maximum(i, j)], axis=1).astype(np.int64), h
 
     def neighbors(self) -> tuple[np.ndarray, np.ndarray]:
         """The current half list as (offsets (N+1,), neighbour indices): row i is nbj[off[i]:off[i+1]].
@@ -315,13 +410,24 @@ class Engine(EngineCommon):
         return self.off2[c].copy(), self.nbj2[c, : self.off2[c, -1]].copy()
 
     def velocities(self) -> np.ndarray:
-        """Full-step velocities v(t) [m/s]."""
+        """Full-step lab velocities v(t) [m/s]."""
         return self.v + 0.5 * self.dt * self.f * self.inv_mass[:, None]
+
+    def spins(self) -> np.ndarray:
+        """Full-step angular velocities ω(t) [rad/s] (zeros when frictionless)."""
+        if not self.frictional:
+            return np.zeros((self.n, 3))
+        return self.w + 0.5 * self.dt * self.tq * self.inv_inertia[:, None]
 
     def to_state(self) -> State:
         """The current state, in the engine's particle order, with everything needed to resume."""
         ij, hist = self.contacts()
-        return State(x=self.x.copy(), v=self.velocities(), radius=self.radius.copy(), mass=self.mass.copy(),
-                     box=self.box.copy(), t=self.t, step=self.step, ids=self.ids.copy(), contacts_ij=ij,
-                     contacts_hist=hist, n_touching=self.touch[self.step % 2].copy(), v_half=self.v.copy(),
-                     force=self.f.copy())
+        st = State(x=self.x.copy(), v=self.velocities(), radius=self.radius.copy(), mass=self.mass.copy(),
+                   box=self.box.copy(), t=self.t, step=self.step, ids=self.ids.copy(), contacts_ij=ij,
+                   contacts_hist=hist, n_touching=self.touch[self.step % 2].copy(), v_half=self.v.copy(),
+                   force=self.f.copy())
+        if self.frictional:
+            st.omega = self.spins()
+            st.omega_half = self.w.copy()
+            st.torque = self.tq.copy()
+        return st

@@ -14,10 +14,10 @@ Convention (stated once, used by every kernel and measurement):
   +δ, +γ̇L_y), so its peculiar velocity is unchanged (:func:`le_wrap_particle`).
 
 Neighbour lists stay correct while δ slides: a pair's separation changes at the rate
-:math:`c_i - c_j + \\dot\\gamma d_y \\hat x`, so the rebuild bound of :mod:`sskt.dem.simulate_shear`
+:math:`c_i - c_j + \\dot\\gamma d_y \\hat x`, so the rebuild bound of :mod:`sskt.dem.simulate`
 accumulates :math:`(\\max|c| + \\tfrac12\\dot\\gamma r_{cut})\\Delta t` and rebuilds past skin/2 — the
 offset's change enters through the :math:`\\dot\\gamma d_y` term. Cells across the y boundary are
-searched around the *shifted* x cell (:func:`build_list_le`).
+searched around the *shifted* x cell (:func:`sskt.dem.partition.build_half_list`).
 """
 
 from __future__ import annotations
@@ -25,9 +25,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from .partition import _scan
 from .space import min_image, wrap
 
 
@@ -83,110 +82,6 @@ def le_wrap_particle(x0, x1, x2, v0, lx, ly, lz, offset, jump):
     x0 = wrap(x0, lx)  # δ ∈ [0, L_x) and one step's drift: one box length at most
     x2 = wrap(x2, lz)
     return x0, x1, x2, v0, crossed
-
-
-@njit(parallel=True, cache=True)
-def build_list_le(x, radius, box, ncell, cell_start, cell_of, skin, offset, nbj, count):
-    """Full Verlet list of cell-sorted positions under Lees–Edwards; returns the largest row length.
-
-    As :func:`sskt.dem.partition.build_list` (needs ≥ 3 cells per side): for neighbour cells across
-    the y boundary the x cells are searched around the cell of x_i ∓ δ (the sliding image). Each
-    neighbour cell is reached through one known image, so its shift (±L_x at the x seam, ±L_y with
-    ±δ across the y boundary, ±L_z) is applied to the whole cell instead of a per-pair minimum image;
-    with ≥ 3 cells per side only that image can lie within the cutoff. A row longer than the
-    capacity is counted but not written (the caller grows the capacity and rebuilds).
-    """
-    n = x.shape[0]
-    cap = nbj.shape[1]
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    lx, ly, lz = box[0], box[1], box[2]
-    ilx = 1.0 / lx
-    sx = nx / lx
-    for i in prange(n):
-        c = cell_of[i]
-        cx = c % nx
-        cy = (c // nx) % ny
-        cz = c // (nx * ny)
-        xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
-        m = 0
-        for dz in range(-1, 2):
-            z = cz + dz
-            s2 = 0.0
-            if z < 0:
-                z += nz
-                s2 = -lz
-            elif z >= nz:
-                z -= nz
-                s2 = lz
-            for dy in range(-1, 2):
-                y = cy + dy
-                s1 = 0.0
-                sh = 0.0
-                cxs = cx
-                if y < 0 or y >= ny:
-                    # the image row below (y < 0: x_j − δ ≈ x_i) or above (x_j + δ ≈ x_i)
-                    if y < 0:
-                        y += ny
-                        s1 = -ly
-                        sh = -offset
-                    else:
-                        y -= ny
-                        s1 = ly
-                        sh = offset
-                    xs = xi0 - sh
-                    wrapk = math.floor(xs * ilx)
-                    xs = xs - lx * wrapk
-                    sh = sh + lx * wrapk  # the image of a j near xs lies at x_j + sh
-                    cxs = min(max(int(xs * sx), 0), nx - 1)
-                rb = (z * ny + y) * nx
-                # cells are numbered x-fastest and particles sorted by cell: the three x cells of a
-                # row are one contiguous range of particles, split in two at the periodic x seam
-                if cxs == 0:
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 1], cell_start[rb + nx],
-                              xi0, xi1, xi2, ri, sh - lx, s1, s2, skin)
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 2],
-                              xi0, xi1, xi2, ri, sh, s1, s2, skin)
-                elif cxs == nx - 1:
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 2], cell_start[rb + nx],
-                              xi0, xi1, xi2, ri, sh, s1, s2, skin)
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 1],
-                              xi0, xi1, xi2, ri, sh + lx, s1, s2, skin)
-                else:
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + cxs - 1], cell_start[rb + cxs + 2],
-                              xi0, xi1, xi2, ri, sh, s1, s2, skin)
-        count[i] = m
-    mx = 0
-    for i in range(n):
-        if count[i] > mx:
-            mx = count[i]
-    return mx
-
-
-@njit(parallel=True, cache=True)
-def build_list_le_brute(x, radius, box, skin, offset, nbj, count):
-    """O(N²) version of :func:`build_list_le` for boxes with fewer than 3 cells per side."""
-    n = x.shape[0]
-    cap = nbj.shape[1]
-    lx, ly, lz = box[0], box[1], box[2]
-    ilx, ily, ilz = 1.0 / lx, 1.0 / ly, 1.0 / lz
-    for i in prange(n):
-        m = 0
-        for j in range(n):
-            if j == i:
-                continue
-            d0, d1, d2, _ = le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], lx, ly, lz,
-                                         ilx, ily, ilz, offset)
-            rc = radius[i] + radius[j] + skin
-            if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc:
-                if m < cap:
-                    nbj[i, m] = j
-                m += 1
-        count[i] = m
-    mx = 0
-    for i in range(n):
-        if count[i] > mx:
-            mx = count[i]
-    return mx
 
 
 def explicit_image_distance(xi: np.ndarray, xj: np.ndarray, box: np.ndarray, offset: float,

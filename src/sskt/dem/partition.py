@@ -2,20 +2,23 @@
 
 Layout (all fixed capacity, allocated outside the hot loop, grown on overflow — never silent).
 
-* The periodic engine uses a *half* list, each pair once, compact (CSR, see :func:`compact_rows`):
+* The engine uses a *half* list, each pair once, compact (CSR, see :func:`compact_rows`):
   row i is ``nbj[off[i]:off[i+1]]`` and its history ``hist[off[i]:off[i+1], :]``; ``rowid[e]``
   names the row of entry e (the pair loop runs over entries).
   :func:`build_half_list` fills a fixed-stride scratch buffer ``rows[i, :count[i]]`` first with the
   j of the backward half-stencil (the j that precede i in cell order); :func:`build_list_brute`
-  with ``half=True`` (j < i) serves boxes with fewer than 3 cells per side.
-* :func:`build_list` (the initialiser) and the sheared engine use the *full* fixed-stride list
+  with ``half=True`` (j < i) serves boxes with fewer than 3 cells per side. Under Lees–Edwards
+  shear (``le``) the rows of cells across the sliding y boundary are searched around the x cell of
+  x_i ∓ δ (the offset only shifts that x range); the rest of the stencil is the periodic one.
+* :func:`build_list` (the initialiser) uses the *full* fixed-stride list
   ``nbj[i, :count[i]]`` (int32): every j with |x_i − x_j| < r_i + r_j + skin, so each pair appears
   twice, (i, j) and (j, i).
 * ``hist[..., :]`` (float64, ``HIST_FIELDS`` wide): the history of the contact of an entry. Field
   ``HIST_START`` holds the (fractional) step at which the current overlap began, or
   :data:`INACTIVE`; ``HIST_NONBINARY`` is 1.0 once either partner touched a third particle during
   the contact. A frictional model adds fields (e.g. a tangential spring displacement) by widening
-  ``HIST_FIELDS``: the history transfer copies every field of a live contact across rebuilds, and
+  ``HIST_FIELDS`` (:data:`HIST_FIELDS_FRICTION`): the history transfer copies every field of a live
+  contact across rebuilds (negating the spring when the pair moves to the other partner's row), and
   :mod:`sskt.dem.state` saves all of them.
 
 Rebuilds sort the particles by cell (a stable counting sort), so neighbours are close in memory.
@@ -28,14 +31,22 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .lees_edwards import le_min_image
 from .space import min_image
 
 #: History field: fractional step index at which the overlap began (INACTIVE if not in contact).
 HIST_START = 0
 #: History field: 1.0 once either partner touched a third particle during this contact.
 HIST_NONBINARY = 1
-#: Number of history fields per neighbour-list entry.
+#: Number of history fields per neighbour-list entry (frictionless contact law).
 HIST_FIELDS = 2
+#: History fields of the frictional law, after the two above: the tangential spring (3 components,
+#: oriented for the entry's (row, partner) order) and 1.0 while the contact slides at the Coulomb limit.
+HIST_SPRING = 2
+HIST_SLIDING = 5
+HIST_FIELDS_FRICTION = 6
+#: Names of the history columns of the frictional law (the frictionless law has the first two).
+HIST_NAMES_FRICTION = ("start_step", "nonbinary", "spring_x", "spring_y", "spring_z", "sliding")
 #: Fewest z-planes of cells in a pair-loop chunk (:func:`force_planes`).
 MIN_CHUNK_PLANES = 2
 #: Sentinel of HIST_START for a pair that is not in contact.
@@ -155,22 +166,28 @@ def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
 
 
 @njit(parallel=True, cache=True)
-def build_list_brute(x, radius, box, skin, nbj, count, half=False):
+def build_list_brute(x, radius, box, skin, nbj, count, half=False, le=False, offset=0.0):
     """O(N²) version of :func:`build_list` for boxes with fewer than 3 cells per side.
 
-    ``half``: list only the j < i, each pair once (the periodic engine's half list).
+    ``half``: list only the j < i, each pair once (the engine's half list). ``le``: Lees–Edwards
+    images with the offset δ = ``offset`` [m] (:func:`sskt.dem.lees_edwards.le_min_image`).
     """
     n = x.shape[0]
     cap = nbj.shape[1]
     lx, ly, lz = box[0], box[1], box[2]
+    ilx, ily, ilz = 1.0 / lx, 1.0 / ly, 1.0 / lz
     for i in prange(n):
         m = 0
         for j in range(0, i if half else n):
             if j == i:
                 continue
-            d0 = min_image(x[i, 0] - x[j, 0], lx, 1.0 / lx)
-            d1 = min_image(x[i, 1] - x[j, 1], ly, 1.0 / ly)
-            d2 = min_image(x[i, 2] - x[j, 2], lz, 1.0 / lz)
+            if le:
+                d0, d1, d2, _ = le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], lx, ly, lz,
+                                             ilx, ily, ilz, offset)
+            else:
+                d0 = min_image(x[i, 0] - x[j, 0], lx, ilx)
+                d1 = min_image(x[i, 1] - x[j, 1], ly, ily)
+                d2 = min_image(x[i, 2] - x[j, 2], lz, ilz)
             rc = radius[i] + radius[j] + skin
             if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc:
                 if m < cap:
@@ -182,37 +199,6 @@ def build_list_brute(x, radius, box, skin, nbj, count, half=False):
         if count[i] > mx:
             mx = count[i]
     return mx
-
-
-@njit(parallel=True, cache=True)
-def transfer_history(order, inv_order, old_nbj, old_count, old_hist, new_nbj, new_count, new_hist):
-    """Carry every live contact's history (all fields) from the old list to the new one.
-
-    ``order[k]`` is the old index of new particle k and ``inv_order`` its inverse. Returns the number
-    of live contacts that found no entry in the new list (must be 0: the skin guarantees it).
-    """
-    n = order.shape[0]
-    nf = new_hist.shape[2]
-    lost = 0
-    for i in prange(n):
-        for k in range(new_count[i]):
-            new_hist[i, k, 0] = INACTIVE
-            for f in range(1, nf):
-                new_hist[i, k, f] = 0.0
-        io = order[i]
-        for ko in range(old_count[io]):
-            if old_hist[io, ko, 0] > ACTIVE_ABOVE:
-                jn = inv_order[old_nbj[io, ko]]
-                found = False
-                for k in range(new_count[i]):
-                    if new_nbj[i, k] == jn:
-                        for f in range(nf):
-                            new_hist[i, k, f] = old_hist[io, ko, f]
-                        found = True
-                        break
-                if not found:
-                    lost += 1
-    return lost
 
 
 @njit(cache=True)
@@ -269,12 +255,16 @@ def compact_rows(rows, count, off, nbj, rowid):
 
 @njit(parallel=True, cache=True)
 def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
-    """CSR half-list version of :func:`transfer_history`: carry every live contact's history over.
+    """Carry every live contact's history (all fields) from the old half list to the new one.
 
-    A pair listed in row i of the old list may be listed in the row of either partner in the new
-    one (the half-stencil depends on the cells), so both rows are searched. All new entries
-    are reset first; each live pair then writes its one new entry (no two writers).
-    Returns the number of live contacts with no entry in the new list (must be 0).
+    ``order[k]`` is the old index of new particle k and ``inv_order`` its inverse. A pair listed in
+    row i of the old list may be listed in the row of either partner in the new one (the
+    half-stencil depends on the cells), so both rows are searched; a pair that moved to the other
+    partner's row has its separation, and so its tangential spring (fields
+    :data:`HIST_SPRING` .. + 2, when the history has them), reversed: the spring is negated. All new
+    entries are reset first; each live pair then writes its one new entry (no two writers).
+    Returns the number of live contacts with no entry in the new list (must be 0: the skin
+    guarantees it).
     """
     n = order.shape[0]
     nf = new_hist.shape[1]
@@ -294,26 +284,115 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
                     if new_nbj[e] == jn:
                         hit = e
                         break
+                flip = False
                 if hit < 0:
                     for e in range(new_off[jn], new_off[jn + 1]):
                         if new_nbj[e] == i:
                             hit = e
+                            flip = True
                             break
                 if hit < 0:
                     lost += 1
                 else:
                     for f in range(nf):
                         new_hist[hit, f] = old_hist[eo, f]
+                    if flip and nf > HIST_SPRING:
+                        for f in range(HIST_SPRING, HIST_SPRING + 3):
+                            new_hist[hit, f] = -old_hist[eo, f]
     return lost
 
 
+@njit(inline="always", cache=True)
+def _add_row(rlo, rhi, sx, sy, sz, nr, cell_start, rb, cx, nx, lx, sh, s1, s2):
+    """Append the candidate ranges of the three cells cx − 1, cx, cx + 1 of the row of cells starting at
+    cell ``rb`` (one contiguous range of particles, split in two at the periodic x seam), with the
+    shifts (sh [± L_x at the seam], s1, s2) [m] that put them beside the particle; returns the new count."""
+    if cx == 0:
+        rlo[nr] = cell_start[rb]
+        rhi[nr] = cell_start[rb + 2]
+        sx[nr] = sh
+        sy[nr] = s1
+        sz[nr] = s2
+        nr += 1
+        rlo[nr] = cell_start[rb + nx - 1]
+        rhi[nr] = cell_start[rb + nx]
+        sx[nr] = sh - lx
+    elif cx == nx - 1:
+        rlo[nr] = cell_start[rb + nx - 2]
+        rhi[nr] = cell_start[rb + nx]
+        sx[nr] = sh
+        sy[nr] = s1
+        sz[nr] = s2
+        nr += 1
+        rlo[nr] = cell_start[rb]
+        rhi[nr] = cell_start[rb + 1]
+        sx[nr] = sh + lx
+    else:
+        rlo[nr] = cell_start[rb + cx - 1]
+        rhi[nr] = cell_start[rb + cx + 2]
+        sx[nr] = sh
+    sy[nr] = s1
+    sz[nr] = s2
+    return nr + 1
+
+
+@njit(inline="always", cache=True)
+def _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly, lz, le, offset, xi0):
+    """Candidate ranges of the backward half-stencil of cell (cx, cy, cz), in a fixed order: the rows of
+    cells (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1), then (at the periodic x seam) the own row's
+    cell cx − 1. Returns (count, own): ``own`` is where the own row's range that ends at particle i
+    begins (the cell cx − 1 and the own cell's j < i as one range; the own cell alone at the seam).
+
+    Under Lees–Edwards (``le``) a row across the sliding y boundary is searched around the x cell of
+    x_i − sh (``xi0`` is x_i), where its image lies at x_j + sh with sh = ±δ (wrapped into the box;
+    the image row above is shifted by +δ, the one below by −δ): with cells of edge ≥ the cutoff only
+    that image of those three cells can lie within it. With δ = 0 the ranges are the periodic ones.
+    """
+    sxc = nx / lx
+    nr = 0
+    for t in range(4):  # rows (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1)
+        dz = -1
+        dy = t - 1
+        if t == 3:
+            dz = 0
+            dy = -1
+        z, s2 = _cell_image(cz + dz, nz, lz)
+        y, s1 = _cell_image(cy + dy, ny, ly)
+        rb = (z * ny + y) * nx
+        cxs = cx
+        sh = 0.0
+        if le and y != cy + dy:
+            sh = offset if s1 > 0.0 else -offset
+            xs = xi0 - sh
+            wrapk = math.floor(xs / lx)
+            xs = xs - lx * wrapk
+            sh = sh + lx * wrapk
+            cxs = min(max(int(xs * sxc), 0), nx - 1)
+        nr = _add_row(rlo, rhi, sx, sy, sz, nr, cell_start, rb, cxs, nx, lx, sh, s1, s2)
+    c = (cz * ny + cy) * nx + cx
+    own = cell_start[c]
+    if cx == 0:
+        rb = (cz * ny + cy) * nx
+        rlo[nr] = cell_start[rb + nx - 1]
+        rhi[nr] = cell_start[rb + nx]
+        sx[nr] = -lx
+        sy[nr] = 0.0
+        sz[nr] = 0.0
+        nr += 1
+    else:
+        own = cell_start[c - 1]
+    return nr, own
+
+
 @njit(parallel=True, cache=True)
-def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count):
+def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count, le=False, offset=0.0):
     """Each pair within the cutoff once: row i holds the j of the *backward* half-stencil.
 
     The backward half of the 27 neighbour cells is the 9 cells at dz = −1, the 3 at (dz, dy) = (0, −1),
     the cell cx − 1 of the own row, and the own cell with j < i (13 cells and a half), so each
-    unordered pair of cells is visited from one side only (this holds for ≥ 3 cells per side).
+    unordered pair of cells is visited from one side only (this holds for ≥ 3 cells per side, and
+    under Lees–Edwards too: which side sees a pair depends on its (dz, dy) alone, and the sliding
+    offset only moves the x cells of the rows across the y boundary, :func:`_stencil_ranges`).
     Cells are numbered x-fastest and particles sorted by cell, so away from the periodic seams every
     j of row i precedes i in memory: the pair loop, sweeping i upwards, re-reads neighbour data it
     touched a moment before (still in cache) instead of making its first touch of the next z-plane
@@ -323,7 +402,8 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count):
     The work is organised by cell (z-planes in parallel): the candidate ranges of a cell — each
     three-cell run of one row of cells is one contiguous range of particles, split in two at the
     periodic x seam — and their periodic shifts are found once and scanned for every particle of
-    the cell.
+    the cell (under Lees–Edwards the cells next to the sliding boundary find them per particle,
+    since the shifted x cell depends on x_i).
     Returns the largest row length (rows longer than ``rows.shape[1]`` are counted, not written).
     """
     n = x.shape[0]
@@ -338,65 +418,20 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count):
         sy = np.empty(9)
         sz = np.empty(9)
         for cy in range(ny):
+            per_particle = le and (cy == 0 or cy == ny - 1)
             for cx in range(nx):
                 c = (cz * ny + cy) * nx + cx
                 lo = cell_start[c]
                 hi = cell_start[c + 1]
                 if lo == hi:
                     continue
-                nr = 0
-                for t in range(4):  # rows (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1)
-                    dz = -1
-                    dy = t - 1
-                    if t == 3:
-                        dz = 0
-                        dy = -1
-                    z, s2 = _cell_image(cz + dz, nz, lz)
-                    y, s1 = _cell_image(cy + dy, ny, ly)
-                    rb = (z * ny + y) * nx
-                    if cx == 0:
-                        rlo[nr] = cell_start[rb]
-                        rhi[nr] = cell_start[rb + 2]
-                        sx[nr] = 0.0
-                        sy[nr] = s1
-                        sz[nr] = s2
-                        nr += 1
-                        rlo[nr] = cell_start[rb + nx - 1]
-                        rhi[nr] = cell_start[rb + nx]
-                        sx[nr] = -lx
-                    elif cx == nx - 1:
-                        rlo[nr] = cell_start[rb + nx - 2]
-                        rhi[nr] = cell_start[rb + nx]
-                        sx[nr] = 0.0
-                        sy[nr] = s1
-                        sz[nr] = s2
-                        nr += 1
-                        rlo[nr] = cell_start[rb]
-                        rhi[nr] = cell_start[rb + 1]
-                        sx[nr] = lx
-                    else:
-                        rlo[nr] = cell_start[rb + cx - 1]
-                        rhi[nr] = cell_start[rb + cx + 2]
-                        sx[nr] = 0.0
-                    sy[nr] = s1
-                    sz[nr] = s2
-                    nr += 1
-                # the cell cx − 1 of the own row: at the periodic seam a shifted range of its own;
-                # otherwise it ends where the own cell begins, so it and the own cell's j < i are one
-                # range [cell_start[c − 1], i) (one short loop fewer per particle, same order)
-                own = lo
-                if cx == 0:
-                    rb = (cz * ny + cy) * nx
-                    rlo[nr] = cell_start[rb + nx - 1]
-                    rhi[nr] = cell_start[rb + nx]
-                    sx[nr] = -lx
-                    sy[nr] = 0.0
-                    sz[nr] = 0.0
-                    nr += 1
-                else:
-                    own = cell_start[c - 1]
+                nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly, lz,
+                                          le, offset, x[lo, 0])
                 for i in range(lo, hi):
                     xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
+                    if per_particle:
+                        nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly,
+                                                  lz, le, offset, xi0)
                     m = 0
                     for r in range(nr):
                         m = _scan(x, radius, rows, cap, i, m, rlo[r], rhi[r], xi0, xi1, xi2, ri, sx[r], sy[r], sz[r],

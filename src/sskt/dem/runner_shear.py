@@ -35,8 +35,7 @@ import numpy as np
 
 from .case import Case, load_case
 from .contact import ContactParams
-from .engine import set_threads
-from .engine_shear import ShearEngine
+from .engine import Engine, set_threads
 from .friction import FrictionParams
 from .init import initial_state
 from .io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
@@ -44,7 +43,7 @@ from .lees_edwards import streaming_velocity
 from .quantity import block_average
 from .state import State
 
-#: Extra series columns of sheared/frictional runs (SI unless reduced; see sskt.dem.quantity_shear).
+#: Extra series columns of sheared/frictional runs (SI unless reduced; see sskt.dem.quantity).
 SHEAR_COLUMNS = ("strain", "T_star", "p_star", "tau_star", "tau_over_p", "P_xy_antisym", "coordination",
                  "sliding_fraction", "T_r", "E_rot", "E_el_t", "omega_z", "tDEM_over_tc",
                  "dissipation_normal", "dissipation_tangential", "dissipation_sliding")
@@ -105,7 +104,7 @@ class _Log:
             self.fh.close()
 
 
-def _checkpoint(out: Path, engine: ShearEngine, series: Series, events: list, diss: list, profiles: list,
+def _checkpoint(out: Path, engine: Engine, series: Series, events: list, diss: list, profiles: list,
                 last_sample: int) -> None:
     engine.rebuild()  # a rebuilt list is reproducible from the saved state alone
     engine.to_state().save(out / "checkpoint.npz")
@@ -187,7 +186,7 @@ def run_shear(case: Case | str | Path, *, state: State | None = None, out: str |
         f"python {platform.python_version()}, numba {numba.__version__}")
 
     t_build = time.perf_counter()
-    engine = ShearEngine(state, params, dt, case.neighbor.skin * mat.d, shear_rate=shear_rate, friction=friction,
+    engine = Engine(state, params, dt, case.neighbor.skin * mat.d, shear_rate=shear_rate, friction=friction,
                          steps_per_contact=case.run.dt_per_contact, log=log)
     if dur_hist0 is not None:
         engine.dur_hist[0] += dur_hist0
@@ -261,7 +260,7 @@ def run_shear(case: Case | str | Path, *, state: State | None = None, out: str |
             log("WARNING " + msg)
     summary["run"] = {"n_particles": n, "steps": engine.step, "wall_s": wall, "particle_steps_per_s": pps,
                       "threads": nthreads, "list_builds": engine.n_rebuilds, "overflows": engine.n_overflows,
-                      "stopped_early": stopped, "backend": "builtin", "kernel": "lees-edwards/friction"}
+                      "stopped_early": stopped, "backend": "builtin", "kernel": engine.kernel}
     counts, edges = engine.duration_histogram()
     hist = {"counts": counts, "edges_over_tc": edges}
     if out is not None:

@@ -1,24 +1,44 @@
-"""Integration: velocity-Verlet over the state arrays, with the pair loop written once.
+"""Integration: velocity-Verlet over the state arrays, with the pair loop written once for every
+boundary and contact law.
+
+Two choices are fixed per run and passed to every kernel as compile-time constants (Numba
+``Literal[bool]`` arguments, so each combination is its own compiled, cached specialization and the
+branches of the options not in use are removed when it compiles):
+
+* ``le``: Lees–Edwards sliding-brick boundaries (flow x, gradient y; :mod:`sskt.dem.lees_edwards`),
+  else the periodic cube. Pair separations and relative velocities come from
+  :func:`~sskt.dem.lees_edwards.le_min_image` (the image row's velocity jump γ̇L_y included), particles
+  are wrapped through the sliding boundary by :func:`~sskt.dem.lees_edwards.le_wrap_particle`, and the
+  rebuild bound runs on peculiar speeds. With γ̇ = 0 every one of these operations gives the periodic
+  result bit for bit.
+* ``fric``: the tangential law :func:`sskt.dem.friction.tangential_force` per contact (its spring in
+  the contact history, fields :data:`~sskt.dem.partition.HIST_SPRING` .. + 2 and
+  :data:`~sskt.dem.partition.HIST_SLIDING`), torques, and spins ω integrated like v with
+  I = m d²/10. With μ = 0 the tangential force and torques are exactly zero.
 
 The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-Verlet):
 
 1. ``v ← v + Δt F/m`` (v holds v(t − Δt/2) on entry, v(t + Δt/2) after), ``x ← x + Δt v``, wrapped;
    ``vp ← v + ½Δt F/m`` is the predicted full-step velocity v(t + Δt) used by the dashpot (the
    force is velocity dependent; using the half-step velocity instead would shift e and t_c by
-   O(β ω₀ Δt), about 0.3 % at e = 0.7 and n = 50). The same pass zeroes F and the contact counts
-   the pair loop accumulates into.
-2. If the running bound Σ max|v|Δt since the last rebuild exceeds skin/2, rebuild the list
-   (cell sort, list, history transfer). Every overlapping pair is then guaranteed to be listed.
-3. Pair loop over the half list (each pair once, Newton's third law): forces by
-   :func:`sskt.dem.contact.lsd_normal`, added to i and subtracted from j, and the contact events
-   (begin, end, duration, binary flag) accumulated per chunk.
+   O(β ω₀ Δt), about 0.3 % at e = 0.7 and n = 50); spins likewise (ω, ωp from the torque). The same
+   pass zeroes F, the torque and the contact counts the pair loop accumulates into.
+2. If the running bound Σ (max|c| + ½γ̇ r_cut) Δt since the last rebuild exceeds skin/2 (c the
+   peculiar velocity; c = v in a periodic box), rebuild the list (cell sort, list, history
+   transfer). Every overlapping pair is then guaranteed to be listed.
+3. Pair loop over the half list (each pair once, Newton's third law): the normal force
+   :func:`sskt.dem.contact.lsd_normal` (and the tangential force and both torques), added to i and
+   subtracted from j, and the contact events (begin, end, duration, binary flag) and the energy
+   dissipated (normal dashpot, tangential dashpot, Coulomb sliding; sheared or frictional runs)
+   accumulated per chunk.
 
 The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when measuring.
 
 Chunks, threads and determinism. Particles are sorted by cell, z-plane by z-plane, and the
 (backward) half-stencil puts the partners of a row of plane q in plane q or q − 1 (plane 0's in
-the last plane, across the periodic seam). The pair loop runs over chunks of at least
-:data:`sskt.dem.partition.MIN_CHUNK_PLANES` consecutive planes, each in two parts:
+the last plane, across the periodic seam; the sliding boundary is in y and changes none of this).
+The pair loop runs over chunks of at least :data:`sskt.dem.partition.MIN_CHUNK_PLANES` consecutive
+planes, each in two parts:
 
 * first part: the rows of every plane of the chunk but its first. They write forces of the
   chunk's own planes only;
@@ -28,19 +48,20 @@ the last plane, across the periodic seam). The pair loop runs over chunks of at 
 
 Each thread takes a contiguous block of chunks and does both parts of each chunk in turn, while
 its data are still in cache; the second part of a block's first chunk waits until every block is
-done (:func:`_sweep`). A force therefore receives its terms in an order fixed by the chunks, which
-depend on the cell grid alone: results are bit-identical for any thread count.
+done (:func:`_sweep`). A force (and a torque) therefore receives its terms in an order fixed by the
+chunks, which depend on the cell grid alone: results are bit-identical for any thread count.
 
 The fused step. Between two list builds (all but the step that rebuilds), the first part of a
 chunk does the kick/drift of step 1 as well, plane by plane just ahead of the rows that need it:
 kick plane q, then the rows of plane q, which read planes q and q − 1, both just kicked
-(:func:`fused_step`). A plane's force from the previous step is complete before it is kicked,
-since the rows that add to it (planes q and q + 1) all ran in the previous step. The pair loop
-then reads from cache what the kick has just written, instead of from memory a second time, which
-keeps the cost per particle-step nearly flat once the arrays outgrow the last-level cache. The
-arithmetic and the order of every sum are those of the unfused step (kick pass, then
+(:func:`fused_step`). A plane's force and torque from the previous step are complete before it is
+kicked, since the rows that add to them (planes q and q + 1) all ran in the previous step. The
+pair loop then reads from cache what the kick has just written, instead of from memory a second
+time, which keeps the cost per particle-step nearly flat once the arrays outgrow the last-level
+cache. The arithmetic and the order of every sum are those of the unfused step (kick pass, then
 :func:`force_step`), so the two agree bitwise. A step may be fused only if it cannot trigger a
-rebuild, which is known beforehand from a rigorous bound on max|v| (see :func:`advance`).
+rebuild, which is known beforehand from a rigorous bound on max|c| (see :func:`advance`); spins
+do not move particles, so they do not enter it.
 """
 
 from __future__ import annotations
@@ -48,12 +69,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
 
 from .contact import lsd_normal
+from .friction import tangential_force
+from .lees_edwards import le_min_image, le_wrap_particle, offset_at
 from .partition import (
     ACTIVE_ABOVE,
     HIST_NONBINARY,
+    HIST_SLIDING,
+    HIST_SPRING,
     HIST_START,
     INACTIVE,
     build_half_list,
@@ -73,6 +98,12 @@ EV_DURATION_SUM = 3  # [steps]
 EV_DURATION_BINARY_SUM = 4  # [steps]
 EV_FIELDS = 5
 
+# energy accumulator columns (per chunk) [J]
+DISS_NORMAL = 0
+DISS_TANGENTIAL = 1
+DISS_SLIDING = 2
+DISS_FIELDS = 3
+
 # driver status codes
 OK = 0
 OVERFLOW = 1
@@ -81,8 +112,17 @@ NOT_FINITE = 3
 
 
 @njit(inline="always", cache=True)
-def _kick_range(lo, hi, x, v, vp, f, inv_mass, lx, ly, lz, dt, c_next, vm):
-    """Kick/drift particles [lo, hi) (step 1 of the module docstring); returns max(vm, max |v|²)."""
+def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
+                c_next, vm, net):
+    """Kick/drift particles [lo, hi) (step 1 of the module docstring).
+
+    Returns (max(vm, max |c|²), net + upward crossings of the sliding boundary − downward ones), c the
+    peculiar velocity v − γ̇ (y − L_y/2) x̂ after the kick, at the position before the drift (c = v in
+    a periodic box).
+    """
+    lx, ly, lz = box[0], box[1], box[2]
+    jump = shear_rate * ly
+    half_ly = 0.5 * ly
     for i in range(lo, hi):
         h = dt * inv_mass[i]
         a0 = h * f[i, 0]
@@ -91,36 +131,70 @@ def _kick_range(lo, hi, x, v, vp, f, inv_mass, lx, ly, lz, dt, c_next, vm):
         v0 = v[i, 0] + a0
         v1 = v[i, 1] + a1
         v2 = v[i, 2] + a2
-        v[i, 0] = v0
+        p0 = v0 + 0.5 * a0
+        if le:
+            c0 = v0 - shear_rate * (x[i, 1] - half_ly)
+            x0, x1, x2, v0n, crossed = le_wrap_particle(x[i, 0] + dt * v0, x[i, 1] + dt * v1, x[i, 2] + dt * v2,
+                                                        v0, lx, ly, lz, offset, jump)
+            if crossed != 0:
+                p0 = p0 + (v0n - v0)
+                net += crossed
+            v[i, 0] = v0n
+            x[i, 0] = x0
+            x[i, 1] = x1
+            x[i, 2] = x2
+        else:
+            c0 = v0
+            v[i, 0] = v0
+            x[i, 0] = wrap(x[i, 0] + dt * v0, lx)
+            x[i, 1] = wrap(x[i, 1] + dt * v1, ly)
+            x[i, 2] = wrap(x[i, 2] + dt * v2, lz)
         v[i, 1] = v1
         v[i, 2] = v2
-        vp[i, 0] = v0 + 0.5 * a0
+        vp[i, 0] = p0
         vp[i, 1] = v1 + 0.5 * a1
         vp[i, 2] = v2 + 0.5 * a2
-        x[i, 0] = wrap(x[i, 0] + dt * v0, lx)
-        x[i, 1] = wrap(x[i, 1] + dt * v1, ly)
-        x[i, 2] = wrap(x[i, 2] + dt * v2, lz)
+        if fric:
+            g = dt * inv_inertia[i]
+            b0 = g * tq[i, 0]
+            b1 = g * tq[i, 1]
+            b2 = g * tq[i, 2]
+            o0 = w[i, 0] + b0
+            o1 = w[i, 1] + b1
+            o2 = w[i, 2] + b2
+            w[i, 0] = o0
+            w[i, 1] = o1
+            w[i, 2] = o2
+            wp[i, 0] = o0 + 0.5 * b0
+            wp[i, 1] = o1 + 0.5 * b1
+            wp[i, 2] = o2 + 0.5 * b2
+            tq[i, 0] = 0.0
+            tq[i, 1] = 0.0
+            tq[i, 2] = 0.0
         f[i, 0] = 0.0
         f[i, 1] = 0.0
         f[i, 2] = 0.0
         c_next[i] = 0
-        s = v0 * v0 + v1 * v1 + v2 * v2
+        s = c0 * c0 + v1 * v1 + v2 * v2
         if not s <= vm:  # also propagates NaN
             vm = s
-    return vm
+    return vm, net
 
 
 @njit(parallel=True, cache=True)
-def kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk, c_next):
-    """Step 1: merged kick + drift + predicted velocity; returns max |v(t+Δt/2)| [m/s].
+def kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt, chunk_lo,
+               vmax_chunk, cross, c_next):
+    """Step 1: merged kick + drift + predicted velocities; returns max |c(t+Δt/2)| [m/s] (peculiar).
 
-    Zeroes ``f`` and ``c_next`` (the contact counts of the coming step), which :func:`force_step`
-    accumulates into.
+    Zeroes ``f``, ``tq`` and ``c_next`` (the contact counts of the coming step), which
+    :func:`force_step` accumulates into; ``cross[c]`` accumulates chunk c's net upward crossings of
+    the sliding boundary. ``offset`` is the image offset δ [m] at the new time.
     """
     nchunk = chunk_lo.shape[0] - 1
-    lx, ly, lz = box[0], box[1], box[2]
     for c in prange(nchunk):
-        vmax_chunk[c] = _kick_range(chunk_lo[c], chunk_lo[c + 1], x, v, vp, f, inv_mass, lx, ly, lz, dt, c_next, 0.0)
+        vmax_chunk[c], cross[c] = _kick_range(chunk_lo[c], chunk_lo[c + 1], le, fric, x, v, vp, f, w, wp, tq,
+                                              inv_mass, inv_inertia, box, shear_rate, offset, dt, c_next, 0.0,
+                                              cross[c])
     m = 0.0
     for c in range(nchunk):
         if not vmax_chunk[c] <= m:
@@ -167,14 +241,43 @@ def _duration_bin(dur, bins_per_step, nb):
     return b
 
 
-@njit(cache=True)
-def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, box, track,
-                  acc_c, dur_c, bins_per_step, fnm, cm):
-    """The pair loop over entries [e0, e1) of the half list (entry e is the pair (rowid[e], nbj[e]));
-    events into ``acc_c``, ``dur_c``.
+@njit(inline="always", cache=True)
+def pair_geometry(le, x, i, j, box, ilx, ily, ilz, offset):
+    """Separation d = x_i − (nearest image of x_j) [m] and the image row n_y of j (0 in a periodic box)."""
+    if le:
+        return le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], box[0], box[1], box[2], ilx,
+                            ily, ilz, offset)
+    return (min_image(x[i, 0] - x[j, 0], box[0], ilx), min_image(x[i, 1] - x[j, 1], box[1], ily),
+            min_image(x[i, 2] - x[j, 2], box[2], ilz), 0.0)
 
-    Returns (max(fnm, max |F_n| over the contacts) [N], max(cm, largest contact count reached)),
-    from which :func:`advance` bounds the next step's max|v|.
+
+@njit(inline="always", cache=True)
+def contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2):
+    """Tangential relative velocity of the contact points of i and j [m/s]:
+    v_t = v_c − (v_c·n) n with v_c = (v_i − v_j) − (r_i ω_i + r_j ω_j) × n (w: v_i − v_j incl. the image jump)."""
+    a0 = ri * wp[i, 0] + rj * wp[j, 0]
+    a1 = ri * wp[i, 1] + rj * wp[j, 1]
+    a2 = ri * wp[i, 2] + rj * wp[j, 2]
+    u0 = w0 - (a1 * n2 - a2 * n1)
+    u1 = w1 - (a2 * n0 - a0 * n2)
+    u2 = w2 - (a0 * n1 - a1 * n0)
+    un = u0 * n0 + u1 * n1 + u2 * n2
+    return u0 - un * n0, u1 - un * n1, u2 - un * n2
+
+
+@njit(cache=True)
+def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev, c_now, f, tq, law, box, shear_rate,
+                  offset, dt, step, track, acc_c, dur_c, diss_c, bins_per_step, fnm, cm):
+    """The pair loop over entries [e0, e1) of the half list (entry e is the pair (rowid[e], nbj[e]));
+    events into ``acc_c``, ``dur_c``, dissipated energy (sheared or frictional runs) into ``diss_c``.
+
+    ``law`` = (k, η_n, clip, μ, k_t, η_t). The force on i (normal, plus the tangential force F_t
+    when ``fric``) is added to i and subtracted from j; the torques (−r_i n) × F_t on i and
+    (−r_j n) × F_t on j are written once here too. The spring in the entry's history is that of the
+    (row, partner) order (:func:`sskt.dem.partition.transfer_history_csr` keeps it so).
+
+    Returns (max(fnm, max contact force bound) [N], max(cm, largest contact count reached)), from
+    which :func:`advance` bounds the next step's max|c| (the bound is |F_n| + |F_t|₁ ≥ |F| per contact).
 
     One flat loop over the entries rather than a loop over rows with an inner loop over each row's
     0–3 entries: a row's length is unpredictable, so the inner loop's exit costs a branch miss per
@@ -183,15 +286,15 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
     1 thread: the pair pass alone, on a fresh state, 6.7 ns per particle against 15.8 ns for the row
     loop; whole runs of the benchmark case, 19.6 against 27.9 ns per particle-step.
     """
+    k, eta_n, clip, mu, k_t, eta_t = law
+    diss = le or fric
     nb = dur_c.shape[0]
-    lx, ly, lz = box[0], box[1], box[2]
-    ilx, ily, ilz = 1.0 / lx, 1.0 / ly, 1.0 / lz
+    ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
+    jump = shear_rate * box[1]
     for kk in range(e0, e1):
         i = rowid[kk]
         j = nbj[kk]
-        d0 = min_image(x[i, 0] - x[j, 0], lx, ilx)
-        d1 = min_image(x[i, 1] - x[j, 1], ly, ily)
-        d2 = min_image(x[i, 2] - x[j, 2], lz, ilz)
+        d0, d1, d2, ny = pair_geometry(le, x, i, j, box, ilx, ily, ilz, offset)
         r2 = d0 * d0 + d1 * d1 + d2 * d2
         sig = radius[i] + radius[j]
         # read for every entry (when tracking): a sequential stream, where reads of the contacts'
@@ -204,6 +307,8 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
             n1 = d1 * inv_r
             n2 = d2 * inv_r
             w0 = vp[i, 0] - vp[j, 0]
+            if le:
+                w0 = w0 - ny * jump
             w1 = vp[i, 1] - vp[j, 1]
             w2 = vp[i, 2] - vp[j, 2]
             xi = sig - r
@@ -212,13 +317,42 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
             g0 = fn * n0
             g1 = fn * n1
             g2 = fn * n2
+            afn = abs(fn)
+            if diss:
+                diss_c[DISS_NORMAL] += eta_n * xi_dot * xi_dot * dt
+            if fric:
+                ri = radius[i]
+                rj = radius[j]
+                vt0, vt1, vt2 = contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2)
+                s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
+                    hist[kk, HIST_SPRING], hist[kk, HIST_SPRING + 1], hist[kk, HIST_SPRING + 2], vt0, vt1, vt2,
+                    n0, n1, n2, fn, k_t, eta_t, mu, dt)
+                hist[kk, HIST_SPRING] = s0
+                hist[kk, HIST_SPRING + 1] = s1
+                hist[kk, HIST_SPRING + 2] = s2
+                hist[kk, HIST_SLIDING] = sliding
+                g0 += ft0
+                g1 += ft1
+                g2 += ft2
+                # torques (−r_i n) × F_t on i and (−r_j n) × F_t on j
+                q0 = n1 * ft2 - n2 * ft1
+                q1 = n2 * ft0 - n0 * ft2
+                q2 = n0 * ft1 - n1 * ft0
+                tq[i, 0] -= ri * q0
+                tq[i, 1] -= ri * q1
+                tq[i, 2] -= ri * q2
+                tq[j, 0] -= rj * q0
+                tq[j, 1] -= rj * q1
+                tq[j, 2] -= rj * q2
+                afn += abs(ft0) + abs(ft1) + abs(ft2)
+                diss_c[DISS_TANGENTIAL] += wd
+                diss_c[DISS_SLIDING] += ws
             f[i, 0] += g0
             f[i, 1] += g1
             f[i, 2] += g2
             f[j, 0] -= g0
             f[j, 1] -= g1
             f[j, 2] -= g2
-            afn = abs(fn)
             if not afn <= fnm:  # also propagates NaN
                 fnm = afn
             ci = c_now[i] + 1
@@ -244,6 +378,8 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
             if c_prev[i] > 1 or c_prev[j] > 1:
                 nonbinary = 1.0
             w0 = vp[i, 0] - vp[j, 0]
+            if le:
+                w0 = w0 - ny * jump
             w1 = vp[i, 1] - vp[j, 1]
             w2 = vp[i, 2] - vp[j, 2]
             dur = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, sig - math.sqrt(r2), step) - t0
@@ -255,61 +391,75 @@ def _pair_entries(e0, e1, rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k, 
             dur_c[_duration_bin(dur, bins_per_step, nb)] += 1.0
             hist[kk, HIST_START] = INACTIVE
             hist[kk, HIST_NONBINARY] = 0.0
+            if fric:
+                hist[kk, HIST_SPRING] = 0.0
+                hist[kk, HIST_SPRING + 1] = 0.0
+                hist[kk, HIST_SPRING + 2] = 0.0
+                hist[kk, HIST_SLIDING] = 0.0
     return fnm, cm
 
 
 @njit(cache=True)
-def _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step, fplanes,
-                 pstart, acc, dur_hist, bins_per_step, track, fbound):
+def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, f, tq,
+                 law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound):
     """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
     q = fplanes[c]
-    fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now, f, k,
-                            eta_n, clip, dt, step, box, track, acc[c], dur_hist[c], bins_per_step, fbound[c, 1],
-                            int(fbound[c, 2]))
+    fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
+                            c_now, f, tq, law, box, shear_rate, offset, dt, step, track, acc[c], dur_hist[c], diss[c],
+                            bins_per_step, fbound[c, 1], int(fbound[c, 2]))
     fbound[c, 1] = fnm
     fbound[c, 2] = cm
 
 
 @njit(cache=True)
-def _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip,
-                dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound):
+def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
+                nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+                bins_per_step, track, fbound, cross):
     """First part of chunk c: the rows of all its planes but the first, which write the chunk's own
-    planes only. ``fuse``: kick/drift each plane just before its rows (:func:`fused_step`)."""
+    planes only. ``fuse``: kick/drift each plane just before its rows (:func:`fused_step`); its
+    crossings of the sliding boundary go to ``cross[c]``."""
     q0 = fplanes[c]
-    lx, ly, lz = box[0], box[1], box[2]
     vm = 0.0
+    net = 0
     fnm = 0.0
     cm = 0
     for q in range(q0, fplanes[c + 1]):
         if fuse:
-            vm = _kick_range(pstart[q], pstart[q + 1], x, v, vp, f, inv_mass, lx, ly, lz, dt, c_now, vm)
+            vm, net = _kick_range(pstart[q], pstart[q + 1], le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
+                                  box, shear_rate, offset, dt, c_now, vm, net)
         if q > q0:
-            fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], rowid, x, vp, radius, nbj, hist, c_prev, c_now,
-                                    f, k, eta_n, clip, dt, step, box, track, acc[c], dur_hist[c], bins_per_step, fnm, cm)
+            fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], le, fric, rowid, nbj, x, vp, wp, radius, hist,
+                                    c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, acc[c],
+                                    dur_hist[c], diss[c], bins_per_step, fnm, cm)
     if fuse:
         fbound[c, 0] = vm
+        cross[c] += net
     fbound[c, 1] = fnm
     fbound[c, 2] = cm
 
 
 @njit(cache=True)
-def _block(t, nblock, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip,
-           dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound):
+def _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
+           nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+           track, fbound, cross):
     """Block t of ``nblock`` (:func:`_sweep`): both parts of each of its chunks, but the second part
     of its first chunk."""
     nchunk = fplanes.shape[0] - 1
     c0 = t * nchunk // nblock
     for c in range(c0, (t + 1) * nchunk // nblock):
-        _chunk_rest(c, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n,
-                    clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+        _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
+                    nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+                    bins_per_step, track, fbound, cross)
         if c > c0:
-            _first_plane(c, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
-                         fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+            _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev,
+                         c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+                         fbound)
 
 
 @njit(parallel=True, cache=True)
-def _sweep(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
-           fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock):
+def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
+           rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+           fbound, cross, nblock):
     """The pair loop (and with ``fuse`` the kick/drift) over all chunks, on ``nblock`` threads.
 
     Chunk c is done in two parts (see the module docstring): its rows but the first plane's, then
@@ -321,36 +471,41 @@ def _sweep(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_pr
     """
     nchunk = fplanes.shape[0] - 1
     for t in prange(nblock):
-        _block(t, nblock, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n,
-               clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+        _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
+               offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               bins_per_step, track, fbound, cross)
     for t in prange(nblock):
-        _first_plane(t * nchunk // nblock, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip,
-                     dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+        _first_plane(t * nchunk // nblock, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist,
+                     c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+                     fbound)
 
 
 @njit(cache=True)
-def _sweep_any(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt,
-               step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads):
+def _sweep_any(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
+               off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+               track, fbound, cross, nthreads):
     """:func:`_sweep` on ``min(nthreads, chunks)`` threads; on one, the same two calls without a
     parallel region (its launch, about 1 µs each, is a few ns per particle-step at N = 10³)."""
     nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
     if nblock == 1:
-        _block(0, 1, fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip,
-               dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
-        _first_plane(0, x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
-                     fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound)
+        _block(0, 1, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
+               nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               bins_per_step, track, fbound, cross)
+        _first_plane(0, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, f,
+                     tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound)
     else:
-        _sweep(fuse, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt,
-               step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nblock)
+        _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
+               off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+               track, fbound, cross, nblock)
 
 
 @njit(cache=True)
-def force_step(x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, eta_n, clip, dt, step,
-               fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads):
-    """Step 3: the pair loop — forces and contact events at step ``step``.
+def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, f,
+               law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, nthreads):
+    """Step 3: the pair loop — forces, torques and contact events at step ``step``.
 
-    ``f`` and ``c_now`` must be zero on entry (:func:`kick_drift` zeroes them); each listed pair
-    (i, j) of the half list adds its LSD force (:func:`lsd_normal`) to i and subtracts it from j,
+    ``f``, ``tq`` and ``c_now`` must be zero on entry (:func:`kick_drift` zeroes them); each listed pair
+    (i, j) of the half list adds its force to i and subtracts it from j (:func:`_pair_entries`),
     and counts one contact for each. A pair that was not in contact begins one (start time
     interpolated within the step); a live contact is marked non-binary if either partner touched a
     third particle at the previous step (``c_prev`` > 1); a live contact that no longer overlaps
@@ -358,27 +513,31 @@ def force_step(x, vp, radius, box, nbj, off, rowid, hist, c_prev, c_now, f, k, e
 
     ``fplanes`` are the chunks' z-plane boundaries and ``pstart`` the first particle of each plane
     (a brute-force list is one chunk of one plane); the rows of plane q are the entries
-    ``off[pstart[q]]:off[pstart[q + 1]]`` (:func:`_pair_entries`), done in the order of
-    :func:`_sweep`. ``fbound[c, 1:3]`` receive chunk c's largest |F_n| [N] and contact count.
+    ``off[pstart[q]]:off[pstart[q + 1]]``, done in the order of :func:`_sweep`. ``fbound[c, 1:3]``
+    receive chunk c's largest contact force bound [N] and contact count.
     ``track = False`` computes forces only (no history, no events): for benchmarks of the cost of
-    the contact statistics; a run always tracks. ``nthreads``: the Numba thread count (it sets how
-    the chunks are shared out, never the result).
+    the contact statistics, frictionless runs only (the spring is history); a run always tracks.
+    ``nthreads``: the Numba thread count (it sets how the chunks are shared out, never the result).
     """
-    # v and inv_mass are not used unfused: vp and radius stand in (same types, one compilation)
-    _sweep_any(False, x, vp, vp, f, radius, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
-               fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads)
+    # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in
+    _sweep_any(False, le, fric, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate, offset, nbj, off,
+               rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+               fbound, c_prev, nthreads)
 
 
 @njit(cache=True)
-def fused_step(x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt, step,
-               fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads):
+def fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
+               rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+               fbound, cross, nthreads):
     """Steps 1 and 3 in one sweep (no rebuild): bitwise the same as :func:`kick_drift` then
-    :func:`force_step`; returns max |v(t+Δt/2)| [m/s].
+    :func:`force_step`; returns max |c(t+Δt/2)| [m/s].
 
-    ``c_now`` is zeroed plane by plane by the kick (it is the ``c_next`` of :func:`kick_drift`).
+    ``c_now`` is zeroed plane by plane by the kick (it is the ``c_next`` of :func:`kick_drift`);
+    ``cross[c]`` receives chunk c's crossings of the sliding boundary.
     """
-    _sweep_any(True, x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev, c_now, k, eta_n, clip, dt,
-               step, fplanes, pstart, acc, dur_hist, bins_per_step, track, fbound, nthreads)
+    _sweep_any(True, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
+               off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+               track, fbound, cross, nthreads)
     m = 0.0
     for c in range(fbound.shape[0]):
         if not fbound[c, 0] <= m:
@@ -388,9 +547,10 @@ def fused_step(x, v, vp, f, inv_mass, radius, box, nbj, off, rowid, hist, c_prev
 
 @njit(cache=True)
 def accel_bound(fbound, inv_mass_max):
-    """Upper bound of max_i |F_i|/m_i [m/s²] after a pair loop: largest contact count × largest |F_n| / m_min.
+    """Upper bound of max_i |F_i|/m_i [m/s²] after a pair loop: largest contact count × largest contact
+    force bound / m_min.
 
-    |F_i| ≤ Σ_j |F_n,ij| ≤ c_i max |F_n|; NaN if a force was not finite.
+    |F_i| ≤ Σ_j |F_ij| ≤ c_i max |F_ij|; NaN if a force was not finite.
     """
     fnm = 0.0
     cm = 0.0
@@ -420,6 +580,21 @@ def _copy3(src, dst):
         dst[k, 2] = src[k, 2]
 
 
+@njit(cache=True)
+def _permute3(a, order, tmp3):
+    _gather3(a, order, tmp3)
+    _copy3(tmp3, a)
+
+
+@njit(parallel=True, cache=True)
+def _permute1(a, order, tmp1):
+    n = order.shape[0]
+    for k in prange(n):
+        tmp1[k] = a[order[k]]
+    for k in prange(n):
+        a[k] = tmp1[k]
+
+
 @njit(parallel=True, cache=True)
 def _permute_scalars(order, radius, mass, inv_mass, ids, touch, t1, t2, t3, ti, tt):
     n = order.shape[0]
@@ -441,17 +616,18 @@ def _permute_scalars(order, radius, mass, inv_mass, ids, touch, t1, t2, t3, ti, 
 
 
 @njit(cache=True)
-def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, off2, rowid, hist2, cur, box, ncell,
-            use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1, pstart, strict=True):
+def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia, ids, touch, rows, count,
+            nbj2, off2, rowid, hist2, cur, box, offset, ncell, use_cells, skin, cell_of, cell_start, order, inv_order,
+            tmp3, tmp1, pstart, strict=True):
     """Sort particles by cell, build the half list into buffer 1 − cur, carry the history over.
 
-    Also sets ``pstart``, the first particle of each z-plane of cells (with a brute-force list, the
-    single "plane" [0, N)).
+    ``offset``: the image offset δ [m] now (Lees–Edwards). Also sets ``pstart``, the first particle
+    of each z-plane of cells (with a brute-force list, the single "plane" [0, N)).
 
     Returns (status, largest row, total entries). On OVERFLOW (a row longer than ``rows.shape[1]``
     or more entries than ``nbj2.shape[1]``) nothing has changed (particles unsorted, old list
-    intact): grow and call again. On success the particle arrays are permuted and the caller must
-    switch to list buffer 1 − cur.
+    intact): grow and call again. On success the particle arrays (spins too, with ``fric``) are
+    permuted and the caller must switch to list buffer 1 − cur.
     """
     n = x.shape[0]
     new = 1 - cur
@@ -460,9 +636,9 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
     for k in range(n):
         tmp1[k] = radius[order[k]]
     if use_cells:
-        mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, skin, rows, count)  # each pair once
+        mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, le, offset)  # each pair once
     else:
-        mx = build_list_brute(tmp3, tmp1, box, skin, rows, count, True)
+        mx = build_list_brute(tmp3, tmp1, box, skin, rows, count, True, le, offset)
     if mx > rows.shape[1]:
         return OVERFLOW, mx, 0
     total = row_offsets(count, off2[new])  # writes only the new buffer: the current list stays intact
@@ -483,38 +659,65 @@ def rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, 
     if lost > 0 and strict:  # not strict: history is not being tracked (benchmarks)
         return LOST_CONTACT, mx, total
     _copy3(tmp3, x)
-    _gather3(v, order, tmp3)
-    _copy3(tmp3, v)
-    _gather3(vp, order, tmp3)
-    _copy3(tmp3, vp)
-    _gather3(f, order, tmp3)
-    _copy3(tmp3, f)
+    _permute3(v, order, tmp3)
+    _permute3(vp, order, tmp3)
+    _permute3(f, order, tmp3)
+    if fric:
+        _permute3(w, order, tmp3)
+        _permute3(wp, order, tmp3)
+        _permute3(tq, order, tmp3)
+        _permute1(inertia, order, tmp1)
+        _permute1(inv_inertia, order, tmp1)
     _permute_scalars(order, radius, mass, inv_mass, ids, touch, tmp1, np.empty_like(tmp1),
                      np.empty_like(tmp1), np.empty_like(ids), np.empty_like(touch))
     return OK, mx, total
 
 
 @njit(cache=True)
-def advance(n_steps, step, bound, cur, pending, need, vmax, amax, x, v, vp, f, radius, mass, inv_mass, ids, touch,
-            rows, count, nbj2, off2, rowid, hist2, box, ncell, use_cells, skin, cell_of, cell_start, order, inv_order,
-            tmp3, tmp1, fplanes, pstart, fbound, inv_mass_max, k, eta_n, clip, dt, chunk_lo, vmax_chunk, acc, dur_hist,
-            bins_per_step, track, nthreads, fuse=True):
+def image_offset_at(le, shear_rate, box, t):
+    """The image offset δ(t) [m] the kernels use (0 in a periodic box)."""
+    if le:
+        return offset_at(shear_rate, box[0], box[1], t)
+    return 0.0
+
+
+@njit(cache=True)
+def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, x, v, vp, f, w, wp, tq, radius, mass,
+            inv_mass, inertia, inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, box, shear_rate, ncell,
+            use_cells, skin, rcut, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes, pstart, fbound,
+            inv_mass_max, law, dt, chunk_lo, vmax_chunk, cross, acc, dur_hist, diss, bins_per_step, track, nthreads,
+            fuse=True):
     """Advance up to ``n_steps`` velocity-Verlet steps; the whole loop runs compiled.
 
-    Returns (status, steps_done, step, bound, cur, pending, need, vmax, amax, largest_row,
-    total_entries, n_rebuilds, n_fused). ``pending``/``need`` describe a step interrupted by a list overflow
-    (drift done, rebuild and forces not): after growing the capacity the caller passes them back
-    and the step is redone. ``vmax`` [m/s] is max|v| after the last kick and ``amax`` [m/s²] an upper
-    bound of max|F|/m after the last pair loop (:func:`accel_bound`); pass ``inf`` when unknown.
+    ``le``, ``fric`` (the boundary and the contact law) are compile-time constants: the
+    specialization for the run's choice is compiled (and cached) once. ``t0`` [s] is the time of
+    step 0 (the image offset at step s is δ(t0 + sΔt)); ``cross`` holds the per-chunk crossings of
+    the sliding boundary, the unfused kick's chunks first, then the fused sweep's.
 
-    The next kick gives |v| ≤ vmax + Δt·amax, so when bound + (vmax + Δt·amax)Δt ≤ skin/2 the
-    step cannot trigger a rebuild and is fused (:func:`fused_step`); otherwise it is taken
-    unfused, and the rebuild rule decides on the exact max|v| as always. Fusing therefore never
-    changes when the list is rebuilt, and the trajectory is bitwise that of unfused steps.
-    ``fuse = False`` takes every step unfused (for benchmarks and tests); ``nthreads`` is the Numba
-    thread count, which shares out the chunks (:func:`_sweep`) but never changes a result.
+    Returns (status, steps_done, step, bound, cur, pending, need, vmax, amax, largest_row,
+    total_entries, n_rebuilds, n_fused). ``pending``/``need`` describe a step interrupted by a list
+    overflow (drift done, rebuild and forces not): after growing the capacity the caller passes
+    them back and the step is redone. ``vmax`` [m/s] is max|c| after the last kick and ``amax``
+    [m/s²] an upper bound of max|F|/m after the last pair loop (:func:`accel_bound`); pass ``inf``
+    when unknown.
+
+    The next kick gives |c| ≤ vmax (1 + γ̇Δt) + Δt·amax (c changes by Δt F/m − γ̇Δt v_y x̂ between two
+    kicks, and |v_y| ≤ vmax; a crossing of the sliding boundary leaves c unchanged), so when
+    bound + (vmax (1 + γ̇Δt) + Δt·amax + ½γ̇ r_cut)Δt ≤ skin/2 the step cannot trigger a rebuild and
+    is fused (:func:`fused_step`); otherwise it is taken unfused, and the rebuild rule decides on
+    the exact max|c| as always. Fusing therefore never changes when the list is rebuilt, and the
+    trajectory is bitwise that of unfused steps (with γ̇ = 0 the bound is the periodic one, bit for
+    bit). ``fuse = False`` takes every step unfused (for benchmarks and tests); ``nthreads`` is the
+    Numba thread count, which shares out the chunks (:func:`_sweep`) but never changes a result.
     """
+    literally(le)
+    literally(fric)
     half_skin = 0.5 * skin
+    affine = 0.5 * shear_rate * rcut if le else 0.0
+    grow = 1.0 + shear_rate * dt if le else 1.0
+    nk = chunk_lo.shape[0] - 1
+    cross_kick = cross[:nk]
+    cross_fused = cross[nk:]
     done = 0
     rebuilds = 0
     fused = 0
@@ -522,40 +725,46 @@ def advance(n_steps, step, bound, cur, pending, need, vmax, amax, x, v, vp, f, r
     total = 0
     while done < n_steps:
         # the relative margin covers the rounding of the bound (a few ulps)
-        if fuse and not pending and bound + (vmax + dt * amax) * dt * (1.0 + 1e-9) <= half_skin:
+        if fuse and not pending and bound + (vmax * grow + dt * amax + affine) * dt * (1.0 + 1e-9) <= half_skin:
             s = step + 1
-            vmax = fused_step(x, v, vp, f, inv_mass, radius, box, nbj2[cur], off2[cur], rowid, hist2[cur],
-                              touch[(s - 1) % 2], touch[s % 2], k, eta_n, clip, dt, s, fplanes, pstart, acc,
-                              dur_hist, bins_per_step, track, fbound, nthreads)
+            offset = image_offset_at(le, shear_rate, box, t0 + s * dt)
+            vmax = fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
+                              nbj2[cur], off2[cur], rowid, hist2[cur], touch[(s - 1) % 2], touch[s % 2], law, dt, s,
+                              fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, cross_fused,
+                              nthreads)
             step = s
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
-            bound += vmax * dt
+            bound += (vmax + affine) * dt
             amax = accel_bound(fbound, inv_mass_max)
             done += 1
             fused += 1
             continue
         if not pending:
-            vmax = kick_drift(x, v, vp, f, inv_mass, box, dt, chunk_lo, vmax_chunk, touch[(step + 1) % 2])
+            offset = image_offset_at(le, shear_rate, box, t0 + (step + 1) * dt)
+            vmax = kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
+                              chunk_lo, vmax_chunk, cross_kick, touch[(step + 1) % 2])
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
-            bound += vmax * dt
+            bound += (vmax + affine) * dt
             step += 1
             pending = True
             need = bound > half_skin
+        offset = image_offset_at(le, shear_rate, box, t0 + step * dt)
         if need:
-            status, mx, total = rebuild(x, v, vp, f, radius, mass, inv_mass, ids, touch, rows, count, nbj2, off2,
-                                        rowid, hist2, cur, box, ncell, use_cells, skin, cell_of, cell_start, order,
-                                        inv_order, tmp3, tmp1, pstart, track)
+            status, mx, total = rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia,
+                                        ids, touch, rows, count, nbj2, off2, rowid, hist2, cur, box, offset, ncell,
+                                        use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1, pstart,
+                                        track)
             if status != OK:
                 return status, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             cur = 1 - cur
             bound = 0.0
             need = False
             rebuilds += 1
-        force_step(x, vp, radius, box, nbj2[cur], off2[cur], rowid, hist2[cur], touch[(step - 1) % 2],
-                   touch[step % 2], f, k, eta_n, clip, dt, step, fplanes, pstart, acc, dur_hist, bins_per_step, track,
-                   fbound, nthreads)
+        force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, hist2[cur],
+                   touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+                   bins_per_step, track, fbound, nthreads)
         amax = accel_bound(fbound, inv_mass_max)
         pending = False
         done += 1

@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from ..case import Case
+from ..friction import FrictionParams
 
 __all__ = ["ContactParameters", "contact_parameters", "read_data", "write_data", "write_deck", "write_slurm", "SERIES_FILE", "DATA_FILE", "DECK_FILE"]
 
@@ -108,8 +109,9 @@ def contact_parameters(case: Case) -> ContactParameters:
     mat = case.material_obj()
     m_eff = mat.m_eff
     eta_n = mat.eta_n
-    eta_t = case.contact.etat_over_etan * eta_n
-    kt = case.contact.kt_over_kn * mat.k
+    tangential = FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
+    eta_t = tangential.eta_t
+    kt = tangential.k_t
     if case.contact.clip_attractive:
         style = "granular"
     elif mat.mu > 0:
