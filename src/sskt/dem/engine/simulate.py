@@ -5,15 +5,15 @@ Two choices are fixed per run and passed to every kernel as compile-time constan
 ``Literal[bool]`` arguments, so each combination is its own compiled, cached specialization and the
 branches of the options not in use are removed when it compiles):
 
-* ``le``: Lees–Edwards sliding-brick boundaries (flow x, gradient y; :mod:`sskt.dem.lees_edwards`),
+* ``le``: Lees–Edwards sliding-brick boundaries (flow x, gradient y; :mod:`sskt.dem.engine.lees_edwards`),
   else the periodic cube. Pair separations and relative velocities come from
-  :func:`~sskt.dem.lees_edwards.le_min_image` (the image row's velocity jump γ̇L_y included), particles
-  are wrapped through the sliding boundary by :func:`~sskt.dem.lees_edwards.le_wrap_particle`, and the
+  :func:`~sskt.dem.engine.lees_edwards.le_min_image` (the image row's velocity jump γ̇L_y included), particles
+  are wrapped through the sliding boundary by :func:`~sskt.dem.engine.lees_edwards.le_wrap_particle`, and the
   rebuild bound runs on peculiar speeds. With γ̇ = 0 every one of these operations gives the periodic
   result bit for bit.
-* ``fric``: the tangential law :func:`sskt.dem.friction.tangential_force` per contact (its spring in
-  the contact history, fields :data:`~sskt.dem.partition.HIST_SPRING` .. + 2 and
-  :data:`~sskt.dem.partition.HIST_SLIDING`), torques, and spins ω integrated like v with
+* ``fric``: the tangential law :func:`sskt.dem.engine.friction.tangential_force` per contact (its spring in
+  the contact history, fields :data:`~sskt.dem.engine.partition.HIST_SPRING` .. + 2 and
+  :data:`~sskt.dem.engine.partition.HIST_SLIDING`), torques, and spins ω integrated like v with
   I = m d²/10. With μ = 0 the tangential force and torques are exactly zero.
 
 The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-Verlet):
@@ -27,7 +27,7 @@ The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-V
    peculiar velocity; c = v in a periodic box), rebuild the list (cell sort, list, history
    transfer). Every overlapping pair is then guaranteed to be listed.
 3. Pair loop over the half list (each pair once, Newton's third law): the normal force
-   :func:`sskt.dem.contact.lsd_normal` (and the tangential force and both torques), added to i and
+   :func:`sskt.dem.engine.contact.lsd_normal` (and the tangential force and both torques), added to i and
    subtracted from j, and the contact events (begin, end, duration, binary flag) and the energy
    dissipated (normal dashpot, tangential dashpot, Coulomb sliding; sheared or frictional runs)
    accumulated per chunk.
@@ -37,7 +37,7 @@ The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when
 Chunks, threads and determinism. Particles are sorted by cell, z-plane by z-plane, and the
 (backward) half-stencil puts the partners of a row of plane q in plane q or q − 1 (plane 0's in
 the last plane, across the periodic seam; the sliding boundary is in y and changes none of this).
-The pair loop runs over chunks of at least :data:`sskt.dem.partition.MIN_CHUNK_PLANES` consecutive
+The pair loop runs over chunks of at least :data:`sskt.dem.engine.partition.MIN_CHUNK_PLANES` consecutive
 planes, each in two parts:
 
 * first part: the rows of every plane of the chunk but its first. They write forces of the
@@ -274,7 +274,7 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
     ``law`` = (k, η_n, clip, μ, k_t, η_t). The force on i (normal, plus the tangential force F_t
     when ``fric``) is added to i and subtracted from j; the torques (−r_i n) × F_t on i and
     (−r_j n) × F_t on j are written once here too. The spring in the entry's history is that of the
-    (row, partner) order (:func:`sskt.dem.partition.transfer_history_csr` keeps it so).
+    (row, partner) order (:func:`sskt.dem.engine.partition.transfer_history_csr` keeps it so).
 
     Returns (max(fnm, max contact force bound) [N], max(cm, largest contact count reached)), from
     which :func:`advance` bounds the next step's max|c| (the bound is |F_n| + |F_t|₁ ≥ |F| per contact).

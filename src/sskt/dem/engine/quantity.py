@@ -1,9 +1,9 @@
 """Measurements: temperatures, energies, contact counts, the pressure tensor, spins and the velocity
-profile (physics-notes §§3–4), for every boundary and contact law of :mod:`sskt.dem.simulate`.
+profile (physics-notes §§3–4), for every boundary and contact law of :mod:`sskt.dem.engine.simulate`.
 
 Formulas (N particles of mean mass m in a box of volume V; c = v − u are peculiar velocities, u the
 mass-averaged velocity plus, under Lees–Edwards shear, the imposed profile γ̇ (y − L_y/2) x̂
-(:mod:`sskt.dem.lees_edwards`; γ̇ = 0 is the periodic box); pairs i < j in contact with overlap ξ,
+(:mod:`sskt.dem.engine.lees_edwards`; γ̇ = 0 is the periodic box); pairs i < j in contact with overlap ξ,
 separation r_ij (i minus the nearest image of j), unit normal n from j to i and F_ij the total
 (normal + tangential) contact force on i):
 
@@ -35,6 +35,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ...theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature
 from .contact import lsd_normal
 from .partition import HIST_SLIDING, HIST_SPRING
 from .simulate import contact_point_velocity, pair_geometry
@@ -171,8 +172,8 @@ def profile_sums(x, v_half, f, inv_mass, dt, ly, nbins):
 def instantaneous(kin: np.ndarray, con: np.ndarray, spin: np.ndarray | None, n: int, volume: float,
                   shear_rate: float = 0.0, d: float = math.nan, rho: float = math.nan) -> dict:
     """Instantaneous quantities from the summed :func:`kinetic_sums`, :func:`contact_sums` and
-    :func:`spin_sums` (None without spins), SI and, if γ̇ > 0, reduced (d [m], ρ [kg/m³]):
-    T* = T_k/(dγ̇)², p* = p/(ρd²γ̇²), τ* = τ/(ρd²γ̇²)."""
+    :func:`spin_sums` (None without spins), SI and, if γ̇ > 0, reduced (:mod:`sskt.theory.scales`; d [m],
+    ρ [kg/m³]): T* = T_k/(dγ̇)², p* = p/(ρd²γ̇²), τ* = τ/(ρd²γ̇²)."""
     mtot = kin[0]
     u = kin[1:4] / mtot
     pk = np.array([kin[4] - mtot * u[0] * u[0], kin[5] - mtot * u[1] * u[1], kin[6] - mtot * u[2] * u[2],
@@ -217,10 +218,9 @@ def instantaneous(kin: np.ndarray, con: np.ndarray, spin: np.ndarray | None, n: 
         row["omega_z"] = 0.0
     row["tau_over_p"] = row["tau_xy"] / row["p"] if row["p"] != 0 else math.nan
     if shear_rate > 0:
-        scale = rho * d * d * shear_rate * shear_rate
-        row["T_star"] = row["T_k"] / (d * shear_rate) ** 2
-        row["p_star"] = row["p"] / scale
-        row["tau_star"] = row["tau_xy"] / scale
+        row["T_star"] = reduced_temperature(row["T_k"], d, shear_rate)
+        row["p_star"] = reduced_pressure(row["p"], rho, d, shear_rate)
+        row["tau_star"] = reduced_shear_stress(row["tau_xy"], rho, d, shear_rate)
     return row
 
 

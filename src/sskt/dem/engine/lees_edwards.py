@@ -14,10 +14,10 @@ Convention (stated once, used by every kernel and measurement):
   +δ, +γ̇L_y), so its peculiar velocity is unchanged (:func:`le_wrap_particle`).
 
 Neighbour lists stay correct while δ slides: a pair's separation changes at the rate
-:math:`c_i - c_j + \\dot\\gamma d_y \\hat x`, so the rebuild bound of :mod:`sskt.dem.simulate`
+:math:`c_i - c_j + \\dot\\gamma d_y \\hat x`, so the rebuild bound of :mod:`sskt.dem.engine.simulate`
 accumulates :math:`(\\max|c| + \\tfrac12\\dot\\gamma r_{cut})\\Delta t` and rebuilds past skin/2 — the
 offset's change enters through the :math:`\\dot\\gamma d_y` term. Cells across the y boundary are
-searched around the *shifted* x cell (:func:`sskt.dem.partition.build_half_list`).
+searched around the *shifted* x cell (:func:`sskt.dem.engine.partition.build_half_list`).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def le_min_image(d0, d1, d2, lx, ly, lz, ilx, ily, ilz, offset):
     """Lees–Edwards minimum image of the raw separation (d0, d1, d2) = x_i − x_j [m].
 
     Returns (d0', d1', d2', n_y) with n_y the image row of j (0: same row). With offset = 0 the
-    result equals :func:`sskt.dem.space.min_image` in every component, bit for bit.
+    result equals :func:`sskt.dem.engine.space.min_image` in every component, bit for bit.
     """
     ny = np.rint(d1 * ily)
     d1 = d1 - ly * ny

@@ -1,15 +1,15 @@
 """The built-in engine: owns the state arrays, the neighbour list and the event accumulators.
 
-:class:`Engine` wraps the compiled kernels of :mod:`sskt.dem.simulate` for the run's boundary
+:class:`Engine` wraps the compiled kernels of :mod:`sskt.dem.engine.simulate` for the run's boundary
 (periodic cube, or Lees–Edwards shear at a rate γ̇ > 0) and contact law (frictionless LSD, or LSD
 with the tangential spring, Coulomb limit and spins); both are fixed when the engine is made and
 select the kernels' compiled specialization. It handles what must not be silent — list-capacity
 overflow (grow, redo the interrupted step), lost contacts, non-finite values — and converts to and
-from :class:`sskt.dem.state.State`.
+from :class:`sskt.dem.engine.state.State`.
 
-Contact history per pair (``hist`` fields: :data:`sskt.dem.partition.HIST_NAMES_FRICTION` when
+Contact history per pair (``hist`` fields: :data:`sskt.dem.engine.partition.HIST_NAMES_FRICTION` when
 frictional, else the first two) lives in the half list, oriented as its entry (row, partner), and
-goes through a :class:`~sskt.dem.state.State` as i < j rows with the (i, j) orientation's spring.
+goes through a :class:`~sskt.dem.engine.state.State` as i < j rows with the (i, j) orientation's spring.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import Callable
 import numba
 import numpy as np
 
-from .._validate import RunError
+from ..._validate import RunError
 from . import quantity, simulate
 from .contact import ContactParams
 from .friction import FrictionParams, sphere_inertia
@@ -349,7 +349,7 @@ class Engine:
 
     # ------------------------------------------------------------------ measuring
     def measure(self, d: float | None = None, rho: float | None = None) -> dict:
-        """Instantaneous quantities at the current step (see :mod:`sskt.dem.quantity`); the reduced
+        """Instantaneous quantities at the current step (see :mod:`sskt.dem.engine.quantity`); the reduced
         ones (sheared runs) use the diameter d [m] and density ρ [kg/m³] (default: from the particles)."""
         c = self.cur
         kin = quantity.kinetic_sums(self.x, self.v, self.f, self.inv_mass, self.mass, self.dt, self.shear_rate,

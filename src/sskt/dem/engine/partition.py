@@ -19,7 +19,7 @@ Layout (all fixed capacity, allocated outside the hot loop, grown on overflow �
   the contact. A frictional model adds fields (e.g. a tangential spring displacement) by widening
   ``HIST_FIELDS`` (:data:`HIST_FIELDS_FRICTION`): the history transfer copies every field of a live
   contact across rebuilds (negating the spring when the pair moves to the other partner's row), and
-  :mod:`sskt.dem.state` saves all of them.
+  :mod:`sskt.dem.engine.state` saves all of them.
 
 Rebuilds sort the particles by cell (a stable counting sort), so neighbours are close in memory.
 """
@@ -170,7 +170,7 @@ def build_list_brute(x, radius, box, skin, nbj, count, half=False, le=False, off
     """O(N²) version of :func:`build_list` for boxes with fewer than 3 cells per side.
 
     ``half``: list only the j < i, each pair once (the engine's half list). ``le``: Lees–Edwards
-    images with the offset δ = ``offset`` [m] (:func:`sskt.dem.lees_edwards.le_min_image`).
+    images with the offset δ = ``offset`` [m] (:func:`sskt.dem.engine.lees_edwards.le_min_image`).
     """
     n = x.shape[0]
     cap = nbj.shape[1]
@@ -447,7 +447,7 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count, le=Fal
 
 
 def force_planes(ncell: np.ndarray, use_cells: bool, max_chunks: int = 64) -> np.ndarray:
-    """z-plane boundaries of the pair-loop chunks (see :mod:`sskt.dem.simulate`).
+    """z-plane boundaries of the pair-loop chunks (see :mod:`sskt.dem.engine.simulate`).
 
     A power-of-two number of chunks (at most ``max_chunks``, so that 1, 2, 4, … threads share them
     evenly) of at least :data:`MIN_CHUNK_PLANES` planes each, or one chunk when there are fewer
