@@ -10,8 +10,9 @@ from sskt.dem import case_from_dict, run
 from sskt.dem.engine.contact import ContactParams
 from sskt.dem.engine.engine import Engine
 from sskt.dem.run.init import maxwellian, random_packing
-from sskt.dem.engine.lees_edwards import (brute_force_contacts_le, explicit_image_distance, image_offset, le_min_image,
-                                   peculiar, streaming_velocity)
+from sskt.dem.engine.lees_edwards import (explicit_image_distance, image_offset, le_min_image, peculiar,
+                                          streaming_velocity)
+from sskt.dem.engine.partition import brute_force_contacts
 from sskt.dem.engine.state import State
 
 D, RHO, RATE = 1e-3, 2500.0, 10.0
@@ -66,7 +67,7 @@ def test_neighbour_list_contacts_equal_brute_force_as_offset_slides(seed):
         eng.advance(700)  # strain ≈ 0.23 each: the offset sweeps a good part of the box
         ij, _ = eng.contacts()
         got = {tuple(p) for p in np.sort(ij, axis=1)}
-        want = {tuple(p) for p in brute_force_contacts_le(eng.x, eng.radius, eng.box, eng.offset)}
+        want = {tuple(p) for p in brute_force_contacts(eng.x, eng.radius, eng.box, True, eng.offset)}
         assert got == want and len(want) > 50
 
 

@@ -63,6 +63,18 @@ def le_min_image(d0, d1, d2, lx, ly, lz, ilx, ily, ilz, offset):
 
 
 @njit(inline="always", cache=True)
+def pair_separation(le, x, i, j, box, ilx, ily, ilz, offset):
+    """Separation d = x_i − (nearest image of x_j) [m] of particles i, j of positions x and the image row
+    n_y of j: Lees–Edwards (``le``, image offset δ = ``offset`` [m]) or the periodic cube (n_y = 0).
+    ``ilx`` … are 1/L."""
+    if le:
+        return le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], box[0], box[1], box[2], ilx,
+                            ily, ilz, offset)
+    return (min_image(x[i, 0] - x[j, 0], box[0], ilx), min_image(x[i, 1] - x[j, 1], box[1], ily),
+            min_image(x[i, 2] - x[j, 2], box[2], ilz), 0.0)
+
+
+@njit(inline="always", cache=True)
 def le_wrap_particle(x0, x1, x2, v0, lx, ly, lz, offset, jump):
     """Wrap one particle into the box through the sliding boundary; returns (x0, x1, x2, v0, crossed).
 
@@ -98,26 +110,6 @@ def explicit_image_distance(xi: np.ndarray, xj: np.ndarray, box: np.ndarray, off
                 img = xj + np.array([a * box[0] + b * offset, b * box[1], c * box[2]])
                 best = min(best, float(np.linalg.norm(xi - img)))
     return best
-
-
-@njit(cache=True)
-def brute_force_contacts_le(x, radius, box, offset):
-    """All overlapping pairs (i < j) under Lees–Edwards by the O(N²) double loop (for tests)."""
-    n = x.shape[0]
-    out = []
-    lx, ly, lz = box[0], box[1], box[2]
-    for i in range(n):
-        for j in range(i + 1, n):
-            d0, d1, d2, _ = le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], lx, ly, lz,
-                                         1.0 / lx, 1.0 / ly, 1.0 / lz, offset)
-            s = radius[i] + radius[j]
-            if d0 * d0 + d1 * d1 + d2 * d2 < s * s:
-                out.append((i, j))
-    res = np.empty((len(out), 2), dtype=np.int64)
-    for k in range(len(out)):
-        res[k, 0] = out[k][0]
-        res[k, 1] = out[k][1]
-    return res
 
 
 def streaming_velocity(y: np.ndarray, shear_rate: float, box: np.ndarray) -> np.ndarray:

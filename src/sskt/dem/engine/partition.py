@@ -31,8 +31,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .lees_edwards import le_min_image
-from .space import min_image
+from .lees_edwards import pair_separation
 
 #: History field: fractional step index at which the overlap began (INACTIVE if not in contact).
 HIST_START = 0
@@ -107,6 +106,16 @@ def _scan(x, radius, nbj, cap, i, m, lo, hi, xi0, xi1, xi2, ri, s0, s1, s2, skin
     return m
 
 
+@njit(cache=True)
+def longest_row(count):
+    """The largest row length of a list's ``count``."""
+    mx = 0
+    for i in range(count.shape[0]):
+        if count[i] > mx:
+            mx = count[i]
+    return mx
+
+
 @njit(inline="always", cache=True)
 def _cell_image(c, nc, length):
     """Cell index c ∈ [−1, nc] wrapped into [0, nc) and the shift [m] that puts its particles beside the
@@ -158,11 +167,7 @@ def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
                     m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + cx - 1], cell_start[rb + cx + 2],
                               xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
         count[i] = m
-    mx = 0
-    for i in range(n):
-        if count[i] > mx:
-            mx = count[i]
-    return mx
+    return longest_row(count)
 
 
 @njit(parallel=True, cache=True)
@@ -174,43 +179,32 @@ def build_list_brute(x, radius, box, skin, nbj, count, half=False, le=False, off
     """
     n = x.shape[0]
     cap = nbj.shape[1]
-    lx, ly, lz = box[0], box[1], box[2]
-    ilx, ily, ilz = 1.0 / lx, 1.0 / ly, 1.0 / lz
+    ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     for i in prange(n):
         m = 0
         for j in range(0, i if half else n):
             if j == i:
                 continue
-            if le:
-                d0, d1, d2, _ = le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], lx, ly, lz,
-                                             ilx, ily, ilz, offset)
-            else:
-                d0 = min_image(x[i, 0] - x[j, 0], lx, ilx)
-                d1 = min_image(x[i, 1] - x[j, 1], ly, ily)
-                d2 = min_image(x[i, 2] - x[j, 2], lz, ilz)
+            d0, d1, d2, _ = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
             rc = radius[i] + radius[j] + skin
             if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc:
                 if m < cap:
                     nbj[i, m] = j
                 m += 1
         count[i] = m
-    mx = 0
-    for i in range(n):
-        if count[i] > mx:
-            mx = count[i]
-    return mx
+    return longest_row(count)
 
 
 @njit(cache=True)
-def brute_force_contacts(x, radius, box):
-    """All overlapping pairs (i < j) by the O(N²) double loop, as an (M, 2) array (for tests)."""
+def brute_force_contacts(x, radius, box, le=False, offset=0.0):
+    """All overlapping pairs (i < j) by the O(N²) double loop, as an (M, 2) array (for tests); ``le``:
+    Lees–Edwards images with the offset δ = ``offset`` [m]."""
     n = x.shape[0]
     out = []
+    ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     for i in range(n):
         for j in range(i + 1, n):
-            d0 = min_image(x[i, 0] - x[j, 0], box[0], 1.0 / box[0])
-            d1 = min_image(x[i, 1] - x[j, 1], box[1], 1.0 / box[1])
-            d2 = min_image(x[i, 2] - x[j, 2], box[2], 1.0 / box[2])
+            d0, d1, d2, _ = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
             s = radius[i] + radius[j]
             if d0 * d0 + d1 * d1 + d2 * d2 < s * s:
                 out.append((i, j))
@@ -439,11 +433,7 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count, le=Fal
                     # the own row's cell cx − 1 (unless at the seam) and the own cell before i
                     m = _scan(x, radius, rows, cap, i, m, own, i, xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
                     count[i] = m
-    mx = 0
-    for i in range(n):
-        if count[i] > mx:
-            mx = count[i]
-    return mx
+    return longest_row(count)
 
 
 def force_planes(ncell: np.ndarray, use_cells: bool, max_chunks: int = 64) -> np.ndarray:

@@ -37,13 +37,20 @@ from numba import njit, prange
 
 from ...theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature
 from .contact import lsd_normal
+from .lees_edwards import pair_separation
 from .partition import HIST_SLIDING, HIST_SPRING
-from .simulate import contact_point_velocity, pair_geometry
+from .simulate import contact_point_velocity
 
 TENSOR_ORDER = ("xx", "yy", "zz", "xy", "xz", "yz")
 #: Columns of :func:`contact_sums`: contacts, normal elastic energy [J], Σ r_a F_b (9, row-major), tangential
 #: elastic energy [J], sliding contacts.
 CONTACT_SUM_FIELDS = 13
+
+
+@njit(inline="always", cache=True)
+def _full_step(v_half, f, i, h):
+    """Full-step value v_half + h f of particle i (h = ½Δt/m, or ½Δt/I for spins)."""
+    return v_half[i, 0] + h * f[i, 0], v_half[i, 1] + h * f[i, 1], v_half[i, 2] + h * f[i, 2]
 
 
 @njit(parallel=True, cache=True)
@@ -56,10 +63,8 @@ def kinetic_sums(x, v_half, f, inv_mass, mass, dt, shear_rate, ly, chunk_lo):
     for c in prange(nchunk):
         s = np.zeros(10)
         for i in range(chunk_lo[c], chunk_lo[c + 1]):
-            h = 0.5 * dt * inv_mass[i]
-            a = v_half[i, 0] + h * f[i, 0] - shear_rate * (x[i, 1] - half_ly)
-            b = v_half[i, 1] + h * f[i, 1]
-            g = v_half[i, 2] + h * f[i, 2]
+            a, b, g = _full_step(v_half, f, i, 0.5 * dt * inv_mass[i])
+            a -= shear_rate * (x[i, 1] - half_ly)
             m = mass[i]
             s[0] += m
             s[1] += m * a
@@ -83,10 +88,7 @@ def spin_sums(w_half, tq, inv_inertia, inertia, dt, chunk_lo):
     for c in prange(nchunk):
         s = np.zeros(5)
         for i in range(chunk_lo[c], chunk_lo[c + 1]):
-            h = 0.5 * dt * inv_inertia[i]
-            a = w_half[i, 0] + h * tq[i, 0]
-            b = w_half[i, 1] + h * tq[i, 1]
-            g = w_half[i, 2] + h * tq[i, 2]
+            a, b, g = _full_step(w_half, tq, i, 0.5 * dt * inv_inertia[i])
             I = inertia[i]
             s[0] += I
             s[1] += I * a
@@ -115,7 +117,7 @@ def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
         for i in range(chunk_lo[c], chunk_lo[c + 1]):
             for kk in range(off[i], off[i + 1]):
                 j = nbj[kk]
-                d0, d1, d2, ny = pair_geometry(le, x, i, j, box, ilx, ily, ilz, offset)
+                d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
                 r2 = d0 * d0 + d1 * d1 + d2 * d2
                 sig = radius[i] + radius[j]
                 if r2 < sig * sig:

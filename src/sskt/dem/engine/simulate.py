@@ -73,7 +73,7 @@ from numba import literally, njit, prange
 
 from .contact import lsd_normal
 from .friction import tangential_force
-from .lees_edwards import le_min_image, le_wrap_particle, offset_at
+from .lees_edwards import le_wrap_particle, offset_at, pair_separation
 from .partition import (
     ACTIVE_ABOVE,
     HIST_NONBINARY,
@@ -88,7 +88,7 @@ from .partition import (
     row_offsets,
     transfer_history_csr,
 )
-from .space import min_image, wrap
+from .space import wrap
 
 # event accumulator columns (per chunk)
 EV_BEGUN = 0
@@ -112,6 +112,19 @@ NOT_FINITE = 3
 
 
 @njit(inline="always", cache=True)
+def _kicked(v, f, i, h):
+    """Kick of one particle by the force (or torque) f with h = Δt/m (Δt/I): the new v and the predicted
+    full-step value v + ½ h f (step 1 of the module docstring)."""
+    a0 = h * f[i, 0]
+    a1 = h * f[i, 1]
+    a2 = h * f[i, 2]
+    v0 = v[i, 0] + a0
+    v1 = v[i, 1] + a1
+    v2 = v[i, 2] + a2
+    return v0, v1, v2, v0 + 0.5 * a0, v1 + 0.5 * a1, v2 + 0.5 * a2
+
+
+@njit(inline="always", cache=True)
 def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
                 c_next, vm, net):
     """Kick/drift particles [lo, hi) (step 1 of the module docstring).
@@ -124,14 +137,7 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
     jump = shear_rate * ly
     half_ly = 0.5 * ly
     for i in range(lo, hi):
-        h = dt * inv_mass[i]
-        a0 = h * f[i, 0]
-        a1 = h * f[i, 1]
-        a2 = h * f[i, 2]
-        v0 = v[i, 0] + a0
-        v1 = v[i, 1] + a1
-        v2 = v[i, 2] + a2
-        p0 = v0 + 0.5 * a0
+        v0, v1, v2, p0, p1, p2 = _kicked(v, f, i, dt * inv_mass[i])
         if le:
             c0 = v0 - shear_rate * (x[i, 1] - half_ly)
             x0, x1, x2, v0n, crossed = le_wrap_particle(x[i, 0] + dt * v0, x[i, 1] + dt * v1, x[i, 2] + dt * v2,
@@ -152,22 +158,16 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
         v[i, 1] = v1
         v[i, 2] = v2
         vp[i, 0] = p0
-        vp[i, 1] = v1 + 0.5 * a1
-        vp[i, 2] = v2 + 0.5 * a2
+        vp[i, 1] = p1
+        vp[i, 2] = p2
         if fric:
-            g = dt * inv_inertia[i]
-            b0 = g * tq[i, 0]
-            b1 = g * tq[i, 1]
-            b2 = g * tq[i, 2]
-            o0 = w[i, 0] + b0
-            o1 = w[i, 1] + b1
-            o2 = w[i, 2] + b2
+            o0, o1, o2, q0, q1, q2 = _kicked(w, tq, i, dt * inv_inertia[i])
             w[i, 0] = o0
             w[i, 1] = o1
             w[i, 2] = o2
-            wp[i, 0] = o0 + 0.5 * b0
-            wp[i, 1] = o1 + 0.5 * b1
-            wp[i, 2] = o2 + 0.5 * b2
+            wp[i, 0] = q0
+            wp[i, 1] = q1
+            wp[i, 2] = q2
             tq[i, 0] = 0.0
             tq[i, 1] = 0.0
             tq[i, 2] = 0.0
@@ -242,16 +242,6 @@ def _duration_bin(dur, bins_per_step, nb):
 
 
 @njit(inline="always", cache=True)
-def pair_geometry(le, x, i, j, box, ilx, ily, ilz, offset):
-    """Separation d = x_i − (nearest image of x_j) [m] and the image row n_y of j (0 in a periodic box)."""
-    if le:
-        return le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], box[0], box[1], box[2], ilx,
-                            ily, ilz, offset)
-    return (min_image(x[i, 0] - x[j, 0], box[0], ilx), min_image(x[i, 1] - x[j, 1], box[1], ily),
-            min_image(x[i, 2] - x[j, 2], box[2], ilz), 0.0)
-
-
-@njit(inline="always", cache=True)
 def contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2):
     """Tangential relative velocity of the contact points of i and j [m/s]:
     v_t = v_c − (v_c·n) n with v_c = (v_i − v_j) − (r_i ω_i + r_j ω_j) × n (w: v_i − v_j incl. the image jump)."""
@@ -294,7 +284,7 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
     for kk in range(e0, e1):
         i = rowid[kk]
         j = nbj[kk]
-        d0, d1, d2, ny = pair_geometry(le, x, i, j, box, ilx, ily, ilz, offset)
+        d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
         r2 = d0 * d0 + d1 * d1 + d2 * d2
         sig = radius[i] + radius[j]
         # read for every entry (when tracking): a sequential stream, where reads of the contacts'
