@@ -1,5 +1,5 @@
 """Measurements: temperatures, energies, contact counts, the pressure tensor, spins and the velocity
-profile (physics-notes §§3–4), for every boundary and contact law of :mod:`sskt.dem.engine.simulate`.
+profile (conventions §§3–4), for every boundary and contact law of :mod:`sskt.dem.engine.simulate`.
 
 Formulas (N particles of mean mass m in a box of volume V; c = v − u are peculiar velocities, u the
 mass-averaged velocity plus, under Lees–Edwards shear, the imposed profile γ̇ (y − L_y/2) x̂
@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
 
 from ...theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature
 from .contact import lsd_normal
@@ -107,6 +107,8 @@ def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
     The tangential force is −k_t ξ_t − η_t v_t from the stored (post-step) spring, which equals the
     force used, at or below the Coulomb limit.
     """
+    literally(le)
+    literally(fric)
     k, eta_n, clip, mu, k_t, eta_t = law
     nchunk = chunk_lo.shape[0] - 1
     out = np.zeros((nchunk, CONTACT_SUM_FIELDS))

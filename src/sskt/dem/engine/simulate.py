@@ -190,6 +190,8 @@ def kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, she
     :func:`force_step` accumulates into; ``cross[c]`` accumulates chunk c's net upward crossings of
     the sliding boundary. ``offset`` is the image offset δ [m] at the new time.
     """
+    literally(le)
+    literally(fric)
     nchunk = chunk_lo.shape[0] - 1
     for c in prange(nchunk):
         vmax_chunk[c], cross[c] = _kick_range(chunk_lo[c], chunk_lo[c + 1], le, fric, x, v, vp, f, w, wp, tq,
@@ -509,6 +511,8 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
     the contact statistics, frictionless runs only (the spring is history); a run always tracks.
     ``nthreads``: the Numba thread count (it sets how the chunks are shared out, never the result).
     """
+    literally(le)  # called from Python too: the same specialization as from advance
+    literally(fric)
     # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in
     _sweep_any(False, le, fric, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate, offset, nbj, off,
                rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
@@ -619,6 +623,8 @@ def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, i
     intact): grow and call again. On success the particle arrays (spins too, with ``fric``) are
     permuted and the caller must switch to list buffer 1 − cur.
     """
+    literally(le)  # called from Python too: the same specialization as from advance
+    literally(fric)
     n = x.shape[0]
     new = 1 - cur
     cell_sort(x, box, ncell, cell_of, cell_start, order)

@@ -29,28 +29,7 @@ from .common import Result, drive, dump_frame, summarize
 from .init import initial_state
 from .io import SERIES_COLUMNS, Series, write_json
 from .runner_shear import run_shear
-
-
-def _truncate_trajectory(path: Path, fmt: str, last_step: int) -> None:
-    """Drop the frames after ``last_step`` (written by a run interrupted after its last checkpoint)."""
-    if not path.is_file():
-        return
-    lines = path.read_text().splitlines(keepends=True)
-    keep: list[str] = []
-    i = 0
-    while i < len(lines):
-        if fmt == "lammps":
-            step, n = int(lines[i + 1]), int(lines[i + 3])
-            size = 9 + n
-        else:
-            n = int(lines[i])
-            step = int(lines[i + 1].rsplit("Step=", 1)[1].split()[0])
-            size = n + 2
-        if step > last_step:
-            break
-        keep.extend(lines[i : i + size])
-        i += size
-    path.write_text("".join(keep))
+from .trajectory import trajectory_name, truncate_trajectory
 
 
 class _Files:
@@ -62,8 +41,7 @@ class _Files:
         out.mkdir(parents=True, exist_ok=True)
         self.log_fh = open(out / "run.log", "a" if append else "w")
         if case.output.trajectory_every > 0:
-            name = "trajectory.dump" if case.output.trajectory_format == "lammps" else "trajectory.xyz"
-            self.traj = open(out / name, "a" if append else "w")
+            self.traj = open(out / trajectory_name(case.output.trajectory_format), "a" if append else "w")
 
     def log(self, msg: str) -> None:
         if self.out is not None:
@@ -138,7 +116,7 @@ def run(case: Case | str | Path, *, state: State | None = None, out: str | Path 
     if resume is not None and out is not None and case.output.trajectory_every > 0:
         fmt = case.output.trajectory_format
         with np.load(resume / "checkpoint.npz") as z:
-            _truncate_trajectory(out / ("trajectory.dump" if fmt == "lammps" else "trajectory.xyz"), fmt, int(z["step"]))
+            truncate_trajectory(out / trajectory_name(fmt), fmt, int(z["step"]))
     files = _Files(out, case, append=resume is not None)
     log_lines: list[str] = []
 
