@@ -76,6 +76,9 @@ def test_round_trip_of_a_sheared_run_with_the_rate_from_the_box_tilt(sheared):
     assert ana.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=1e-9)
     a, b = _on_common_times(res, ana, "T_k")
     np.testing.assert_allclose(b, a, rtol=1e-9)
+    with_case = analyze(traj, case=case, progress=False)  # the case's Δt, γ̇, box and N (checked)
+    np.testing.assert_allclose(_on_common_times(res, with_case, "T_e")[1], _on_common_times(res, ana, "T_e")[1],
+                               rtol=1e-12)
     fit = analyze(traj, material=LAW, profile="fit", progress=False)
     assert fit.summary["shear"]["source"] == "fitted"
     assert fit.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=0.2)
@@ -151,6 +154,27 @@ def test_T_e_contacts_and_stress_equal_the_direct_sums(tmp_path):
     F = K * xi + m.eta_n * 2e-3
     assert ana.series["p_col"][0] == pytest.approx(F * (D - xi) / (3 * L**3), rel=1e-6)
     assert ana.series["coordination"][0] == pytest.approx(2 / 3)
+
+
+def test_contact_stress_from_per_atom_stress_columns(tmp_path):
+    """LAMMPS ``compute s all stress/atom NULL virial``: s_ab = −(per-atom virial), P^col = −Σ s / V."""
+    L, xi = 0.01, 2e-6
+    v = np.array([[1e-3, 0, 0], [-1e-3, 0, 0], [0, 2e-3, 0]])
+    frame = _S(_pair(xi, L), v, [L] * 3)
+    plain = analyze(_dump(tmp_path / "a.dump", [frame]), material=LAW, progress=False).series
+    W = float(plain["p_col"][0]) * 3 * L**3  # the pair's virial r F (along x only)
+    text = (tmp_path / "a.dump").read_text().replace("vz\n", "vz c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_s[6]\n")
+    lines = text.splitlines()
+    k = lines.index(next(t for t in lines if t.startswith("ITEM: ATOMS"))) + 1
+    for i, share in enumerate((0.5, 0.5, 0.0)):
+        lines[k + i] += f" {-share * W!r} 0 0 0 0 0"
+    (tmp_path / "s.dump").write_text("\n".join(lines) + "\n")
+    for mu in (0.0, 0.5):  # with friction, the per-atom stress is the only source of the contact stress
+        got = analyze(tmp_path / "s.dump", material={**LAW, "mu": mu}, stress_columns="c_s", progress=False).series
+        assert got["p_col"][0] == pytest.approx(plain["p_col"][0], rel=1e-12)
+        assert got["P_xx"][0] == pytest.approx(plain["P_xx"][0], rel=1e-12)
+    with pytest.raises(TrajectoryError, match=r"c_t\[1\].*missing"):
+        analyze(tmp_path / "s.dump", material=LAW, stress_columns="c_t", progress=False)
 
 
 def test_contact_across_the_sliding_boundary_is_found(tmp_path):
@@ -332,6 +356,7 @@ def test_cli_writes_series_summary_and_comparison(tmp_path, capsys):
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
     assert s["provenance"]["sskt"] and s["input"]["frames"] == 8
+    assert "too few to detect a steady state" in s["window"]["note"] and s["window"]["n_samples"] == 8
     rows = json.loads((out / "comparison.json").read_text())["rows"]
     assert {r["model"] for r in rows} >= {"classical", "sskt", "sskt-corrected", "berzi-jenkins"}
     r = next(r for r in rows if r["model"] == "classical" and r["quantity"] == "p_kin")

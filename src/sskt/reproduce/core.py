@@ -7,19 +7,20 @@ the keys of :data:`RESULT_KEYS`; ``claims`` holds one row per claim of the paper
 
 DEM runs go through :meth:`Context.dem`, which calls the built-in engine ``sskt.dem.run`` (contract:
 ``run(case, *, out, progress) -> Result`` with ``Result.series`` holding the columns of
-:data:`SERIES_COLUMNS`, SI units) and caches each run by the hash of its resolved case, its backend
-and the DEM engine's source digest (an edited engine re-runs), so recipes that share a run (figs 2–5
-share the e = 1 gases) do it once and ``all`` is resumable.
+:data:`SERIES_COLUMNS`, SI units) for periodic and sheared (Lees–Edwards) cases alike, and caches each
+run by the hash of its resolved case, its backend and the DEM engine's source digest (an edited engine
+re-runs), so recipes that share a run (figs 2–5 share the e = 1 gases) do it once and ``all`` is
+resumable.
 
-Theory curves of flows (cooling, steady shear, regime maps) come from ``sskt.flows``, through
-:func:`flows_function`.
+Every claim row carries its measured value, the standard error of the kind it names, its threshold and
+a three-way verdict (:mod:`sskt.reproduce.stats`). Every ``result.json`` carries the provenance block
+of :mod:`sskt.provenance`, and each of its DEM runs the hash of its resolved case.
 """
 
 from __future__ import annotations
 
 import csv
 import functools
-import hashlib
 import importlib
 import json
 import math
@@ -29,6 +30,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+
+from .. import provenance
 
 SIZES = ("tiny", "quick", "full")
 
@@ -41,7 +44,9 @@ SERIES_COLUMNS = (
 #: keys every result.json has
 RESULT_KEYS = ("recipe", "title", "size", "status", "choices", "metrics", "claims", "figures", "missing", "runtime_s")
 
-HOLDS, FAILS, UNTESTED = "holds", "does not hold", "not measured"
+from .stats import (  # noqa: F401  (re-exported: the recipes' vocabulary)
+    ERR_BLOCKS, ERR_COUNT, ERR_JACKKNIFE, ERR_NONE_MODELS, ERR_NONE_QUOTED, ERR_RATIO, ERR_SEEDS, FAILS, HOLDS, TESTS,
+    UNDECIDED, UNTESTED, VERDICTS, Sample, derive, judge, margin, mean_se, rms)
 
 
 # ---------------------------------------------------------------------------------------- registry
@@ -120,25 +125,60 @@ def pm(x, err, digits: int = 3) -> str:
     return f"{fnum(x, digits)} ± {err:.2g}"
 
 
-def claim(id: str, statement: str, paper: str, measured: float | None, error: float | None, verdict: str,
-          criterion: str, note: str = "", unit: str | None = None) -> dict:
-    """One row of the claims table: the paper's claim, our number ± error (in ``unit``), and the verdict.
+def criterion_text(test: str, threshold: float, unit: str = "", center: float = 0.0) -> str:
+    """'holds if |value| < 5 %'-style text of a test (see :data:`sskt.reproduce.stats.TESTS`)."""
+    def num(x):
+        return f"{x:g}{(' ' + unit) if unit else ''}"
 
-    ``unit`` defaults to "%" when the criterion says the value is in per cent.
+    lhs = "value" if center == 0 else f"value − {center:g}"
+    if test.startswith("|x|"):
+        lhs = f"|{lhs}|"
+    return f"holds if {lhs} {test[-1]} {num(threshold)}"
+
+
+def claim(id: str, statement: str, paper: str, *, quantity: str, measured: float | None, error: float | None,
+          error_kind: str, test: str, threshold: float, unit: str = "", center: float = 0.0, note: str = "",
+          verdict: str | None = None, criterion: str | None = None) -> dict:
+    """One row of the claims table: the paper's claim, the number that judges it, its error and verdict.
+
+    ``quantity`` says what ``measured`` is (in ``unit``); ``error`` is its standard error, of the kind
+    ``error_kind`` names (one of the ``ERR_*`` texts of :mod:`sskt.reproduce.stats`). The verdict is
+    :func:`~sskt.reproduce.stats.judge` of ``test`` against ``threshold``: "holds", "does not hold",
+    or "undecided" when the threshold lies within two standard errors of the value (also when a
+    statistical error was expected and could not be estimated); "not measured" without a value.
+    Claims judged by counting (``error_kind`` :data:`~sskt.reproduce.stats.ERR_COUNT`) pass their
+    ``verdict`` and the ``criterion`` text that states how it was reached.
     """
-    if unit is None:
-        unit = "%" if any(w in criterion for w in ("value in %", "(value, %", "(%)", "in %)")) else ""
+    if test not in TESTS:
+        raise ValueError(f"claim {id}: test {test!r} is unknown: choose one of {', '.join(TESTS)}")
+    measured, error = _finite_or_none(measured), _finite_or_none(error)
+    if verdict is None:
+        verdict = judge(measured, error, test, threshold, center=center, needs_error=not error_kind.startswith("none"))
+    elif verdict not in VERDICTS:
+        raise ValueError(f"claim {id}: verdict {verdict!r} is not one of {VERDICTS}")
+    if measured is None:
+        verdict = UNTESTED
     return {
-        "id": id, "statement": statement, "paper": paper, "measured": _finite_or_none(measured),
-        "error": _finite_or_none(error), "unit": unit, "verdict": verdict, "criterion": criterion, "note": note,
+        "id": id, "statement": statement, "paper": paper, "quantity": quantity, "measured": measured,
+        "error": error, "unit": unit, "error_kind": error_kind, "test": test, "threshold": float(threshold),
+        "center": float(center), "criterion": criterion or criterion_text(test, threshold, unit, center),
+        "margin_se": margin(measured, error, test, threshold, center), "verdict": verdict, "note": note,
     }
 
 
-def verdict_within(value, err, target, tol_rel: float) -> str:
-    """HOLDS when |value/target − 1| ≤ tol_rel, UNTESTED when value is missing."""
-    if value is None or not math.isfinite(value):
-        return UNTESTED
-    return HOLDS if abs(value / target - 1.0) <= tol_rel else FAILS
+def not_measured(id: str, statement: str, paper: str, quantity: str, why: str, *, test: str = "|x|<",
+                 threshold: float = 0.0, unit: str = "", error_kind: str = ERR_BLOCKS, criterion: str | None = None) -> dict:
+    """A claim row for a claim that this run could not measure (``why`` says what was missing)."""
+    return claim(id, statement, paper, quantity=quantity, measured=None, error=None, error_kind=error_kind,
+                 test=test, threshold=threshold, unit=unit, note=why, criterion=criterion)
+
+
+def by_g0(rows: dict[str, dict]) -> dict:
+    """One claim evaluated under several g0 (``{g0 name: claim row}``): the first row, with the
+    measured value, error and verdict of every g0 under ``"by_g0"``."""
+    first = dict(next(iter(rows.values())))
+    first["by_g0"] = {name: {k: r[k] for k in ("measured", "error", "verdict", "margin_se")} for name, r in rows.items()}
+    return first
 
 
 def _finite_or_none(x):
@@ -150,7 +190,7 @@ def _finite_or_none(x):
 
 # ---------------------------------------------------------------------------------------- adapters
 def flows_function(name: str) -> Callable:
-    """The flow solver ``sskt.flows.<name>``."""
+    """``sskt.flows.<name>``: the flow solver a recipe draws its theory curves from."""
     return getattr(importlib.import_module("sskt.flows"), name)
 
 
@@ -159,9 +199,10 @@ def dem_engine() -> Callable:
     return importlib.import_module("sskt.dem").run
 
 
-def case_hash(case_dict: dict) -> str:
-    text = json.dumps(case_dict, sort_keys=True, default=str)
-    return hashlib.sha1(text.encode()).hexdigest()[:12]
+def cache_key(case_dict: dict, backend: str) -> str:
+    """Folder name of a DEM run in the cache: the first 16 hex digits of the provenance case hash of
+    the case together with its backend and the DEM engine's source digest."""
+    return provenance.case_hash({**case_dict, "_backend": backend, "_engine": _engine_version()})[:16]
 
 
 def _series_to_arrays(series) -> dict[str, np.ndarray]:
@@ -181,6 +222,7 @@ class Context:
     progress: bool = False
     log: Callable[[str], None] = print
     engine: Callable | None = None  # override of sskt.dem.run (tests)
+    options: dict = field(default_factory=dict)  # recipe options (``g0`` of the shear recipes)
     dem_runs: list = field(default_factory=list)
     dem_seconds: float = 0.0
 
@@ -204,24 +246,26 @@ class Context:
     def dem(self, case_dict: dict, tag: str, events: bool = False) -> dict[str, np.ndarray]:
         """Run (or load from the cache) one DEM case; returns its series as column → array (SI).
 
-        The resolved case is written to ``<recipe>/cases/<tag>.toml``. Every case, periodic or
-        sheared, runs on the built-in engine (or the engine a test injects); ``events`` is accepted
-        for recipes that need contact events, which the built-in engine always counts.
+        The resolved case is written to ``<recipe>/cases/<tag>.toml``; the run's entry in
+        ``dem_runs`` records its tag, cache key, the provenance hash of the resolved case, backend,
+        size and wall time. ``events`` is kept for callers that need contact events (the built-in engine
+        always records them).
         """
         from ..dem import case_from_dict
 
+        del events
         case_dict = json.loads(json.dumps(case_dict))  # deep copy, plain types
         backend = "injected" if self.engine is not None else "builtin"
         # the same case on another engine, or on another version of the engine, is another run: an
         # upgraded or edited DEM never silently reuses series made by the old one
-        key = case_hash({**case_dict, "_backend": backend, "_engine": _engine_version()})
+        key = cache_key(case_dict, backend)
         folder = self.cache / key
         case_dict.setdefault("output", {})["folder"] = str(folder)
         case = case_from_dict(case_dict, source=tag)
         (self.out / "cases").mkdir(exist_ok=True)
         (self.out / "cases" / f"{tag}.toml").write_text(case.to_toml())
         store = folder / "series.npz"
-        if store.exists():
+        if store.exists() and (folder / "meta.json").exists():
             data = dict(np.load(store))
             meta = json.loads((folder / "meta.json").read_text())
         else:
@@ -231,15 +275,27 @@ class Context:
             wall = time.perf_counter() - t0
             data = _series_to_arrays(result.series)
             folder.mkdir(parents=True, exist_ok=True)
-            np.savez_compressed(store, **data)
+            _atomic_savez(store, data)
             meta = {"wall_s": wall, "n_particles": case.system.n_particles, "n_steps": case.n_steps, "tag": tag,
-                    "backend": backend}
-            (folder / "meta.json").write_text(json.dumps(meta))
+                    "backend": backend, "case_hash": provenance.case_hash(case), "sskt": provenance.sskt_version()}
             (folder / "case.toml").write_text(case.to_toml())
+            _atomic_write(folder / "meta.json", json.dumps(meta))
             self.log(f"    DEM {tag} ({backend}): N = {case.system.n_particles}, {case.n_steps} steps, {wall:.1f} s")
             self.dem_seconds += wall
-        self.dem_runs.append({"tag": tag, "hash": key, **meta})
+        self.dem_runs.append({"tag": tag, "key": key, **meta})
         return data
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def _atomic_savez(path: Path, data: dict) -> None:
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez_compressed(tmp, **data)
+    tmp.replace(path)
 
 
 @functools.lru_cache(maxsize=1)
@@ -248,8 +304,6 @@ def _engine_version() -> str:
     from ..dem._numba_cache import source_digest
 
     return source_digest()[:12]
-
-
 
 
 # ---------------------------------------------------------------------------------------- output
@@ -293,7 +347,8 @@ def _jsonable(x):
 
 
 def write_json(path: Path, data: dict) -> Path:
-    Path(path).write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    """Write ``data`` as indented JSON (NaN and infinities as null), atomically."""
+    _atomic_write(Path(path), json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
     return Path(path)
 
 
