@@ -35,6 +35,9 @@ def reproduce(recipe, size, out, force, list_, progress, g0):
             click.echo("\nusage: sskt reproduce RECIPE|all [--quick|--full] [--out DIR]")
         return
     assert size in SIZES
+    from .._validate import writable_folder
+
+    writable_folder(out)
     log = lambda msg: click.echo(msg, err=True)  # noqa: E731  (progress on stderr, tables on stdout)
     options = {"g0": g0} if g0 else {}
     if recipe == "all":

@@ -20,8 +20,8 @@ from typing import Callable
 import numba
 import numpy as np
 
-from ..._validate import RunError
-from . import quantity, simulate
+from ..._validate import ParameterError, RunError
+from . import guard, quantity, simulate
 from .contact import ContactParams
 from .friction import FrictionParams, sphere_inertia
 from .lees_edwards import offset_at
@@ -90,6 +90,10 @@ class Engine:
         self.dt = float(dt)
         self.skin = float(skin)
         self.log = log or (lambda msg: None)
+        guard.check_state(state, params.k, self.dt, shear_rate=self.shear_rate, what="state")  # before any kernel
+        problem = guard.contact_problem(params, friction, float(state.mass.min()), self.dt)
+        if problem:
+            raise ParameterError(problem)
         n = state.n
         self.n = n
         self.box = state.box.copy()
@@ -305,6 +309,14 @@ class Engine:
                 self._grow(mx, total)
                 continue
             self._check(status)
+        vmax = self.vmax  # max |c| after the last kick (peculiar speeds)
+        if not math.isfinite(vmax):
+            c = self.v.copy()
+            c[:, 0] -= self.shear_rate * (self.x[:, 1] - 0.5 * float(self.box[1]))
+            vmax = float(np.sqrt(np.einsum("ij,ij->i", c, c)).max())
+        problem = guard.too_fast(self.step, self.params.k, self.dt, self.radius, self.mass, vmax)
+        if problem:
+            raise EngineError(problem)
 
     def _check(self, status: int) -> None:
         if status == simulate.LOST_CONTACT:
