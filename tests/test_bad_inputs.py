@@ -734,7 +734,7 @@ import dataclasses, math, sys
 from sskt._validate import ParameterError
 from sskt.dem import case_from_dict, initial_state
 from sskt.dem.engine.contact import ContactParams
-from sskt.dem.engine.engine_shear import ShearEngine
+from sskt.dem.engine.engine import Engine
 from sskt.dem.engine.friction import FrictionParams
 case = case_from_dict({"material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9, "mu": 0.5},
                        "system": {"n_particles": 200, "phi": 0.2, "seed": 1}, "initial": {"T_k": 0.01},
@@ -742,7 +742,7 @@ case = case_from_dict({"material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9
 mat = case.material_obj()
 fp = dataclasses.replace(FrictionParams.from_material(mat), **{sys.argv[1]: float(sys.argv[2])})
 try:
-    ShearEngine(initial_state(case), ContactParams.from_material(mat), case.dt, 1e-4, friction=fp)
+    Engine(initial_state(case), ContactParams.from_material(mat), case.dt, 1e-4, friction=fp)
 except ParameterError as exc:
     print(exc)
     sys.exit(2)

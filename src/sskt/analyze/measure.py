@@ -3,7 +3,7 @@
 A frame is turned into SI arrays (:func:`frame_arrays`), put into the primary cell of the
 Lees–Edwards geometry (:func:`to_primary_cell`: a LAMMPS-style box with tilt xy is the sliding
 brick with image offset δ = xy mod L_x, conventions §4), and measured by the engine's measurement
-kernels (:mod:`sskt.dem.engine.quantity_shear`; γ̇ = 0 is the periodic box):
+kernels (:mod:`sskt.dem.engine.quantity`, Lees–Edwards geometry; γ̇ = 0 is the periodic box):
 
 * T_k, E_kin and the kinetic stress from the peculiar velocities c = v − γ̇ (y − L_y/2) x̂ (the mean
   of c removed), T_e = Σ k ξ²/(m N) and E_el from the overlaps of the LSD law, contacts per particle
@@ -26,9 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dem.engine import quantity_shear as qs
-from ..dem.engine.lees_edwards import build_list_le, build_list_le_brute
-from ..dem.engine.partition import cell_grid, cell_sort
+from ..dem.engine import quantity as qs
+from ..dem.engine.partition import build_half_list, build_list_brute, cell_grid, cell_sort
 from ..dem.engine.state import State
 from .reader import Frame, TrajectoryError
 
@@ -203,9 +202,10 @@ def _chunks(n: int) -> np.ndarray:
 
 
 def contact_list(p: Particles) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Cell-sorted order and the full contact list of a frame: (order, nbj, count, pairs).
+    """Cell-sorted order and the half contact list of a frame (each pair once): (order, nbj, off, pairs).
 
-    ``pairs`` (M, 2) int64 are the particle *indices* (id order) of the pairs in contact, i < j.
+    Row i (cell-sorted index) of the list is ``nbj[off[i]:off[i + 1]]``. ``pairs`` (M, 2) int64 are the
+    particle *indices* (id order) of the pairs in contact, i < j.
     """
     n = p.n
     rmax = float(p.radius.max())
@@ -221,22 +221,22 @@ def contact_list(p: Particles) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     rs = np.ascontiguousarray(p.radius[order])
     cap = 16
     while True:
-        nbj = np.zeros((n, cap), dtype=np.int32)
+        rows = np.zeros((n, cap), dtype=np.int32)
         count = np.zeros(n, dtype=np.int32)
         if use_cells:
-            mx = build_list_le(xs, rs, p.box, ncell, cell_start, cell_of, 0.0, p.offset, nbj, count)
+            mx = build_half_list(xs, rs, p.box, ncell, cell_start, 0.0, rows, count, True, p.offset)
         else:
-            mx = build_list_le_brute(xs, rs, p.box, 0.0, p.offset, nbj, count)
+            mx = build_list_brute(xs, rs, p.box, 0.0, rows, count, True, True, p.offset)
         if mx <= cap:
             break
         cap = int(mx) + 4
-    rows = np.repeat(np.arange(n), count)
+    off = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(count, out=off[1:])
     valid = np.arange(cap)[None, :] < count[:, None]
-    cols = nbj[valid].astype(np.int64)
-    keep = rows < cols
-    a, b = order[rows[keep]], order[cols[keep]]
+    nbj = rows[valid]  # row-major: the CSR entries in row order
+    a, b = order[np.repeat(np.arange(n), count)], order[nbj.astype(np.int64)]
     pairs = np.stack([np.minimum(a, b), np.maximum(a, b)], axis=1)
-    return order, nbj, count, pairs
+    return order, nbj, off, pairs
 
 
 def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, frictional: bool, d: float, rho: float,
@@ -247,18 +247,19 @@ def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, friction
     for the reduced columns. Columns the frame cannot give are left out.
     """
     n = p.n
-    order, nbj, count, pairs = contact_list(p)
+    order, nbj, off, pairs = contact_list(p)
     xs = np.ascontiguousarray(p.x[order])
     vs = np.ascontiguousarray(p.v[order])
     rs = np.ascontiguousarray(p.radius[order])
     ms = np.ascontiguousarray(p.mass[order])
     chunk_lo = _chunks(n)
     zeros = np.zeros((n, 3))
-    kin = qs.kinetic_sums_le(xs, vs, zeros, 1.0 / ms, ms, 0.0, shear_rate, p.box[1], chunk_lo).sum(axis=0)
+    kin = qs.kinetic_sums(xs, vs, zeros, 1.0 / ms, ms, 0.0, shear_rate, p.box[1], chunk_lo).sum(axis=0)
     ws = zeros if p.omega is None else np.ascontiguousarray(p.omega[order])
-    hist = np.zeros((1, 1, 8))
-    con = qs.contact_sums_le(xs, vs, ws, rs, p.box, nbj, count, hist, k, eta_n, clip_attractive, False, 0.0, 0.0,
-                             shear_rate, p.offset, chunk_lo).sum(axis=0)
+    hist = np.zeros((1, 2))  # no spring history in a frame: the frictionless law
+    law = (float(k), float(eta_n), bool(clip_attractive), 0.0, 0.0, 0.0)
+    con = qs.contact_sums(True, False, xs, vs, ws, rs, p.box, shear_rate, p.offset, nbj, off, hist, law,
+                          chunk_lo).sum(axis=0)
     spin = None
     if p.omega is not None:
         inertia = 0.4 * ms * rs**2
@@ -268,7 +269,7 @@ def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, friction
         s = -p.stress.sum(axis=0)
         con[2:11] = [s[0], s[3], s[4], s[3], s[1], s[5], s[4], s[5], s[2]]
         stress_known = True
-    row = qs.instantaneous_shear(kin, con, spin, n, p.volume, shear_rate, d, rho)
+    row = qs.instantaneous(kin, con, spin, n, p.volume, shear_rate, d, rho)
     row["phi"] = p.phi
     row.pop("E_el_t", None)  # tangential springs are not in a frame
     row.pop("sliding_fraction", None)

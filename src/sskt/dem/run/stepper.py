@@ -2,7 +2,7 @@
 save and restore what a checkpoint needs.
 
 :class:`Stepper` is all the runner (:mod:`sskt.dem.run.runner`) knows of the engine. The choice of
-engine for a case (periodic frictionless, or the Lees–Edwards/frictional one) is made here and
+engine for a case (boundary and contact law) is made here and
 nowhere else.
 """
 
@@ -12,7 +12,6 @@ import numpy as np
 
 from ..engine.contact import ContactParams
 from ..engine.engine import Engine
-from ..engine.engine_shear import ShearEngine
 from ..engine.friction import FrictionParams
 from ..engine.state import State
 
@@ -45,8 +44,8 @@ class Stepper:
             friction = None
             if mat.mu > 0:
                 friction = FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
-            self.engine = ShearEngine(state, params, case.dt, skin, shear_rate=self.shear_rate, friction=friction,
-                                      steps_per_contact=case.run.dt_per_contact, log=log)
+            self.engine = Engine(state, params, case.dt, skin, case.run.dt_per_contact, log=log,
+                                 shear_rate=self.shear_rate, friction=friction)
         else:
             self.engine = Engine(state, params, case.dt, skin, case.run.dt_per_contact, log=log)
 
