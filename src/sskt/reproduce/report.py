@@ -44,9 +44,9 @@ def measured_text(row: dict) -> str:
 def claims_text(results: dict) -> str:
     """Plain-text claims table for the terminal."""
     rows = claims_rows(results)
-    lines = [f"{'recipe':<10}{'verdict':<15}{'measured':>22}  {'criterion':<28}claim"]
+    lines = [f"{'recipe':<10}{'verdict':<15}{'measured':>22}  {'criterion':<28}  claim"]
     for r in rows:
-        lines.append(f"{r['recipe']:<10}{r['verdict']:<15}{measured_text(r):>22}  {r.get('criterion', ''):<28}{r['statement']}")
+        lines.append(f"{r['recipe']:<10}{r['verdict']:<15}{measured_text(r):>22}  {r.get('criterion', ''):<28}  {r['statement']}")
     return "\n".join(lines)
 
 
