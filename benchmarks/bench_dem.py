@@ -35,7 +35,7 @@ from numba import njit
 
 from sskt import Material, model
 from sskt.dem import case_from_dict, initial_state
-from sskt.dem.engine import simulate
+from sskt.dem.engine import simulate, specialize
 from sskt.dem.engine.contact import ContactParams
 from sskt.dem.engine.engine import Engine, set_threads
 from sskt.dem.engine.friction import FrictionParams
@@ -132,9 +132,9 @@ def gather_probe(case, state, threads: int, sweeps: int = 5) -> float:
     best = math.inf
     for _ in range(sweeps):
         t0 = time.perf_counter()
-        simulate.kick_drift(False, False, eng.x, eng.v, eng.vp, eng.f, eng.w, eng.wp, eng.tq, eng.inv_mass,
-                            eng.inv_inertia, eng.box, 0.0, 0.0, 0.0, eng.chunk_lo, eng.vmax_chunk, eng.cross_chunk,
-                            eng.touch[(eng.step + 1) % 2])
+        specialize.call(simulate.kick_drift, False, False, eng.x, eng.v, eng.vp, eng.f, eng.w, eng.wp, eng.tq,
+                        eng.inv_mass, eng.inv_inertia, eng.box, 0.0, 0.0, 0.0, eng.chunk_lo, eng.vmax_chunk,
+                        eng.cross_chunk, eng.touch[(eng.step + 1) % 2])
         _gather(*args)
         best = min(best, time.perf_counter() - t0)
     return best / eng.n * 1e9

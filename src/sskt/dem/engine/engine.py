@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from ..._validate import ParameterError, RunError
-from . import guard, quantity, simulate
+from . import guard, quantity, simulate, specialize
 from .contact import ContactParams
 from .friction import FrictionParams, sphere_inertia
 from .lees_edwards import offset_at
@@ -234,10 +234,10 @@ class Engine:
     def rebuild(self) -> None:
         """Sort particles by cell and rebuild the neighbour list now (history carried over)."""
         while True:
-            status, mx, total = simulate.rebuild(
-                self.sheared, self.frictional, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
-                self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch, self.rows, self.count,
-                self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.offset, self.ncell,
+            status, mx, total = specialize.call(
+                simulate.rebuild, self.sheared, self.frictional, self.x, self.v, self.vp, self.f, self.w, self.wp,
+                self.tq, self.radius, self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch,
+                self.rows, self.count, self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.offset, self.ncell,
                 self.use_cells, self.skin, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3,
                 self.tmp1, self.pstart, self._track)
             if status == simulate.OVERFLOW:
@@ -275,11 +275,11 @@ class Engine:
         self.f[:] = 0.0  # the pair loop accumulates into f, the torques and the contact counts
         self.tq[:] = 0.0
         self.touch[s % 2] = 0
-        simulate.force_step(self.sheared, self.frictional, self.x, self.vp, self.wp, self.tq, self.radius, self.box,
-                            self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid, self.hist2[c],
-                            self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self._law(), self.dt, s,
-                            self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
-                            self.fbound, numba.get_num_threads())
+        specialize.call(simulate.force_step, self.sheared, self.frictional, self.x, self.vp, self.wp, self.tq,
+                        self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid,
+                        self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self._law(), self.dt, s,
+                        self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
+                        self.fbound, numba.get_num_threads())
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
         if self.frictional:
             self.w -= 0.5 * self.dt * self.tq * self.inv_inertia[:, None]
@@ -293,9 +293,9 @@ class Engine:
         law = self._law()
         while left > 0:
             (status, done, self.step, self.bound, self.cur, self.pending, self.need, self.vmax, self.amax, mx, total,
-             nreb, nfused) = simulate.advance(
-                self.sheared, self.frictional, left, self.step, self.t0, self.bound, self.cur, self.pending, self.need,
-                self.vmax, self.amax, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
+             nreb, nfused) = specialize.call(
+                simulate.advance, self.sheared, self.frictional, left, self.step, self.t0, self.bound, self.cur,
+                self.pending, self.need, self.vmax, self.amax, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
                 self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch, self.rows, self.count,
                 self.nbj2, self.off2, self.rowid, self.hist2, self.box, self.shear_rate, self.ncell, self.use_cells,
                 self.skin, self.rcut, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3, self.tmp1,
@@ -366,9 +366,9 @@ class Engine:
         c = self.cur
         kin = quantity.kinetic_sums(self.x, self.v, self.f, self.inv_mass, self.mass, self.dt, self.shear_rate,
                                     self.box[1], self.chunk_lo).sum(axis=0)
-        con = quantity.contact_sums(self.sheared, self.frictional, self.x, self.vp, self.wp, self.radius, self.box,
-                                    self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.hist2[c],
-                                    self._law(), self.chunk_lo).sum(axis=0)
+        con = specialize.call(quantity.contact_sums, self.sheared, self.frictional, self.x, self.vp, self.wp,
+                              self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c],
+                              self.hist2[c], self._law(), self.chunk_lo).sum(axis=0)
         spin = None
         if self.frictional:
             spin = quantity.spin_sums(self.w, self.tq, self.inv_inertia, self.inertia, self.dt,
