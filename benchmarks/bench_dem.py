@@ -145,7 +145,7 @@ def step_bytes(eng: Engine) -> float:
     n = eng.n
     per_particle = 4 * 24 + 2 * 8 + 2 * 4  # x, v, vp, f; radius, inv_mass; touch (2 rows)
     entries = float(eng.off2[eng.cur, -1]) / n  # nbj, rowid (int32) + history per list entry
-    return per_particle + entries * (4 + 4 + eng.hist2.shape[2] * 8)
+    return per_particle + entries * (4 + 4 + eng.hist2.shape[1] * 8)
 
 
 def build_probe(case, state, threads: int, builds: int = 3) -> float:

@@ -33,7 +33,7 @@ def _assert_same_run(a, b):
     assert a.take_events().tolist() == b.take_events().tolist()
     assert np.array_equal(a.duration_histogram()[0], b.duration_histogram()[0])
     ha, hb = a.hist2[a.cur], b.hist2[b.cur]
-    assert np.array_equal(ha[:, :2], hb[:, :2])  # start step and binary flag of every entry
+    assert np.array_equal(ha[:2], hb[:2])  # start step and binary flag of every entry
 
 
 @pytest.mark.parametrize("rate", [0.0, RATE])

@@ -192,13 +192,13 @@ class Engine:
         self.count = np.zeros(n, dtype=np.int32)
         nbj2 = np.zeros((2, entries), dtype=np.int32)
         rowid = np.zeros(entries, dtype=np.int32)  # row of each entry of the current list
-        hist2 = np.zeros((2, entries, self.hist_fields))
-        hist2[..., 0] = INACTIVE
+        hist2 = np.zeros((2, self.hist_fields, entries))  # field-major (see sskt.dem.engine.partition)
+        hist2[:, 0, :] = INACTIVE
         if keep:
             old = self.nbj2.shape[1]
             nbj2[:, :old] = self.nbj2
             rowid[:old] = self.rowid
-            hist2[:, :old, :] = self.hist2
+            hist2[:, :, :old] = self.hist2
         else:
             self.off2 = np.zeros((2, n + 1), dtype=np.int64)
         self.nbj2, self.rowid, self.hist2 = nbj2, rowid, hist2
@@ -264,7 +264,7 @@ class Engine:
                     row = values[m, :nf].copy()
                     if nf > HIST_SPRING:
                         row[HIST_SPRING:HIST_SPRING + 3] *= sign
-                    hist[lo + hit[0], :nf] = row
+                    hist[:nf, lo + hit[0]] = row
                     break
             else:
                 raise EngineError("state contact history names a pair that is not within the list cutoff")
@@ -406,9 +406,9 @@ class Engine:
         nbj, off, hist = self.nbj2[c], self.off2[c], self.hist2[c]
         total = int(off[-1])
         i = np.repeat(np.arange(self.n), np.diff(off))
-        e = np.nonzero(hist[:total, 0] > ACTIVE_ABOVE)[0]
+        e = np.nonzero(hist[0, :total] > ACTIVE_ABOVE)[0]
         i, j = i[e], nbj[e].astype(np.int64)
-        h = hist[e, :].copy()
+        h = hist[:, e].T.copy()
         if self.hist_fields > HIST_SPRING:
             h[i > j, HIST_SPRING:HIST_SPRING + 3] *= -1.0
         return np.stack([np.minimum(i, j), np.maximum(i, j)], axis=1).astype(np.int64), h

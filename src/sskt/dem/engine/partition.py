@@ -3,7 +3,7 @@
 Layout (all fixed capacity, allocated outside the hot loop, grown on overflow — never silent).
 
 * The engine uses a *half* list, each pair once, compact (CSR, see :func:`compact_rows`):
-  row i is ``nbj[off[i]:off[i+1]]`` and its history ``hist[off[i]:off[i+1], :]``; ``rowid[e]``
+  row i is ``nbj[off[i]:off[i+1]]`` and its history ``hist[:, off[i]:off[i+1]]``; ``rowid[e]``
   names the row of entry e (the pair loop runs over entries).
   :func:`build_half_list` fills a fixed-stride scratch buffer ``rows[i, :count[i]]`` first with the
   j of the backward half-stencil (the j that precede i in cell order); :func:`build_list_brute`
@@ -13,7 +13,9 @@ Layout (all fixed capacity, allocated outside the hot loop, grown on overflow �
 * :func:`build_list` (the initialiser) uses the *full* fixed-stride list
   ``nbj[i, :count[i]]`` (int32): every j with |x_i − x_j| < r_i + r_j + skin, so each pair appears
   twice, (i, j) and (j, i).
-* ``hist[..., :]`` (float64, ``HIST_FIELDS`` wide): the history of the contact of an entry. Field
+* ``hist[:, e]`` (float64, ``HIST_FIELDS`` rows, one column per entry e, stored field-major so
+  that the pair loop's per-entry read of ``HIST_START`` streams 8 bytes per entry whatever the
+  number of fields): the history of the contact of an entry. Field
   ``HIST_START`` holds the (fractional) step at which the current overlap began, or
   :data:`INACTIVE`; ``HIST_NONBINARY`` is 1.0 once either partner touched a third particle during
   the contact. A frictional model adds fields (e.g. a tangential spring displacement) by widening
@@ -50,7 +52,7 @@ HIST_NAMES_FRICTION = ("start_step", "nonbinary", "spring_x", "spring_y", "sprin
 MIN_CHUNK_PLANES = 2
 #: Sentinel of HIST_START for a pair that is not in contact.
 INACTIVE = -1.0e300
-#: Test for an active contact: ``hist[i, k, HIST_START] > ACTIVE_ABOVE``.
+#: Test for an active contact: ``hist[HIST_START, e] > ACTIVE_ABOVE``.
 ACTIVE_ABOVE = -1.0e299
 
 
@@ -223,7 +225,7 @@ def initial_capacity(phi_local: float, cutoff_over_d: float) -> int:
 
 # ---------------------------------------------------------------------------------------------
 # Compact (CSR) half list used by the periodic engine: row i is nbj[off[i]:off[i+1]], history
-# hist[off[i]:off[i+1], :]. Rows are built into a fixed-stride scratch buffer by build_half_list,
+# hist[:, off[i]:off[i+1]]. Rows are built into a fixed-stride scratch buffer by build_half_list,
 # then compacted, so the hot loop streams only the entries that exist.
 
 
@@ -261,17 +263,17 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
     guarantees it).
     """
     n = order.shape[0]
-    nf = new_hist.shape[1]
+    nf = new_hist.shape[0]
     for i in prange(n):
         for e in range(new_off[i], new_off[i + 1]):
-            new_hist[e, 0] = INACTIVE
+            new_hist[0, e] = INACTIVE
             for f in range(1, nf):
-                new_hist[e, f] = 0.0
+                new_hist[f, e] = 0.0
     lost = 0
     for i in prange(n):
         io = order[i]
         for eo in range(old_off[io], old_off[io + 1]):
-            if old_hist[eo, 0] > ACTIVE_ABOVE:
+            if old_hist[0, eo] > ACTIVE_ABOVE:
                 jn = inv_order[old_nbj[eo]]
                 hit = -1
                 for e in range(new_off[i], new_off[i + 1]):
@@ -289,10 +291,10 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
                     lost += 1
                 else:
                     for f in range(nf):
-                        new_hist[hit, f] = old_hist[eo, f]
+                        new_hist[f, hit] = old_hist[f, eo]
                     if flip and nf > HIST_SPRING:
                         for f in range(HIST_SPRING, HIST_SPRING + 3):
-                            new_hist[hit, f] = -old_hist[eo, f]
+                            new_hist[f, hit] = -old_hist[f, eo]
     return lost
 
 

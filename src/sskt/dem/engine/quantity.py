@@ -135,14 +135,14 @@ def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
                     F0, F1, F2 = fn * n0, fn * n1, fn * n2
                     if fric:
                         vt0, vt1, vt2 = contact_point_velocity(wp, radius[i], radius[j], i, j, n0, n1, n2, w0, w1, w2)
-                        q0 = hist[kk, HIST_SPRING]
-                        q1 = hist[kk, HIST_SPRING + 1]
-                        q2 = hist[kk, HIST_SPRING + 2]
+                        q0 = hist[HIST_SPRING, kk]
+                        q1 = hist[HIST_SPRING + 1, kk]
+                        q2 = hist[HIST_SPRING + 2, kk]
                         F0 += -k_t * q0 - eta_t * vt0
                         F1 += -k_t * q1 - eta_t * vt1
                         F2 += -k_t * q2 - eta_t * vt2
                         s[11] += 0.5 * k_t * (q0 * q0 + q1 * q1 + q2 * q2)
-                        s[12] += hist[kk, HIST_SLIDING]
+                        s[12] += hist[HIST_SLIDING, kk]
                     s[0] += 1.0
                     s[1] += en
                     s[2] += d0 * F0

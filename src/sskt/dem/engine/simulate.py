@@ -291,7 +291,7 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
         sig = radius[i] + radius[j]
         # read for every entry (when tracking): a sequential stream, where reads of the contacts'
         # entries alone would be scattered misses once the list outgrows the cache
-        live = track and hist[kk, HIST_START] > ACTIVE_ABOVE
+        live = track and hist[HIST_START, kk] > ACTIVE_ABOVE
         if r2 < sig * sig:
             r = math.sqrt(r2)
             inv_r = 1.0 / r
@@ -317,12 +317,12 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
                 rj = radius[j]
                 vt0, vt1, vt2 = contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2)
                 s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
-                    hist[kk, HIST_SPRING], hist[kk, HIST_SPRING + 1], hist[kk, HIST_SPRING + 2], vt0, vt1, vt2,
+                    hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], vt0, vt1, vt2,
                     n0, n1, n2, fn, k_t, eta_t, mu, dt)
-                hist[kk, HIST_SPRING] = s0
-                hist[kk, HIST_SPRING + 1] = s1
-                hist[kk, HIST_SPRING + 2] = s2
-                hist[kk, HIST_SLIDING] = sliding
+                hist[HIST_SPRING, kk] = s0
+                hist[HIST_SPRING + 1, kk] = s1
+                hist[HIST_SPRING + 2, kk] = s2
+                hist[HIST_SLIDING, kk] = sliding
                 g0 += ft0
                 g1 += ft1
                 g2 += ft2
@@ -359,14 +359,14 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
                 continue
             if live:
                 if c_prev[i] > 1 or c_prev[j] > 1:
-                    hist[kk, HIST_NONBINARY] = 1.0
+                    hist[HIST_NONBINARY, kk] = 1.0
             else:
-                hist[kk, HIST_START] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
-                hist[kk, HIST_NONBINARY] = 0.0
+                hist[HIST_START, kk] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
+                hist[HIST_NONBINARY, kk] = 0.0
                 acc_c[EV_BEGUN] += 1.0
         elif live:  # a live contact that no longer overlaps has ended
-            t0 = hist[kk, HIST_START]
-            nonbinary = hist[kk, HIST_NONBINARY]
+            t0 = hist[HIST_START, kk]
+            nonbinary = hist[HIST_NONBINARY, kk]
             if c_prev[i] > 1 or c_prev[j] > 1:
                 nonbinary = 1.0
             w0 = vp[i, 0] - vp[j, 0]
@@ -381,13 +381,13 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
                 acc_c[EV_ENDED_BINARY] += 1.0
                 acc_c[EV_DURATION_BINARY_SUM] += dur
             dur_c[_duration_bin(dur, bins_per_step, nb)] += 1.0
-            hist[kk, HIST_START] = INACTIVE
-            hist[kk, HIST_NONBINARY] = 0.0
+            hist[HIST_START, kk] = INACTIVE
+            hist[HIST_NONBINARY, kk] = 0.0
             if fric:
-                hist[kk, HIST_SPRING] = 0.0
-                hist[kk, HIST_SPRING + 1] = 0.0
-                hist[kk, HIST_SPRING + 2] = 0.0
-                hist[kk, HIST_SLIDING] = 0.0
+                hist[HIST_SPRING, kk] = 0.0
+                hist[HIST_SPRING + 1, kk] = 0.0
+                hist[HIST_SPRING + 2, kk] = 0.0
+                hist[HIST_SLIDING, kk] = 0.0
     return fnm, cm
 
 
