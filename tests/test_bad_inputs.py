@@ -552,16 +552,22 @@ def test_a_run_beyond_memory_is_refused_with_the_estimate(tmp_path, capsys, monk
     assert_one_line(rc, err, 2, ["memory", "MiB", "n_particles = 200"])
 
 
-def test_the_memory_estimate_is_about_what_the_engine_holds():
-    """The estimate is within a factor 2 of the engine's own array bytes (and above them)."""
+@pytest.mark.parametrize("data", [BASE, SHEAR, _set(SHEAR, "material.mu", 0.0)], ids=["gas", "sheared-frictional",
+                                                                                    "sheared"])
+def test_the_memory_estimate_is_about_what_the_engine_holds(data):
+    """The estimate is above the engine's own array bytes and within a factor 2.5 of them, for every
+    boundary and contact law."""
     from sskt.dem import case_from_dict, initial_state
     from sskt.dem.engine.contact import ContactParams
     from sskt.dem.engine.engine import Engine
+    from sskt.dem.engine.friction import FrictionParams
     from sskt.dem.run.limits import memory_estimate
 
-    case = case_from_dict(_set(BASE, "system.n_particles", 2000))
-    eng = Engine(initial_state(case), ContactParams.from_material(case.material_obj()), case.dt,
-                 case.neighbor.skin * case.material.d)
+    case = case_from_dict(_set(data, "system.n_particles", 2000))
+    mat = case.material_obj()
+    rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
+    eng = Engine(initial_state(case), ContactParams.from_material(mat), case.dt, case.neighbor.skin * mat.d,
+                 shear_rate=rate, friction=FrictionParams.from_material(mat) if mat.mu > 0 else None)
     est = memory_estimate(case)
     assert eng.memory_bytes() < est < 2.5 * eng.memory_bytes()
 

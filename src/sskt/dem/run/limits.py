@@ -99,10 +99,11 @@ def memory_estimate(case) -> int:
     """Bytes a built-in run of ``case`` holds at its peak (engine arrays, list, series), an estimate.
 
     Per particle: about 220 B of state and scratch arrays plus 44 B per neighbour-list entry (two
-    buffers of indices and contact history) and 4 B per slot of the build rows (periodic engine;
-    the Lees–Edwards/frictional engine carries spins and a full list: twice that), and 30 % for the
-    initial packing and the state copies; plus 16 B per number of the sampled series (about 40
-    columns per sample).
+    buffers of indices and two history fields, and the entry's row) and 4 B per slot of the build
+    rows; friction adds spins, their half-step copy and torques (72 B per particle) and four more
+    history fields (64 B per entry over the two buffers); the Lees–Edwards boundary adds nothing.
+    Then 30 % for the initial packing and the state copies, plus 16 B per number of the sampled
+    series (about 40 columns per sample).
     """
     n = case.system.n_particles
     phi = case.system.phi
@@ -110,8 +111,8 @@ def memory_estimate(case) -> int:
     entries = 8.0 * phi * cut**3 * 0.75
     rows = 8.0 * phi * cut**3 * 1.5 * 1.5 + 6
     per_particle = 220.0 + 44.0 * entries + 4.0 * rows
-    if case.flow.kind == "shear" or case.material.mu > 0:
-        per_particle *= 2.0
+    if case.material.mu > 0:
+        per_particle += 72.0 + 64.0 * entries
     n_samples = case.n_steps // max(1, case.sample_every_steps) + 2
     return int(1.3 * n * per_particle + 16.0 * 40 * n_samples)
 

@@ -327,9 +327,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
         facts = stp.facts()
         summary["run"] = {"n_particles": n, "steps": stp.step, "wall_s": wall, "particle_steps_per_s": pps,
                           "threads": nthreads, "list_builds": facts["list_builds"], "overflows": facts["overflows"],
-                          "stopped_early": stopped, "backend": "builtin"}
-        if adds.kernel:
-            summary["run"]["kernel"] = adds.kernel
+                          "stopped_early": stopped, "backend": "builtin", "kernel": adds.kernel}
         finish_summary(summary, case, columns)
         counts, edges = stp.duration_histogram()
         if out is not None:

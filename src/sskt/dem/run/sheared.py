@@ -77,13 +77,14 @@ class ShearAdditions:
     """The sheared/frictional part of a run: per-sample extras, their checkpoint arrays, the
     ``shear`` block of the summary and ``velocity_profile.csv``."""
 
-    kernel = "lees-edwards/friction"
-
     def __init__(self, case: Case):
         self.case = case
         mat = case.material_obj()
         self.mu = mat.mu
         self.shear_rate = float(case.flow.shear_rate) if case.flow.kind == "shear" else 0.0
+        #: the engine's specialization: boundary / contact law
+        self.kernel = (("lees-edwards" if self.shear_rate > 0 else "periodic") + "/"
+                       + ("frictional" if self.mu > 0 else "frictionless"))
         self.t_c = mat.contact_time
         self.nbins = profile_bins(case)
         self.diss: list = []
@@ -171,7 +172,7 @@ class ShearAdditions:
 class PeriodicAdditions:
     """A periodic frictionless run adds nothing (the same methods as :class:`ShearAdditions`)."""
 
-    kernel = None
+    kernel = "periodic/frictionless"
 
     def __init__(self, case: Case):
         self.case = case
