@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dem.engine import quantity as qs
-from ..dem.engine.partition import build_half_list, build_list_brute, cell_grid, cell_sort
+from ..dem.engine import specialize
+from ..dem.engine.partition import build_half_list, build_list_brute, cell_buffers, cell_sort
 from ..dem.engine.state import State
 from .reader import Frame, TrajectoryError
 
@@ -209,13 +210,7 @@ def contact_list(p: Particles) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     """
     n = p.n
     rmax = float(p.radius.max())
-    ncell = cell_grid(p.box, 2.0 * rmax)
-    use_cells = bool(np.all(ncell >= 3))
-    if not use_cells:
-        ncell = np.ones(3, dtype=np.int64)
-    cell_of = np.zeros(n, dtype=np.int64)
-    cell_start = np.zeros(int(np.prod(ncell)) + 1, dtype=np.int64)
-    order = np.zeros(n, dtype=np.int64)
+    ncell, use_cells, cell_of, cell_start, order = cell_buffers(p.box, 2.0 * rmax, n)
     cell_sort(p.x, p.box, ncell, cell_of, cell_start, order)
     xs = np.ascontiguousarray(p.x[order])
     rs = np.ascontiguousarray(p.radius[order])
@@ -256,10 +251,10 @@ def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, friction
     zeros = np.zeros((n, 3))
     kin = qs.kinetic_sums(xs, vs, zeros, 1.0 / ms, ms, 0.0, shear_rate, p.box[1], chunk_lo).sum(axis=0)
     ws = zeros if p.omega is None else np.ascontiguousarray(p.omega[order])
-    hist = np.zeros((1, 2))  # no spring history in a frame: the frictionless law
+    hist = np.zeros((2, 1))  # no spring history in a frame: the frictionless law
     law = (float(k), float(eta_n), bool(clip_attractive), 0.0, 0.0, 0.0)
-    con = qs.contact_sums(True, False, xs, vs, ws, rs, p.box, shear_rate, p.offset, nbj, off, hist, law,
-                          chunk_lo).sum(axis=0)
+    con = specialize.call(qs.contact_sums, True, False, xs, vs, ws, rs, p.box, shear_rate, p.offset, nbj, off,
+                          hist, law, chunk_lo).sum(axis=0)
     spin = None
     if p.omega is not None:
         inertia = 0.4 * ms * rs**2

@@ -61,6 +61,21 @@ def cell_grid(box: np.ndarray, cutoff: float) -> np.ndarray:
     return np.maximum(1, np.floor(np.asarray(box, dtype=np.float64) / cutoff).astype(np.int64))
 
 
+def cell_buffers(box: np.ndarray, cutoff: float, n: int):
+    """The cell grid for list cutoff ``cutoff`` [m] and the arrays :func:`cell_sort` fills for ``n``
+    particles: (ncell, use_cells, cell_of, cell_start, order).
+
+    Cells are used when every dimension has at least 3 (the stencil must not see a cell twice);
+    otherwise ``ncell`` is (1, 1, 1) and the lists are built by brute force.
+    """
+    ncell = cell_grid(box, cutoff)
+    use_cells = bool(np.all(ncell >= 3))
+    if not use_cells:
+        ncell = np.ones(3, dtype=np.int64)
+    return (ncell, use_cells, np.zeros(n, dtype=np.int64), np.zeros(int(np.prod(ncell)) + 1, dtype=np.int64),
+            np.zeros(n, dtype=np.int64))
+
+
 @njit(cache=True)
 def cell_sort(x, box, ncell, cell_of, cell_start, order):
     """Stable counting sort of particles by cell: ``order[k]`` is the k-th particle in cell order.

@@ -19,7 +19,7 @@ from numba import njit, prange
 
 from ..._validate import ParameterError
 from .case import PHI_MAX_INIT, Case
-from ..engine.partition import brute_force_contacts, build_list, build_list_brute, cell_grid, cell_sort
+from ..engine.partition import brute_force_contacts, build_list, build_list_brute, cell_buffers, cell_sort
 from ..engine.space import min_image, wrap
 from ..engine.state import State
 
@@ -122,13 +122,7 @@ def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_
     n = x.shape[0]
     skin = 0.3 * sigma
     cutoff = sigma + skin
-    ncell = cell_grid(box, cutoff)
-    use_cells = bool(np.all(ncell >= 3))
-    if not use_cells:
-        ncell = np.ones(3, dtype=np.int64)
-    cell_of = np.zeros(n, dtype=np.int64)
-    cell_start = np.zeros(int(np.prod(ncell)) + 1, dtype=np.int64)
-    order = np.zeros(n, dtype=np.int64)
+    ncell, use_cells, cell_of, cell_start, order = cell_buffers(box, cutoff, n)
     cap = 48
     v = np.zeros_like(x)
     f = np.zeros_like(x)
