@@ -11,7 +11,7 @@ from .._validate import ParameterError, writable_folder
 
 @click.group("dem")
 def dem() -> None:
-    """Soft-sphere DEM engine (built-in, Numba): periodic homogeneous granular gases."""
+    """Soft-sphere DEM engine (built-in, Numba): periodic gases or Lees–Edwards shear, frictionless or frictional."""
 
 
 @dem.command("run")
@@ -73,6 +73,27 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
 
 
 run_cmd.name = "run"
+
+
+@dem.command("compile")
+@click.option("--only", "only", multiple=True,
+              type=click.Choice(["periodic/frictionless", "periodic/frictional", "lees-edwards/frictionless",
+                                 "lees-edwards/frictional"]),
+              help="compile these boundary/contact-law combinations only (repeatable; default: all four)")
+def compile_cmd(only: tuple[str, ...]) -> None:
+    """Compile the engine's kernels now (a minute or two each from an empty cache; cached on disk).
+
+    Run it once after installing or upgrading, before starting several runs at once: Numba's disk
+    cache does not survive two processes compiling the same kernel together. ``sskt dem sweep`` does
+    this by itself before it starts its workers.
+    """
+    import time
+
+    from .run.compile import compile_kernels
+
+    t0 = time.perf_counter()
+    done = compile_kernels(only or None, log=lambda line: click.echo(f"compiled {line}"))
+    click.echo(f"{len(done)} kernel combination(s) ready in {time.perf_counter() - t0:.1f} s")
 
 
 def _register_optional() -> None:

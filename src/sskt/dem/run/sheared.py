@@ -29,6 +29,7 @@ import warnings
 import numpy as np
 
 from .case import Case
+from .compile import combination
 from ...theory.scales import reduced_stiffness
 from ..engine.lees_edwards import streaming_velocity
 from ..engine.quantity import block_average
@@ -82,9 +83,7 @@ class ShearAdditions:
         mat = case.material_obj()
         self.mu = mat.mu
         self.shear_rate = float(case.flow.shear_rate) if case.flow.kind == "shear" else 0.0
-        #: the engine's specialization: boundary / contact law
-        self.kernel = (("lees-edwards" if self.shear_rate > 0 else "periodic") + "/"
-                       + ("frictional" if self.mu > 0 else "frictionless"))
+        self.kernel = combination(case)  #: the engine's specialization: boundary / contact law
         self.t_c = mat.contact_time
         self.nbins = profile_bins(case)
         self.diss: list = []

@@ -307,6 +307,12 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
     _write_table(table, points, status)
     if not todo:
         return [status[p.case_id] | {"case_id": p.case_id} for p in points]
+    if spec.settings.backend == "builtin" and runner is run_point and workers > 1:
+        # the workers would compile the same kernels at once, which Numba's disk cache does not survive
+        from .compile import combination, compile_kernels
+
+        echo("sweep: compiling the engine's kernels for these cases (loaded from the cache if compiled before)")
+        compile_kernels(sorted({combination(p.case) for p in todo}), log=lambda line: echo(f"  kernels {line}"))
     ctx = multiprocessing.get_context("spawn")  # no forked Numba/MPI state in the workers
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
     futures = {}

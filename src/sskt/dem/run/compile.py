@@ -1,0 +1,67 @@
+"""Compile the engine's kernels ahead of the first run: ``sskt dem compile``.
+
+The engine's kernels are compiled by Numba on first use, one specialization per boundary and
+contact law (:mod:`sskt.dem.engine.simulate`), and cached on disk beside the package; each takes
+a minute or two from an empty cache. :func:`compile_kernels` runs a tiny case of each combination
+asked for (periodic or sheared, frictionless or frictional) in this process, so the cache holds
+them all afterwards.
+
+Numba's disk cache is not safe against two processes compiling the same kernel at the same time
+(the index of one and the data of the other can end up side by side: a crash, or the wrong code,
+on a later load — numba issue 4807). So the kernels are compiled here, one process, and
+:func:`sskt.dem.run.sweep.run_sweep` calls this for the combinations of its cases before it starts
+its worker processes; start concurrent runs of your own only after ``sskt dem compile``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Iterable
+
+#: The four boundary × contact-law combinations, by name: (sheared, frictional).
+COMBINATIONS = {
+    "periodic/frictionless": (False, False),
+    "periodic/frictional": (False, True),
+    "lees-edwards/frictionless": (True, False),
+    "lees-edwards/frictional": (True, True),
+}
+
+
+def combination(case) -> str:
+    """The name (a key of :data:`COMBINATIONS`) of the kernels a built-in run of ``case`` uses."""
+    sheared = case.flow.kind == "shear"
+    return ("lees-edwards" if sheared else "periodic") + "/" + ("frictional" if case.material.mu > 0 else
+                                                                "frictionless")
+
+
+def _tiny_case(sheared: bool, frictional: bool):
+    from .case import case_from_dict
+
+    mu = 0.5 if frictional else 0.0
+    if sheared:
+        data = {"material": {"d": 1e-3, "rho": 2500.0, "k_star": 1e4, "e": 0.7, "mu": mu},
+                "system": {"n_particles": 300, "phi": 0.4, "seed": 1}, "initial": {"T_k": 1e-6},
+                "run": {"strain": 0.05}, "flow": {"kind": "shear", "shear_rate": 10.0}}
+    else:
+        data = {"material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.7, "mu": mu},
+                "system": {"n_particles": 300, "phi": 0.3, "seed": 1}, "initial": {"T_k": 1e-4},
+                "run": {"duration": 1e-3}}
+    return case_from_dict(data)
+
+
+def compile_kernels(names: Iterable[str] | None = None, log: Callable[[str], None] | None = None) -> dict[str, float]:
+    """Compile (or load from the disk cache) the kernels of the named combinations (default: all
+    four) by running a tiny case of each; returns the seconds each took."""
+    from .runner import run
+
+    names = list(COMBINATIONS) if names is None else list(dict.fromkeys(names))
+    out = {}
+    for name in names:
+        if name not in COMBINATIONS:
+            raise ValueError(f"unknown kernel combination {name!r}: one of {', '.join(COMBINATIONS)}")
+        t0 = time.perf_counter()
+        run(_tiny_case(*COMBINATIONS[name]), progress=False)
+        out[name] = time.perf_counter() - t0
+        if log is not None:
+            log(f"{name}: {out[name]:.1f} s")
+    return out
