@@ -114,10 +114,13 @@ def _fire_step(x, v, f, box, state, max_move):
     return min(math.sqrt(moved), max_move * math.sqrt(3.0))
 
 
-def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_iter: int = 200_000) -> np.ndarray:
+def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_iter: int = 200_000,
+                  patience: int = 20_000) -> np.ndarray:
     """Minimise the overlap energy of spheres of diameter ``sigma`` until every overlap < ``tol``.
 
-    Units are arbitrary but shared (the caller uses d = 1). Returns the relaxed positions.
+    Units are arbitrary but shared (the caller uses d = 1). Returns the relaxed positions. Raises
+    :class:`PackingStalled` after ``max_iter`` iterations, or once the largest overlap has not
+    fallen below 0.999 of its lowest value for ``patience`` iterations (a jammed box).
     """
     n = x.shape[0]
     skin = 0.3 * sigma
@@ -129,6 +132,7 @@ def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_
     fire = np.array([0.05, 0.1, 0.0])
     moved = math.inf
     nbj = count = None
+    lowest, improved = math.inf, 0
     for it in range(max_iter):
         if moved > 0.5 * skin:
             cell_sort(x, box, ncell, cell_of, cell_start, order)
@@ -148,6 +152,11 @@ def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_
         worst = _overlap_forces(x, sigma, box, nbj, count, f)
         if worst < tol:
             return x
+        if worst < 0.999 * lowest:
+            lowest, improved = worst, it
+        elif it - improved > patience:
+            raise PackingStalled(f"packing stalled: the largest overlap stayed at {worst:.3g} sigma for {patience} "
+                                 "iterations")
         moved += 2.0 * _fire_step(x, v, f, box, fire, 0.05 * sigma)
     raise PackingStalled(f"packing did not relax within {max_iter} iterations (max overlap {worst:.3g} sigma)")
 
