@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._jsonable import jsonable
+
 
 def _pyplot():
     import matplotlib
@@ -21,18 +23,6 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    return x
 
 
 def write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
@@ -57,7 +47,7 @@ def write_figure(out: Path, stem: str, fig, columns: dict[str, np.ndarray], para
     fig.savefig(paths[0], dpi=130)
     plt.close(fig)
     write_csv(paths[1], columns)
-    paths[2].write_text(json.dumps(_jsonable(params), indent=2) + "\n")
+    paths[2].write_text(json.dumps(jsonable(params), indent=2) + "\n")
     return paths
 
 

@@ -24,7 +24,7 @@ from scipy.optimize import brentq
 
 from .. import Material, model
 from ..theory.scales import haff_rate
-from .core import ERR_SEEDS, Context, Sample, block_mean, claim, derive, figure, flows_function, fnum, \
+from .core import ERR_SEEDS, Context, Sample, block_mean, claim, derive, figure, flows_function, \
     recipe, rms, rms_rel_err, save_figure, seed_mean, write_csv
 from .gas import STYLE, stiffness_for
 

@@ -32,6 +32,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import provenance
+from .._jsonable import jsonable
 
 SIZES = ("tiny", "quick", "full")
 
@@ -329,26 +330,9 @@ def _cell(x):
     return x
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_jsonable(v) for v in x.tolist()]
-    if isinstance(x, (np.floating, float)):
-        x = float(x)
-        return x if math.isfinite(x) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    return x
-
-
 def write_json(path: Path, data: dict) -> Path:
     """Write ``data`` as indented JSON (NaN and infinities as null), atomically."""
-    _atomic_write(Path(path), json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
+    _atomic_write(Path(path), json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
     return Path(path)
 
 
