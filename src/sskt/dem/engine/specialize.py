@@ -11,7 +11,7 @@ per flag values and argument types and then calls the compiled specialization di
 
 The argument types are recognised by the fingerprints Numba's own dispatcher keys its type cache on
 (a few bytes per argument: kind, dimensions, layout, dtype; about 0.3 µs each); where those are not
-available, by :func:`numba.typeof` (about 20 µs per array).
+available, by ``numba.typeof`` (about 20 µs per array).
 """
 
 from __future__ import annotations

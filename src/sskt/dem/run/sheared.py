@@ -29,7 +29,7 @@ import warnings
 import numpy as np
 
 from .case import Case
-from .compile import combination
+from .combination import combination
 from ...theory.scales import reduced_stiffness
 from ..engine.lees_edwards import streaming_velocity
 from ..engine.quantity import block_average
