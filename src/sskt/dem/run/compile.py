@@ -8,7 +8,8 @@ them all afterwards.
 
 Numba's disk cache is not safe against two processes compiling the same kernel at the same time
 (the index of one and the data of the other can end up side by side: a crash, or the wrong code,
-on a later load — numba issue 4807). So the kernels are compiled here, one process, and
+on a later load; reported to Numba as "Cache causes Segmentation Faults when generated in
+parallel"). So the kernels are compiled here, in one process, and
 :func:`sskt.dem.run.sweep.run_sweep` calls this for the combinations of its cases before it starts
 its worker processes; start concurrent runs of your own only after ``sskt dem compile``.
 """
