@@ -4,7 +4,8 @@ import pytest
 
 from sskt.cli import main
 from sskt.dem import case_from_dict
-from sskt.dem.run.compile import COMBINATIONS, combination, compile_kernels
+from sskt.dem.run.combination import COMBINATIONS, combination
+from sskt.dem.run.compile import compile_kernels
 
 GAS = {"material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9}, "system": {"n_particles": 200, "phi": 0.2},
        "initial": {"T_k": 0.01}, "run": {"duration": 1e-3}}

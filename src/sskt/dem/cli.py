@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from .._validate import ParameterError, writable_folder
+from .run.combination import COMBINATIONS
 
 
 @click.group("dem")
@@ -77,8 +78,7 @@ run_cmd.name = "run"
 
 @dem.command("compile")
 @click.option("--only", "only", multiple=True,
-              type=click.Choice(["periodic/frictionless", "periodic/frictional", "lees-edwards/frictionless",
-                                 "lees-edwards/frictional"]),
+              type=click.Choice(list(COMBINATIONS)),
               help="compile these boundary/contact-law combinations only (repeatable; default: all four)")
 def compile_cmd(only: tuple[str, ...]) -> None:
     """Compile the engine's kernels now (a minute or two each from an empty cache; cached on disk).

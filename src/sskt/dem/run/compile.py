@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Iterable
 
-from .combination import COMBINATIONS, combination  # noqa: F401  (re-exported)
+from .combination import COMBINATIONS
 
 def _tiny_case(sheared: bool, frictional: bool):
     from .case import case_from_dict

@@ -171,10 +171,9 @@ class ShearAdditions:
 class PeriodicAdditions:
     """A periodic frictionless run adds nothing (the same methods as :class:`ShearAdditions`)."""
 
-    kernel = "periodic/frictionless"
-
     def __init__(self, case: Case):
         self.case = case
+        self.kernel = combination(case)
 
     def describe(self) -> str:
         return ""
