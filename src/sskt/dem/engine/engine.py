@@ -25,7 +25,7 @@ from . import guard, quantity, simulate, specialize
 from .contact import ContactParams
 from .friction import FrictionParams, sphere_inertia
 from .lees_edwards import offset_at
-from .partition import (ACTIVE_ABOVE, HIST_FIELDS, HIST_FIELDS_FRICTION, HIST_SPRING, INACTIVE, cell_grid,
+from .partition import (ACTIVE_ABOVE, HIST_FIELDS, HIST_FIELDS_FRICTION, HIST_SPRING, INACTIVE, cell_buffers,
                         force_planes, initial_capacity)
 from .state import State
 
@@ -126,13 +126,7 @@ class Engine:
         self.rcut = 2.0 * float(self.radius.max()) + self.skin
         if self.rcut >= 0.5 * float(self.box.min()):
             raise ValueError(f"box edge {self.box.min():.4g} m must exceed twice the list cutoff {self.rcut:.4g} m")
-        ncell = cell_grid(self.box, self.rcut)
-        self.use_cells = bool(np.all(ncell >= 3))
-        self.ncell = ncell if self.use_cells else np.ones(3, dtype=np.int64)
-        ncells = int(np.prod(self.ncell))
-        self.cell_of = np.zeros(n, dtype=np.int64)
-        self.cell_start = np.zeros(ncells + 1, dtype=np.int64)
-        self.order = np.zeros(n, dtype=np.int64)
+        self.ncell, self.use_cells, self.cell_of, self.cell_start, self.order = cell_buffers(self.box, self.rcut, n)
         self.inv_order = np.zeros(n, dtype=np.int64)
         self.tmp3 = np.zeros((n, 3))
         self.tmp1 = np.zeros(n)
