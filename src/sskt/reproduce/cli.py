@@ -20,7 +20,9 @@ from .core import SIZES
 @click.option("--g0", "g0", type=click.Choice(["torquato", "chialvo-sundaresan"]), default=None,
               help="g0 the shear recipes (table2, fig7) show first; the verdicts under both appear side by side "
                    "[default: torquato].")
-def reproduce(recipe, size, out, force, list_, progress, g0):
+@click.option("--jobs", type=click.IntRange(min=1), default=None,
+              help="DEM runs side by side, in worker processes of CPUs/jobs threads each [default: one per CPU].")
+def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
     """Run a recipe (fig1 ... fig9, table2, h-exact, corrected) or 'all', writing figures, CSVs, cases,
     result.json, and for 'all' the report (report.html, report.md) with one row per claim of the paper."""
     from .core import RECIPES
@@ -41,7 +43,7 @@ def reproduce(recipe, size, out, force, list_, progress, g0):
     log = lambda msg: click.echo(msg, err=True)  # noqa: E731  (progress on stderr, tables on stdout)
     options = {"g0": g0} if g0 else {}
     if recipe == "all":
-        results = run_all(out, size, force=force, progress=progress, log=log, options=options)
+        results = run_all(out, size, force=force, progress=progress, log=log, options=options, jobs=jobs)
         click.echo(claims_text(results))
         failed = [rid for rid, res in results.items() if res.get("status") == "error"]
         if failed:  # a claim that does not hold is a result; a recipe that crashed is a failure
@@ -49,7 +51,7 @@ def reproduce(recipe, size, out, force, list_, progress, g0):
         return
     if recipe not in ids:
         raise click.BadParameter(f"{recipe!r} is unknown: choose one of {', '.join(ids)} or 'all'", param_hint="RECIPE")
-    res = run_recipe(recipe, out, size, force=force, progress=progress, log=log, options=options)
+    res = run_recipe(recipe, out, size, force=force, progress=progress, log=log, options=options, jobs=jobs)
     if recipe == "fig9":
         from .cooling import fig9_table
 

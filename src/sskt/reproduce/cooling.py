@@ -64,12 +64,14 @@ def cooling_case(mat: Material, phi: float, T_k0: float, tau_max: float, n: int,
     }
 
 
+def cooling_runs(mat: Material, phi: float, T_k0: float, tau_max: float, n: int, seeds, tag: str) -> list[tuple[dict, str]]:
+    """The DEM runs of :func:`dem_cooling`: one per seed."""
+    return [(cooling_case(mat, phi, T_k0, tau_max, n, s), f"{tag}_seed{s}") for s in seeds]
+
+
 def dem_cooling(ctx: Context, mat: Material, phi: float, T_k0: float, tau_max: float, n: int, seeds, tag: str) -> dict:
     """Seed-averaged DEM cooling curve: t, τ, θ = T_k/T_k0, T_e/T_k0 (means and standard errors)."""
-    runs = []
-    for s in seeds:
-        series = ctx.dem(cooling_case(mat, phi, T_k0, tau_max, n, s), f"{tag}_seed{s}")
-        runs.append(series)
+    runs = [ctx.dem(case, t) for case, t in cooling_runs(mat, phi, T_k0, tau_max, n, seeds, tag)]
     m = min(len(r["t"]) for r in runs)
     t = runs[0]["t"][:m]
     T0 = np.mean([r["T_k"][0] for r in runs])
@@ -112,6 +114,13 @@ def _choices(ctx: Context, d: float) -> dict:
         "theory_start": "energy-matched: T_k(0) + T_e(T_k(0))/3 = T_k0 of the DEM (paper-literal start in *_literal)",
         "errors": "standard error over independent seeds",
     }
+
+
+def _curve_runs(ctx, cases) -> list[tuple[dict, str]]:
+    """The DEM runs of :func:`_curves` for each (k, T0, tau_max) of ``cases``."""
+    sz = _sizes(ctx)
+    return [run for k, T0, tau_max in cases
+            for run in cooling_runs(_material(k), PHI, T0, tau_max, sz["n"], sz["seeds"], f"cool_T{T0:g}_k{k:g}")]
 
 
 def _curves(ctx, k, T0, tau_max, names):
@@ -165,7 +174,14 @@ def _write(ctx, fname, blocks, header):
 
 
 # ------------------------------------------------------------------------------------------ fig 8
-@recipe("fig8", "Homogeneous cooling, phi = 0.2, e = 0.99: DEM vs classical KT at low and high T_k0")
+def _fig8_panels(ctx: Context):
+    """fig8's panels: (which, T_k0, the k, tau_max) of each."""
+    sz = _sizes(ctx)
+    return (("low", T_LOW, sz["k_low"], sz["tau_low"]), ("high", T_HIGH, sz["k_high"], sz["tau_high"]))
+
+
+@recipe("fig8", "Homogeneous cooling, phi = 0.2, e = 0.99: DEM vs classical KT at low and high T_k0",
+        runs=lambda ctx: _curve_runs(ctx, [(k, T0, tau) for _, T0, ks, tau in _fig8_panels(ctx) for k in ks]))
 def fig8(ctx: Context) -> dict:
     sz = _sizes(ctx)
     d = cooling_diameter()
@@ -173,8 +189,7 @@ def fig8(ctx: Context) -> dict:
     blocks, metrics, missing = {}, {"low": {}, "high": {}}, []
     fits = {"low": {}, "high": {}}  # (DEM, theory) of each case, for the claims' errors
     tau_line = np.linspace(0, max(sz["tau_high"], sz["tau_low"]), 100)
-    for j, (which, T0, ks, tau_max) in enumerate((("low", T_LOW, sz["k_low"], sz["tau_low"]),
-                                                 ("high", T_HIGH, sz["k_high"], sz["tau_high"]))):
+    for j, (which, T0, ks, tau_max) in enumerate(_fig8_panels(ctx)):
         a = ax[0, j]
         for i, k in enumerate(ks):
             mat, dem, th = _curves(ctx, k, T0, tau_max, ("classical",))
@@ -226,7 +241,8 @@ def fig8(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 9
-@recipe("fig9", "Homogeneous cooling: SSKT for each k, and T_k, T_e at t_c/t_f = 0.46 vs the other models")
+@recipe("fig9", "Homogeneous cooling: SSKT for each k, and T_k, T_e at t_c/t_f = 0.46 vs the other models",
+        runs=lambda ctx: _curve_runs(ctx, [(k, T_HIGH, _sizes(ctx)["tau_high"]) for k in _sizes(ctx)["k_high"]]))
 def fig9(ctx: Context) -> dict:
     sz = _sizes(ctx)
     d = cooling_diameter()
@@ -354,30 +370,47 @@ def fig9_table(result: dict) -> str:
 
 
 # ------------------------------------------------------------------------------------------ h-exact
-@recipe("h-exact", "T_e/T_k vs t_c/t_f at e = 0.7 and 0.9: printed H or H_exact? (beyond the paper)")
+HEXACT_PHI, HEXACT_T0, HEXACT_D = 0.3, 1e-2, 1e-3
+
+
+def _hexact_grid(ctx: Context):
+    """h-exact's N, seeds, e and t_c/t_f targets."""
+    return (ctx.pick(tiny=250, quick=600, full=3000), ctx.pick(tiny=(1,), quick=(1, 2), full=(1, 2, 3)),
+            ctx.pick(tiny=(0.7,), quick=(0.7, 0.9), full=(0.7, 0.8, 0.9)),
+            ctx.pick(tiny=(0.1,), quick=(0.05, 0.2), full=(0.05, 0.1, 0.2, 0.3)))
+
+
+def _hexact_case(e: float, kappa: float, n: int, seed: int) -> tuple[dict, str, Material, float]:
+    """One h-exact run: a gas cooling until T_k ≈ 0.3 T_k0 (Haff: tau ≈ 1.65); (case, tag, material, duration)."""
+    phi, T0, d = HEXACT_PHI, HEXACT_T0, HEXACT_D
+    k = stiffness_for(kappa, phi, T0, e=e)
+    mat = Material(d=d, rho=RHO, k=k, e=e)
+    dur = 1.65 / haff_rate(mat, phi, T0, g0=model("classical", mat).g0(phi))
+    case = {"material": {"d": d, "rho": RHO, "k": k, "e": e, "mu": 0.0},
+            "system": {"n_particles": n, "phi": phi, "seed": seed}, "initial": {"T_k": T0},
+            "run": {"dt_per_contact": 50.0, "duration": dur, "sample_every": dur / 100}, "flow": {"kind": "periodic"}}
+    return case, f"hexact_e{e:g}_tctf{kappa:g}_seed{seed}", mat, dur
+
+
+def _hexact_runs(ctx: Context) -> list[tuple[dict, str]]:
+    n, seeds, es, kappas = _hexact_grid(ctx)
+    return [_hexact_case(e, kappa, n, s)[:2] for e in es for kappa in kappas for s in seeds]
+
+
+@recipe("h-exact", "T_e/T_k vs t_c/t_f at e = 0.7 and 0.9: printed H or H_exact? (beyond the paper)", runs=_hexact_runs)
 def h_exact(ctx: Context) -> dict:
-    n = ctx.pick(tiny=250, quick=600, full=3000)
-    seeds = ctx.pick(tiny=(1,), quick=(1, 2), full=(1, 2, 3))
-    es = ctx.pick(tiny=(0.7,), quick=(0.7, 0.9), full=(0.7, 0.8, 0.9))
-    kappas = ctx.pick(tiny=(0.1,), quick=(0.05, 0.2), full=(0.05, 0.1, 0.2, 0.3))
-    phi, T0, d = 0.3, 1e-2, 1e-3
+    n, seeds, es, kappas = _hexact_grid(ctx)
+    phi, T0, d = HEXACT_PHI, HEXACT_T0, HEXACT_D
     pts = []
     for e in es:
         for kappa in kappas:
-            k = stiffness_for(kappa, phi, T0, e=e)
-            mat = Material(d=d, rho=RHO, k=k, e=e)
-            kt = model("classical", mat)
-            corr = model("sskt-corrected", mat)
-            f0 = kt.collision_frequency_kt(phi, T0)
-            # cool until T_k ≈ 0.3 T_k0 (Haff: tau ≈ 1.65), average from 5 t_c on
-            rate = haff_rate(mat, phi, T0, g0=kt.g0(phi))
-            dur = 1.65 / rate
             R, Rc = [], []
             for s in seeds:
-                case = {"material": {"d": d, "rho": RHO, "k": k, "e": e, "mu": 0.0},
-                        "system": {"n_particles": n, "phi": phi, "seed": s}, "initial": {"T_k": T0},
-                        "run": {"dt_per_contact": 50.0, "duration": dur, "sample_every": dur / 100}, "flow": {"kind": "periodic"}}
-                ser = ctx.dem(case, f"hexact_e{e:g}_tctf{kappa:g}_seed{s}")
+                case, tag, mat, dur = _hexact_case(e, kappa, n, s)
+                kt = model("classical", mat)
+                corr = model("sskt-corrected", mat)
+                f0 = kt.collision_frequency_kt(phi, T0)
+                ser = ctx.dem(case, tag)  # averaged from 5 t_c on
                 sel = ser["t"] >= 5 * mat.contact_time
                 Tk, Te = ser["T_k"][sel], ser["T_e"][sel]
                 kap = kt.tc_over_tf(phi, Tk)

@@ -24,6 +24,7 @@ import functools
 import importlib
 import json
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,16 +58,22 @@ class Recipe:
     title: str
     func: Callable[["Context"], dict]
     needs: tuple[str, ...] = ()  # recipes whose result.json this one reads
+    runs: Callable[["Context"], list[tuple[dict, str]]] | None = None  # its DEM runs: (case dict, tag)
 
 
 RECIPES: dict[str, Recipe] = {}
 
 
-def recipe(id: str, title: str, needs: tuple[str, ...] = ()):
-    """Register ``func(ctx) -> dict`` as the recipe ``id``."""
+def recipe(id: str, title: str, needs: tuple[str, ...] = (), runs: Callable | None = None):
+    """Register ``func(ctx) -> dict`` as the recipe ``id``.
+
+    ``runs(ctx) -> [(case_dict, tag), ...]`` lists the DEM runs ``func`` asks :meth:`Context.dem` for,
+    so that they can be run ahead, side by side in worker processes (:func:`prefetch`), before
+    ``func`` reads them from the cache.
+    """
 
     def deco(func):
-        RECIPES[id] = Recipe(id, title, func, tuple(needs))
+        RECIPES[id] = Recipe(id, title, func, tuple(needs), runs)
         return func
 
     return deco
@@ -225,7 +232,9 @@ class Context:
     engine: Callable | None = None  # override of sskt.dem.run (tests)
     options: dict = field(default_factory=dict)  # recipe options (``g0`` of the shear recipes)
     dem_runs: list = field(default_factory=list)
-    dem_seconds: float = 0.0
+    dem_seconds: float = 0.0  # DEM seconds this invocation ran for the recipe
+    declared: set | None = None  # cache keys of the runs given to prefetch
+    undeclared: list = field(default_factory=list)  # tags of runs asked for but not given to prefetch
 
     def __post_init__(self):
         self.out = Path(self.out)
@@ -250,41 +259,167 @@ class Context:
         The resolved case is written to ``<recipe>/cases/<tag>.toml``; the run's entry in
         ``dem_runs`` records its tag, cache key, the provenance hash of the resolved case, backend,
         size and wall time. ``events`` is kept for callers that need contact events (the built-in engine
-        always records them).
+        always records them). A run that :func:`prefetch` made is read from the cache.
         """
         from ..dem import case_from_dict
 
         del events
-        case_dict = json.loads(json.dumps(case_dict))  # deep copy, plain types
         backend = "injected" if self.engine is not None else "builtin"
-        # the same case on another engine, or on another version of the engine, is another run: an
-        # upgraded or edited DEM never silently reuses series made by the old one
-        key = cache_key(case_dict, backend)
-        folder = self.cache / key
-        case_dict.setdefault("output", {})["folder"] = str(folder)
+        key, folder, case_dict = _resolve(case_dict, backend, self.cache)
+        if self.declared is not None and key not in self.declared:
+            self.undeclared.append(tag)
         case = case_from_dict(case_dict, source=tag)
         (self.out / "cases").mkdir(exist_ok=True)
         (self.out / "cases" / f"{tag}.toml").write_text(case.to_toml())
-        store = folder / "series.npz"
-        if store.exists() and (folder / "meta.json").exists():
-            data = dict(np.load(store))
-            meta = json.loads((folder / "meta.json").read_text())
-        else:
-            run = self.engine or dem_engine()
-            t0 = time.perf_counter()
-            result = run(case, out=folder, progress=self.progress)
-            wall = time.perf_counter() - t0
-            data = _series_to_arrays(result.series)
-            folder.mkdir(parents=True, exist_ok=True)
-            _atomic_savez(store, data)
-            meta = {"wall_s": wall, "n_particles": case.system.n_particles, "n_steps": case.n_steps, "tag": tag,
-                    "backend": backend, "case_hash": provenance.case_hash(case), "sskt": provenance.sskt_version()}
-            (folder / "case.toml").write_text(case.to_toml())
-            _atomic_write(folder / "meta.json", json.dumps(meta))
-            self.log(f"    DEM {tag} ({backend}): N = {case.system.n_particles}, {case.n_steps} steps, {wall:.1f} s")
-            self.dem_seconds += wall
+        if not _is_cached(folder):
+            meta = run_into_cache(case_dict, tag, folder, backend, engine=self.engine, progress=self.progress)
+            self.log(_run_line(meta))
+            self.dem_seconds += meta["wall_s"]
+        meta = json.loads((folder / "meta.json").read_text())
+        data = dict(np.load(folder / "series.npz"))
         self.dem_runs.append({"tag": tag, "key": key, **meta})
         return data
+
+    def prefetch(self, runs: list[tuple[dict, str]], jobs: int | None = None) -> None:
+        """Run ahead, side by side, the DEM runs of ``runs`` not in the cache yet (:func:`prefetch`);
+        :meth:`dem` then reads them. Later :meth:`dem` calls for runs not listed here are noted in
+        ``undeclared``."""
+        backend = "injected" if self.engine is not None else "builtin"
+        self.declared = {_resolve(c, backend, self.cache)[0] for c, _ in runs}
+        self.dem_seconds += prefetch(runs, self.cache, jobs=jobs, log=self.log, engine=self.engine)
+
+
+# ---------------------------------------------------------------------------------------- DEM runs side by side
+def _resolve(case_dict: dict, backend: str, cache: Path) -> tuple[str, Path, dict]:
+    """(cache key, cache folder, case dict with that folder as its output folder) of one DEM run."""
+    case_dict = json.loads(json.dumps(case_dict))  # deep copy, plain types
+    # the same case on another engine, or on another version of the engine, is another run: an
+    # upgraded or edited DEM never silently reuses series made by the old one
+    key = cache_key(case_dict, backend)
+    folder = Path(cache) / key
+    case_dict.setdefault("output", {})["folder"] = str(folder)
+    return key, folder, case_dict
+
+
+def _is_cached(folder: Path) -> bool:
+    return (folder / "series.npz").exists() and (folder / "meta.json").exists()
+
+
+def _run_line(meta: dict) -> str:
+    return (f"    DEM {meta['tag']} ({meta['backend']}): N = {meta['n_particles']}, {meta['n_steps']} steps, "
+            f"{meta['wall_s']:.1f} s")
+
+
+def run_into_cache(case_dict: dict, tag: str, folder: str | Path, backend: str = "builtin", *,
+                   engine: Callable | None = None, progress: bool = False, threads: int | None = None) -> dict:
+    """Run one DEM case (its dict as :func:`_resolve` returns it) into its cache folder and return its
+    ``meta``: wall time [s], N, steps, tag, backend, case hash, sskt version.
+
+    ``series.npz``, ``case.toml`` and ``meta.json`` are each written atomically, ``meta.json`` last: a
+    folder with both ``series.npz`` and ``meta.json`` holds a finished run. ``threads``: Numba threads
+    of the built-in engine (default: the case's).
+    """
+    from ..dem import case_from_dict
+
+    folder = Path(folder)
+    case = case_from_dict(case_dict, source=tag)
+    t0 = time.perf_counter()
+    if engine is not None:
+        result = engine(case, out=folder, progress=progress)
+    else:
+        result = dem_engine()(case, out=folder, progress=progress, threads=threads)
+    wall = time.perf_counter() - t0
+    data = _series_to_arrays(result.series)
+    folder.mkdir(parents=True, exist_ok=True)
+    _atomic_savez(folder / "series.npz", data)
+    meta = {"wall_s": wall, "n_particles": case.system.n_particles, "n_steps": case.n_steps, "tag": tag,
+            "backend": backend, "case_hash": provenance.case_hash(case), "sskt": provenance.sskt_version()}
+    _atomic_write(folder / "case.toml", case.to_toml())
+    _atomic_write(folder / "meta.json", json.dumps(meta))
+    return meta
+
+
+def _run_in_worker(case_dict: dict, tag: str, folder: str, threads: int) -> dict:
+    """:func:`run_into_cache` on the built-in engine in a worker process of :func:`prefetch`."""
+    return run_into_cache(case_dict, tag, folder, "builtin", threads=threads)
+
+
+def run_cost(case) -> float:
+    """Relative cost of a built-in run, to start the longest first: N × steps × (1 + φ g0_CS(φ)),
+    the last factor standing for the contacts each particle has to check (Carnahan–Starling g0)."""
+    phi = case.system.phi
+    g0 = (1 - phi / 2) / (1 - phi) ** 3
+    return case.system.n_particles * case.n_steps * (1 + phi * g0)
+
+
+def default_jobs() -> int:
+    """Worker processes for side-by-side DEM runs: one per CPU."""
+    return max(1, os.cpu_count() or 1)
+
+
+def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = None, log: Callable[[str], None] = print,
+             engine: Callable | None = None) -> float:
+    """Run the DEM runs of ``runs`` (``(case_dict, tag)``) that ``cache`` lacks, ``jobs`` at a time in
+    worker processes of one Numba thread each (CPUs / jobs), longest first; returns the sum of their
+    wall times [s].
+
+    The engine scales poorly with threads at the recipes' sizes (N ≈ 2000–3000: two threads run no
+    faster than one), so independent runs side by side use the cores far better. The kernels the runs
+    need are compiled in this process (:func:`sskt.dem.run.compile.compile_kernels`), one boundary ×
+    contact law after the other, while the workers run those compiled already: workers compiling the
+    same kernel at once could corrupt Numba's cache. Nothing runs ahead with an injected
+    ``engine``, with ``jobs`` = 1 or with one run to make: :meth:`Context.dem` runs those when asked. A
+    run that fails is logged and left to :meth:`Context.dem`, which runs it again and records the error.
+    """
+    from ..dem import case_from_dict
+    from ..dem.run.combination import combination
+    from ..dem.run.compile import compile_kernels
+    from ..dem.run.workers import run_in_workers, threads_per_worker
+
+    todo: dict[str, tuple[dict, str, Path]] = {}
+    for case_dict, tag in runs:
+        key, folder, resolved = _resolve(case_dict, "builtin", cache)
+        if key not in todo and not _is_cached(folder):
+            todo[key] = (resolved, tag, folder)
+    jobs = default_jobs() if jobs is None else jobs
+    if engine is not None or jobs <= 1 or len(todo) <= 1:
+        return 0.0
+    cases = {key: case_from_dict(c, source=tag) for key, (c, tag, _) in todo.items()}
+    by_name: dict[str, list[str]] = {}
+    for key in sorted(todo, key=lambda k: -run_cost(cases[k])):  # longest first
+        by_name.setdefault(combination(cases[key]), []).append(key)
+    workers = min(jobs, len(todo))
+    threads = threads_per_worker(workers)
+    log(f"  DEM: {len(todo)} runs on {workers} worker processes, {threads} thread{'s' * (threads > 1)} each, "
+        "longest first")
+    order: list[str] = []
+    t0 = time.perf_counter()
+    state = {"done": 0, "wall": 0.0}
+
+    def tasks():
+        # the kernels of the longest runs first; each combination's runs go to the workers as soon as
+        # its kernels are in the cache, while this process compiles the next (one compiling process)
+        for name, keys in by_name.items():
+            compile_kernels([name], log=lambda line: log(f"    kernels {line} (loaded from the cache if compiled before)"))
+            for key in keys:
+                order.append(key)
+                case_dict, tag, folder = todo[key]
+                yield case_dict, tag, str(folder), threads
+
+    def done(i: int, meta, exc) -> None:
+        state["done"] += 1
+        where = f"[{state['done']}/{len(todo)}, {time.perf_counter() - t0:.0f} s]"
+        if exc is None:
+            state["wall"] += meta["wall_s"]
+            log(f"{_run_line(meta)}  {where}")
+        else:
+            log(f"    DEM {todo[order[i]][1]} FAILED: {type(exc).__name__}: {exc} {where} (run again by its recipe)")
+
+    def interrupted(unfinished: list[int]) -> None:
+        log(f"  DEM: interrupted; {len(unfinished)} runs unfinished (finished ones are in {cache})")
+
+    run_in_workers(_run_in_worker, tasks(), workers, done, interrupted)
+    return state["wall"]
 
 
 def _atomic_write(path: Path, text: str) -> None:

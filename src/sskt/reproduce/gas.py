@@ -157,19 +157,33 @@ def equilibration(sz: dict, phi: float) -> float:
     return sz["equil"] + 60.0 * phi**2
 
 
+def gas_specs(ctx: Context, phis=None, kappas=None) -> list[tuple[float, float, dict, Material, str]]:
+    """The shared e = 1 gases: (phi, t_c/t_f target, case, material, tag) of each."""
+    sz = gas_sizes(ctx)
+    specs = []
+    for phi in phis or sz["phis"]:
+        for kappa in kappas or sz["kappas"]:
+            case, mat = gas_case(ctx, phi, kappa, n=sz["n"], equil=equilibration(sz, phi), average=sz["average"])
+            specs.append((phi, kappa, case, mat, f"gas_phi{phi:g}_tctf{kappa:g}"))
+    return specs
+
+
+def gas_runs(ctx: Context, phis=None, kappas=None) -> list[tuple[dict, str]]:
+    """The DEM runs of :func:`gas_points` (for :func:`sskt.reproduce.core.recipe`'s ``runs``)."""
+    return [(case, tag) for _, _, case, _, tag in gas_specs(ctx, phis, kappas)]
+
+
 def gas_points(ctx: Context, phis=None, kappas=None) -> list[dict]:
     """Run (or load) the shared e = 1 gases and analyse them."""
     sz = gas_sizes(ctx)
     pts = []
-    for phi in phis or sz["phis"]:
-        for kappa in kappas or sz["kappas"]:
-            case, mat = gas_case(ctx, phi, kappa, n=sz["n"], equil=equilibration(sz, phi), average=sz["average"])
-            series = ctx.dem(case, f"gas_phi{phi:g}_tctf{kappa:g}")
-            p = analyse_gas(series, mat, phi, sz["n"], case["run"]["average_after"])
-            p["kappa_target"] = kappa
-            p["series"] = {"t": series["t"], "Te_Tk": series["T_e"] / series["T_k"],
-                           "Te_Tk_eq318": [model("sskt", mat).elastic_temperature(phi, T) / T for T in series["T_k"]]}
-            pts.append(p)
+    for phi, kappa, case, mat, tag in gas_specs(ctx, phis, kappas):
+        series = ctx.dem(case, tag)
+        p = analyse_gas(series, mat, phi, sz["n"], case["run"]["average_after"])
+        p["kappa_target"] = kappa
+        p["series"] = {"t": series["t"], "Te_Tk": series["T_e"] / series["T_k"],
+                       "Te_Tk_eq318": [model("sskt", mat).elastic_temperature(phi, T) / T for T in series["T_k"]]}
+        pts.append(p)
     return pts
 
 
@@ -213,18 +227,31 @@ def _strip(pts):
 
 
 # ------------------------------------------------------------------------------------------ fig 1
-@recipe("fig1", "N T_e/(N_col T_k) at several initial T_g, e = 1, phi = 0.2 (Eq. 3.17)")
-def fig1(ctx: Context) -> dict:
+def _fig1_specs(ctx: Context):
+    """fig1's parameters (N, phi, k, the T_g0) and its runs: (T_g0, case, material, tag) of each."""
     sz = gas_sizes(ctx)
     n = ctx.pick(tiny=250, quick=1000, full=2984)
     phi = 0.2
     k = stiffness_for(0.1, phi, T0)  # one material; T_g0 varied as in the paper
     T_list = ctx.pick(tiny=(T0,), quick=(0.25 * T0, T0, 4 * T0), full=(0.1 * T0, 0.25 * T0, T0, 4 * T0, 10 * T0))
-    pts = []
-    fig, ax = figure()
+    specs = []
     for T_g0 in T_list:
         case, mat = gas_case(ctx, phi, 0.0, T_k0=T_g0, k=k, n=n, equil=equilibration(sz, phi), average=sz["average"])
-        series = ctx.dem(case, f"fig1_Tg{T_g0:g}")
+        specs.append((T_g0, case, mat, f"fig1_Tg{T_g0:g}"))
+    return n, phi, k, T_list, specs
+
+
+def _fig1_runs(ctx: Context) -> list[tuple[dict, str]]:
+    return [(case, tag) for _, case, _, tag in _fig1_specs(ctx)[-1]]
+
+
+@recipe("fig1", "N T_e/(N_col T_k) at several initial T_g, e = 1, phi = 0.2 (Eq. 3.17)", runs=_fig1_runs)
+def fig1(ctx: Context) -> dict:
+    n, phi, k, T_list, specs = _fig1_specs(ctx)
+    pts = []
+    fig, ax = figure()
+    for T_g0, case, mat, tag in specs:
+        series = ctx.dem(case, tag)
         p = analyse_gas(series, mat, phi, n, case["run"]["average_after"])
         p["T_g0"] = T_g0
         pts.append(p)
@@ -256,9 +283,14 @@ def fig1(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 2a
-@recipe("fig2a", "T_e/T_k vs time at several t_c/t_f, vs Eq. 3.18")
+def _fig2a_kappas(ctx: Context) -> tuple:
+    return ctx.pick(tiny=(0.1, 0.38), quick=(0.07, 0.22, 0.38), full=(0.07, 0.16, 0.22, 0.30, 0.38))
+
+
+@recipe("fig2a", "T_e/T_k vs time at several t_c/t_f, vs Eq. 3.18",
+        runs=lambda ctx: gas_runs(ctx, phis=(0.3,), kappas=_fig2a_kappas(ctx)))
 def fig2a(ctx: Context) -> dict:
-    kappas = ctx.pick(tiny=(0.1, 0.38), quick=(0.07, 0.22, 0.38), full=(0.07, 0.16, 0.22, 0.30, 0.38))
+    kappas = _fig2a_kappas(ctx)
     pts = gas_points(ctx, phis=(0.3,), kappas=kappas)
     fig, ax = figure()
     cols = {}
@@ -299,7 +331,7 @@ def fig2a(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 2b
-@recipe("fig2b", "T_e/T_k vs t_c/t_f for phi = 0.1-0.5, vs H t_c/t_f")
+@recipe("fig2b", "T_e/T_k vs t_c/t_f for phi = 0.1-0.5, vs H t_c/t_f", runs=gas_runs)
 def fig2b(ctx: Context) -> dict:
     pts = gas_points(ctx)
     fig, ax = figure(2)
@@ -354,7 +386,7 @@ def fig2b(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 3
-@recipe("fig3", "Fraction of binary collisions vs t_c/t_f, vs exp(-2 t_c/t_f)")
+@recipe("fig3", "Fraction of binary collisions vs t_c/t_f, vs exp(-2 t_c/t_f)", runs=gas_runs)
 def fig3(ctx: Context) -> dict:
     pts = [p for p in gas_points(ctx) if "P_binary" in p]
     fig, ax = figure()
@@ -398,12 +430,16 @@ def fig3(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 4
-@recipe("fig4", "f/f_KT vs t_c/t_f at phi = 0.3, 0.4, 0.5 and the rescaled ratio")
-def fig4(ctx: Context) -> dict:
-    sz = gas_sizes(ctx)
-    phis = tuple(p for p in sz["phis"] if p >= 0.3) or (0.3,)
+def _fig4_phis(ctx: Context) -> tuple:
     if ctx.size == "full":
-        phis = (0.3, 0.4, 0.5)
+        return (0.3, 0.4, 0.5)
+    return tuple(p for p in gas_sizes(ctx)["phis"] if p >= 0.3) or (0.3,)
+
+
+@recipe("fig4", "f/f_KT vs t_c/t_f at phi = 0.3, 0.4, 0.5 and the rescaled ratio",
+        runs=lambda ctx: gas_runs(ctx, phis=_fig4_phis(ctx)))
+def fig4(ctx: Context) -> dict:
+    phis = _fig4_phis(ctx)
     pts = [p for p in gas_points(ctx, phis=phis) if "f_fKT" in p]
     fig, ax = figure(2)
     x = np.linspace(0, 0.45, 50)
@@ -467,7 +503,8 @@ def _below_kt(pts) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 5
-@recipe("fig5", "Collision frequency, p_kin and p_col vs t_c/t_f at phi = 0.3")
+@recipe("fig5", "Collision frequency, p_kin and p_col vs t_c/t_f at phi = 0.3",
+        runs=lambda ctx: gas_runs(ctx, phis=(0.3,)))
 def fig5(ctx: Context) -> dict:
     pts = [p for p in gas_points(ctx, phis=(0.3,)) if "f" in p]
     fig, ax = figure(2)

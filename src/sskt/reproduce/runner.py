@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Callable
 
 from .. import provenance
-from .core import RECIPES, RESULT_KEYS, Context, write_json
+from .core import RECIPES, RESULT_KEYS, Context, prefetch, write_json
 
 
 def _load_all() -> None:
@@ -44,15 +44,28 @@ def check_options(options: dict | None) -> dict:
     return options
 
 
+def _finished(out: Path, rid: str, size: str, options: dict) -> dict | None:
+    """The recipe's result.json if it holds a finished run of this size and these options."""
+    path = result_path(out, rid)
+    if not path.exists():
+        return None
+    old = json.loads(path.read_text())
+    if old.get("size") == size and old.get("status") != "error" and old.get("options", {}) == options:
+        return old
+    return None
+
+
 def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = False, progress: bool = False,
-               log: Callable[[str], None] = print, engine=None, options: dict | None = None) -> dict:
+               log: Callable[[str], None] = print, engine=None, options: dict | None = None,
+               jobs: int | None = None) -> dict:
     """Run one recipe into ``out/<rid>/`` and return its result dict (also written as result.json).
 
     A finished recipe (result.json of the same size and options present) is loaded, not re-run,
     unless ``force``. DEM runs are cached in ``out/_dem`` by case hash and shared between recipes.
     ``options``: ``{"g0": "torquato" | "chialvo-sundaresan"}``, the g0 the shear recipes (table2,
     fig7) show first (both are evaluated and shown side by side). result.json carries the provenance
-    block (:mod:`sskt.provenance`) under ``"provenance"``.
+    block (:mod:`sskt.provenance`) under ``"provenance"``. The recipe's DEM runs go ``jobs`` at a time
+    in worker processes first (default: one per CPU; :func:`sskt.reproduce.core.prefetch`).
     """
     options = check_options(options)
     _load_all()
@@ -60,20 +73,23 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
         raise ValueError(f"recipe {rid!r} is unknown: choose one of {', '.join(RECIPES)} or 'all'")
     out = Path(out)
     path = result_path(out, rid)
-    if path.exists() and not force:
-        old = json.loads(path.read_text())
-        if old.get("size") == size and old.get("status") != "error" and old.get("options", {}) == options:
-            log(f"{rid}: done already ({path}), skipped")
-            return old
+    old = None if force else _finished(out, rid, size, options)
+    if old is not None:
+        log(f"{rid}: done already ({path}), skipped")
+        return old
     rec = RECIPES[rid]
     for need in rec.needs:  # the recipes whose result.json this one reads, run first where missing
         if not result_path(out, need).exists():
-            run_recipe(need, out, size, log=log, engine=engine, options=options)
+            run_recipe(need, out, size, log=log, engine=engine, options=options, jobs=jobs)
     ctx = Context(out=out / rid, size=size, cache=out / "_dem", progress=progress, log=log, engine=engine, options=options)
     log(f"{rid}: {rec.title} [{size}]")
     t0 = time.perf_counter()
     try:
+        if rec.runs is not None:
+            ctx.prefetch(rec.runs(ctx), jobs)
         res = rec.func(ctx)
+        if ctx.undeclared:  # still right (run one by one), only slower
+            log(f"{rid}: DEM runs not listed by its runs(): {', '.join(ctx.undeclared)}")
         status = "partial" if res.get("missing") else "ok"
     except Exception as exc:  # a failing recipe must not stop `all`; its error is recorded
         res = {"missing": [f"error: {type(exc).__name__}: {exc}"], "claims": [], "figures": [],
@@ -93,15 +109,37 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
 
 
 def run_all(out: str | Path, size: str = "quick", *, force: bool = False, only: list[str] | None = None,
-            progress: bool = False, log: Callable[[str], None] = print, engine=None, options: dict | None = None) -> dict:
-    """Run every recipe (dependencies first), skipping finished ones, then write the report."""
+            progress: bool = False, log: Callable[[str], None] = print, engine=None, options: dict | None = None,
+            jobs: int | None = None) -> dict:
+    """Run every recipe (dependencies first), skipping finished ones, then write the report.
+
+    The DEM runs of every recipe to run go first, all together, ``jobs`` at a time in worker
+    processes (longest first, so that the cores stay busy to the end); the recipes then read them
+    from the cache one after the other.
+    """
     from .report import write_report
 
     _load_all()
+    options = check_options(options)
     t0 = time.perf_counter()
+    ids = list(only or recipe_ids())
+    runs = []
+    for rid in ids:
+        rec = RECIPES.get(rid)
+        if rec is None or rec.runs is None or (not force and _finished(Path(out), rid, size, options) is not None):
+            continue
+        ctx = Context(out=Path(out) / rid, size=size, cache=Path(out) / "_dem", log=log, engine=engine, options=options)
+        try:
+            runs += rec.runs(ctx)
+        except Exception as exc:  # noqa: BLE001  (the recipe itself meets it again and records it)
+            log(f"{rid}: its DEM runs could not be listed ({type(exc).__name__}: {exc})")
+    if runs:
+        log(f"all: the DEM runs of {len(ids)} recipes first")
+        prefetch(runs, Path(out) / "_dem", jobs=jobs, log=log, engine=engine)
     results = {}
-    for rid in only or recipe_ids():
-        results[rid] = run_recipe(rid, out, size, force=force, progress=progress, log=log, engine=engine, options=options)
+    for rid in ids:
+        results[rid] = run_recipe(rid, out, size, force=force, progress=progress, log=log, engine=engine,
+                                  options=options, jobs=jobs)
     wall = time.perf_counter() - t0
     paths = write_report(out, results, size=size, wall_s=wall)
     log(f"report: {paths[0]} and {paths[1]} ({wall:.0f} s this invocation)")

@@ -105,20 +105,29 @@ def _model_rel(pt: dict, name: str, g0: str, key: str):
 
 
 # ------------------------------------------------------------------------------------------ table 2
-@recipe("table2", "Simple shear at phi = 0.6, e = 0.7: p*, tau*, T*, tau/p vs Table 2 and the models")
+def _table2_grid(ctx: Context):
+    """Table 2's DEM runs: the k*, N and strain."""
+    k_stars = ctx.pick(tiny=(1e3, 1e4), quick=(1e3, 1e5), full=(1e3, 1e5, 1e7))  # steps grow as sqrt(k*)
+    return k_stars, ctx.pick(tiny=250, quick=500, full=2000), ctx.pick(tiny=3.0, quick=5.0, full=50.0)
+
+
+def _table2_runs(ctx: Context) -> list[tuple[dict, str]]:
+    k_stars, n, strain = _table2_grid(ctx)
+    return [(shear_case(0.6, ks, 0.7, 0.0, n, strain), f"table2_kstar{ks:g}") for ks in k_stars]
+
+
+@recipe("table2", "Simple shear at phi = 0.6, e = 0.7: p*, tau*, T*, tau/p vs Table 2 and the models", runs=_table2_runs)
 def table2(ctx: Context) -> dict:
     from ..flows.shear import TABLE2_DEM
 
     t2 = flows_function("table2")
     g0s = g0_order(ctx)
     rdf0, params0, label0 = G0_CHOICES[g0s[0]]
-    k_stars = ctx.pick(tiny=(1e3, 1e4), quick=(1e3, 1e5), full=(1e3, 1e5, 1e7))  # steps grow as sqrt(k*)
+    k_stars, n, strain = _table2_grid(ctx)
     rows_by_g0 = {g: t2(models=SHEAR_MODELS, k_stars=tuple(sorted(set(k_stars) | {1e3, 1e7})), rdf=G0_CHOICES[g][0],
                         rdf_params=dict(G0_CHOICES[g][1])) for g in g0s}
     rows = rows_by_g0[g0s[0]]
     missing, dem = [], {}
-    n = ctx.pick(tiny=250, quick=500, full=2000)
-    strain = ctx.pick(tiny=3.0, quick=5.0, full=50.0)
     for ks in k_stars:
         dem[ks] = dem_shear_point(ctx, 0.6, ks, 0.7, 0.0, n, strain, f"table2_kstar{ks:g}")
     for ks, pt in dem.items():  # the models fed our DEM's T*
@@ -238,17 +247,29 @@ def table2(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 6
-@recipe("fig6", "Regime maps for mu = 0.1, 0.5, 1.0: SSKT T_e/T_k contours and DEM t_DEM/t_c")
-def fig6(ctx: Context) -> dict:
-    rmap = flows_function("regime_map")
-    mus = (0.1, 0.5, 1.0)
-    e = 0.7
-    fig, ax = figure(3)
-    cols, metrics, missing = {}, {}, []
+FIG6_MUS, FIG6_E = (0.1, 0.5, 1.0), 0.7
+
+
+def _fig6_grid(ctx: Context):
+    """fig6's DEM runs: the (mu, phi, k*) points, N and strain."""
+    mus = FIG6_MUS
     dem_pts = ctx.pick(tiny=[], quick=[(mu, 0.5, 1e4) for mu in mus],
                        full=[(mu, phi, ks) for mu in mus for phi in (0.4, 0.5, 0.55) for ks in (1e4, 1e5, 1e6)])
-    n = ctx.pick(tiny=250, quick=500, full=2000)
-    strain = ctx.pick(tiny=3.0, quick=5.0, full=30.0)
+    return dem_pts, ctx.pick(tiny=250, quick=500, full=2000), ctx.pick(tiny=3.0, quick=5.0, full=30.0)
+
+
+def _fig6_runs(ctx: Context) -> list[tuple[dict, str]]:
+    dem_pts, n, strain = _fig6_grid(ctx)
+    return [(shear_case(ph, ks, FIG6_E, mu, n, strain), f"fig6_mu{mu:g}_phi{ph:g}_kstar{ks:g}") for mu, ph, ks in dem_pts]
+
+
+@recipe("fig6", "Regime maps for mu = 0.1, 0.5, 1.0: SSKT T_e/T_k contours and DEM t_DEM/t_c", runs=_fig6_runs)
+def fig6(ctx: Context) -> dict:
+    rmap = flows_function("regime_map")
+    mus, e = FIG6_MUS, FIG6_E
+    fig, ax = figure(3)
+    cols, metrics, missing = {}, {}, []
+    dem_pts, n, strain = _fig6_grid(ctx)
     for j, mu in enumerate(mus):
         phi = np.linspace(0.3, 0.6, 40)
         from ..flows.regime import phi_c_default
@@ -325,20 +346,32 @@ def fig6(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 7
-@recipe("fig7", "p* and tau* vs phi for k* = 1e3, 1e4, 1e5 (e = 0.7): DEM and the models")
+FIG7_K_STARS = (1e3, 1e4, 1e5)
+
+
+def _fig7_grid(ctx: Context):
+    """fig7's DEM runs: the (phi, k*) points, N and strain."""
+    dem_pts = ctx.pick(tiny=[(0.5, 1e3)], quick=[(0.3, 1e3), (0.5, 1e3), (0.58, 1e3)],
+                       full=[(ph, ks) for ks in FIG7_K_STARS for ph in (0.2, 0.3, 0.4, 0.5, 0.55, 0.58, 0.6)])
+    return dem_pts, ctx.pick(tiny=250, quick=500, full=2000), ctx.pick(tiny=3.0, quick=5.0, full=50.0)
+
+
+def _fig7_runs(ctx: Context) -> list[tuple[dict, str]]:
+    dem_pts, n, strain = _fig7_grid(ctx)
+    return [(shear_case(ph, ks, 0.7, 0.0, n, strain), f"fig7_phi{ph:g}_kstar{ks:g}") for ph, ks in dem_pts]
+
+
+@recipe("fig7", "p* and tau* vs phi for k* = 1e3, 1e4, 1e5 (e = 0.7): DEM and the models", runs=_fig7_runs)
 def fig7(ctx: Context) -> dict:
     shear = flows_function("steady_shear")
     g0s = g0_order(ctx)
     label0 = G0_CHOICES[g0s[0]][2]
-    k_stars = (1e3, 1e4, 1e5)
+    k_stars = FIG7_K_STARS
     phi = np.linspace(0.1, 0.6, 26)
     fig, ax = figure(2)
     cols = {"phi": phi}
     missing, dem = [], []
-    dem_pts = ctx.pick(tiny=[(0.5, 1e3)], quick=[(0.3, 1e3), (0.5, 1e3), (0.58, 1e3)],
-                       full=[(ph, ks) for ks in k_stars for ph in (0.2, 0.3, 0.4, 0.5, 0.55, 0.58, 0.6)])
-    n = ctx.pick(tiny=250, quick=500, full=2000)
-    strain = ctx.pick(tiny=3.0, quick=5.0, full=50.0)
+    dem_pts, n, strain = _fig7_grid(ctx)
     for i, ks in enumerate(k_stars):
         mat = Material.from_k_star(d=D, rho=RHO, k_star=ks, shear_rate=RATE, e=0.7)
         for name in SHEAR_MODELS:

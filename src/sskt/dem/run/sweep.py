@@ -28,16 +28,13 @@ row per grid point with its id, status, grid values and every summary value.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import copy
 import csv
 import hashlib
 import itertools
 import json
-import multiprocessing
 import os
 import re
-import signal
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,6 +46,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from ..._validate import ParameterError, read_toml, writable_folder
 from .case import Case, case_from_dict
 from .limits import check_run
+from .workers import run_in_workers, threads_per_worker
 
 __all__ = ["SweepSpec", "SweepPoint", "load_sweep", "expand", "run_sweep", "sweep"]
 
@@ -265,16 +263,11 @@ def _write_meta(path: Path, points: list[SweepPoint], status: dict[str, dict], c
                       "units": units, "cases": cases})
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which records the state of the sweep and stops them."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _worker_threads(case: Case, workers: int) -> Case:
     """Split the CPUs between workers unless the case fixes its thread count."""
     if case.neighbor.threads == 0 and workers > 1:
         case = case.model_copy(deep=True)
-        case.neighbor.threads = max(1, (os.cpu_count() or 1) // workers)
+        case.neighbor.threads = threads_per_worker(workers)
     return case
 
 
@@ -314,38 +307,29 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
 
         echo("sweep: compiling the engine's kernels for these cases (loaded from the cache if compiled before)")
         compile_kernels(sorted({combination(p.case) for p in todo}), log=lambda line: echo(f"  kernels {line}"))
-    ctx = multiprocessing.get_context("spawn")  # no forked Numba/MPI state in the workers
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
-    futures = {}
-    try:
-        for p in todo:
-            case = _worker_threads(p.case, workers)
-            p.folder.mkdir(parents=True, exist_ok=True)
-            futures[pool.submit(runner, case.to_toml(), str(p.folder), spec.settings.backend, spec.settings.np)] = p
-            status[p.case_id] = {"status": "queued"}
-        for fut in cf.as_completed(futures):
-            p = futures[fut]
-            try:
-                summary = fut.result()
-                status[p.case_id] = {"status": "done", "summary": summary}
-                echo(f"  done   {p.case_id}")
-            except Exception as exc:  # one failing case must not stop the sweep
-                status[p.case_id] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-                echo(f"  FAILED {p.case_id}: {exc}")
-            _write_table(table, points, status)
-    except KeyboardInterrupt:
-        for fut, p in futures.items():
-            if not fut.done():  # not cancelled here: the broken pool fails them (CPython 3.11 bug otherwise)
-                status[p.case_id] = {"status": "interrupted"}
+    tasks = []
+    for p in todo:
+        case = _worker_threads(p.case, workers)
+        p.folder.mkdir(parents=True, exist_ok=True)
+        tasks.append((case.to_toml(), str(p.folder), spec.settings.backend, spec.settings.np))
+        status[p.case_id] = {"status": "queued"}
+
+    def done(i: int, summary, exc) -> None:
+        p = todo[i]
+        if exc is None:
+            status[p.case_id] = {"status": "done", "summary": summary}
+            echo(f"  done   {p.case_id}")
+        else:  # one failing case must not stop the sweep
+            status[p.case_id] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+            echo(f"  FAILED {p.case_id}: {exc}")
         _write_table(table, points, status)
-        workers_procs = list((getattr(pool, "_processes", None) or {}).values())
-        for proc in workers_procs:  # our own workers only: stop the cases they were running
-            proc.terminate()
-        for proc in workers_procs:
-            proc.join(timeout=10)
-        pool.shutdown(wait=True)  # the pool is broken now; this only tidies up
-        raise
-    pool.shutdown(wait=True)
+
+    def interrupted(unfinished: list[int]) -> None:
+        for i in unfinished:
+            status[todo[i].case_id] = {"status": "interrupted"}
+        _write_table(table, points, status)
+
+    run_in_workers(runner, tasks, workers, done, interrupted)
     return [status[p.case_id] | {"case_id": p.case_id} for p in points]
 
 
