@@ -421,16 +421,24 @@ def four_combinations(n: int, steps: int, threads: list[int], rounds: int = 3) -
     """Best-of-``rounds`` timings {(combination, threads): result}, all interleaved within each round."""
     s = setups(n)
     best: dict = {}
+    per_round: dict = {}  # (combination, threads) -> pps of each round
     for _ in range(max(1, rounds)):
         for th in threads:
             for name in COMBINATIONS:
                 st, kw = s[name]
                 r = time_combination(s["case"], st, kw, steps, th)
+                per_round.setdefault((name, th), []).append(r["pps"])
                 if (name, th) not in best or r["pps"] > best[name, th]["pps"]:
                     best[name, th] = r
     m = best["sheared", threads[0]]["engine"].measure()
     return {"n": n, "steps": steps, "threads": threads, "rounds": rounds, "rate": s["rate"],
-            "T_end_over_T0": m["T_k"] / s["T0"], "best": best, "setups": s}
+            "T_end_over_T0": m["T_k"] / s["T0"], "best": best, "per_round": per_round, "setups": s}
+
+
+def round_ratios(res: dict, name: str, th: int) -> list[float]:
+    """Cost of ``name`` over periodic frictionless in each round (the two measured a few seconds apart)."""
+    base = res["per_round"]["periodic", th]
+    return [b / x for b, x in zip(base, res["per_round"][name, th])]
 
 
 def report_combinations(res: dict, lammps: bool = False) -> dict:
@@ -445,9 +453,12 @@ def report_combinations(res: dict, lammps: bool = False) -> dict:
         for name in COMBINATIONS:
             r = best[name, th]
             ratios[name, th] = base / r["pps"]
+            rr = sorted(round_ratios(res, name, th))
+            spread = (f"; per round: median {rr[len(rr) // 2]:.2f}, {rr[0]:.2f}–{rr[-1]:.2f}"
+                      if len(rr) > 1 and name != "periodic" else "")
             print(f"  {th} thread{'s' if th > 1 else ' '}  {name:20s} {r['pps']:10.3e} particle-steps/s "
                   f"({r['rebuilds']} list builds, {100 * r['fused']:.0f} % fused)  cost / periodic frictionless = "
-                  f"{ratios[name, th]:.2f}")
+                  f"{ratios[name, th]:.2f}{spread}")
     if lammps:
         s = res["setups"]
         lcase = lammps_case(n, res["steps"], s["rate"], s["T0"])

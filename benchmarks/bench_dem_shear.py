@@ -10,13 +10,17 @@ with μ = 0.5 (k_t = 2/7 k, η_t = ½ η_n). Prints particle-steps per second (p
 
 best of interleaved rounds (every combination and thread count once per round, so a drift of a
 shared machine's speed hits all alike), and each one's cost per particle-step relative to periodic
-frictionless at the same thread count; with ``--lammps``, LAMMPS on the sheared frictional case
+frictionless at the same thread count (from the best of each, and, with more than one round, the
+median and range of the ratios taken within each round, a few seconds apart: at N = 10⁵ the
+arrays outgrow the caches and a shared machine's memory system makes single timings swing by a
+factor of two, so many short rounds say more than a few long ones); with ``--lammps``, LAMMPS on the sheared frictional case
 (``gran/hooke/history``, ``fix deform xy erate ... remap v``, the deck the LAMMPS backend writes,
 the same initial state) at 1 and 2 ranks against 1 and 2 threads. Only ratios taken in one
 invocation are meaningful (shared machines).
 
     python benchmarks/bench_dem_shear.py                    # N = 1e4, 2000 steps, 1 and 2 threads
     python benchmarks/bench_dem_shear.py --sizes 1e4,1e5 --threads 1,2 --rounds 3 --lammps
+    python benchmarks/bench_dem_shear.py --sizes 1e5 --steps 500 --threads 1 --rounds 10
 """
 
 from __future__ import annotations

@@ -53,6 +53,30 @@ def test_mu_zero_frictional_law_is_the_frictionless_law_bit_for_bit(rate):
     assert plain.n_rebuilds > 5 and plain.n_fused > 2000
 
 
+@pytest.mark.parametrize("rate", [0.0, RATE])
+def test_every_spin_step_is_the_leapfrog_update(rate):
+    """Every spin and its prediction are ω += Δt τ/I, ω̂ = ω + ½Δt τ/I bit for bit, step by step (fused
+    and unfused steps, rebuilds, a gas where most particles have no torque at a given step)."""
+    mat = Material(d=D, rho=RHO, k=1e3, e=0.8, mu=0.4)
+    st = dense_state(mat, n=400, phi=0.25, T=1e-2, rate=rate)
+    st.omega = np.random.default_rng(7).normal(size=(st.n, 3)) * 1e-1 / D
+    eng = Engine(st, ContactParams.from_material(mat), mat.contact_time / 50, 0.1 * D, shear_rate=rate,
+                 friction=FrictionParams.from_material(mat))
+    skipped = 0
+    for _ in range(400):
+        order = np.argsort(eng.ids)
+        w, tq, inv_i = eng.w[order].copy(), eng.tq[order].copy(), eng.inv_inertia[order].copy()
+        eng.advance(1)
+        now = np.argsort(eng.ids)
+        a = (eng.dt * inv_i)[:, None] * tq
+        assert np.array_equal(eng.w[now], w + a)
+        assert np.array_equal(eng.wp[now], (w + a) + 0.5 * a)
+        skipped += int(np.sum(np.all(tq == 0.0, axis=1)))
+    assert skipped > 0.5 * 400 * st.n  # most particles are out of contact at a step
+    assert eng.n_rebuilds > 3 and 0 < eng.n_fused < 400
+    assert np.abs(eng.spins()).max() > 0
+
+
 @pytest.mark.parametrize("friction", [False, True])
 def test_unsheared_lees_edwards_boundary_is_the_periodic_boundary_bit_for_bit(friction):
     """γ̇ = 0: the Lees–Edwards kernels (sliding-boundary wrap, image offset, peculiar-speed bound, the
