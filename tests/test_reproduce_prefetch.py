@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from sskt.reproduce import run_all
+from test_reproduce import _fake_engine  # tests/ is on the path (pytest's rootdir-relative import)
 from sskt.reproduce.core import RECIPES, Context, prefetch, run_cost
 from sskt.reproduce.runner import _load_all
 
@@ -22,16 +22,11 @@ _load_all()
 
 
 def _fake(case, out=None, progress=False):
-    """Smooth made-up series with a non-zero shear stress (so the shear recipes run to the end)."""
-    t = np.linspace(0, case.duration, 40)
-    n = case.system.n_particles
-    Tk = case.initial.T_k * np.exp(-t / (case.duration * 3))
-    ser = {"t": t, "T_k": Tk, "T_e": 0.1 * Tk, "T_g": Tk * (1 + 0.1 / 3), "E_kin": Tk, "E_el": Tk,
-           "n_contacts": np.full_like(t, 0.1 * n), "contacts_per_particle": np.full_like(t, 0.2),
-           "collision_rate": np.full_like(t, 100.0), "binary_fraction": np.full_like(t, 0.5),
-           "mean_contact_duration": np.full_like(t, case.material_obj().contact_time),
-           "p_kin": Tk, "p_col": Tk, "p": 2 * Tk, "tau_xy": 0.4 * Tk * (1 + 0.01 * np.sin(t / case.duration * 40))}
-    return SimpleNamespace(series=ser)
+    """test_reproduce's made-up series, with a non-zero shear stress (so the shear recipes run to the end)."""
+    res = _fake_engine(case)
+    t, Tk = res.series["t"], res.series["T_k"]
+    res.series["tau_xy"] = 0.4 * Tk * (1 + 0.01 * np.sin(t / case.duration * 40))
+    return res
 
 
 @pytest.mark.parametrize("size", ["tiny", "quick", "full"])
