@@ -344,6 +344,10 @@ def _run_in_worker(case_dict: dict, tag: str, folder: str, threads: int) -> dict
     return run_into_cache(case_dict, tag, folder, "builtin", threads=threads)
 
 
+def _minutes(seconds: float) -> str:
+    return f"{seconds / 60:.0f} min" if seconds >= 90 else f"{seconds:.0f} s"
+
+
 def run_cost(case) -> float:
     """Relative cost of a built-in run, to start the longest first: N × steps × (1 + φ g0_CS(φ)),
     the last factor standing for the contacts each particle has to check (Carnahan–Starling g0)."""
@@ -394,7 +398,8 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
         "longest first")
     order: list[str] = []
     t0 = time.perf_counter()
-    state = {"done": 0, "wall": 0.0}
+    cost = {key: run_cost(case) for key, case in cases.items()}
+    state = {"done": 0, "wall": 0.0, "cost": 0.0, "total": sum(cost.values())}
 
     def tasks():
         # the kernels of the longest runs first; each combination's runs go to the workers as soon as
@@ -408,9 +413,14 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
 
     def done(i: int, meta, exc) -> None:
         state["done"] += 1
-        where = f"[{state['done']}/{len(todo)}, {time.perf_counter() - t0:.0f} s]"
         if exc is None:
             state["wall"] += meta["wall_s"]
+            state["cost"] += cost[order[i]]
+        # what is left at the seconds per unit of cost of the runs so far, shared by the workers (a guide)
+        left = state["wall"] / state["cost"] * (state["total"] - state["cost"]) / workers if state["cost"] else 0.0
+        where = (f"[{state['done']}/{len(todo)}, {time.perf_counter() - t0:.0f} s"
+                 + (f", about {_minutes(left)} left]" if state["done"] < len(todo) else "]"))
+        if exc is None:
             log(f"{_run_line(meta)}  {where}")
         else:
             log(f"    DEM {todo[order[i]][1]} FAILED: {type(exc).__name__}: {exc} {where} (run again by its recipe)")
