@@ -367,8 +367,9 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
     worker processes of one Numba thread each (CPUs / jobs), longest first; returns the sum of their
     wall times [s].
 
-    The engine scales poorly with threads at the recipes' sizes (N ≈ 2000–3000: two threads run no
-    faster than one), so independent runs side by side use the cores far better. The kernels the runs
+    The engine scales poorly with threads at the recipes' sizes (N ≈ 2000–3000: a second thread gains
+    nothing on a gas and 1.4–1.55× on a dense sheared run), so independent runs side by side, one
+    thread each, use the cores better. The kernels the runs
     need are compiled in this process (:func:`sskt.dem.run.compile.compile_kernels`), one boundary ×
     contact law after the other, while the workers run those compiled already: workers compiling the
     same kernel at once could corrupt Numba's cache. Nothing runs ahead with an injected
