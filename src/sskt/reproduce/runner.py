@@ -65,7 +65,8 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
     ``options``: ``{"g0": "torquato" | "chialvo-sundaresan"}``, the g0 the shear recipes (table2,
     fig7) show first (both are evaluated and shown side by side). result.json carries the provenance
     block (:mod:`sskt.provenance`) under ``"provenance"``. The recipe's DEM runs go ``jobs`` at a time
-    in worker processes first (default: one per CPU; :func:`sskt.reproduce.core.prefetch`).
+    in worker processes first (default: one per CPU; :func:`sskt.reproduce.core.prefetch`). The
+    workers are spawned, so a script that calls this runs it under ``if __name__ == "__main__":``.
     """
     options = check_options(options)
     _load_all()
