@@ -264,7 +264,7 @@ class Context:
         from ..dem import case_from_dict
 
         del events
-        backend = "injected" if self.engine is not None else "builtin"
+        backend = self._backend
         key, folder, case_dict = _resolve(case_dict, backend, self.cache)
         if self.declared is not None and key not in self.declared:
             self.undeclared.append(tag)
@@ -280,12 +280,15 @@ class Context:
         self.dem_runs.append({"tag": tag, "key": key, **meta})
         return data
 
+    @property
+    def _backend(self) -> str:
+        return "injected" if self.engine is not None else "builtin"
+
     def prefetch(self, runs: list[tuple[dict, str]], jobs: int | None = None) -> None:
         """Run ahead, side by side, the DEM runs of ``runs`` not in the cache yet (:func:`prefetch`);
         :meth:`dem` then reads them. Later :meth:`dem` calls for runs not listed here are noted in
         ``undeclared``."""
-        backend = "injected" if self.engine is not None else "builtin"
-        self.declared = {_resolve(c, backend, self.cache)[0] for c, _ in runs}
+        self.declared = {_resolve(c, self._backend, self.cache)[0] for c, _ in runs}
         self.dem_seconds += prefetch(runs, self.cache, jobs=jobs, log=self.log, engine=self.engine)
 
 
@@ -381,17 +384,20 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
     from ..dem.run.compile import compile_kernels
     from ..dem.run.workers import run_in_workers, threads_per_worker
 
+    jobs = default_jobs() if jobs is None else jobs
+    if engine is not None or jobs <= 1:
+        return 0.0
     todo: dict[str, tuple[dict, str, Path]] = {}
     for case_dict, tag in runs:
         key, folder, resolved = _resolve(case_dict, "builtin", cache)
         if key not in todo and not _is_cached(folder):
             todo[key] = (resolved, tag, folder)
-    jobs = default_jobs() if jobs is None else jobs
-    if engine is not None or jobs <= 1 or len(todo) <= 1:
+    if len(todo) <= 1:
         return 0.0
     cases = {key: case_from_dict(c, source=tag) for key, (c, tag, _) in todo.items()}
+    cost = {key: run_cost(case) for key, case in cases.items()}
     by_name: dict[str, list[str]] = {}
-    for key in sorted(todo, key=lambda k: -run_cost(cases[k])):  # longest first
+    for key in sorted(todo, key=lambda k: -cost[k]):  # longest first
         by_name.setdefault(combination(cases[key]), []).append(key)
     workers = min(jobs, len(todo))
     threads = threads_per_worker(workers)
@@ -399,7 +405,6 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
         "longest first")
     order: list[str] = []
     t0 = time.perf_counter()
-    cost = {key: run_cost(case) for key, case in cases.items()}
     state = {"done": 0, "wall": 0.0, "cost": 0.0, "total": sum(cost.values())}
 
     def tasks():

@@ -124,7 +124,7 @@ def run_all(out: str | Path, size: str = "quick", *, force: bool = False, only: 
     options = check_options(options)
     t0 = time.perf_counter()
     ids = list(only or recipe_ids())
-    runs = []
+    runs, listed = [], 0
     for rid in ids:
         rec = RECIPES.get(rid)
         if rec is None or rec.runs is None or (not force and _finished(Path(out), rid, size, options) is not None):
@@ -132,10 +132,11 @@ def run_all(out: str | Path, size: str = "quick", *, force: bool = False, only: 
         ctx = Context(out=Path(out) / rid, size=size, cache=Path(out) / "_dem", log=log, engine=engine, options=options)
         try:
             runs += rec.runs(ctx)
+            listed += 1
         except Exception as exc:  # noqa: BLE001  (the recipe itself meets it again and records it)
             log(f"{rid}: its DEM runs could not be listed ({type(exc).__name__}: {exc})")
     if runs:
-        log(f"all: the DEM runs of {len(ids)} recipes first")
+        log(f"all: the DEM runs of {listed} recipes first")
         prefetch(runs, Path(out) / "_dem", jobs=jobs, log=log, engine=engine)
     results = {}
     for rid in ids:
