@@ -144,6 +144,39 @@ def _cell_image(c, nc, length):
     return c, 0.0
 
 
+@njit(cache=True)
+def _full_row(i, x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
+    """Row i of the full list (:func:`build_list`)."""
+    cap = nbj.shape[1]
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    lx, ly, lz = box[0], box[1], box[2]
+    c = cell_of[i]
+    cx = c % nx
+    cy = (c // nx) % ny
+    cz = c // (nx * ny)
+    xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
+    m = 0
+    for dz in range(-1, 2):
+        z, s2 = _cell_image(cz + dz, nz, lz)
+        for dy in range(-1, 2):
+            y, s1 = _cell_image(cy + dy, ny, ly)
+            rb = (z * ny + y) * nx
+            if cx == 0:
+                m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 2],
+                          xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
+                m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 1], cell_start[rb + nx],
+                          xi0, xi1, xi2, ri, -lx, s1, s2, skin)
+            elif cx == nx - 1:
+                m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 2], cell_start[rb + nx],
+                          xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
+                m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 1],
+                          xi0, xi1, xi2, ri, lx, s1, s2, skin)
+            else:
+                m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + cx - 1], cell_start[rb + cx + 2],
+                          xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
+    count[i] = m
+
+
 @njit(parallel=True, cache=True)
 def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
     """Fill the full Verlet list of the (cell-sorted) positions; return the largest row length.
@@ -154,36 +187,9 @@ def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
     image is needed. A row longer than the capacity ``nbj.shape[1]`` is counted but not written:
     the caller must compare the returned maximum with the capacity, grow it and rebuild.
     """
-    n = x.shape[0]
-    cap = nbj.shape[1]
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    lx, ly, lz = box[0], box[1], box[2]
-    for i in prange(n):
-        c = cell_of[i]
-        cx = c % nx
-        cy = (c // nx) % ny
-        cz = c // (nx * ny)
-        xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
-        m = 0
-        for dz in range(-1, 2):
-            z, s2 = _cell_image(cz + dz, nz, lz)
-            for dy in range(-1, 2):
-                y, s1 = _cell_image(cy + dy, ny, ly)
-                rb = (z * ny + y) * nx
-                if cx == 0:
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 2],
-                              xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 1], cell_start[rb + nx],
-                              xi0, xi1, xi2, ri, -lx, s1, s2, skin)
-                elif cx == nx - 1:
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + nx - 2], cell_start[rb + nx],
-                              xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb], cell_start[rb + 1],
-                              xi0, xi1, xi2, ri, lx, s1, s2, skin)
-                else:
-                    m = _scan(x, radius, nbj, cap, i, m, cell_start[rb + cx - 1], cell_start[rb + cx + 2],
-                              xi0, xi1, xi2, ri, 0.0, s1, s2, skin)
-        count[i] = m
+    for i in prange(x.shape[0]):
+        # one call per particle: the parallel region's body stays small, which is what makes it quick to compile
+        _full_row(np.int64(i), x, radius, box, ncell, cell_start, cell_of, skin, nbj, count)
     return longest_row(count)
 
 
@@ -264,28 +270,17 @@ def compact_rows(rows, count, off, nbj, rowid):
             rowid[o + k] = i
 
 
-@njit(parallel=True, cache=True)
-def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
-    """Carry every live contact's history (all fields) from the old half list to the new one.
+#: particles per task of :func:`transfer_history_csr`'s parallel loop
+TRANSFER_BLOCK = 1024
 
-    ``order[k]`` is the old index of new particle k and ``inv_order`` its inverse. A pair listed in
-    row i of the old list may be listed in the row of either partner in the new one (the
-    half-stencil depends on the cells), so both rows are searched; a pair that moved to the other
-    partner's row has its separation, and so its tangential spring (fields
-    :data:`HIST_SPRING` .. + 2, when the history has them), reversed: the spring is negated. All new
-    entries are reset first; each live pair then writes its one new entry (no two writers).
-    Returns the number of live contacts with no entry in the new list (must be 0: the skin
-    guarantees it).
-    """
-    n = order.shape[0]
+
+@njit(cache=True)
+def _transfer_rows(lo, hi, order, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
+    """The live contacts of the old rows of new particles [lo, hi), carried over (:func:`transfer_history_csr`);
+    returns how many found no entry."""
     nf = new_hist.shape[0]
-    for i in prange(n):
-        for e in range(new_off[i], new_off[i + 1]):
-            new_hist[0, e] = INACTIVE
-            for f in range(1, nf):
-                new_hist[f, e] = 0.0
     lost = 0
-    for i in prange(n):
+    for i in range(lo, hi):
         io = order[i]
         for eo in range(old_off[io], old_off[io + 1]):
             if old_hist[0, eo] > ACTIVE_ABOVE:
@@ -310,6 +305,36 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
                     if flip and nf > HIST_SPRING:
                         for f in range(HIST_SPRING, HIST_SPRING + 3):
                             new_hist[f, hit] = -old_hist[f, eo]
+    return lost
+
+
+@njit(parallel=True, cache=True)
+def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
+    """Carry every live contact's history (all fields) from the old half list to the new one.
+
+    ``order[k]`` is the old index of new particle k and ``inv_order`` its inverse. A pair listed in
+    row i of the old list may be listed in the row of either partner in the new one (the
+    half-stencil depends on the cells), so both rows are searched; a pair that moved to the other
+    partner's row has its separation, and so its tangential spring (fields
+    :data:`HIST_SPRING` .. + 2, when the history has them), reversed: the spring is negated. All new
+    entries are reset first; each live pair then writes its one new entry (no two writers).
+    Returns the number of live contacts with no entry in the new list (must be 0: the skin
+    guarantees it).
+    """
+    n = order.shape[0]
+    nf = new_hist.shape[0]
+    for i in prange(n):
+        for e in range(new_off[i], new_off[i + 1]):
+            new_hist[0, e] = INACTIVE
+            for f in range(1, nf):
+                new_hist[f, e] = 0.0
+    lost = 0
+    nblock = (n + TRANSFER_BLOCK - 1) // TRANSFER_BLOCK
+    for b in prange(nblock):
+        # one call per block of particles: the parallel region's body stays small, which is what makes it
+        # quick to compile, and the call is paid once per block
+        lost += _transfer_rows(np.int64(b) * TRANSFER_BLOCK, min(n, (np.int64(b) + 1) * TRANSFER_BLOCK), order,
+                               inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist)
     return lost
 
 
@@ -395,6 +420,42 @@ def _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx
     return nr, own
 
 
+@njit(cache=True)
+def _half_list_plane(cz, x, radius, box, ncell, cell_start, skin, rows, count, le, offset):
+    """The rows of the particles of z-plane ``cz`` of cells (:func:`build_half_list`)."""
+    cap = rows.shape[1]
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    lx, ly, lz = box[0], box[1], box[2]
+    # at most 4 rows × 2 pieces + the cell cx − 1: 9 ranges
+    rlo = np.empty(9, dtype=np.int64)
+    rhi = np.empty(9, dtype=np.int64)
+    sx = np.empty(9)
+    sy = np.empty(9)
+    sz = np.empty(9)
+    for cy in range(ny):
+        per_particle = le and (cy == 0 or cy == ny - 1)
+        for cx in range(nx):
+            c = (cz * ny + cy) * nx + cx
+            lo = cell_start[c]
+            hi = cell_start[c + 1]
+            if lo == hi:
+                continue
+            nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly, lz,
+                                      le, offset, x[lo, 0])
+            for i in range(lo, hi):
+                xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
+                if per_particle:
+                    nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly,
+                                              lz, le, offset, xi0)
+                m = 0
+                for r in range(nr):
+                    m = _scan(x, radius, rows, cap, i, m, rlo[r], rhi[r], xi0, xi1, xi2, ri, sx[r], sy[r], sz[r],
+                              skin)
+                # the own row's cell cx − 1 (unless at the seam) and the own cell before i
+                m = _scan(x, radius, rows, cap, i, m, own, i, xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
+                count[i] = m
+
+
 @njit(parallel=True, cache=True)
 def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count, le=False, offset=0.0):
     """Each pair within the cutoff once: row i holds the j of the *backward* half-stencil.
@@ -417,39 +478,9 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count, le=Fal
     since the shifted x cell depends on x_i).
     Returns the largest row length (rows longer than ``rows.shape[1]`` are counted, not written).
     """
-    n = x.shape[0]
-    cap = rows.shape[1]
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    lx, ly, lz = box[0], box[1], box[2]
-    for cz in prange(nz):
-        # at most 4 rows × 2 pieces + the cell cx − 1: 9 ranges
-        rlo = np.empty(9, dtype=np.int64)
-        rhi = np.empty(9, dtype=np.int64)
-        sx = np.empty(9)
-        sy = np.empty(9)
-        sz = np.empty(9)
-        for cy in range(ny):
-            per_particle = le and (cy == 0 or cy == ny - 1)
-            for cx in range(nx):
-                c = (cz * ny + cy) * nx + cx
-                lo = cell_start[c]
-                hi = cell_start[c + 1]
-                if lo == hi:
-                    continue
-                nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly, lz,
-                                          le, offset, x[lo, 0])
-                for i in range(lo, hi):
-                    xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
-                    if per_particle:
-                        nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly,
-                                                  lz, le, offset, xi0)
-                    m = 0
-                    for r in range(nr):
-                        m = _scan(x, radius, rows, cap, i, m, rlo[r], rhi[r], xi0, xi1, xi2, ri, sx[r], sy[r], sz[r],
-                                  skin)
-                    # the own row's cell cx − 1 (unless at the seam) and the own cell before i
-                    m = _scan(x, radius, rows, cap, i, m, own, i, xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
-                    count[i] = m
+    for cz in prange(ncell[2]):
+        # one call per plane: the parallel region's body stays small, which is what makes it quick to compile
+        _half_list_plane(np.int64(cz), x, radius, box, ncell, cell_start, skin, rows, count, le, offset)
     return longest_row(count)
 
 

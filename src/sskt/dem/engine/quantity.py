@@ -99,6 +99,53 @@ def spin_sums(w_half, tq, inv_inertia, inertia, dt, chunk_lo):
     return out
 
 
+@njit(cache=True)
+def _contact_chunk(c, le, fric, x, vp, wp, radius, nbj, off, hist, law, box, offset, jump, ilx, ily, ilz, chunk_lo,
+                   out):
+    """Row c of :func:`contact_sums`: the sums over the contacts of chunk c's rows."""
+    k, eta_n, clip, mu, k_t, eta_t = law
+    s = np.zeros(CONTACT_SUM_FIELDS)
+    for i in range(chunk_lo[c], chunk_lo[c + 1]):
+        for kk in range(off[i], off[i + 1]):
+            j = nbj[kk]
+            d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            sig = radius[i] + radius[j]
+            if r2 < sig * sig:
+                r = math.sqrt(r2)
+                n0, n1, n2 = d0 / r, d1 / r, d2 / r
+                w0 = vp[i, 0] - vp[j, 0]
+                if le:
+                    w0 = w0 - ny * jump
+                w1 = vp[i, 1] - vp[j, 1]
+                w2 = vp[i, 2] - vp[j, 2]
+                xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
+                fn, en = lsd_normal(sig - r, xi_dot, k, eta_n, clip)
+                F0, F1, F2 = fn * n0, fn * n1, fn * n2
+                if fric:
+                    vt0, vt1, vt2 = contact_point_velocity(wp, radius[i], radius[j], i, j, n0, n1, n2, w0, w1, w2)
+                    q0 = hist[HIST_SPRING, kk]
+                    q1 = hist[HIST_SPRING + 1, kk]
+                    q2 = hist[HIST_SPRING + 2, kk]
+                    F0 += -k_t * q0 - eta_t * vt0
+                    F1 += -k_t * q1 - eta_t * vt1
+                    F2 += -k_t * q2 - eta_t * vt2
+                    s[11] += 0.5 * k_t * (q0 * q0 + q1 * q1 + q2 * q2)
+                    s[12] += hist[HIST_SLIDING, kk]
+                s[0] += 1.0
+                s[1] += en
+                s[2] += d0 * F0
+                s[3] += d0 * F1
+                s[4] += d0 * F2
+                s[5] += d1 * F0
+                s[6] += d1 * F1
+                s[7] += d1 * F2
+                s[8] += d2 * F0
+                s[9] += d2 * F1
+                s[10] += d2 * F2
+    out[c, :] = s
+
+
 @njit(parallel=True, cache=True)
 def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, hist, law, chunk_lo):
     """Per-chunk sums over the pairs in contact (columns :data:`CONTACT_SUM_FIELDS`), same laws as the forces.
@@ -109,52 +156,14 @@ def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
     """
     literally(le)
     literally(fric)
-    k, eta_n, clip, mu, k_t, eta_t = law
     nchunk = chunk_lo.shape[0] - 1
     out = np.zeros((nchunk, CONTACT_SUM_FIELDS))
     ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     jump = shear_rate * box[1]
     for c in prange(nchunk):
-        s = np.zeros(CONTACT_SUM_FIELDS)
-        for i in range(chunk_lo[c], chunk_lo[c + 1]):
-            for kk in range(off[i], off[i + 1]):
-                j = nbj[kk]
-                d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
-                r2 = d0 * d0 + d1 * d1 + d2 * d2
-                sig = radius[i] + radius[j]
-                if r2 < sig * sig:
-                    r = math.sqrt(r2)
-                    n0, n1, n2 = d0 / r, d1 / r, d2 / r
-                    w0 = vp[i, 0] - vp[j, 0]
-                    if le:
-                        w0 = w0 - ny * jump
-                    w1 = vp[i, 1] - vp[j, 1]
-                    w2 = vp[i, 2] - vp[j, 2]
-                    xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
-                    fn, en = lsd_normal(sig - r, xi_dot, k, eta_n, clip)
-                    F0, F1, F2 = fn * n0, fn * n1, fn * n2
-                    if fric:
-                        vt0, vt1, vt2 = contact_point_velocity(wp, radius[i], radius[j], i, j, n0, n1, n2, w0, w1, w2)
-                        q0 = hist[HIST_SPRING, kk]
-                        q1 = hist[HIST_SPRING + 1, kk]
-                        q2 = hist[HIST_SPRING + 2, kk]
-                        F0 += -k_t * q0 - eta_t * vt0
-                        F1 += -k_t * q1 - eta_t * vt1
-                        F2 += -k_t * q2 - eta_t * vt2
-                        s[11] += 0.5 * k_t * (q0 * q0 + q1 * q1 + q2 * q2)
-                        s[12] += hist[HIST_SLIDING, kk]
-                    s[0] += 1.0
-                    s[1] += en
-                    s[2] += d0 * F0
-                    s[3] += d0 * F1
-                    s[4] += d0 * F2
-                    s[5] += d1 * F0
-                    s[6] += d1 * F1
-                    s[7] += d1 * F2
-                    s[8] += d2 * F0
-                    s[9] += d2 * F1
-                    s[10] += d2 * F2
-        out[c, :] = s
+        # one call per chunk: the parallel region's body stays small, which is what makes it quick to compile
+        _contact_chunk(np.int64(c), le, fric, x, vp, wp, radius, nbj, off, hist, law, box, offset, jump, ilx, ily, ilz,
+                       chunk_lo, out)
     return out
 
 

@@ -124,7 +124,7 @@ def _kicked(v, f, i, h):
     return v0, v1, v2, v0 + 0.5 * a0, v1 + 0.5 * a1, v2 + 0.5 * a2
 
 
-@njit(inline="always", cache=True)
+@njit(cache=True)
 def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
                 c_next, vm, net):
     """Kick/drift particles [lo, hi) (step 1 of the module docstring).
@@ -412,9 +412,9 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
     crossings of the sliding boundary go to ``cross[c]``."""
     q0 = fplanes[c]
     vm = 0.0
-    net = 0
+    net = np.int64(0)  # not the literal 0: one specialization of the callees for every call site
     fnm = 0.0
-    cm = 0
+    cm = np.int64(0)
     for q in range(q0, fplanes[c + 1]):
         if fuse:
             vm, net = _kick_range(pstart[q], pstart[q + 1], le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
@@ -463,13 +463,15 @@ def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius
     """
     nchunk = fplanes.shape[0] - 1
     for t in prange(nblock):
-        _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
-               offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, cross)
+        # np.int64: the prange index is typed differently inside and outside the parallel region; one
+        # type keeps the callees to one compiled specialization
+        _block(np.int64(t), nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
+               shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
+               diss, bins_per_step, track, fbound, cross)
     for t in prange(nblock):
-        _first_plane(t * nchunk // nblock, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist,
-                     c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
-                     fbound)
+        _first_plane(np.int64(t) * nchunk // nblock, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
+                     rowid, hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+                     bins_per_step, track, fbound)
 
 
 @njit(cache=True)
@@ -480,11 +482,11 @@ def _sweep_any(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, ra
     parallel region (its launch, about 1 µs each, is a few ns per particle-step at N = 10³)."""
     nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
     if nblock == 1:
-        _block(0, 1, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
-               nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, cross)
-        _first_plane(0, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, f,
-                     tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound)
+        _block(np.int64(0), np.int64(1), fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
+               shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
+               diss, bins_per_step, track, fbound, cross)
+        _first_plane(np.int64(0), le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev,
+                     c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound)
     else:
         _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
                off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
@@ -513,10 +515,12 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
     """
     literally(le)  # called from Python too: the same specialization as from advance
     literally(fric)
-    # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in
-    _sweep_any(False, le, fric, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate, offset, nbj, off,
-               rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
-               fbound, c_prev, nthreads)
+    # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in, and
+    # ``fuse`` is a run-time flag (np.bool_, not the literal False), so that the fused and the unfused
+    # sweep are one compiled specialization (each takes several seconds to compile)
+    _sweep_any(np.bool_(False), le, fric, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate, offset,
+               nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               bins_per_step, track, fbound, np.zeros(fbound.shape[0], dtype=np.int64), nthreads)
 
 
 @njit(cache=True)
@@ -529,9 +533,9 @@ def fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, 
     ``c_now`` is zeroed plane by plane by the kick (it is the ``c_next`` of :func:`kick_drift`);
     ``cross[c]`` receives chunk c's crossings of the sliding boundary.
     """
-    _sweep_any(True, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
-               off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-               track, fbound, cross, nthreads)
+    _sweep_any(np.bool_(True), le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
+               offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               bins_per_step, track, fbound, cross, nthreads)
     m = 0.0
     for c in range(fbound.shape[0]):
         if not fbound[c, 0] <= m:
