@@ -81,7 +81,7 @@ run_cmd.name = "run"
               type=click.Choice(list(COMBINATIONS)),
               help="compile these boundary/contact-law combinations only (repeatable; default: all four)")
 def compile_cmd(only: tuple[str, ...]) -> None:
-    """Compile the engine's kernels now (a minute or two each from an empty cache; cached on disk).
+    """Compile the engine's kernels now (under a minute each from an empty cache; cached on disk).
 
     Run it once after installing or upgrading, before starting several runs at once: Numba's disk
     cache does not survive two processes compiling the same kernel together. ``sskt dem sweep`` does

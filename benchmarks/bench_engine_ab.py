@@ -1,0 +1,154 @@
+"""A/B timing of the DEM engine of two (or more) versions of sskt, interleaved in one process.
+
+Separate invocations of a benchmark on a shared machine swing by ±30 % and more, far more than the
+few per cent an engine change is worth. This script loads each version named on the command line
+as its own package (a git revision's ``src/sskt`` is exported to a temporary folder and imported
+under the name ``sskt_v0``, ``sskt_v1``, …; a folder is taken as a checkout), builds the same case
+from the same initial state in each, and then times short bursts of ``advance`` of every version in
+turn, round after round, so that a drift of the machine's speed hits all alike. It prints, per
+version, the nanoseconds per particle-step (min, lower quartile, median of the bursts), the median
+of the per-round ratios to the first version (the number to read), and a hash of the final
+positions and velocities: equal hashes mean the versions ran bit-identical trajectories.
+
+Name the baseline twice to see the harness's own spread (an A/A run here: 1–2 %).
+
+Cases (``--case``):
+
+* ``dense:PHI:MU`` — a sheared case of the regime-map recipe (N = 2000, e = 0.7, k* = 10⁵, γ̇ fixed,
+  friction MU), run 3000 steps before timing, so that it is in its dense sheared state;
+* ``periodic:N``, ``sheared:N``, ``periodic-frictional:N``, ``sheared-frictional:N`` —
+  ``bench_dem.py``'s four combinations of the reference case (φ = 0.3, μ = 0.5 where frictional).
+
+Every version compiles its kernels into its own temporary copy (a minute or so each).
+
+    python benchmarks/bench_engine_ab.py HEAD~1 HEAD --case dense:0.55:0.5
+    python benchmarks/bench_engine_ab.py main main /path/to/checkout --case periodic-frictional:1e5 --steps 60
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import importlib
+import io
+import os
+import shutil
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+COMBINATION_NAMES = {"periodic": "periodic", "sheared": "sheared", "periodic-frictional": "periodic frictional",
+                     "sheared-frictional": "sheared frictional"}
+
+
+def export_version(spec: str, dest: Path, name: str) -> str:
+    """Copy the ``src/sskt`` of ``spec`` (a checkout folder, or a git revision of this repository) to
+    ``dest/name``; returns a label."""
+    target = dest / name
+    if os.path.isdir(spec):
+        shutil.copytree(Path(spec) / "src" / "sskt", target,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+        return os.path.abspath(spec)
+    rev = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", spec], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    data = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", rev, "src/sskt"], capture_output=True,
+                          check=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
+        # the "data" filter where this Python has it (3.11.4 on): git's own archive, but no reason to trust more
+        tar.extractall(dest / f"_{name}", **({"filter": "data"} if hasattr(tarfile, "data_filter") else {}))
+    shutil.move(str(dest / f"_{name}" / "src" / "sskt"), target)
+    return f"{spec} ({rev})"
+
+
+def build_engine(pkg: str, case: str, threads: int):
+    """The engine of ``case`` in package ``pkg``, warmed up."""
+    engine_mod = importlib.import_module(pkg + ".dem.engine.engine")
+    engine_mod.set_threads(threads)
+    kind, _, rest = case.partition(":")
+    if kind == "dense":
+        phi, mu = (float(a) for a in rest.split(":"))
+        shear = importlib.import_module(pkg + ".reproduce.shear")
+        cases = importlib.import_module(pkg + ".dem.run.case")
+        init = importlib.import_module(pkg + ".dem.run.init")
+        stepper = importlib.import_module(pkg + ".dem.run.stepper")
+        c = cases.case_from_dict(shear.shear_case(phi, 1e5, 0.7, mu, 2000, 30.0))
+        eng = stepper.Stepper(c, init.initial_state(c), log=lambda line: None).engine
+        eng.advance(3000)
+        return eng
+    if kind not in COMBINATION_NAMES:
+        raise SystemExit(f"--case: unknown case {case!r} (dense:PHI:MU, or one of {', '.join(COMBINATION_NAMES)}:N)")
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_dem  # the installed sskt's reference setups: the same states for every version
+
+    n = int(float(rest))
+    setups = build_engine.__dict__.setdefault("setups", {})
+    if n not in setups:
+        setups[n] = bench_dem.setups(n)
+    s = setups[n]
+    state, kw = s[COMBINATION_NAMES[kind]]
+    State = importlib.import_module(pkg + ".dem.engine.state").State
+    ContactParams = importlib.import_module(pkg + ".dem.engine.contact").ContactParams
+    FrictionParams = importlib.import_module(pkg + ".dem.engine.friction").FrictionParams
+    st = State(x=state.x.copy(), v=state.v.copy(), radius=state.radius.copy(), mass=state.mass.copy(),
+               box=state.box.copy())
+    kw = dict(kw)
+    if "friction" in kw:
+        f = kw["friction"]
+        kw["friction"] = FrictionParams(mu=f.mu, k_t=f.k_t, eta_t=f.eta_t)
+    mat = bench_dem.MAT
+    eng = engine_mod.Engine(st, ContactParams(k=mat.k, eta_n=mat.eta_n), s["case"].dt,
+                            s["case"].neighbor.skin * mat.d, **kw)
+    eng.advance(5)
+    return eng
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("versions", nargs="+", help="git revisions or checkout folders; the first is the baseline")
+    ap.add_argument("--case", default="dense:0.55:0.5")
+    ap.add_argument("--rounds", type=int, default=40, help="bursts per version (default 40)")
+    ap.add_argument("--steps", type=int, default=200, help="steps per burst (default 200)")
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args(argv)
+    if len(args.versions) < 2:
+        ap.error("name at least two versions")
+    tmp = Path(tempfile.mkdtemp(prefix="sskt-ab-"))
+    try:
+        sys.path.insert(0, str(tmp))
+        names, labels, engines = [], [], []
+        for k, spec in enumerate(args.versions):
+            name = f"sskt_v{k}"
+            labels.append(export_version(spec, tmp, name))
+            print(f"[{name}] {labels[-1]}: compiling and warming up", flush=True)
+            engines.append(build_engine(name, args.case, args.threads))
+            names.append(name)
+        times = np.zeros((len(names), args.rounds))
+        for r in range(args.rounds):
+            order = range(len(names)) if r % 2 == 0 else reversed(range(len(names)))
+            for k in order:
+                t0 = time.perf_counter()
+                engines[k].advance(args.steps)
+                times[k, r] = time.perf_counter() - t0
+        n = engines[0].n
+        ns = times / (n * args.steps) * 1e9
+        print(f"\ncase {args.case}, N = {n}, {args.threads} thread(s), {args.rounds} bursts of {args.steps} steps each")
+        print(f"{'version':<40} {'ns/particle-step min':>20} {'q25':>7} {'median':>7} {'ratio':>7}  state hash")
+        for k, label in enumerate(labels):
+            ratio = float(np.median(times[k] / times[0]))
+            h = hashlib.sha1(engines[k].x.tobytes() + engines[k].v.tobytes()).hexdigest()[:12]
+            print(f"{label:<40} {ns[k].min():20.2f} {np.percentile(ns[k], 25):7.2f} {np.median(ns[k]):7.2f} "
+                  f"{ratio:7.3f}  {h}")
+        print("ratio: median over the rounds of (this version's burst) / (the baseline's burst of the same round)")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
