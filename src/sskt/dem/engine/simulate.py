@@ -593,26 +593,6 @@ def _permute1(a, order, tmp1):
         a[k] = tmp1[k]
 
 
-@njit(parallel=True, cache=True)
-def _permute_scalars(order, radius, mass, inv_mass, ids, touch, t1, t2, t3, ti, tt):
-    n = order.shape[0]
-    for k in prange(n):
-        o = order[k]
-        t1[k] = radius[o]
-        t2[k] = mass[o]
-        t3[k] = inv_mass[o]
-        ti[k] = ids[o]
-        tt[0, k] = touch[0, o]
-        tt[1, k] = touch[1, o]
-    for k in prange(n):
-        radius[k] = t1[k]
-        mass[k] = t2[k]
-        inv_mass[k] = t3[k]
-        ids[k] = ti[k]
-        touch[0, k] = tt[0, k]
-        touch[1, k] = tt[1, k]
-
-
 @njit(cache=True)
 def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia, ids, touch, rows, count,
             nbj2, off2, rowid, hist2, cur, box, offset, ncell, use_cells, skin, cell_of, cell_start, order, inv_order,
@@ -668,8 +648,13 @@ def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, i
         _permute3(tq, order, tmp3)
         _permute1(inertia, order, tmp1)
         _permute1(inv_inertia, order, tmp1)
-    _permute_scalars(order, radius, mass, inv_mass, ids, touch, tmp1, np.empty_like(tmp1),
-                     np.empty_like(tmp1), np.empty_like(ids), np.empty_like(touch))
+    _permute1(radius, order, tmp1)
+    _permute1(mass, order, tmp1)
+    _permute1(inv_mass, order, tmp1)
+    _permute1(ids, order, np.empty_like(ids))
+    tmp_touch = np.empty_like(touch[0])
+    _permute1(touch[0], order, tmp_touch)
+    _permute1(touch[1], order, tmp_touch)
     return OK, mx, total
 
 
