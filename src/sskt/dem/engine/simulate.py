@@ -515,12 +515,13 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
     """
     literally(le)  # called from Python too: the same specialization as from advance
     literally(fric)
-    # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in, and
-    # ``fuse`` is a run-time flag (np.bool_, not the literal False), so that the fused and the unfused
-    # sweep are one compiled specialization (each takes several seconds to compile)
+    # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in (for
+    # cross the int64 fplanes, never written unfused), and ``fuse`` is a run-time flag (np.bool_, not the
+    # literal False), so that the fused and the unfused sweep are one compiled specialization (each takes
+    # several seconds to compile)
     _sweep_any(np.bool_(False), le, fric, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate, offset,
                nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, np.zeros(fbound.shape[0], dtype=np.int64), nthreads)
+               bins_per_step, track, fbound, fplanes, nthreads)
 
 
 @njit(cache=True)
