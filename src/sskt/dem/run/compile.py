@@ -2,7 +2,7 @@
 
 The engine's kernels are compiled by Numba on first use, one specialization per boundary and
 contact law (:mod:`sskt.dem.engine.simulate`), and cached on disk beside the package; each takes
-under a minute from an empty cache (all four about 2½ minutes). :func:`compile_kernels` runs a tiny case of each combination
+under a minute from an empty cache (all four 2½–3½ minutes). :func:`compile_kernels` runs a tiny case of each combination
 asked for (periodic or sheared, frictionless or frictional) in this process, so the cache holds
 them all afterwards.
 
