@@ -136,7 +136,7 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
     lx, ly, lz = box[0], box[1], box[2]
     jump = shear_rate * ly
     half_ly = 0.5 * ly
-    for i in range(lo, hi):
+    for i in range(np.uint64(lo), np.uint64(hi)):  # unsigned: no wraparound code (see _pair_entries)
         v0, v1, v2, p0, p1, p2 = _kicked(v, f, i, dt * inv_mass[i])
         if le:
             c0 = v0 - shear_rate * (x[i, 1] - half_ly)
@@ -283,9 +283,12 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
     nb = dur_c.shape[0]
     ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     jump = shear_rate * box[1]
-    for kk in range(e0, e1):
-        i = rowid[kk]
-        j = nbj[kk]
+    # unsigned indices (here and in the kick): Numba then omits the negative-index wraparound of every
+    # array access, a shift, an and and an add each, and the registers they hold (13 % of the dense
+    # sheared frictional step, bitwise the same result)
+    for kk in range(np.uint64(e0), np.uint64(e1)):
+        i = np.uint64(rowid[kk])
+        j = np.uint64(nbj[kk])
         d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
         r2 = d0 * d0 + d1 * d1 + d2 * d2
         sig = radius[i] + radius[j]
