@@ -1,7 +1,8 @@
 """Independent runs in worker processes: the process pool of ``sskt dem sweep`` and ``sskt reproduce``.
 
 The workers are spawned, not forked (no Numba thread pool or MPI state copied into them), ignore
-Ctrl-C (the parent handles it: it notes what was unfinished, stops its own workers and re-raises),
+Ctrl-C (the parent handles it: it notes what was unfinished, stops its own workers and re-raises;
+they hold no named semaphore then, so none is left behind),
 and each task's outcome reaches the parent as it ends, in the order the tasks end.
 
 Start the workers only once the kernels their tasks need are in Numba's disk cache
@@ -15,7 +16,10 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
+import threading
 from typing import Any, Callable, Iterable
+
+from tqdm import tqdm
 
 
 def threads_per_worker(workers: int) -> int:
@@ -23,9 +27,17 @@ def threads_per_worker(workers: int) -> int:
     return max(1, (os.cpu_count() or 1) // max(1, workers))
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which records what was unfinished and stops them."""
+def _init_worker() -> None:
+    """Set up a worker process: it leaves Ctrl-C to the parent, which records what was unfinished and
+    stops it, and its progress bars lock with a thread lock.
+
+    tqdm's default lock includes a multiprocessing lock, a named semaphore that the resource tracker
+    is told of; a worker stopped by the parent never releases it, and the tracker then warns of a
+    "leaked semaphore" at exit. The workers' bars share no lock with other processes, so a thread
+    lock is all they need.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    tqdm.set_lock(threading.RLock())
 
 
 def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
@@ -43,7 +55,7 @@ def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
     terminated and the exception raised again.
     """
     ctx = multiprocessing.get_context("spawn")
-    pool = cf.ProcessPoolExecutor(max_workers=max(1, workers), mp_context=ctx, initializer=_ignore_sigint)
+    pool = cf.ProcessPoolExecutor(max_workers=max(1, workers), mp_context=ctx, initializer=_init_worker)
     futures: dict[cf.Future, int] = {}
     try:
         for i, args in enumerate(tasks):
