@@ -59,3 +59,16 @@ def test_invalid_input_one_line_nonzero_exit(change, word):
     assert "Traceback" not in proc.stderr
     assert word in proc.stderr
     assert len(proc.stderr.strip().splitlines()) <= 3
+
+
+def test_ctrl_c_is_one_line_and_exit_130(capsys, monkeypatch):
+    import sskt.theory_cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sskt.theory_cli, "build_models", interrupted)
+    assert main(ARGS) == 130
+    err = capsys.readouterr().err
+    assert err.strip().splitlines()[-1] == "sskt: interrupted"
+    assert "Traceback" not in err

@@ -69,8 +69,9 @@ def main(argv: list[str] | None = None) -> int:
         rc = cli.main(args=argv, prog_name="sskt", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return exc.exit_code
-    except click.Abort:
-        click.echo("sskt: aborted", err=True)
+    except click.Abort as exc:  # click's form of Ctrl-C (and of end of input at a prompt)
+        interrupted = isinstance(exc.__cause__, KeyboardInterrupt)
+        click.echo("sskt: interrupted" if interrupted else "sskt: aborted", err=True)
         return 130
     except click.ClickException as exc:
         click.echo(f"sskt: error: {exc.format_message()}", err=True)
