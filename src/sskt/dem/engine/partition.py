@@ -339,120 +339,118 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
 
 
 @njit(inline="always", cache=True)
-def _add_row(rlo, rhi, sx, sy, sz, nr, cell_start, rb, cx, nx, lx, sh, s1, s2):
-    """Append the candidate ranges of the three cells cx − 1, cx, cx + 1 of the row of cells starting at
-    cell ``rb`` (one contiguous range of particles, split in two at the periodic x seam), with the
-    shifts (sh [± L_x at the seam], s1, s2) [m] that put them beside the particle; returns the new count."""
+def _row_pieces(rb, cx, nx):
+    """The three cells cx − 1, cx, cx + 1 of the row of cells starting at cell ``rb``: one contiguous run
+    of cells [a0, a1), and at the periodic x seam a second one [b0, b1) whose particles lie ``side`` L_x
+    away (side 0: no second run). Scalars only, so that no array reference is counted per cell."""
     if cx == 0:
-        rlo[nr] = cell_start[rb]
-        rhi[nr] = cell_start[rb + 2]
-        sx[nr] = sh
-        sy[nr] = s1
-        sz[nr] = s2
-        nr += 1
-        rlo[nr] = cell_start[rb + nx - 1]
-        rhi[nr] = cell_start[rb + nx]
-        sx[nr] = sh - lx
-    elif cx == nx - 1:
-        rlo[nr] = cell_start[rb + nx - 2]
-        rhi[nr] = cell_start[rb + nx]
-        sx[nr] = sh
-        sy[nr] = s1
-        sz[nr] = s2
-        nr += 1
-        rlo[nr] = cell_start[rb]
-        rhi[nr] = cell_start[rb + 1]
-        sx[nr] = sh + lx
-    else:
-        rlo[nr] = cell_start[rb + cx - 1]
-        rhi[nr] = cell_start[rb + cx + 2]
-        sx[nr] = sh
-    sy[nr] = s1
-    sz[nr] = s2
-    return nr + 1
-
-
-@njit(inline="always", cache=True)
-def _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly, lz, le, offset, xi0):
-    """Candidate ranges of the backward half-stencil of cell (cx, cy, cz), in a fixed order: the rows of
-    cells (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1), then (at the periodic x seam) the own row's
-    cell cx − 1. Returns (count, own): ``own`` is where the own row's range that ends at particle i
-    begins (the cell cx − 1 and the own cell's j < i as one range; the own cell alone at the seam).
-
-    Under Lees–Edwards (``le``) a row across the sliding y boundary is searched around the x cell of
-    x_i − sh (``xi0`` is x_i), where its image lies at x_j + sh with sh = ±δ (wrapped into the box;
-    the image row above is shifted by +δ, the one below by −δ): with cells of edge ≥ the cutoff only
-    that image of those three cells can lie within it. With δ = 0 the ranges are the periodic ones.
-    """
-    sxc = nx / lx
-    nr = 0
-    for t in range(4):  # rows (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1)
-        dz = -1
-        dy = t - 1
-        if t == 3:
-            dz = 0
-            dy = -1
-        z, s2 = _cell_image(cz + dz, nz, lz)
-        y, s1 = _cell_image(cy + dy, ny, ly)
-        rb = (z * ny + y) * nx
-        cxs = cx
-        sh = 0.0
-        if le and y != cy + dy:
-            sh = offset if s1 > 0.0 else -offset
-            xs = xi0 - sh
-            wrapk = math.floor(xs / lx)
-            xs = xs - lx * wrapk
-            sh = sh + lx * wrapk
-            cxs = min(max(int(xs * sxc), 0), nx - 1)
-        nr = _add_row(rlo, rhi, sx, sy, sz, nr, cell_start, rb, cxs, nx, lx, sh, s1, s2)
-    c = (cz * ny + cy) * nx + cx
-    own = cell_start[c]
-    if cx == 0:
-        rb = (cz * ny + cy) * nx
-        rlo[nr] = cell_start[rb + nx - 1]
-        rhi[nr] = cell_start[rb + nx]
-        sx[nr] = -lx
-        sy[nr] = 0.0
-        sz[nr] = 0.0
-        nr += 1
-    else:
-        own = cell_start[c - 1]
-    return nr, own
+        return rb, rb + 2, rb + nx - 1, rb + nx, -1.0
+    if cx == nx - 1:
+        return rb + nx - 2, rb + nx, rb, rb + 1, 1.0
+    return rb + cx - 1, rb + cx + 2, rb, rb, 0.0
 
 
 @njit(cache=True)
 def _half_list_plane(cz, x, radius, box, ncell, cell_start, skin, rows, count, le, offset):
-    """The rows of the particles of z-plane ``cz`` of cells (:func:`build_half_list`)."""
-    cap = rows.shape[1]
+    """The rows of the particles of z-plane ``cz`` of cells (:func:`build_half_list`).
+
+    For each cell, the candidate ranges of the backward half-stencil in a fixed order: the rows of
+    cells (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1) (each three-cell run one range, two at the
+    periodic x seam), at the seam the own row's cell cx − 1, and last the own row's range that ends at
+    particle i (the cell cx − 1 and the own cell's j < i as one range; the own cell alone at the seam).
+    Under Lees–Edwards (``le``) a row across the sliding y boundary is searched around the x cell of
+    x_i − sh, where its image lies at x_j + sh with sh = ±δ (wrapped into the box; the image row
+    above is shifted by +δ, the one below by −δ): with cells of edge ≥ the cutoff only that image of
+    those three cells can lie within it. With δ = 0 the ranges are the periodic ones. The ranges
+    are found once per cell (per particle in the cells next to the sliding boundary, whose shifted
+    x cell depends on x_i).
+
+    Written out in this one function, with no array passed to a helper: Numba counts a reference
+    for every array handed to an inlined function, two atomic updates each, which in the set-up of
+    the ranges cost more than the whole scan.
+    """
+    cap = np.uint64(rows.shape[1])
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     lx, ly, lz = box[0], box[1], box[2]
-    # at most 4 rows × 2 pieces + the cell cx − 1: 9 ranges
-    rlo = np.empty(9, dtype=np.int64)
-    rhi = np.empty(9, dtype=np.int64)
-    sx = np.empty(9)
-    sy = np.empty(9)
-    sz = np.empty(9)
+    sxc = nx / lx
+    # at most 4 rows × 2 pieces + the cell cx − 1 + the own range: 10 ranges
+    rlo = np.empty(10, dtype=np.int64)
+    rhi = np.empty(10, dtype=np.int64)
+    sx = np.empty(10)
+    sy = np.empty(10)
+    sz = np.empty(10)
     for cy in range(ny):
         per_particle = le and (cy == 0 or cy == ny - 1)
         for cx in range(nx):
             c = (cz * ny + cy) * nx + cx
             lo = cell_start[c]
             hi = cell_start[c + 1]
-            if lo == hi:
-                continue
-            nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly, lz,
-                                      le, offset, x[lo, 0])
-            for i in range(lo, hi):
+            nr = 0
+            ulo = np.uint64(lo)
+            for i in range(ulo, np.uint64(hi)):  # unsigned: no wraparound code per access
                 xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
-                if per_particle:
-                    nr, own = _stencil_ranges(rlo, rhi, sx, sy, sz, cell_start, cx, cy, cz, nx, ny, nz, lx, ly,
-                                              lz, le, offset, xi0)
-                m = 0
-                for r in range(nr):
-                    m = _scan(x, radius, rows, cap, i, m, rlo[r], rhi[r], xi0, xi1, xi2, ri, sx[r], sy[r], sz[r],
-                              skin)
-                # the own row's cell cx − 1 (unless at the seam) and the own cell before i
-                m = _scan(x, radius, rows, cap, i, m, own, i, xi0, xi1, xi2, ri, 0.0, 0.0, 0.0, skin)
+                if i == ulo or per_particle:
+                    nr = 0
+                    for t in range(4):  # rows (dz, dy) = (−1, −1), (−1, 0), (−1, +1), (0, −1)
+                        dz = -1
+                        dy = t - 1
+                        if t == 3:
+                            dz = 0
+                            dy = -1
+                        z, s2 = _cell_image(cz + dz, nz, lz)
+                        y, s1 = _cell_image(cy + dy, ny, ly)
+                        rb = (z * ny + y) * nx
+                        cxs = cx
+                        sh = 0.0
+                        if le and y != cy + dy:
+                            sh = offset if s1 > 0.0 else -offset
+                            xs = xi0 - sh
+                            wrapk = math.floor(xs / lx)
+                            xs = xs - lx * wrapk
+                            sh = sh + lx * wrapk
+                            cxs = min(max(int(xs * sxc), 0), nx - 1)
+                        a0, a1, b0, b1, side = _row_pieces(rb, cxs, nx)
+                        rlo[nr] = cell_start[a0]
+                        rhi[nr] = cell_start[a1]
+                        sx[nr] = sh
+                        sy[nr] = s1
+                        sz[nr] = s2
+                        nr += 1
+                        if side != 0.0:
+                            rlo[nr] = cell_start[b0]
+                            rhi[nr] = cell_start[b1]
+                            sx[nr] = sh + side * lx
+                            sy[nr] = s1
+                            sz[nr] = s2
+                            nr += 1
+                    if cx == 0:
+                        rb = (cz * ny + cy) * nx
+                        rlo[nr] = cell_start[rb + nx - 1]
+                        rhi[nr] = cell_start[rb + nx]
+                        sx[nr] = -lx
+                        sy[nr] = 0.0
+                        sz[nr] = 0.0
+                        nr += 1
+                        rlo[nr] = lo
+                    else:
+                        rlo[nr] = cell_start[c - 1]
+                    sx[nr] = 0.0
+                    sy[nr] = 0.0
+                    sz[nr] = 0.0
+                rhi[nr] = np.int64(i)  # the own range ends at i
+                m = np.uint64(0)
+                for r in range(nr + 1):
+                    s0r, s1r, s2r = sx[r], sy[r], sz[r]
+                    for j in range(np.uint64(rlo[r]), np.uint64(rhi[r])):
+                        d0 = xi0 - (x[j, 0] + s0r)
+                        d1 = xi1 - (x[j, 1] + s1r)
+                        d2 = xi2 - (x[j, 2] + s2r)
+                        rc = ri + radius[j] + skin
+                        # branch-free append: j always goes into the next free slot, which only a hit keeps
+                        # (about one candidate in ten is a hit, so a branch on it would mispredict often)
+                        if m < cap:
+                            rows[i, m] = j
+                        m += np.uint64(d0 * d0 + d1 * d1 + d2 * d2 < rc * rc)
                 count[i] = m
 
 
@@ -464,7 +462,7 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count, le=Fal
     the cell cx − 1 of the own row, and the own cell with j < i (13 cells and a half), so each
     unordered pair of cells is visited from one side only (this holds for ≥ 3 cells per side, and
     under Lees–Edwards too: which side sees a pair depends on its (dz, dy) alone, and the sliding
-    offset only moves the x cells of the rows across the y boundary, :func:`_stencil_ranges`).
+    offset only moves the x cells of the rows across the y boundary, :func:`_half_list_plane`).
     Cells are numbered x-fastest and particles sorted by cell, so away from the periodic seams every
     j of row i precedes i in memory: the pair loop, sweeping i upwards, re-reads neighbour data it
     touched a moment before (still in cache) instead of making its first touch of the next z-plane
