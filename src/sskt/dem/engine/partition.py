@@ -109,8 +109,9 @@ def cell_sort(x, box, ncell, cell_of, cell_start, order):
 
 @njit(inline="always", cache=True)
 def _scan(x, radius, nbj, cap, i, m, lo, hi, xi0, xi1, xi2, ri, s0, s1, s2, skin):
-    """Append to row i every j in sorted range [lo, hi) (shifted by s) within the cutoff; return the row length."""
-    for j in range(lo, hi):
+    """Append to row i every j in sorted range [lo, hi) (shifted by s) within the cutoff; return the row
+    length. ``i``, ``m`` and ``cap`` are unsigned (np.uint64): no negative-index wraparound per access."""
+    for j in range(np.uint64(lo), np.uint64(hi)):
         d0 = xi0 - (x[j, 0] + s0)
         d1 = xi1 - (x[j, 1] + s1)
         d2 = xi2 - (x[j, 2] + s2)
@@ -119,7 +120,7 @@ def _scan(x, radius, nbj, cap, i, m, lo, hi, xi0, xi1, xi2, ri, s0, s1, s2, skin
         # candidate in ten is a hit, so a branch on it would mispredict often)
         if m < cap:
             nbj[i, m] = j
-        m += (d0 * d0 + d1 * d1 + d2 * d2 < rc * rc) & (j != i)
+        m += np.uint64((d0 * d0 + d1 * d1 + d2 * d2 < rc * rc) & (j != i))
     return m
 
 
@@ -147,7 +148,7 @@ def _cell_image(c, nc, length):
 @njit(cache=True)
 def _full_row(i, x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
     """Row i of the full list (:func:`build_list`)."""
-    cap = nbj.shape[1]
+    cap = np.uint64(nbj.shape[1])
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     lx, ly, lz = box[0], box[1], box[2]
     c = cell_of[i]
@@ -155,7 +156,8 @@ def _full_row(i, x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
     cy = (c // nx) % ny
     cz = c // (nx * ny)
     xi0, xi1, xi2, ri = x[i, 0], x[i, 1], x[i, 2], radius[i]
-    m = 0
+    i = np.uint64(i)
+    m = np.uint64(0)
     for dz in range(-1, 2):
         z, s2 = _cell_image(cz + dz, nz, lz)
         for dy in range(-1, 2):
@@ -365,9 +367,9 @@ def _half_list_plane(cz, x, radius, box, ncell, cell_start, skin, rows, count, l
     are found once per cell (per particle in the cells next to the sliding boundary, whose shifted
     x cell depends on x_i).
 
-    Written out in this one function, with no array passed to a helper: Numba counts a reference
-    for every array handed to an inlined function, two atomic updates each, which in the set-up of
-    the ranges cost more than the whole scan.
+    The set-up is written out in this function, with no array passed to a helper: Numba counts a
+    reference for every array handed to an inlined function, two atomic updates each, which in the
+    set-up of the ranges cost more than the whole scan (the scan's own inlined call is pruned).
     """
     cap = np.uint64(rows.shape[1])
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
@@ -440,17 +442,8 @@ def _half_list_plane(cz, x, radius, box, ncell, cell_start, skin, rows, count, l
                 rhi[nr] = np.int64(i)  # the own range ends at i
                 m = np.uint64(0)
                 for r in range(nr + 1):
-                    s0r, s1r, s2r = sx[r], sy[r], sz[r]
-                    for j in range(np.uint64(rlo[r]), np.uint64(rhi[r])):
-                        d0 = xi0 - (x[j, 0] + s0r)
-                        d1 = xi1 - (x[j, 1] + s1r)
-                        d2 = xi2 - (x[j, 2] + s2r)
-                        rc = ri + radius[j] + skin
-                        # branch-free append: j always goes into the next free slot, which only a hit keeps
-                        # (about one candidate in ten is a hit, so a branch on it would mispredict often)
-                        if m < cap:
-                            rows[i, m] = j
-                        m += np.uint64(d0 * d0 + d1 * d1 + d2 * d2 < rc * rc)
+                    m = _scan(x, radius, rows, cap, i, m, rlo[r], rhi[r], xi0, xi1, xi2, ri, sx[r], sy[r], sz[r],
+                              skin)
                 count[i] = m
 
 
