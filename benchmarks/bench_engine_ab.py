@@ -12,6 +12,10 @@ positions and velocities: equal hashes mean the versions ran bit-identical traje
 
 Name the baseline twice to see the harness's own spread (an A/A run here: 1–2 %).
 
+``--part list-build`` times each version's half-list build (``build_half_list``) instead, all on the
+baseline's positions and cell sort, and hashes the lists they build (equal hashes: the same list,
+row by row, in the same order).
+
 Cases (``--case``):
 
 * ``dense:PHI:MU`` — a sheared case of the regime-map recipe (N = 2000, e = 0.7, k* = 10⁵, γ̇ fixed,
@@ -23,6 +27,7 @@ Every version compiles its kernels into its own temporary copy (a minute or so e
 
     python benchmarks/bench_engine_ab.py HEAD~1 HEAD --case dense:0.55:0.5
     python benchmarks/bench_engine_ab.py main main /path/to/checkout --case periodic-frictional:1e5 --steps 60
+    python benchmarks/bench_engine_ab.py HEAD~1 HEAD --case periodic:1e5 --part list-build
 """
 
 from __future__ import annotations
@@ -108,6 +113,19 @@ def build_engine(pkg: str, case: str, threads: int):
     return eng
 
 
+def _list_build_burst(names: list[str], engines: list):
+    """A function k -> one half-list build by version k, on the baseline engine's positions and cells."""
+    base = engines[0]
+    x, radius, cell_start = base.x.copy(), base.radius.copy(), base.cell_start.copy()
+    builders = [importlib.import_module(name + ".dem.engine.partition").build_half_list for name in names]
+
+    def burst(k: int) -> None:
+        e = engines[k]
+        builders[k](x, radius, e.box, e.ncell, cell_start, e.skin, e.rows, e.count, e.sheared, e.offset)
+
+    return burst
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("versions", nargs="+", help="git revisions or checkout folders; the first is the baseline")
@@ -115,6 +133,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=40, help="bursts per version (default 40)")
     ap.add_argument("--steps", type=int, default=200, help="steps per burst (default 200)")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--part", choices=["step", "list-build"], default="step",
+                    help="time whole steps (default) or the half-list build alone")
     args = ap.parse_args(argv)
     if len(args.versions) < 2:
         ap.error("name at least two versions")
@@ -128,20 +148,33 @@ def main(argv=None) -> int:
             print(f"[{name}] {labels[-1]}: compiling and warming up", flush=True)
             engines.append(build_engine(name, args.case, args.threads))
             names.append(name)
+        burst = _list_build_burst(names, engines) if args.part == "list-build" else None
+        reps = 1 if burst else args.steps
         times = np.zeros((len(names), args.rounds))
         for r in range(args.rounds):
             order = range(len(names)) if r % 2 == 0 else reversed(range(len(names)))
             for k in order:
                 t0 = time.perf_counter()
-                engines[k].advance(args.steps)
+                if burst:
+                    burst(k)
+                else:
+                    engines[k].advance(args.steps)
                 times[k, r] = time.perf_counter() - t0
         n = engines[0].n
-        ns = times / (n * args.steps) * 1e9
-        print(f"\ncase {args.case}, N = {n}, {args.threads} thread(s), {args.rounds} bursts of {args.steps} steps each")
-        print(f"{'version':<40} {'ns/particle-step min':>20} {'q25':>7} {'median':>7} {'ratio':>7}  state hash")
+        ns = times / (n * reps) * 1e9
+        what = "list builds" if burst else f"bursts of {args.steps} steps each"
+        unit = "ns/particle-build" if burst else "ns/particle-step"
+        print(f"\ncase {args.case}, N = {n}, {args.threads} thread(s), {args.rounds} {what}")
+        print(f"{'version':<40} {unit + ' min':>20} {'q25':>7} {'median':>7} {'ratio':>7}  "
+              f"{'list hash' if burst else 'state hash'}")
         for k, label in enumerate(labels):
             ratio = float(np.median(times[k] / times[0]))
-            h = hashlib.sha1(engines[k].x.tobytes() + engines[k].v.tobytes()).hexdigest()[:12]
+            e = engines[k]
+            if burst:
+                rows = [e.rows[i, :c].tobytes() for i, c in enumerate(e.count)]
+                h = hashlib.sha1(e.count.tobytes() + b"".join(rows)).hexdigest()[:12]
+            else:
+                h = hashlib.sha1(e.x.tobytes() + e.v.tobytes()).hexdigest()[:12]
             print(f"{label:<40} {ns[k].min():20.2f} {np.percentile(ns[k], 25):7.2f} {np.median(ns[k]):7.2f} "
                   f"{ratio:7.3f}  {h}")
         print("ratio: median over the rounds of (this version's burst) / (the baseline's burst of the same round)")
