@@ -367,9 +367,10 @@ def _half_list_plane(cz, x, radius, box, ncell, cell_start, skin, rows, count, l
     are found once per cell (per particle in the cells next to the sliding boundary, whose shifted
     x cell depends on x_i).
 
-    The set-up is written out in this function, with no array passed to a helper: Numba counts a
-    reference for every array handed to an inlined function, two atomic updates each, which in the
-    set-up of the ranges cost more than the whole scan (the scan's own inlined call is pruned).
+    The set-up of the ranges is written out in this function and hands no array to a helper: Numba
+    counts a reference for every array handed to an inlined function, two atomic updates each, which
+    per cell cost more than the whole scan. The scan itself is the shared :func:`_scan` (written out
+    here too, the build took 0.88 of the time, at the price of a second copy).
     """
     cap = np.uint64(rows.shape[1])
     nx, ny, nz = ncell[0], ncell[1], ncell[2]

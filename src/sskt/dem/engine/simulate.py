@@ -284,8 +284,8 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
     ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     jump = shear_rate * box[1]
     # unsigned indices (here and in the kick): Numba then omits the negative-index wraparound of every
-    # array access, a shift, an and and an add each, and the registers they hold (13 % of the dense
-    # sheared frictional step, bitwise the same result)
+    # array access, a shift, an and and an add each, and the registers they hold (this loop alone: 13 %
+    # of the dense sheared frictional step; bitwise the same result)
     for kk in range(np.uint64(e0), np.uint64(e1)):
         i = np.uint64(rowid[kk])
         j = np.uint64(nbj[kk])
