@@ -389,9 +389,26 @@ def lammps_case(n: int, steps: int, rate: float, T: float):
     })
 
 
-def setups(n: int) -> dict:
-    """name -> (state, engine keywords) of the four combinations, from one initial state."""
-    case, st, T0 = shear_reference_state(n)
+def tiled_z(st: State, k: int) -> State:
+    """``st`` repeated ``k`` times along z: a box k times as tall with the same cell planes (x, y) as
+    ``st``'s (positions, velocities and particles copied; the copies start identical)."""
+    shift = np.arange(k)[:, None, None] * np.array([0.0, 0.0, st.box[2]])
+    return State(x=(st.x[None] + shift).reshape(-1, 3), v=np.tile(st.v, (k, 1)), radius=np.tile(st.radius, k),
+                 mass=np.tile(st.mass, k), box=st.box * np.array([1.0, 1.0, k]))
+
+
+def setups(n: int, tile_z: int = 1) -> dict:
+    """name -> (state, engine keywords) of the four combinations, from one initial state.
+
+    ``tile_z`` > 1: the state of n / tile_z particles repeated tile_z times along z (:func:`tiled_z`),
+    so that N is the same but each z-plane of cells holds the particles of the smaller box."""
+    if tile_z > 1:
+        if n % tile_z:
+            raise SystemExit(f"--tile-z {tile_z}: N = {n} must be a multiple of it")
+        case, st, T0 = shear_reference_state(n // tile_z)
+        st = tiled_z(st, tile_z)
+    else:
+        case, st, T0 = shear_reference_state(n)
     rate = balanced_shear_rate(T0)
     v = st.v.copy()
     v[:, 0] += streaming_velocity(st.x[:, 1], rate, st.box)
@@ -417,9 +434,10 @@ def time_combination(case, state, kw: dict, steps: int, threads: int) -> dict:
             "rebuilds": eng.n_rebuilds, "fused": (eng.n_fused - fused0) / steps, "engine": eng}
 
 
-def four_combinations(n: int, steps: int, threads: list[int], rounds: int = 3) -> dict:
-    """Best-of-``rounds`` timings {(combination, threads): result}, all interleaved within each round."""
-    s = setups(n)
+def four_combinations(n: int, steps: int, threads: list[int], rounds: int = 3, tile_z: int = 1) -> dict:
+    """Best-of-``rounds`` timings {(combination, threads): result}, all interleaved within each round
+    (``tile_z``: see :func:`setups`)."""
+    s = setups(n, tile_z)
     best: dict = {}
     per_round: dict = {}  # (combination, threads) -> pps of each round
     for _ in range(max(1, rounds)):
@@ -431,7 +449,7 @@ def four_combinations(n: int, steps: int, threads: list[int], rounds: int = 3) -
                 if (name, th) not in best or r["pps"] > best[name, th]["pps"]:
                     best[name, th] = r
     m = best["sheared", threads[0]]["engine"].measure()
-    return {"n": n, "steps": steps, "threads": threads, "rounds": rounds, "rate": s["rate"],
+    return {"n": n, "steps": steps, "threads": threads, "rounds": rounds, "rate": s["rate"], "tile_z": tile_z,
             "T_end_over_T0": m["T_k"] / s["T0"], "best": best, "per_round": per_round, "setups": s}
 
 
@@ -444,7 +462,10 @@ def round_ratios(res: dict, name: str, th: int) -> list[float]:
 def report_combinations(res: dict, lammps: bool = False) -> dict:
     """Print the table of :func:`four_combinations` (and LAMMPS on the sheared frictional case); returns the ratios."""
     n, best = res["n"], res["best"]
-    print(f"\n## four combinations, N = {n:.0e}, {res['steps']} steps, best of {res['rounds']} interleaved rounds "
+    tiled = (f" (the state of N/{res['tile_z']} repeated {res['tile_z']}× along z: cell planes of "
+             f"{res['setups']['sheared_state'].box[0] / MAT.d:.1f} d × {res['setups']['sheared_state'].box[1] / MAT.d:.1f} d)"
+             if res.get("tile_z", 1) > 1 else "")
+    print(f"\n## four combinations, N = {n:.3g}{tiled}, {res['steps']} steps, best of {res['rounds']} interleaved rounds "
           f"(shear rate {res['rate']:.4g} 1/s, T_k(end)/T_k(0) = {res['T_end_over_T0']:.3f} sheared; mu = {MU}; "
           f"load average {os.getloadavg()[0]:.2f})")
     ratios = {}

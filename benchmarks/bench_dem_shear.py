@@ -21,6 +21,7 @@ invocation are meaningful (shared machines).
     python benchmarks/bench_dem_shear.py                    # N = 1e4, 2000 steps, 1 and 2 threads
     python benchmarks/bench_dem_shear.py --sizes 1e4,1e5 --threads 1,2 --rounds 3 --lammps
     python benchmarks/bench_dem_shear.py --sizes 1e5 --steps 500 --threads 1 --rounds 10
+    python benchmarks/bench_dem_shear.py --sizes 1e5 --tile-z 8 --steps 500 --threads 1 --rounds 10
 """
 
 from __future__ import annotations
@@ -37,10 +38,17 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--lammps", action="store_true", help="also time LAMMPS on the sheared frictional case")
+    ap.add_argument("--tile-z", type=int, default=1, metavar="K",
+                    help="run the state of N/K particles repeated K times along z: the same N in a box K times as "
+                         "tall, each z-plane of cells as small as N/K's (does the cost follow N or the plane?)")
     a = ap.parse_args(argv)
+    if a.tile_z < 1:
+        ap.error(f"--tile-z must be at least 1, got {a.tile_z}")
+    if a.tile_z > 1 and a.lammps:
+        ap.error("--tile-z and --lammps: the LAMMPS comparison is of the cubic reference case only")
     threads = [int(t) for t in a.threads.split(",") if t]
     for s in a.sizes.split(","):
-        report_combinations(four_combinations(int(float(s)), a.steps, threads, a.rounds), lammps=a.lammps)
+        report_combinations(four_combinations(int(float(s)), a.steps, threads, a.rounds, a.tile_z), lammps=a.lammps)
     return 0
 
 
