@@ -129,37 +129,51 @@ def test_spring_history_is_independent_of_the_neighbour_list_schedule():
 
 
 # ------------------------------------------------------------------------------------------ one collision
-def spin_collision(e, mu, spin_speed, V=0.5, k=1e3, n_per_tc=200):
+def spin_collision(e, mu, spin_speed, V=0.5, k=1e3, n_per_tc=200, size_ratio=1.0):
     """Head-on approach at V; sphere 0 spins about z so its contact point moves tangentially (y).
+    ``size_ratio``: radius of sphere 1 over that of sphere 0 (d/2), the same density.
 
-    Returns (material, u_t before, u_t after, Δv_n, engine, E_before).
+    Returns (material, u_t before, u_t after, Δv_n, engine, E_before, E_after).
     """
     mat = Material(d=D, rho=RHO, k=k, e=e, mu=mu)
-    r = 0.5 * D
+    r = 0.5 * D * np.array([1.0, size_ratio])
+    mass = RHO * 4.0 / 3.0 * np.pi * r**3
     L = 12 * D
-    x = np.array([[0.5 * L - 0.52 * D, 0.5 * L, 0.5 * L], [0.5 * L + 0.52 * D, 0.5 * L, 0.5 * L]])
+    gap = 1.04 * (r[0] + r[1])
+    x = np.array([[0.5 * L - 0.5 * gap, 0.5 * L, 0.5 * L], [0.5 * L + 0.5 * gap, 0.5 * L, 0.5 * L]])
     v = np.array([[0.5 * V, 0.0, 0.0], [-0.5 * V, 0.0, 0.0]])
-    omega = np.array([[0.0, 0.0, spin_speed / r], [0.0, 0.0, 0.0]])
-    st = State(x=x, v=v, radius=r, mass=mat.mass, box=np.full(3, L), omega=omega)
+    omega = np.array([[0.0, 0.0, spin_speed / r[0]], [0.0, 0.0, 0.0]])
+    st = State(x=x, v=v, radius=r, mass=mass, box=np.full(3, L), omega=omega)
     dt = mat.contact_time / n_per_tc
     eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, steps_per_contact=n_per_tc,
                  friction=FrictionParams.from_material(mat))
-    I = sphere_inertia(mat.mass, r)
+    I = sphere_inertia(mass, r)
 
     def contact_point_velocity():
         o = np.argsort(eng.ids)
         vv, ww = eng.velocities()[o], eng.spins()[o]
         n = np.array([-1.0, 0.0, 0.0])  # from 1 to 0 (normal of the pair (0, 1)) before/after, head-on
-        return (vv[0] - vv[1]) - np.cross(r * ww[0] + r * ww[1], n), vv[0] - vv[1]
+        return (vv[0] - vv[1]) - np.cross(r[0] * ww[0] + r[1] * ww[1], n), vv[0] - vv[1]
 
     def energy():
-        return 0.5 * mat.mass * float((eng.velocities() ** 2).sum()) + 0.5 * I * float((eng.spins() ** 2).sum())
+        o = np.argsort(eng.ids)
+        return (0.5 * float((mass * (eng.velocities()[o] ** 2).sum(axis=1)).sum())
+                + 0.5 * float((I * (eng.spins()[o] ** 2).sum(axis=1)).sum()))
+
+    def angular_momentum():
+        """(L_z of the pair about the origin, I ω_z of sphere 0) [kg m²/s]."""
+        o = np.argsort(eng.ids)
+        xx, vv, ww = eng.x[o], eng.velocities()[o], eng.spins()[o]
+        return float((mass * (xx[:, 0] * vv[:, 1] - xx[:, 1] * vv[:, 0])).sum() + (I * ww[:, 2]).sum()), I[0] * ww[0, 2]
 
     u0, w0 = contact_point_velocity()
     E0 = energy()
-    steps = int((0.04 * D / V + 2 * mat.contact_time) / dt)
+    L0 = angular_momentum()
+    steps = int((0.06 * D / V + 2 * mat.contact_time) / dt)
     eng.advance(steps)
     u1, w1 = contact_point_velocity()
+    L1 = angular_momentum()
+    eng.angular_momentum_change = (L1[0] - L0[0], L1[1] - L0[1])  # (of the pair, exchanged by sphere 0's spin)
     return mat, u0, u1, w1[0] - w0[0], eng, E0, energy()
 
 
@@ -169,6 +183,25 @@ def test_sticking_collision_reverses_tangential_velocity_at_e1():
     mat, u0, u1, dvn, eng, E0, E1 = spin_collision(1.0, 1e6, 0.02)
     assert u1[1] / u0[1] == pytest.approx(-1.0, abs=1e-2)
     assert E1 == pytest.approx(E0, rel=1e-3)
+    ev = eng.take_events()
+    assert ev[0] == 1 and ev[1] == 1
+
+
+@pytest.mark.parametrize("size_ratio", [0.6, 0.8])
+def test_sticking_collision_of_unequal_spheres_reverses_tangential_velocity(size_ratio):
+    """Unequal solid spheres: the tangential effective mass is m*/(1 + m*(r_i²/I_i + r_j²/I_j)) = (2/7) m*
+    whatever the radii, so with k_t/k_n = 2/7, μ → ∞ and e = 1 the contact-point tangential velocity is
+    reversed exactly as for equal ones, if each sphere's torque arm, I and spin enter with its own radius.
+    (The smaller m*, the fewer steps a contact lasts at a given Δt: 800 steps per t_c of equal spheres keeps
+    the time-step error of the reversal below 0.3 % down to a size ratio of 0.5.)"""
+    mat, u0, u1, dvn, eng, E0, E1 = spin_collision(1.0, 1e6, 0.02, size_ratio=size_ratio, n_per_tc=800)
+    assert u1[1] / u0[1] == pytest.approx(-1.0, abs=5e-3)
+    assert E1 == pytest.approx(E0, rel=5e-5)
+    # the pair's angular momentum: the torque arms r_i + r_j exceed the distance r_i + r_j − ξ between the
+    # centres, so it changes by −∫ ξ n × F_t dt, about ξ/d of what the spins exchange (1–2 % here); the arm
+    # r_i used for sphere j as well would change it by (r_i − r_j)/r_i of it (23 % at a ratio of 0.8)
+    dL, exchanged = eng.angular_momentum_change
+    assert abs(dL) < 0.05 * abs(exchanged)
     ev = eng.take_events()
     assert ev[0] == 1 and ev[1] == 1
 
@@ -231,10 +264,16 @@ def test_frictional_shear_resumes_bit_identically(tmp_path):
     assert 0 < s["sliding_fraction"] < 1 and s["T_r"] > 0 and s["coordination"] > 0
 
 
-def test_frictional_shear_energy_balance():
-    """Frictional sheared run: shear work = Δ(kinetic + rotational + elastic) + dissipation (2 %)."""
+@pytest.mark.parametrize("poly", [False, True])
+def test_frictional_shear_energy_balance(poly):
+    """Frictional sheared run: shear work = Δ(kinetic + rotational + elastic) + dissipation (2 %); with
+    ``poly``, radii spread over 0.75–1 of d/2 and masses and moments of inertia per particle, so the
+    torque arms r_i ≠ r_j, the contact-point velocity and I = 0.4 m r² of each particle all enter."""
     mat = Material.from_k_star(d=D, rho=RHO, k_star=1e4, shear_rate=RATE, e=0.7, mu=0.5)
     st = dense_state(mat, n=400, phi=0.45, rate=RATE, T=(D * RATE) ** 2)
+    if poly:
+        s = np.random.default_rng(7).uniform(0.75, 1.0, st.n)  # shrunk from the packing: no overlap
+        st = State(x=st.x, v=st.v, radius=0.5 * D * s, mass=st.mass * s**3, box=st.box)
     eng = Engine(st, ContactParams.from_material(mat), mat.contact_time / 50, 0.1 * D, shear_rate=RATE,
                  friction=FrictionParams.from_material(mat))
     V = float(np.prod(eng.box))
@@ -251,3 +290,7 @@ def test_frictional_shear_energy_balance():
     E, W = np.array(E), np.array(W)
     work = float(np.sum(0.5 * (W[1:] + W[:-1])) * 4 * eng.dt)
     assert work == pytest.approx(E[-1] - E[0] + diss, rel=2e-2)
+    if poly:
+        assert np.ptp(eng.radius) > 0.1 * D and np.ptp(eng.inertia) > 0
+        assert np.allclose(eng.inertia, sphere_inertia(eng.mass, eng.radius), rtol=1e-15, atol=0)
+        assert eng.measure()["E_rot"] > 0

@@ -158,16 +158,20 @@ def _combination(case, st, combo):
 COMBINATIONS = ["periodic", "sheared", "periodic frictional", "sheared frictional"]
 
 
-@pytest.mark.parametrize("combo", COMBINATIONS)
-def test_bit_identical_for_any_thread_count(combo):
+@pytest.mark.parametrize("combo, poly", [(c, False) for c in COMBINATIONS] + [("sheared frictional", True)])
+def test_bit_identical_for_any_thread_count(combo, poly):
     """The pair loop's two phases of z-plane chunks fix every sum's order: 1 and 2 threads agree bitwise,
-    for both boundaries and both contact laws."""
+    for both boundaries and both contact laws (and sheared frictional with unequal radii and masses)."""
     import numba
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 Numba threads")
     case = make_case(n=3000, phi=0.3, e=0.9, tc_over_tf=0.1)
-    st, kw = _combination(case, initial_state(case), combo)
+    st = initial_state(case)
+    if poly:  # radii shrunk by 0.7–1 (no overlap is created), masses ∝ r³
+        s = np.random.default_rng(5).uniform(0.7, 1.0, st.n)
+        st = State(x=st.x, v=st.v, radius=st.radius * s, mass=st.mass * s**3, box=st.box)
+    st, kw = _combination(case, st, combo)
     mat = case.material_obj()
     out = []
     try:
