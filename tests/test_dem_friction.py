@@ -267,8 +267,9 @@ def test_frictional_shear_resumes_bit_identically(tmp_path):
 @pytest.mark.parametrize("poly", [False, True])
 def test_frictional_shear_energy_balance(poly):
     """Frictional sheared run: shear work = Δ(kinetic + rotational + elastic) + dissipation (2 %); with
-    ``poly``, radii spread over 0.75–1 of d/2 and masses and moments of inertia per particle, so the
-    torque arms r_i ≠ r_j, the contact-point velocity and I = 0.4 m r² of each particle all enter."""
+    ``poly``, radii spread over 0.75–1 of d/2 with masses and moments of inertia per particle. (A torque
+    arm wrong by r_i − r_j cancels out of this budget over the many pairs of either order; the collision
+    of two unequal spheres above is the test of the arms.)"""
     mat = Material.from_k_star(d=D, rho=RHO, k_star=1e4, shear_rate=RATE, e=0.7, mu=0.5)
     st = dense_state(mat, n=400, phi=0.45, rate=RATE, T=(D * RATE) ** 2)
     if poly:
