@@ -462,9 +462,9 @@ def round_ratios(res: dict, name: str, th: int) -> list[float]:
 def report_combinations(res: dict, lammps: bool = False) -> dict:
     """Print the table of :func:`four_combinations` (and LAMMPS on the sheared frictional case); returns the ratios."""
     n, best = res["n"], res["best"]
-    tiled = (f" (the state of N/{res['tile_z']} repeated {res['tile_z']}× along z: cell planes of "
-             f"{res['setups']['sheared_state'].box[0] / MAT.d:.1f} d × {res['setups']['sheared_state'].box[1] / MAT.d:.1f} d)"
-             if res.get("tile_z", 1) > 1 else "")
+    k, box = res["tile_z"], res["setups"]["sheared_state"].box
+    tiled = (f" (the state of N/{k} repeated {k}× along z: cell planes of {box[0] / MAT.d:.1f} d × "
+             f"{box[1] / MAT.d:.1f} d)" if k > 1 else "")
     print(f"\n## four combinations, N = {n:.3g}{tiled}, {res['steps']} steps, best of {res['rounds']} interleaved rounds "
           f"(shear rate {res['rate']:.4g} 1/s, T_k(end)/T_k(0) = {res['T_end_over_T0']:.3f} sheared; mu = {MU}; "
           f"load average {os.getloadavg()[0]:.2f})")

@@ -158,6 +158,13 @@ def _combination(case, st, combo):
 COMBINATIONS = ["periodic", "sheared", "periodic frictional", "sheared frictional"]
 
 
+def _shrunk(st, smallest, seed):
+    """``st`` with each radius scaled by a random factor in [smallest, 1] (no overlap is created) and each
+    mass by its cube (the same density): a polydisperse state."""
+    s = np.random.default_rng(seed).uniform(smallest, 1.0, st.n)
+    return State(x=st.x, v=st.v, radius=st.radius * s, mass=st.mass * s**3, box=st.box)
+
+
 @pytest.mark.parametrize("combo, poly", [(c, False) for c in COMBINATIONS] + [("sheared frictional", True)])
 def test_bit_identical_for_any_thread_count(combo, poly):
     """The pair loop's two phases of z-plane chunks fix every sum's order: 1 and 2 threads agree bitwise,
@@ -167,10 +174,7 @@ def test_bit_identical_for_any_thread_count(combo, poly):
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 Numba threads")
     case = make_case(n=3000, phi=0.3, e=0.9, tc_over_tf=0.1)
-    st = initial_state(case)
-    if poly:  # radii shrunk by 0.7–1 (no overlap is created), masses ∝ r³
-        s = np.random.default_rng(5).uniform(0.7, 1.0, st.n)
-        st = State(x=st.x, v=st.v, radius=st.radius * s, mass=st.mass * s**3, box=st.box)
+    st = _shrunk(initial_state(case), 0.7, 5) if poly else initial_state(case)
     st, kw = _combination(case, st, combo)
     mat = case.material_obj()
     out = []
@@ -253,8 +257,7 @@ def test_fused_steps_equal_unfused_steps_polydisperse_and_clipped():
 
     case = make_case(n=2500, phi=0.45, e=0.5, tc_over_tf=0.3)
     st = initial_state(case)
-    s = np.random.default_rng(3).uniform(0.8, 1.0, st.n)
-    st = State(x=st.x, v=st.v, radius=st.radius * s, mass=st.mass * s**3, box=st.box)
+    st = _shrunk(st, 0.8, 3)
     params = dataclasses.replace(ContactParams.from_material(case.material_obj()), clip_attractive=True)
     _fused_and_plain(st, params, case.dt)
 
