@@ -18,8 +18,9 @@ row by row, in the same order).
 
 Cases (``--case``):
 
-* ``dense:PHI:MU`` — a sheared case of the regime-map recipe (N = 2000, e = 0.7, k* = 10⁵, γ̇ fixed,
-  friction MU), run 3000 steps before timing, so that it is in its dense sheared state;
+* ``dense:PHI:MU[:KSTAR]`` — a sheared case of the regime-map recipe (N = 2000, e = 0.7, k* = KSTAR,
+  10⁵ unless given, γ̇ fixed, friction MU), run 3000 steps before timing, so that it is in its dense
+  sheared state;
 * ``periodic:N``, ``sheared:N``, ``periodic-frictional:N``, ``sheared-frictional:N`` —
   ``bench_dem.py``'s four combinations of the reference case (φ = 0.3, μ = 0.5 where frictional).
 
@@ -77,17 +78,19 @@ def build_engine(pkg: str, case: str, threads: int):
     engine_mod.set_threads(threads)
     kind, _, rest = case.partition(":")
     if kind == "dense":
-        phi, mu = (float(a) for a in rest.split(":"))
+        vals = [float(a) for a in rest.split(":")]
+        phi, mu, k_star = (vals + [1e5])[:3]
         shear = importlib.import_module(pkg + ".reproduce.shear")
         cases = importlib.import_module(pkg + ".dem.run.case")
         init = importlib.import_module(pkg + ".dem.run.init")
         stepper = importlib.import_module(pkg + ".dem.run.stepper")
-        c = cases.case_from_dict(shear.shear_case(phi, 1e5, 0.7, mu, 2000, 30.0))
+        c = cases.case_from_dict(shear.shear_case(phi, k_star, 0.7, mu, 2000, 30.0))
         eng = stepper.Stepper(c, init.initial_state(c), log=lambda line: None).engine
         eng.advance(3000)
         return eng
     if kind not in COMBINATION_NAMES:
-        raise SystemExit(f"--case: unknown case {case!r} (dense:PHI:MU, or one of {', '.join(COMBINATION_NAMES)}:N)")
+        raise SystemExit(f"--case: unknown case {case!r} (dense:PHI:MU[:KSTAR], or one of "
+                         f"{', '.join(COMBINATION_NAMES)}:N)")
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import bench_dem  # the installed sskt's reference setups: the same states for every version
 

@@ -14,6 +14,7 @@ from sskt.dem import case_from_dict, initial_state, run
 from sskt.dem.engine.contact import ContactParams
 from sskt.dem.engine.engine import Engine, set_threads
 from sskt.dem.engine.partition import brute_force_contacts
+from sskt.dem.engine.simulate import PRUNE_STEPS
 from sskt.theory.scales import T_k_for_tc_over_tf
 from sskt.dem.engine.state import State
 
@@ -199,6 +200,77 @@ def test_bit_identical_for_any_thread_count(combo, poly):
         assert c1 != 0 or np.abs(d1).sum() > 0
 
 
+def _pruned_and_whole(st, params, dt, steps, threads=1, spoil=False, **kw):
+    """The same run with the pair loop on the pruned list (the default) and on the whole list (``spoil``:
+    the pruned one only, its list cut to the contacts of the moment once and never pruned again)."""
+    out = []
+    try:
+        set_threads(threads)
+        for prune_steps in (PRUNE_STEPS,) if spoil else (PRUNE_STEPS, 0):
+            eng = Engine(st, params, dt=dt, skin=0.1 * D, **kw)
+            eng.prune_steps = prune_steps
+            kept = []
+            for _ in range(steps // 50):
+                eng.advance(50)
+                if spoil and prune_steps and eng.prune[1] < math.inf:
+                    eng.select_entries(0.0)  # only the entries in contact now, and never pruned again
+                    eng.prune[1] = math.inf
+                kept.append(int(sum(eng.send[q] - eng.off2[eng.cur][eng.pstart[q]] for q in range(eng.send.size))))
+            out.append((eng, kept))
+    finally:
+        set_threads(None)
+    return out
+
+
+@pytest.mark.parametrize("combo, poly, threads", [(c, False, 1) for c in COMBINATIONS]
+                         + [("sheared frictional", True, 1), ("sheared frictional", False, 2)])
+def test_pruned_list_gives_the_run_of_the_whole_list_bitwise(combo, poly, threads):
+    """Stiff particles (t_c/t_f = 0.02: lists last hundreds of steps) let the engine prune the list to the
+    entries that can touch before the next prune. The pair loop on the pruned list gives the run of the
+    whole list bit for bit — positions, velocities, spins, springs, events, dissipation — for both
+    boundaries and contact laws, unequal radii, and 2 threads (the prune runs by z-plane in parallel);
+    and the comparison does see a pruned list that misses entries (``spoil``)."""
+    import numba
+
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        pytest.skip(f"needs {threads} Numba threads")
+    case = make_case(n=3000, phi=0.45, e=0.7, tc_over_tf=0.02)
+    st = _shrunk(initial_state(case), 0.7, 5) if poly else initial_state(case)
+    st, kw = _combination(case, st, combo)
+    params = ContactParams.from_material(case.material_obj())
+    (pruned, kept), (whole, _) = _pruned_and_whole(st, params, case.dt, 1500, threads, **kw)
+    entries = int(pruned.off2[pruned.cur][pruned.n])
+    assert whole.n_prunes == 0 and pruned.n_prunes > 20  # pruned about every 10 steps once a list's life is known
+    assert min(kept) < 0.5 * entries  # and most entries left out
+    assert pruned.n_rebuilds == whole.n_rebuilds >= 3
+    ev = pruned.take_events()
+    assert ev[0] > 50 and ev[1] > 50  # contacts begun and ended while pruned
+    assert np.array_equal(pruned.x, whole.x) and np.array_equal(pruned.v, whole.v)
+    assert np.array_equal(pruned.f, whole.f) and np.array_equal(pruned.spins(), whole.spins())
+    assert np.array_equal(pruned.hist2[pruned.cur], whole.hist2[whole.cur])
+    assert np.array_equal(ev, whole.take_events()) and np.array_equal(pruned.take_dissipation(),
+                                                                      whole.take_dissipation())
+    assert pruned.net_crossings == whole.net_crossings
+    if "frictional" in combo:
+        assert np.abs(pruned.spins()).max() > 0
+    if combo == "sheared frictional" and not poly and threads == 1:
+        ((spoilt, _),) = _pruned_and_whole(st, params, case.dt, 1500, threads, spoil=True, **kw)
+        assert not np.array_equal(spoilt.x, whole.x)
+
+
+def test_lists_that_last_few_steps_are_not_pruned():
+    """Where lists last under 4 prunes' worth of steps (the gas of t_c/t_f = 0.1: ~30 steps), pruning
+    would cost more than it saves, and the engine keeps every entry."""
+    from sskt.dem.engine import simulate
+
+    assert simulate.prune_reach(1e-4, 39.0, 10) == math.inf and simulate.prune_reach(1e-4, 400.0, 0) == math.inf
+    assert simulate.prune_reach(1e-4, 400.0, 10) == pytest.approx(2.5e-6)
+    case = make_case(n=3000, phi=0.3, e=0.9, tc_over_tf=0.1)
+    eng = Engine(initial_state(case), ContactParams.from_material(case.material_obj()), dt=case.dt, skin=0.1 * D)
+    eng.advance(300)
+    assert eng.n_rebuilds >= 5 and eng.n_prunes == 0 and eng.prune[1] == math.inf
+
+
 def _fused_and_plain(st, params, dt, steps=300, **kw):
     """The same run with fused steps (on up to 2 threads) and with every step unfused (1 thread)."""
     import numba
@@ -215,8 +287,8 @@ def _fused_and_plain(st, params, dt, steps=300, **kw):
         set_threads(None)
     assert plain.n_fused == 0
     assert fused.n_rebuilds == plain.n_rebuilds > 1
-    # all steps are fused but the first (no bound yet) and, per rebuild, at most a few before it
-    assert fused.n_fused >= steps - 1 - 3 * fused.n_rebuilds
+    # all steps are fused but the first (no bound yet) and, per rebuild or prune, at most a few before it
+    assert fused.n_fused >= steps - 1 - 3 * (fused.n_rebuilds + fused.n_prunes)
     assert np.array_equal(fused.x, plain.x) and np.array_equal(fused.v, plain.v)
     assert np.array_equal(fused.spins(), plain.spins())
     assert np.array_equal(fused.take_events(), plain.take_events())

@@ -143,6 +143,13 @@ class Engine:
         self.fplanes = force_planes(self.ncell, self.use_cells)
         nplanes = int(self.ncell[2]) if self.use_cells else 1
         self.pstart = np.zeros(nplanes + 1, dtype=np.int64)  # first particle of each z-plane (set by rebuild)
+        #: end of each z-plane's entries in the pruned list ``sel`` (they start at off[pstart[q]])
+        self.send = np.zeros(nplanes, dtype=np.int64)
+        #: pruning (simulate.advance): displacement bound since the last prune [m], the prunes' reach [m]
+        #: (inf: none), steps since the last list build, prunes so far
+        self.prune = np.array([0.0, math.inf, 0.0, 0.0])
+        #: steps between prunes aimed at (0: never prune; the results are the same either way)
+        self.prune_steps = simulate.PRUNE_STEPS
         #: per pair-loop chunk: max |c|² after the kick [m²/s²], max contact force [N], largest contact count
         self.fbound = np.zeros((self.fplanes.size - 1, 3))
         self.inv_mass_max = float(self.inv_mass.max())
@@ -175,6 +182,7 @@ class Engine:
         self.rebuild()
         if state.contacts_ij.shape[0]:
             self._insert_history(state.contacts_ij, state.contacts_hist)
+            self.select_entries(math.inf)
         if state.force is None or state.v_half is None or (self.frictional and state.omega_half is None):
             self._initial_force()
 
@@ -186,16 +194,18 @@ class Engine:
         self.count = np.zeros(n, dtype=np.int32)
         nbj2 = np.zeros((2, entries), dtype=np.int32)
         rowid = np.zeros(entries, dtype=np.int32)  # row of each entry of the current list
+        sel = np.zeros(entries, dtype=np.int32)  # the pruned list: entries of the current list (select_entries)
         hist2 = np.zeros((2, self.hist_fields, entries))  # field-major (see sskt.dem.engine.partition)
         hist2[:, 0, :] = INACTIVE
         if keep:
             old = self.nbj2.shape[1]
             nbj2[:, :old] = self.nbj2
             rowid[:old] = self.rowid
+            sel[:old] = self.sel
             hist2[:, :, :old] = self.hist2
         else:
             self.off2 = np.zeros((2, n + 1), dtype=np.int64)
-        self.nbj2, self.rowid, self.hist2 = nbj2, rowid, hist2
+        self.nbj2, self.rowid, self.hist2, self.sel = nbj2, rowid, hist2, sel
         self.capacity = capacity
         self.entries = entries
 
@@ -242,6 +252,22 @@ class Engine:
         self.cur = 1 - self.cur
         self.bound = 0.0
         self.n_rebuilds += 1
+        self.select_entries(float(simulate.prune_reach(self.skin, float(self.prune[2]), self.prune_steps)))
+        self.prune[2] = 0.0
+
+    def select_entries(self, reach: float) -> None:
+        """Prune the current list to the entries within ``reach`` [m] of contact (inf: all of them)."""
+        c = self.cur
+        specialize.call(simulate.select_entries, self.sheared, self.frictional, self.x, self.radius, self.box,
+                        self.offset, self.rowid, self.nbj2[c], self.hist2[c], self.off2[c], self.pstart, float(reach),
+                        self._track, self.sel, self.send)
+        self.prune[0] = 0.0
+        self.prune[1] = reach
+
+    @property
+    def n_prunes(self) -> int:
+        """Prunes of the neighbour list so far (not counting those at list builds)."""
+        return int(self.prune[3])
 
     def _insert_history(self, ij: np.ndarray, values: np.ndarray) -> None:
         """Put a State's pair history (indices of the state's order, the (i, j) orientation) into the
@@ -271,7 +297,7 @@ class Engine:
         self.touch[s % 2] = 0
         specialize.call(simulate.force_step, self.sheared, self.frictional, self.x, self.vp, self.wp, self.tq,
                         self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid,
-                        self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self._law(), self.dt, s,
+                        self.sel, self.send, self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self._law(), self.dt, s,
                         self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
                         self.fbound, numba.get_num_threads())
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
@@ -291,11 +317,12 @@ class Engine:
                 simulate.advance, self.sheared, self.frictional, left, self.step, self.t0, self.bound, self.cur,
                 self.pending, self.need, self.vmax, self.amax, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
                 self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch, self.rows, self.count,
-                self.nbj2, self.off2, self.rowid, self.hist2, self.box, self.shear_rate, self.ncell, self.use_cells,
+                self.nbj2, self.off2, self.rowid, self.hist2, self.sel, self.send, self.prune, self.box,
+                self.shear_rate, self.ncell, self.use_cells,
                 self.skin, self.rcut, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3, self.tmp1,
                 self.fplanes, self.pstart, self.fbound, self.inv_mass_max, law, self.dt, self.chunk_lo,
                 self.vmax_chunk, self.cross_chunk, self.acc, self.dur_hist, self.diss, self.bins_per_step,
-                self._track, numba.get_num_threads(), self.fuse_steps)
+                self._track, numba.get_num_threads(), int(self.prune_steps), self.fuse_steps)
             self.n_rebuilds += nreb
             self.n_fused += nfused
             left -= done

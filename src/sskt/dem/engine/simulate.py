@@ -258,10 +258,11 @@ def contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2):
 
 
 @njit(cache=True)
-def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev, c_now, f, tq, law, box, shear_rate,
-                  offset, dt, step, track, acc_c, dur_c, diss_c, bins_per_step, fnm, cm):
-    """The pair loop over entries [e0, e1) of the half list (entry e is the pair (rowid[e], nbj[e]));
-    events into ``acc_c``, ``dur_c``, dissipated energy (sheared or frictional runs) into ``diss_c``.
+def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev, c_now, f, tq, law, box,
+                  shear_rate, offset, dt, step, track, acc_c, dur_c, diss_c, bins_per_step, fnm, cm):
+    """The pair loop over the entries ``sel[e0:e1]`` of the half list (entry e is the pair (rowid[e],
+    nbj[e])); events into ``acc_c``, ``dur_c``, dissipated energy (sheared or frictional runs) into ``diss_c``.
+    ``sel`` is the pruned list (:func:`select_entries`): every entry that can touch before the next prune.
 
     ``law`` = (k, η_n, clip, μ, k_t, η_t). The force on i (normal, plus the tangential force F_t
     when ``fric``) is added to i and subtracted from j; the torques (−r_i n) × F_t on i and
@@ -286,7 +287,8 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
     # unsigned indices (here and in the kick): Numba then omits the negative-index wraparound of every
     # array access, a shift, an and and an add each, and the registers they hold (this loop alone: 13 %
     # of the dense sheared frictional step; bitwise the same result)
-    for kk in range(np.uint64(e0), np.uint64(e1)):
+    for m in range(np.uint64(e0), np.uint64(e1)):
+        kk = np.uint64(sel[m])
         i = np.uint64(rowid[kk])
         j = np.uint64(nbj[kk])
         d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
@@ -395,11 +397,57 @@ def _pair_entries(e0, e1, le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
 
 
 @njit(cache=True)
-def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, f, tq,
-                 law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound):
+def _select_plane(q, le, x, radius, box, offset, rowid, nbj, hist, off, pstart, reach, track, sel, send):
+    """:func:`select_entries` for the rows of z-plane q: their kept entries from ``off[pstart[q]]`` on."""
+    lo = np.uint64(off[pstart[q]])
+    hi = np.uint64(off[pstart[q + 1]])
+    m = lo
+    if reach == np.inf:
+        for kk in range(lo, hi):
+            sel[kk] = kk
+        send[q] = hi
+        return
+    ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
+    for kk in range(lo, hi):
+        i = np.uint64(rowid[kk])
+        j = np.uint64(nbj[kk])
+        d0, d1, d2, _ = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
+        rc = radius[i] + radius[j] + reach
+        keep = d0 * d0 + d1 * d1 + d2 * d2 < rc * rc
+        if track:
+            keep = keep | (hist[HIST_START, kk] > ACTIVE_ABOVE)
+        # branch-free: kk always goes into the next slot, which only a kept entry keeps
+        sel[m] = kk
+        m += np.uint64(keep)
+    send[q] = m
+
+
+@njit(parallel=True, cache=True)
+def select_entries(le, fric, x, radius, box, offset, rowid, nbj, hist, off, pstart, reach, track, sel, send):
+    """Prune the half list: the entries of each z-plane's rows whose gap |d| − r_i − r_j is below
+    ``reach`` [m] now, and every live contact (``track``), in list order; plane q's are
+    ``sel[off[pstart[q]]:send[q]]``. ``reach`` = inf keeps every entry.
+
+    Between two prunes a pair's gap shrinks by at most twice the displacement bound accumulated since
+    the prune (the argument of the Verlet list, :func:`advance`), so while that stays below
+    ``reach`` / 2 no entry left out can come into contact: the pair loop over the kept entries gives
+    the forces, torques and events of the whole list, bit for bit (the kept entries keep their order,
+    and the others add nothing). ``offset``: the image offset δ [m] now. ``fric`` is unused (the
+    kernels' common flag pair).
+    """
+    literally(le)  # called from Python too: the same specialization as from advance
+    literally(fric)
+    for q in prange(pstart.shape[0] - 1):
+        _select_plane(np.int64(q), le, x, radius, box, offset, rowid, nbj, hist, off, pstart, reach, track, sel,
+                      send)
+
+
+@njit(cache=True)
+def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+                 c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound):
     """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
     q = fplanes[c]
-    fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], le, fric, rowid, nbj, x, vp, wp, radius, hist, c_prev,
+    fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev,
                             c_now, f, tq, law, box, shear_rate, offset, dt, step, track, acc[c], dur_hist[c], diss[c],
                             bins_per_step, fbound[c, 1], int(fbound[c, 2]))
     fbound[c, 1] = fnm
@@ -408,7 +456,7 @@ def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, o
 
 @njit(cache=True)
 def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
-                nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+                nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                 bins_per_step, track, fbound, cross):
     """First part of chunk c: the rows of all its planes but the first, which write the chunk's own
     planes only. ``fuse``: kick/drift each plane just before its rows (:func:`fused_step`); its
@@ -423,7 +471,7 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
             vm, net = _kick_range(pstart[q], pstart[q + 1], le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
                                   box, shear_rate, offset, dt, c_now, vm, net)
         if q > q0:
-            fnm, cm = _pair_entries(off[pstart[q]], off[pstart[q + 1]], le, fric, rowid, nbj, x, vp, wp, radius, hist,
+            fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist,
                                     c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, acc[c],
                                     dur_hist[c], diss[c], bins_per_step, fnm, cm)
     if fuse:
@@ -435,26 +483,26 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
 
 @njit(cache=True)
 def _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
-           nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-           track, fbound, cross):
+           nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+           bins_per_step, track, fbound, cross):
     """Block t of ``nblock`` (:func:`_sweep`): both parts of each of its chunks, but the second part
     of its first chunk."""
     nchunk = fplanes.shape[0] - 1
     c0 = t * nchunk // nblock
     for c in range(c0, (t + 1) * nchunk // nblock):
         _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
-                    nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-                    bins_per_step, track, fbound, cross)
+                    nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
+                    diss, bins_per_step, track, fbound, cross)
         if c > c0:
-            _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev,
-                         c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
-                         fbound)
+            _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist,
+                         c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+                         track, fbound)
 
 
 @njit(parallel=True, cache=True)
 def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
-           rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
-           fbound, cross, nblock):
+           rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+           track, fbound, cross, nblock):
     """The pair loop (and with ``fuse`` the kick/drift) over all chunks, on ``nblock`` threads.
 
     Chunk c is done in two parts (see the module docstring): its rows but the first plane's, then
@@ -464,41 +512,55 @@ def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius
     blocks are done. Every force still receives its terms in the same order (first part, then
     second part, chunk by chunk), whatever ``nblock`` is.
     """
-    nchunk = fplanes.shape[0] - 1
+    # The two parallel loops are two functions, not two loops of one: Numba may fuse adjacent parallel
+    # loops of the same length into one, and then a block's second part would no longer wait for the
+    # other blocks' first parts (a race that only some compilations of the loops showed).
     for t in prange(nblock):
         # np.int64: the prange index is typed differently inside and outside the parallel region; one
         # type keeps the callees to one compiled specialization
         _block(np.int64(t), nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
-               shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
-               diss, bins_per_step, track, fbound, cross)
+               shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
+               dur_hist, diss, bins_per_step, track, fbound, cross)
+    _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound,
+                        nblock)
+
+
+@njit(parallel=True, cache=True)
+def _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound,
+                        nblock):
+    """The second part of :func:`_sweep`: the first plane of each block's first chunk, on ``nblock`` threads."""
+    nchunk = fplanes.shape[0] - 1
     for t in prange(nblock):
         _first_plane(np.int64(t) * nchunk // nblock, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
-                     rowid, hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+                     rowid, sel, send, hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                      bins_per_step, track, fbound)
 
 
 @njit(cache=True)
-def _sweep_any(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
-               off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-               track, fbound, cross, nthreads):
+def _sweep_any(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
+               rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               bins_per_step, track, fbound, cross, nthreads):
     """:func:`_sweep` on ``min(nthreads, chunks)`` threads; on one, the same two calls without a
     parallel region (its launch, about 1 µs each, is a few ns per particle-step at N = 10³)."""
     nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
     if nblock == 1:
         _block(np.int64(0), np.int64(1), fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
-               shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
-               diss, bins_per_step, track, fbound, cross)
-        _first_plane(np.int64(0), le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev,
-                     c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound)
+               shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
+               dur_hist, diss, bins_per_step, track, fbound, cross)
+        _first_plane(np.int64(0), le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send,
+                     hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+                     track, fbound)
     else:
-        _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
-               off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-               track, fbound, cross, nblock)
+        _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
+               rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               bins_per_step, track, fbound, cross, nblock)
 
 
 @njit(cache=True)
-def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, hist, c_prev, c_now, f,
-               law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, nthreads):
+def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+               c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, nthreads):
     """Step 3: the pair loop — forces, torques and contact events at step ``step``.
 
     ``f``, ``tq`` and ``c_now`` must be zero on entry (:func:`kick_drift` zeroes them); each listed pair
@@ -523,22 +585,22 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
     # literal False), so that the fused and the unfused sweep are one compiled specialization (each takes
     # several seconds to compile)
     _sweep_any(np.bool_(False), le, fric, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate, offset,
-               nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                bins_per_step, track, fbound, fplanes, nthreads)
 
 
 @njit(cache=True)
 def fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
-               rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
-               fbound, cross, nthreads):
+               rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+               bins_per_step, track, fbound, cross, nthreads):
     """Steps 1 and 3 in one sweep (no rebuild): bitwise the same as :func:`kick_drift` then
     :func:`force_step`; returns max |c(t+Δt/2)| [m/s].
 
     ``c_now`` is zeroed plane by plane by the kick (it is the ``c_next`` of :func:`kick_drift`);
     ``cross[c]`` receives chunk c's crossings of the sliding boundary.
     """
-    _sweep_any(np.bool_(True), le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
-               offset, nbj, off, rowid, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+    _sweep_any(np.bool_(True), le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
+               nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                bins_per_step, track, fbound, cross, nthreads)
     m = 0.0
     for c in range(fbound.shape[0]):
@@ -662,6 +724,22 @@ def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, i
     return OK, mx, total
 
 
+#: steps between two prunes of the list the engine aims at (:func:`prune_reach`)
+PRUNE_STEPS = 10
+
+
+@njit(cache=True)
+def prune_reach(skin, life, prune_steps):
+    """Reach [m] of the prunes of a new list (:func:`select_entries`) from the life of the last one
+    (``life`` steps, list skin ``skin`` [m]): skin × prune_steps / life, so that a prune falls about
+    every ``prune_steps`` steps. inf (no pruning) when lists last less than 4 × prune_steps steps or
+    ``prune_steps`` ≤ 0: then a prune costs more than the entries it leaves out save.
+    """
+    if prune_steps <= 0 or life < 4.0 * prune_steps:
+        return np.inf
+    return skin * prune_steps / life
+
+
 @njit(cache=True)
 def image_offset_at(le, shear_rate, box, t):
     """The image offset δ(t) [m] the kernels use (0 in a periodic box)."""
@@ -672,10 +750,10 @@ def image_offset_at(le, shear_rate, box, t):
 
 @njit(cache=True)
 def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, x, v, vp, f, w, wp, tq, radius, mass,
-            inv_mass, inertia, inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, box, shear_rate, ncell,
-            use_cells, skin, rcut, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes, pstart, fbound,
-            inv_mass_max, law, dt, chunk_lo, vmax_chunk, cross, acc, dur_hist, diss, bins_per_step, track, nthreads,
-            fuse=True):
+            inv_mass, inertia, inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, sel, send, prune,
+            box, shear_rate, ncell, use_cells, skin, rcut, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes,
+            pstart, fbound, inv_mass_max, law, dt, chunk_lo, vmax_chunk, cross, acc, dur_hist, diss, bins_per_step,
+            track, nthreads, prune_steps, fuse=True):
     """Advance up to ``n_steps`` velocity-Verlet steps; the whole loop runs compiled.
 
     ``le``, ``fric`` (the boundary and the contact law) are compile-time constants: the
@@ -698,6 +776,14 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
     trajectory is bitwise that of unfused steps (with γ̇ = 0 the bound is the periodic one, bit for
     bit). ``fuse = False`` takes every step unfused (for benchmarks and tests); ``nthreads`` is the
     Numba thread count, which shares out the chunks (:func:`_sweep`) but never changes a result.
+
+    The pair loop runs over the pruned list ``sel``/``send`` (:func:`select_entries`), which is
+    pruned again, in an unfused step, when the displacement bound since the last prune (``prune[0]``
+    [m], accumulated like ``bound``) would pass half the prune's reach ``prune[1]`` [m] (inf: no
+    pruning); ``prune[2]`` counts the steps since the last rebuild, ``prune[3]`` the prunes. At a
+    rebuild the reach is set from how long the last list lasted (:func:`prune_reach`, aiming at a
+    prune every ``prune_steps`` steps). Neither changes a result, only how many entries the pair
+    loop visits.
     """
     literally(le)
     literally(fric)
@@ -714,17 +800,21 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
     total = 0
     while done < n_steps:
         # the relative margin covers the rounding of the bound (a few ulps)
-        if fuse and not pending and bound + (vmax * grow + dt * amax + affine) * dt * (1.0 + 1e-9) <= half_skin:
+        inc = (vmax * grow + dt * amax + affine) * dt * (1.0 + 1e-9)
+        if fuse and not pending and bound + inc <= half_skin and prune[0] + inc <= 0.5 * prune[1]:
             s = step + 1
             offset = image_offset_at(le, shear_rate, box, t0 + s * dt)
             vmax = fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
-                              nbj2[cur], off2[cur], rowid, hist2[cur], touch[(s - 1) % 2], touch[s % 2], law, dt, s,
+                              nbj2[cur], off2[cur], rowid, sel, send, hist2[cur], touch[(s - 1) % 2], touch[s % 2],
+                              law, dt, s,
                               fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, cross_fused,
                               nthreads)
             step = s
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             bound += (vmax + affine) * dt
+            prune[0] += (vmax + affine) * dt
+            prune[2] += 1.0
             amax = accel_bound(fbound, inv_mass_max)
             done += 1
             fused += 1
@@ -736,10 +826,13 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             bound += (vmax + affine) * dt
+            prune[0] += (vmax + affine) * dt
+            prune[2] += 1.0
             step += 1
             pending = True
             need = bound > half_skin
         offset = image_offset_at(le, shear_rate, box, t0 + step * dt)
+        fresh = False
         if need:
             status, mx, total = rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia,
                                         ids, touch, rows, count, nbj2, off2, rowid, hist2, cur, box, offset, ncell,
@@ -751,7 +844,17 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
             bound = 0.0
             need = False
             rebuilds += 1
-        force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, hist2[cur],
+            prune[1] = prune_reach(skin, prune[2] - 1.0, prune_steps)  # the last list lasted prune[2] − 1 steps
+            prune[2] = 1.0  # this step is the new list's first
+            fresh = True
+        if fresh or prune[0] > 0.5 * prune[1]:
+            select_entries(le, fric, x, radius, box, offset, rowid, nbj2[cur], hist2[cur], off2[cur], pstart, prune[1],
+                           track, sel, send)
+            prune[0] = 0.0
+            if not fresh:
+                prune[3] += 1.0
+        force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, sel, send,
+                   hist2[cur],
                    touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                    bins_per_step, track, fbound, nthreads)
         amax = accel_bound(fbound, inv_mass_max)

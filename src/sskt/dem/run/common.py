@@ -147,7 +147,8 @@ def drive(engine, n_total: int, S: int, *, Tr: int = 0, C: int = 0, sample, dump
     pps = n * (engine.step - start_step) / wall if wall > 0 else math.nan
     facts = engine.facts()
     log(f"{engine.step - start_step} steps in {wall:.3f} s: {pps:.4g} particle-steps/s; "
-        f"{facts['list_builds']} list builds, {facts['overflows']} capacity overflows handled")
+        f"{facts['list_builds']} list builds, {facts['list_prunes']} list prunes, {facts['overflows']} capacity "
+        "overflows handled")
     hint = skin_hint(engine.step - start_step, facts["list_builds"] - builds0, facts["skin"] / facts["d_mean"])
     if hint:
         log(hint)

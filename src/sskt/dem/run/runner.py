@@ -326,7 +326,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
         adds.summarize(summary, stp, series, log)
         facts = stp.facts()
         summary["run"] = {"n_particles": n, "steps": stp.step, "wall_s": wall, "particle_steps_per_s": pps,
-                          "threads": nthreads, "list_builds": facts["list_builds"], "overflows": facts["overflows"],
+                          "threads": nthreads, "list_builds": facts["list_builds"],
+                          "list_prunes": facts["list_prunes"], "overflows": facts["overflows"],
                           "stopped_early": stopped, "backend": "builtin", "kernel": adds.kernel}
         finish_summary(summary, case, columns)
         counts, edges = stp.duration_histogram()

@@ -105,9 +105,10 @@ class Stepper:
         return self.engine.duration_histogram()
 
     def facts(self) -> dict:
-        """Counts for the summary and the log: list builds, overflows, list capacity, skin, mean diameter."""
+        """Counts for the summary and the log: list builds and prunes, overflows, list capacity, skin, mean
+        diameter."""
         e = self.engine
-        return {"list_builds": e.n_rebuilds, "overflows": e.n_overflows, "capacity": e.capacity, "skin": e.skin,
+        return {"list_builds": e.n_rebuilds, "list_prunes": e.n_prunes, "overflows": e.n_overflows, "capacity": e.capacity, "skin": e.skin,
                 "d_mean": 2.0 * float(np.mean(e.radius))}
 
     # ------------------------------------------------------------------ checkpoints
@@ -123,7 +124,7 @@ class Stepper:
         """What a checkpoint keeps besides the state (accumulators and counters)."""
         e = self.engine
         out = {"dur_hist": e.duration_histogram()[0], "n_rebuilds": np.int64(e.n_rebuilds),
-               "n_overflows": np.int64(e.n_overflows)}
+               "n_overflows": np.int64(e.n_overflows), "prune": e.prune.copy()}
         if self.extended:
             out["cross"] = e.cross_chunk.copy()
         return out
@@ -134,6 +135,9 @@ class Stepper:
         e.dur_hist[0] += saved["dur_hist"]
         e.n_rebuilds = int(saved["n_rebuilds"])
         e.n_overflows = int(saved["n_overflows"])
+        if "prune" in saved and saved["prune"].shape == e.prune.shape:  # the pruning goes on as it would have
+            e.prune[:] = saved["prune"]
+            e.select_entries(float(e.prune[1]))
         if self.extended and saved["cross"].shape == e.cross_chunk.shape:
             e.cross_chunk[:] = saved["cross"]
 
