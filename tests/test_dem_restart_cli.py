@@ -47,6 +47,25 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
     assert st.n == 600 and st.contacts_hist.shape[1] >= 2
 
 
+def test_resumed_run_prunes_its_list_as_the_uninterrupted_one(tmp_path):
+    """Stiff frictional particles, lists that last long enough to be pruned: the checkpoint keeps the
+    pruning's state, so the resumed run prunes when the uninterrupted one does (the same counts in the
+    summary), besides giving the same series and state bit for bit."""
+    data = {**BASE, "material": {**BASE["material"], "mu": 0.5}, "initial": {"T_k": 2e-4},
+            "run": {"duration": 0.006, "sample_every_steps": 100}, "output": {"checkpoint_every": 0.0015}}
+    case = case_from_dict(data)
+    full = run(case, out=tmp_path / "full", progress=False)
+    assert full.summary["run"]["list_prunes"] > 20 and full.summary["run"]["list_builds"] >= 3
+    part = run(case, out=tmp_path / "part", progress=False, stop_after_steps=case.n_steps * 2 // 3)
+    assert part.summary["run"]["stopped_early"]
+    resumed = run(None, resume=tmp_path / "part", progress=False)
+    for key in ("list_builds", "list_prunes", "steps"):
+        assert resumed.summary["run"][key] == full.summary["run"][key], key
+    for c in full.series.columns:
+        assert np.array_equal(full.series[c], resumed.series[c], equal_nan=True), c
+    assert np.array_equal(full.state.x, resumed.state.x) and np.array_equal(full.state.omega, resumed.state.omega)
+
+
 def test_run_writes_the_contract_files(tmp_path):
     data = {**BASE, "output": {"trajectory_every": 0.002, "trajectory_format": "xyz", "contact_histogram": True}}
     case_file = write_case(tmp_path / "c.toml", data)

@@ -297,7 +297,8 @@ class Engine:
         self.touch[s % 2] = 0
         specialize.call(simulate.force_step, self.sheared, self.frictional, self.x, self.vp, self.wp, self.tq,
                         self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid,
-                        self.sel, self.send, self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f, self._law(), self.dt, s,
+                        self.sel, self.send, self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f,
+                        self._law(), self.dt, s,
                         self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
                         self.fbound, numba.get_num_threads())
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
@@ -318,8 +319,8 @@ class Engine:
                 self.pending, self.need, self.vmax, self.amax, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
                 self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch, self.rows, self.count,
                 self.nbj2, self.off2, self.rowid, self.hist2, self.sel, self.send, self.prune, self.box,
-                self.shear_rate, self.ncell, self.use_cells,
-                self.skin, self.rcut, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3, self.tmp1,
+                self.shear_rate, self.ncell, self.use_cells, self.skin, self.rcut, self.cell_of, self.cell_start,
+                self.order, self.inv_order, self.tmp3, self.tmp1,
                 self.fplanes, self.pstart, self.fbound, self.inv_mass_max, law, self.dt, self.chunk_lo,
                 self.vmax_chunk, self.cross_chunk, self.acc, self.dur_hist, self.diss, self.bins_per_step,
                 self._track, numba.get_num_threads(), int(self.prune_steps), self.fuse_steps)

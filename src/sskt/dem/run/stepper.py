@@ -108,8 +108,8 @@ class Stepper:
         """Counts for the summary and the log: list builds and prunes, overflows, list capacity, skin, mean
         diameter."""
         e = self.engine
-        return {"list_builds": e.n_rebuilds, "list_prunes": e.n_prunes, "overflows": e.n_overflows, "capacity": e.capacity, "skin": e.skin,
-                "d_mean": 2.0 * float(np.mean(e.radius))}
+        return {"list_builds": e.n_rebuilds, "list_prunes": e.n_prunes, "overflows": e.n_overflows,
+                "capacity": e.capacity, "skin": e.skin, "d_mean": 2.0 * float(np.mean(e.radius))}
 
     # ------------------------------------------------------------------ checkpoints
     def settle(self) -> None:
