@@ -30,7 +30,8 @@ The step (merged half-kicks, as in a leapfrog, which is algebraically velocity-V
    :func:`sskt.dem.engine.contact.lsd_normal` (and the tangential force and both torques), added to i and
    subtracted from j, and the contact events (begin, end, duration, binary flag) and the energy
    dissipated (normal dashpot, tangential dashpot, Coulomb sliding; sheared or frictional runs)
-   accumulated per chunk.
+   accumulated per chunk. Where lists last long, the loop visits the pruned list instead, the entries
+   that can touch before the next prune (:func:`select_entries`), which gives the same result bit for bit.
 
 The full-step velocity is v(t) = v(t − Δt/2) + ½Δt F(t)/m, formed only when measuring.
 
@@ -572,7 +573,8 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
 
     ``fplanes`` are the chunks' z-plane boundaries and ``pstart`` the first particle of each plane
     (a brute-force list is one chunk of one plane); the rows of plane q are the entries
-    ``off[pstart[q]]:off[pstart[q + 1]]``, done in the order of :func:`_sweep`. ``fbound[c, 1:3]``
+    ``off[pstart[q]]:off[pstart[q + 1]]``, of which the pair loop visits those of the pruned list,
+    ``sel[off[pstart[q]]:send[q]]`` (:func:`select_entries`), in the order of :func:`_sweep`. ``fbound[c, 1:3]``
     receive chunk c's largest contact force bound [N] and contact count.
     ``track = False`` computes forces only (no history, no events): for benchmarks of the cost of
     the contact statistics, frictionless runs only (the spring is history); a run always tracks.
@@ -806,9 +808,8 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
             offset = image_offset_at(le, shear_rate, box, t0 + s * dt)
             vmax = fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
                               nbj2[cur], off2[cur], rowid, sel, send, hist2[cur], touch[(s - 1) % 2], touch[s % 2],
-                              law, dt, s,
-                              fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, cross_fused,
-                              nthreads)
+                              law, dt, s, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound,
+                              cross_fused, nthreads)
             step = s
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
@@ -854,9 +855,8 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
             if not fresh:
                 prune[3] += 1.0
         force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, sel, send,
-                   hist2[cur],
-                   touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-                   bins_per_step, track, fbound, nthreads)
+                   hist2[cur], touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc,
+                   dur_hist, diss, bins_per_step, track, fbound, nthreads)
         amax = accel_bound(fbound, inv_mass_max)
         pending = False
         done += 1
