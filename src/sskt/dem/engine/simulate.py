@@ -91,6 +91,14 @@ from .partition import (
 )
 from .space import wrap
 
+#: Compile options of the kernels that run every step: Numba's reference counting off. With it on,
+#: each call between compiled functions counts a reference to every array it is handed, on entry and
+#: again on exit (an atomic add each: about 30 arrays a call, 20–30 calls a step), which cost 16 % of
+#: a step of a 2000-particle gas and 5–9 % of a dense sheared one. These kernels allocate nothing and
+#: keep no array beyond the call, so the references their caller holds suffice; the list build
+#: (:func:`rebuild`), which allocates, keeps it on. Bitwise the same results.
+STEP_KERNEL = {"cache": True, "_nrt": False}
+
 # event accumulator columns (per chunk)
 EV_BEGUN = 0
 EV_ENDED = 1
@@ -125,7 +133,7 @@ def _kicked(v, f, i, h):
     return v0, v1, v2, v0 + 0.5 * a0, v1 + 0.5 * a1, v2 + 0.5 * a2
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
                 c_next, vm, net):
     """Kick/drift particles [lo, hi) (step 1 of the module docstring).
@@ -258,7 +266,7 @@ def contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2):
     return u0 - un * n0, u1 - un * n1, u2 - un * n2
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev, c_now, f, tq, law, box,
                   shear_rate, offset, dt, step, track, acc_c, dur_c, diss_c, bins_per_step, fnm, cm):
     """The pair loop over the entries ``sel[e0:e1]`` of the half list (entry e is the pair (rowid[e],
@@ -397,7 +405,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
     return fnm, cm
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _select_plane(q, le, x, radius, box, offset, rowid, nbj, hist, off, pstart, reach, track, sel, send):
     """:func:`select_entries` for the rows of z-plane q: their kept entries from ``off[pstart[q]]`` on."""
     lo = np.uint64(off[pstart[q]])
@@ -443,7 +451,7 @@ def select_entries(le, fric, x, radius, box, offset, rowid, nbj, hist, off, psta
                       send)
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                  c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound):
     """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
@@ -455,7 +463,7 @@ def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, o
     fbound[c, 2] = cm
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
                 nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                 bins_per_step, track, fbound, cross):
@@ -482,7 +490,7 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
     fbound[c, 2] = cm
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
            nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
            bins_per_step, track, fbound, cross):
@@ -539,7 +547,7 @@ def _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nb
                      bins_per_step, track, fbound)
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def _sweep_any(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
                rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                bins_per_step, track, fbound, cross, nthreads):
@@ -559,7 +567,7 @@ def _sweep_any(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, ra
                bins_per_step, track, fbound, cross, nblock)
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, nthreads):
     """Step 3: the pair loop — forces, torques and contact events at step ``step``.
@@ -591,7 +599,7 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
                bins_per_step, track, fbound, fplanes, nthreads)
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
                rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                bins_per_step, track, fbound, cross, nthreads):
@@ -750,7 +758,7 @@ def image_offset_at(le, shear_rate, box, t):
     return 0.0
 
 
-@njit(cache=True)
+@njit(**STEP_KERNEL)
 def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, x, v, vp, f, w, wp, tq, radius, mass,
             inv_mass, inertia, inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, sel, send, prune,
             box, shear_rate, ncell, use_cells, skin, rcut, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes,
