@@ -258,6 +258,23 @@ def test_pruned_list_gives_the_run_of_the_whole_list_bitwise(combo, poly, thread
         assert not np.array_equal(spoilt.x, whole.x)
 
 
+def test_step_kernels_are_compiled_without_reference_counting():
+    """The kernels every step runs allocate nothing and are compiled without Numba's reference
+    counting, which costs two atomic adds per array argument of each call (ARCHITECTURE.md); the
+    list build, which allocates, keeps it."""
+    from numba.core.cpu import CPUTargetOptions
+
+    from sskt.dem.engine import simulate
+
+    if not hasattr(CPUTargetOptions, "_nrt"):
+        pytest.skip("this Numba has no _nrt option")
+    step = ["advance", "fused_step", "force_step", "_sweep_any", "_block", "_chunk_rest", "_first_plane",
+            "_kick_range", "_pair_entries", "_select_plane"]
+    for name in step:
+        assert getattr(simulate, name).targetoptions.get("_nrt") is False, name
+    assert simulate.rebuild.targetoptions.get("_nrt", True) is not False
+
+
 def test_lists_that_last_few_steps_are_not_pruned():
     """Where lists last under 4 prunes' worth of steps (the gas of t_c/t_f = 0.1: ~30 steps), pruning
     would cost more than it saves, and the engine keeps every entry."""

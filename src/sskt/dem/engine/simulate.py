@@ -97,7 +97,14 @@ from .space import wrap
 #: a step of a 2000-particle gas and 5–9 % of a dense sheared one. These kernels allocate nothing and
 #: keep no array beyond the call, so the references their caller holds suffice; the list build
 #: (:func:`rebuild`), which allocates, keeps it on. Bitwise the same results.
-STEP_KERNEL = {"cache": True, "_nrt": False}
+STEP_KERNEL = {"cache": True}
+try:  # an option of every Numba release this package supports; without it the kernels only run slower
+    from numba.core.cpu import CPUTargetOptions as _Options
+
+    if hasattr(_Options, "_nrt"):
+        STEP_KERNEL["_nrt"] = False
+except ImportError:  # pragma: no cover
+    pass
 
 # event accumulator columns (per chunk)
 EV_BEGUN = 0
