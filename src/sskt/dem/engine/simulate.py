@@ -93,12 +93,12 @@ from .space import wrap
 
 #: Compile options of the kernels that run every step: Numba's reference counting off. With it on,
 #: each call between compiled functions counts a reference to every array it is handed, on entry and
-#: again on exit (an atomic add each: about 30 arrays a call, 20–30 calls a step), which cost 16 % of
-#: a step of a 2000-particle gas and 5–9 % of a dense sheared one. These kernels allocate nothing and
-#: keep no array beyond the call, so the references their caller holds suffice; the list build
-#: (:func:`rebuild`), which allocates, keeps it on. Bitwise the same results.
+#: again on exit (an atomic add each: about 30 arrays a call, 20–30 calls a step), which cost 15–17 %
+#: of a step of a 2000-particle gas and 3.5–9 % of a dense sheared one (benchmarks/results/README.md).
+#: These kernels allocate nothing and keep no array beyond the call, so the references their caller
+#: holds suffice; the list build (:func:`rebuild`), which allocates, keeps it on. Bitwise the same results.
 STEP_KERNEL = {"cache": True}
-try:  # an option of every Numba release this package supports; without it the kernels only run slower
+try:  # a private option of Numba's CPU target (there in 0.68); without it the kernels only run slower
     from numba.core.cpu import CPUTargetOptions as _Options
 
     if hasattr(_Options, "_nrt"):
