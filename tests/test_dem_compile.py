@@ -28,11 +28,11 @@ def test_combination_names_the_kernels_a_case_runs_on(mu, shear, name):
 
 
 def test_compile_command_runs_each_combination_asked_for(capsys):
-    rc = main(["dem", "compile", "--only", "periodic/frictionless"])
+    rc = main(["dem", "compile", "--only", "periodic/frictionless", "--threads", "1"])
     out = capsys.readouterr().out
     assert rc == 0
-    assert "compiled periodic/frictionless:" in out and "1 kernel combination(s) ready" in out
-    assert "frictional:" not in out
+    assert "compiled periodic/frictionless (serial):" in out and "1 kernel set(s) ready" in out
+    assert "frictional" not in out and "parallel" not in out
 
 
 def test_compile_kernels_refuses_an_unknown_combination():

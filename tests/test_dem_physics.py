@@ -275,6 +275,64 @@ def test_step_kernels_are_compiled_without_reference_counting():
     assert simulate.rebuild.targetoptions.get("_nrt", True) is not False
 
 
+def test_every_parallel_kernel_has_a_serial_twin_of_the_same_code():
+    """Runs on one thread call serial twins of the parallel kernels: the same code (so the same result,
+    the results being independent of the thread count), compiled without ``parallel`` under a name of
+    its own (Numba's disk cache tells functions apart by name, not by options)."""
+    import importlib
+    import pkgutil
+
+    import sskt.dem
+    from numba.core.registry import CPUDispatcher
+
+    from sskt.dem.engine import specialize
+
+    own_serial_path = {"_sweep", "_sweep_first_planes"}  # on one thread _sweep_any runs one block itself
+    found = 0
+    for mod in pkgutil.walk_packages(sskt.dem.__path__, "sskt.dem."):
+        for obj in vars(importlib.import_module(mod.name)).values():
+            if (isinstance(obj, CPUDispatcher) and obj.targetoptions.get("parallel")
+                    and obj.py_func.__name__ not in own_serial_path):
+                twin = specialize._SERIAL[obj]
+                found += 1
+                assert twin.py_func.__code__ is obj.py_func.__code__
+                assert twin.py_func.__qualname__ == obj.py_func.__qualname__ + "_serial"
+                assert not twin.targetoptions.get("parallel")
+    assert found >= 15
+
+
+def test_one_thread_runs_compile_no_parallel_kernel(tmp_path):
+    """The kernels that call parallel ones take ``par``: None on one thread, a type of its own that
+    Numba prunes branches on before typing, so the parallel kernels are not even compiled; True on
+    several. Checked in a fresh process with an empty kernel cache, on the list build's permutations."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent("""
+        import numpy as np
+        from sskt.dem.engine import simulate as s
+        rng = np.random.default_rng(1)
+        a, b, order = rng.random((50, 3)), rng.random(50), rng.permutation(50)
+        a1, b1, a2, b2 = a.copy(), b.copy(), a.copy(), b.copy()
+        s._permute3(None, a1, order, np.empty_like(a))
+        s._permute1(None, b1, order, np.empty_like(b))
+        parallel = (s._gather3, s._copy3, s._permute1_parallel)
+        serial = (s._gather3_serial, s._copy3_serial, s._permute1_serial)
+        assert not any(k.signatures for k in parallel) and all(k.signatures for k in serial)
+        s._permute3(True, a2, order, np.empty_like(a))
+        s._permute1(True, b2, order, np.empty_like(b))
+        assert all(k.signatures for k in parallel)
+        assert np.array_equal(a1, a[order]) and np.array_equal(b1, b[order])
+        assert np.array_equal(a1, a2) and np.array_equal(b1, b2)
+        print("ok")
+    """)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
+
+
 def test_lists_that_last_few_steps_are_not_pruned():
     """Where lists last under 4 prunes' worth of steps (the gas of t_c/t_f = 0.1: ~30 steps), pruning
     would cost more than it saves, and the engine keeps every entry."""

@@ -80,20 +80,27 @@ run_cmd.name = "run"
 @click.option("--only", "only", multiple=True,
               type=click.Choice(list(COMBINATIONS)),
               help="compile these boundary/contact-law combinations only (repeatable; default: all four)")
-def compile_cmd(only: tuple[str, ...]) -> None:
+@click.option("--threads", "threads", multiple=True, type=click.IntRange(min=0),
+              help="compile the kernels of runs on this many threads: 1 the serial ones, more than 1 (or 0, "
+                   "all CPUs) the parallel ones (repeatable; default: both, on a machine with several CPUs)")
+def compile_cmd(only: tuple[str, ...], threads: tuple[int, ...]) -> None:
     """Compile the engine's kernels now (under a minute each from an empty cache; cached on disk).
 
     Run it once after installing or upgrading, before starting several runs at once: Numba's disk
-    cache does not survive two processes compiling the same kernel together. ``sskt dem sweep`` does
-    this by itself before it starts its workers.
+    cache does not survive two processes compiling the same kernel together. ``sskt dem sweep`` and
+    ``sskt reproduce`` do this by themselves before they start their workers. Runs on one thread use
+    serial kernels, runs on several the parallel ones: each is compiled apart.
     """
     import time
 
-    from .run.compile import compile_kernels
+    from .run.compile import compile_kernels, runs_parallel
 
     t0 = time.perf_counter()
-    done = compile_kernels(only or None, log=lambda line: click.echo(f"compiled {line}"))
-    click.echo(f"{len(done)} kernel combination(s) ready in {time.perf_counter() - t0:.1f} s")
+    kinds = {runs_parallel(t): t for t in (threads or (1, 0))}  # one thread count per kind of kernels
+    done = 0
+    for t in kinds.values():
+        done += len(compile_kernels(only or None, log=lambda line: click.echo(f"compiled {line}"), threads=t))
+    click.echo(f"{done} kernel set(s) ready in {time.perf_counter() - t0:.1f} s")
 
 
 def _register_optional() -> None:

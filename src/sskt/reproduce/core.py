@@ -411,7 +411,8 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
         # the kernels of the longest runs first; each combination's runs go to the workers as soon as
         # its kernels are in the cache, while this process compiles the next (one compiling process)
         for name, keys in by_name.items():
-            compile_kernels([name], log=lambda line: log(f"    kernels {line} (loaded from the cache if compiled before)"))
+            compile_kernels([name], log=lambda line: log(f"    kernels {line} (loaded from the cache if compiled before)"),
+                            threads=threads)
             for key in keys:
                 order.append(key)
                 case_dict, tag, folder = todo[key]

@@ -237,9 +237,10 @@ class Engine:
     # ------------------------------------------------------------------ list
     def rebuild(self) -> None:
         """Sort particles by cell and rebuild the neighbour list now (history carried over)."""
+        par = specialize.parallel_flag()  # the parallel kernels, or on one thread their serial twins
         while True:
             status, mx, total = specialize.call(
-                simulate.rebuild, self.sheared, self.frictional, self.x, self.v, self.vp, self.f, self.w, self.wp,
+                simulate.rebuild, self.sheared, self.frictional, par, self.x, self.v, self.vp, self.f, self.w, self.wp,
                 self.tq, self.radius, self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch,
                 self.rows, self.count, self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.offset, self.ncell,
                 self.use_cells, self.skin, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3,
@@ -258,8 +259,8 @@ class Engine:
     def select_entries(self, reach: float) -> None:
         """Prune the current list to the entries within ``reach`` [m] of contact (inf: all of them)."""
         c = self.cur
-        specialize.call(simulate.select_entries, self.sheared, self.frictional, self.x, self.radius, self.box,
-                        self.offset, self.rowid, self.nbj2[c], self.hist2[c], self.off2[c], self.pstart, float(reach),
+        specialize.call(specialize.threaded(simulate.select_entries), self.sheared, self.frictional, self.x,
+                        self.radius, self.box, self.offset, self.rowid, self.nbj2[c], self.hist2[c], self.off2[c], self.pstart, float(reach),
                         self._track, self.sel, self.send)
         self.prune[0] = 0.0
         self.prune[1] = reach
@@ -295,8 +296,8 @@ class Engine:
         self.f[:] = 0.0  # the pair loop accumulates into f, the torques and the contact counts
         self.tq[:] = 0.0
         self.touch[s % 2] = 0
-        specialize.call(simulate.force_step, self.sheared, self.frictional, self.x, self.vp, self.wp, self.tq,
-                        self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid,
+        specialize.call(simulate.force_step, self.sheared, self.frictional, specialize.parallel_flag(), self.x,
+                        self.vp, self.wp, self.tq, self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid,
                         self.sel, self.send, self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f,
                         self._law(), self.dt, s,
                         self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
@@ -312,10 +313,11 @@ class Engine:
         """Advance ``n_steps`` time steps."""
         left = int(n_steps)
         law = self._law()
+        par = specialize.parallel_flag()
         while left > 0:
             (status, done, self.step, self.bound, self.cur, self.pending, self.need, self.vmax, self.amax, mx, total,
              nreb, nfused) = specialize.call(
-                simulate.advance, self.sheared, self.frictional, left, self.step, self.t0, self.bound, self.cur,
+                simulate.advance, self.sheared, self.frictional, par, left, self.step, self.t0, self.bound, self.cur,
                 self.pending, self.need, self.vmax, self.amax, self.x, self.v, self.vp, self.f, self.w, self.wp, self.tq, self.radius,
                 self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch, self.rows, self.count,
                 self.nbj2, self.off2, self.rowid, self.hist2, self.sel, self.send, self.prune, self.box,
@@ -386,15 +388,15 @@ class Engine:
         """Instantaneous quantities at the current step (see :mod:`sskt.dem.engine.quantity`); the reduced
         ones (sheared runs) use the diameter d [m] and density ρ [kg/m³] (default: from the particles)."""
         c = self.cur
-        kin = quantity.kinetic_sums(self.x, self.v, self.f, self.inv_mass, self.mass, self.dt, self.shear_rate,
-                                    self.box[1], self.chunk_lo).sum(axis=0)
-        con = specialize.call(quantity.contact_sums, self.sheared, self.frictional, self.x, self.vp, self.wp,
-                              self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c],
+        kin = specialize.threaded(quantity.kinetic_sums)(self.x, self.v, self.f, self.inv_mass, self.mass, self.dt,
+                                                         self.shear_rate, self.box[1], self.chunk_lo).sum(axis=0)
+        con = specialize.call(specialize.threaded(quantity.contact_sums), self.sheared, self.frictional, self.x, self.vp,
+                              self.wp, self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c],
                               self.hist2[c], self._law(), self.chunk_lo).sum(axis=0)
         spin = None
         if self.frictional:
-            spin = quantity.spin_sums(self.w, self.tq, self.inv_inertia, self.inertia, self.dt,
-                                      self.chunk_lo).sum(axis=0)
+            spin = specialize.threaded(quantity.spin_sums)(self.w, self.tq, self.inv_inertia, self.inertia, self.dt,
+                                                           self.chunk_lo).sum(axis=0)
         d = 2.0 * float(self.radius.mean()) if d is None else d
         rho = float(self.mass.mean() / (np.pi / 6.0 * d**3)) if rho is None else rho
         return quantity.instantaneous(kin, con, spin, self.n, float(np.prod(self.box)), self.shear_rate, d, rho)

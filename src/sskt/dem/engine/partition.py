@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit, prange
 
 from .lees_edwards import pair_separation
+from .specialize import serial_twin
 
 #: History field: fractional step index at which the overlap began (INACTIVE if not in contact).
 HIST_START = 0
@@ -195,6 +196,9 @@ def build_list(x, radius, box, ncell, cell_start, cell_of, skin, nbj, count):
     return longest_row(count)
 
 
+build_list_serial = serial_twin(build_list)
+
+
 @njit(parallel=True, cache=True)
 def build_list_brute(x, radius, box, skin, nbj, count, half=False, le=False, offset=0.0):
     """O(N²) version of :func:`build_list` for boxes with fewer than 3 cells per side.
@@ -218,6 +222,9 @@ def build_list_brute(x, radius, box, skin, nbj, count, half=False, le=False, off
                 m += 1
         count[i] = m
     return longest_row(count)
+
+
+build_list_brute_serial = serial_twin(build_list_brute)
 
 
 @njit(cache=True)
@@ -270,6 +277,9 @@ def compact_rows(rows, count, off, nbj, rowid):
         for k in range(count[i]):
             nbj[o + k] = rows[i, k]
             rowid[o + k] = i
+
+
+compact_rows_serial = serial_twin(compact_rows)
 
 
 #: particles per task of :func:`transfer_history_csr`'s parallel loop
@@ -338,6 +348,9 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
         lost += _transfer_rows(np.int64(b) * TRANSFER_BLOCK, min(n, (np.int64(b) + 1) * TRANSFER_BLOCK), order,
                                inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist)
     return lost
+
+
+transfer_history_csr_serial = serial_twin(transfer_history_csr)
 
 
 @njit(inline="always", cache=True)
@@ -474,6 +487,9 @@ def build_half_list(x, radius, box, ncell, cell_start, skin, rows, count, le=Fal
         # one call per plane: the parallel region's body stays small, which is what makes it quick to compile
         _half_list_plane(np.int64(cz), x, radius, box, ncell, cell_start, skin, rows, count, le, offset)
     return longest_row(count)
+
+
+build_half_list_serial = serial_twin(build_half_list)
 
 
 def force_planes(ncell: np.ndarray, use_cells: bool, max_chunks: int = 64) -> np.ndarray:

@@ -40,6 +40,7 @@ from .contact import lsd_normal
 from .lees_edwards import pair_separation
 from .partition import HIST_SLIDING, HIST_SPRING
 from .simulate import contact_point_velocity
+from .specialize import serial_twin
 
 TENSOR_ORDER = ("xx", "yy", "zz", "xy", "xz", "yz")
 #: Columns of :func:`contact_sums`: contacts, normal elastic energy [J], Σ r_a F_b (9, row-major), tangential
@@ -80,6 +81,9 @@ def kinetic_sums(x, v_half, f, inv_mass, mass, dt, shear_rate, ly, chunk_lo):
     return out
 
 
+kinetic_sums_serial = serial_twin(kinetic_sums)
+
+
 @njit(parallel=True, cache=True)
 def spin_sums(w_half, tq, inv_inertia, inertia, dt, chunk_lo):
     """Per-chunk [Σ I, Σ I ω (3), Σ I ω²] of the full-step spins ω = ω_half + ½Δt T/I."""
@@ -97,6 +101,9 @@ def spin_sums(w_half, tq, inv_inertia, inertia, dt, chunk_lo):
             s[4] += I * (a * a + b * b + g * g)
         out[c, :] = s
     return out
+
+
+spin_sums_serial = serial_twin(spin_sums)
 
 
 @njit(cache=True)
@@ -165,6 +172,9 @@ def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
         _contact_chunk(np.int64(c), le, fric, x, vp, wp, radius, nbj, off, hist, law, box, offset, jump, ilx, ily, ilz,
                        chunk_lo, out)
     return out
+
+
+contact_sums_serial = serial_twin(contact_sums)
 
 
 @njit(cache=True)

@@ -83,13 +83,18 @@ from .partition import (
     HIST_START,
     INACTIVE,
     build_half_list,
+    build_half_list_serial,
     build_list_brute,
+    build_list_brute_serial,
     cell_sort,
     compact_rows,
+    compact_rows_serial,
     row_offsets,
     transfer_history_csr,
+    transfer_history_csr_serial,
 )
 from .space import wrap
+from .specialize import serial_twin
 
 #: Compile options of the kernels that run every step: Numba's reference counting off. With it on,
 #: each call between compiled functions counts a reference to every array it is handed, on entry and
@@ -218,6 +223,9 @@ def kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, she
         if not vmax_chunk[c] <= m:
             m = vmax_chunk[c]
     return math.sqrt(m)
+
+
+kick_drift_serial = serial_twin(kick_drift)
 
 
 @njit(inline="always", cache=True)
@@ -458,6 +466,9 @@ def select_entries(le, fric, x, radius, box, offset, rowid, nbj, hist, off, psta
                       send)
 
 
+select_entries_serial = serial_twin(select_entries)
+
+
 @njit(**STEP_KERNEL)
 def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                  c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound):
@@ -555,27 +566,29 @@ def _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nb
 
 
 @njit(**STEP_KERNEL)
-def _sweep_any(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
-               rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+def _sweep_any(fuse, le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
+               nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                bins_per_step, track, fbound, cross, nthreads):
     """:func:`_sweep` on ``min(nthreads, chunks)`` threads; on one, the same two calls without a
-    parallel region (its launch, about 1 µs each, is a few ns per particle-step at N = 10³)."""
-    nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
-    if nblock == 1:
-        _block(np.int64(0), np.int64(1), fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
-               shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
-               dur_hist, diss, bins_per_step, track, fbound, cross)
-        _first_plane(np.int64(0), le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send,
-                     hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-                     track, fbound)
-    else:
-        _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
-               rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, cross, nblock)
+    parallel region (its launch, about 1 µs each, is a few ns per particle-step at N = 10³). With
+    ``par`` None (the run is on one thread, :func:`advance`) the parallel sweep is not even compiled."""
+    if par is not None:
+        nblock = max(1, min(nthreads, fplanes.shape[0] - 1))
+        if nblock > 1:
+            _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
+                   off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
+                   bins_per_step, track, fbound, cross, nblock)
+            return
+    _block(np.int64(0), np.int64(1), fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
+           shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
+           dur_hist, diss, bins_per_step, track, fbound, cross)
+    _first_plane(np.int64(0), le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send,
+                 hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
+                 track, fbound)
 
 
 @njit(**STEP_KERNEL)
-def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, nthreads):
     """Step 3: the pair loop — forces, torques and contact events at step ``step``.
 
@@ -593,7 +606,8 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
     receive chunk c's largest contact force bound [N] and contact count.
     ``track = False`` computes forces only (no history, no events): for benchmarks of the cost of
     the contact statistics, frictionless runs only (the spring is history); a run always tracks.
-    ``nthreads``: the Numba thread count (it sets how the chunks are shared out, never the result).
+    ``nthreads``: the Numba thread count (it sets how the chunks are shared out, never the result);
+    ``par``: True if it is above 1, else None (:func:`advance`).
     """
     literally(le)  # called from Python too: the same specialization as from advance
     literally(fric)
@@ -601,13 +615,13 @@ def force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, of
     # cross the int64 fplanes, never written unfused), and ``fuse`` is a run-time flag (np.bool_, not the
     # literal False), so that the fused and the unfused sweep are one compiled specialization (each takes
     # several seconds to compile)
-    _sweep_any(np.bool_(False), le, fric, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate, offset,
-               nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, fplanes, nthreads)
+    _sweep_any(np.bool_(False), le, fric, par, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate,
+               offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
+               diss, bins_per_step, track, fbound, fplanes, nthreads)
 
 
 @njit(**STEP_KERNEL)
-def fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
+def fused_step(le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
                rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                bins_per_step, track, fbound, cross, nthreads):
     """Steps 1 and 3 in one sweep (no rebuild): bitwise the same as :func:`kick_drift` then
@@ -616,9 +630,9 @@ def fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, 
     ``c_now`` is zeroed plane by plane by the kick (it is the ``c_next`` of :func:`kick_drift`);
     ``cross[c]`` receives chunk c's crossings of the sliding boundary.
     """
-    _sweep_any(np.bool_(True), le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
-               nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, cross, nthreads)
+    _sweep_any(np.bool_(True), le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
+               offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
+               diss, bins_per_step, track, fbound, cross, nthreads)
     m = 0.0
     for c in range(fbound.shape[0]):
         if not fbound[c, 0] <= m:
@@ -661,14 +675,22 @@ def _copy3(src, dst):
         dst[k, 2] = src[k, 2]
 
 
+_gather3_serial = serial_twin(_gather3)
+_copy3_serial = serial_twin(_copy3)
+
+
 @njit(cache=True)
-def _permute3(a, order, tmp3):
-    _gather3(a, order, tmp3)
-    _copy3(tmp3, a)
+def _permute3(par, a, order, tmp3):
+    if par is not None:
+        _gather3(a, order, tmp3)
+        _copy3(tmp3, a)
+    else:
+        _gather3_serial(a, order, tmp3)
+        _copy3_serial(tmp3, a)
 
 
 @njit(parallel=True, cache=True)
-def _permute1(a, order, tmp1):
+def _permute1_parallel(a, order, tmp1):
     n = order.shape[0]
     for k in prange(n):
         tmp1[k] = a[order[k]]
@@ -676,10 +698,21 @@ def _permute1(a, order, tmp1):
         a[k] = tmp1[k]
 
 
+_permute1_serial = serial_twin(_permute1_parallel)
+
+
 @njit(cache=True)
-def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia, ids, touch, rows, count,
-            nbj2, off2, rowid, hist2, cur, box, offset, ncell, use_cells, skin, cell_of, cell_start, order, inv_order,
-            tmp3, tmp1, pstart, strict=True):
+def _permute1(par, a, order, tmp1):
+    if par is not None:
+        _permute1_parallel(a, order, tmp1)
+    else:
+        _permute1_serial(a, order, tmp1)
+
+
+@njit(cache=True)
+def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia, ids, touch, rows,
+            count, nbj2, off2, rowid, hist2, cur, box, offset, ncell, use_cells, skin, cell_of, cell_start, order,
+            inv_order, tmp3, tmp1, pstart, strict=True):
     """Sort particles by cell, build the half list into buffer 1 − cur, carry the history over.
 
     ``offset``: the image offset δ [m] now (Lees–Edwards). Also sets ``pstart``, the first particle
@@ -688,26 +721,38 @@ def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, i
     Returns (status, largest row, total entries). On OVERFLOW (a row longer than ``rows.shape[1]``
     or more entries than ``nbj2.shape[1]``) nothing has changed (particles unsorted, old list
     intact): grow and call again. On success the particle arrays (spins too, with ``fric``) are
-    permuted and the caller must switch to list buffer 1 − cur.
+    permuted and the caller must switch to list buffer 1 − cur. ``par``: True for the parallel
+    kernels, None for their serial twins (:func:`advance`).
     """
     literally(le)  # called from Python too: the same specialization as from advance
     literally(fric)
     n = x.shape[0]
     new = 1 - cur
     cell_sort(x, box, ncell, cell_of, cell_start, order)
-    _gather3(x, order, tmp3)
+    if par is not None:
+        _gather3(x, order, tmp3)
+    else:
+        _gather3_serial(x, order, tmp3)
     for k in range(n):
         tmp1[k] = radius[order[k]]
-    if use_cells:
-        mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, le, offset)  # each pair once
-    else:
+    if use_cells:  # each pair once
+        if par is not None:
+            mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, le, offset)
+        else:
+            mx = build_half_list_serial(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, le, offset)
+    elif par is not None:
         mx = build_list_brute(tmp3, tmp1, box, skin, rows, count, True, le, offset)
+    else:
+        mx = build_list_brute_serial(tmp3, tmp1, box, skin, rows, count, True, le, offset)
     if mx > rows.shape[1]:
         return OVERFLOW, mx, 0
     total = row_offsets(count, off2[new])  # writes only the new buffer: the current list stays intact
     if total > nbj2.shape[1]:
         return OVERFLOW, mx, total
-    compact_rows(rows, count, off2[new], nbj2[new], rowid)
+    if par is not None:
+        compact_rows(rows, count, off2[new], nbj2[new], rowid)
+    else:
+        compact_rows_serial(rows, count, off2[new], nbj2[new], rowid)
     if use_cells:
         plane = ncell[0] * ncell[1]
         for q in range(pstart.shape[0]):
@@ -717,27 +762,34 @@ def rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, i
         pstart[1] = n
     for k in range(n):
         inv_order[order[k]] = k
-    lost = transfer_history_csr(order, inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
-                                hist2[new])
+    if par is not None:
+        lost = transfer_history_csr(order, inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
+                                    hist2[new])
+    else:
+        lost = transfer_history_csr_serial(order, inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
+                                           hist2[new])
     if lost > 0 and strict:  # not strict: history is not being tracked (benchmarks)
         return LOST_CONTACT, mx, total
-    _copy3(tmp3, x)
-    _permute3(v, order, tmp3)
-    _permute3(vp, order, tmp3)
-    _permute3(f, order, tmp3)
+    if par is not None:
+        _copy3(tmp3, x)
+    else:
+        _copy3_serial(tmp3, x)
+    _permute3(par, v, order, tmp3)
+    _permute3(par, vp, order, tmp3)
+    _permute3(par, f, order, tmp3)
     if fric:
-        _permute3(w, order, tmp3)
-        _permute3(wp, order, tmp3)
-        _permute3(tq, order, tmp3)
-        _permute1(inertia, order, tmp1)
-        _permute1(inv_inertia, order, tmp1)
-    _permute1(radius, order, tmp1)
-    _permute1(mass, order, tmp1)
-    _permute1(inv_mass, order, tmp1)
-    _permute1(ids, order, np.empty_like(ids))
+        _permute3(par, w, order, tmp3)
+        _permute3(par, wp, order, tmp3)
+        _permute3(par, tq, order, tmp3)
+        _permute1(par, inertia, order, tmp1)
+        _permute1(par, inv_inertia, order, tmp1)
+    _permute1(par, radius, order, tmp1)
+    _permute1(par, mass, order, tmp1)
+    _permute1(par, inv_mass, order, tmp1)
+    _permute1(par, ids, order, np.empty_like(ids))
     tmp_touch = np.empty_like(touch[0])
-    _permute1(touch[0], order, tmp_touch)
-    _permute1(touch[1], order, tmp_touch)
+    _permute1(par, touch[0], order, tmp_touch)
+    _permute1(par, touch[1], order, tmp_touch)
     return OK, mx, total
 
 
@@ -766,17 +818,21 @@ def image_offset_at(le, shear_rate, box, t):
 
 
 @njit(**STEP_KERNEL)
-def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, x, v, vp, f, w, wp, tq, radius, mass,
-            inv_mass, inertia, inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, sel, send, prune,
+def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, amax, x, v, vp, f, w, wp, tq, radius,
+            mass, inv_mass, inertia, inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, sel, send, prune,
             box, shear_rate, ncell, use_cells, skin, rcut, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes,
             pstart, fbound, inv_mass_max, law, dt, chunk_lo, vmax_chunk, cross, acc, dur_hist, diss, bins_per_step,
             track, nthreads, prune_steps, fuse=True):
     """Advance up to ``n_steps`` velocity-Verlet steps; the whole loop runs compiled.
 
     ``le``, ``fric`` (the boundary and the contact law) are compile-time constants: the
-    specialization for the run's choice is compiled (and cached) once. ``t0`` [s] is the time of
-    step 0 (the image offset at step s is δ(t0 + sΔt)); ``cross`` holds the per-chunk crossings of
-    the sliding boundary, the unfused kick's chunks first, then the fused sweep's.
+    specialization for the run's choice is compiled (and cached) once. ``par`` is True when the run
+    is on several threads (``nthreads`` > 1) and None on one, a type of its own, so that it too is
+    fixed when the kernels compile (:func:`sskt.dem.engine.specialize.parallel_flag`): with None every
+    kernel called is a serial twin (:func:`sskt.dem.engine.specialize.serial_twin`) and no parallel
+    region is compiled. ``t0`` [s] is the time of step 0 (the image offset at step s is δ(t0 + sΔt));
+    ``cross`` holds the per-chunk crossings of the sliding boundary, the unfused kick's chunks first,
+    then the fused sweep's.
 
     Returns (status, steps_done, step, bound, cur, pending, need, vmax, amax, largest_row,
     total_entries, n_rebuilds, n_fused). ``pending``/``need`` describe a step interrupted by a list
@@ -821,10 +877,10 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
         if fuse and not pending and bound + inc <= half_skin and prune[0] + inc <= 0.5 * prune[1]:
             s = step + 1
             offset = image_offset_at(le, shear_rate, box, t0 + s * dt)
-            vmax = fused_step(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
-                              nbj2[cur], off2[cur], rowid, sel, send, hist2[cur], touch[(s - 1) % 2], touch[s % 2],
-                              law, dt, s, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound,
-                              cross_fused, nthreads)
+            vmax = fused_step(le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
+                              offset, nbj2[cur], off2[cur], rowid, sel, send, hist2[cur], touch[(s - 1) % 2],
+                              touch[s % 2], law, dt, s, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+                              fbound, cross_fused, nthreads)
             step = s
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
@@ -837,8 +893,13 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
             continue
         if not pending:
             offset = image_offset_at(le, shear_rate, box, t0 + (step + 1) * dt)
-            vmax = kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
-                              chunk_lo, vmax_chunk, cross_kick, touch[(step + 1) % 2])
+            c_next = touch[(step + 1) % 2]
+            if par is not None:
+                vmax = kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
+                                  chunk_lo, vmax_chunk, cross_kick, c_next)
+            else:
+                vmax = kick_drift_serial(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate,
+                                         offset, dt, chunk_lo, vmax_chunk, cross_kick, c_next)
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             bound += (vmax + affine) * dt
@@ -850,10 +911,10 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
         offset = image_offset_at(le, shear_rate, box, t0 + step * dt)
         fresh = False
         if need:
-            status, mx, total = rebuild(le, fric, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia,
-                                        ids, touch, rows, count, nbj2, off2, rowid, hist2, cur, box, offset, ncell,
-                                        use_cells, skin, cell_of, cell_start, order, inv_order, tmp3, tmp1, pstart,
-                                        track)
+            status, mx, total = rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia,
+                                        inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, cur, box,
+                                        offset, ncell, use_cells, skin, cell_of, cell_start, order, inv_order, tmp3,
+                                        tmp1, pstart, track)
             if status != OK:
                 return status, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             cur = 1 - cur
@@ -864,13 +925,17 @@ def advance(le, fric, n_steps, step, t0, bound, cur, pending, need, vmax, amax, 
             prune[2] = 1.0  # this step is the new list's first
             fresh = True
         if fresh or prune[0] > 0.5 * prune[1]:
-            select_entries(le, fric, x, radius, box, offset, rowid, nbj2[cur], hist2[cur], off2[cur], pstart, prune[1],
-                           track, sel, send)
+            if par is not None:
+                select_entries(le, fric, x, radius, box, offset, rowid, nbj2[cur], hist2[cur], off2[cur], pstart,
+                               prune[1], track, sel, send)
+            else:
+                select_entries_serial(le, fric, x, radius, box, offset, rowid, nbj2[cur], hist2[cur], off2[cur], pstart,
+                                      prune[1], track, sel, send)
             prune[0] = 0.0
             if not fresh:
                 prune[3] += 1.0
-        force_step(le, fric, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, sel, send,
-                   hist2[cur], touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc,
+        force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, sel,
+                   send, hist2[cur], touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc,
                    dur_hist, diss, bins_per_step, track, fbound, nthreads)
         amax = accel_bound(fbound, inv_mass_max)
         pending = False

@@ -21,6 +21,7 @@ from ..._validate import ParameterError
 from .case import PHI_MAX_INIT, Case
 from ..engine.partition import brute_force_contacts, build_list, build_list_brute, cell_buffers, cell_sort
 from ..engine.space import min_image, wrap
+from ..engine.specialize import serial_twin, threaded
 from ..engine.state import State
 
 #: Relative enlargement δ of the diameter during relaxation (real gaps ≥ 0 once overlaps < δ d).
@@ -64,6 +65,9 @@ def _overlap_forces(x, sigma, box, nbj, count, f):
         f[i, 2] = f2
         worst[i] = w
     return worst.max()
+
+
+_overlap_forces_serial = serial_twin(_overlap_forces)
 
 
 @njit(cache=True)
@@ -133,6 +137,8 @@ def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_
     moved = math.inf
     nbj = count = None
     lowest, improved = math.inf, 0
+    # the parallel kernels, or on one thread their serial twins (the same results)
+    full_list, brute_list, overlap_forces = threaded(build_list), threaded(build_list_brute), threaded(_overlap_forces)
     for it in range(max_iter):
         if moved > 0.5 * skin:
             cell_sort(x, box, ncell, cell_of, cell_start, order)
@@ -142,14 +148,14 @@ def relax_packing(x: np.ndarray, box: np.ndarray, sigma: float, tol: float, max_
                 nbj = np.zeros((n, cap), dtype=np.int32)
                 count = np.zeros(n, dtype=np.int32)
                 if use_cells:
-                    mx = build_list(x, np.full(n, 0.5 * sigma), box, ncell, cell_start, cell_of, skin, nbj, count)
+                    mx = full_list(x, np.full(n, 0.5 * sigma), box, ncell, cell_start, cell_of, skin, nbj, count)
                 else:
-                    mx = build_list_brute(x, np.full(n, 0.5 * sigma), box, skin, nbj, count)
+                    mx = brute_list(x, np.full(n, 0.5 * sigma), box, skin, nbj, count)
                 if mx <= cap:
                     break
                 cap = int(mx * 1.25) + 4
             moved = 0.0
-        worst = _overlap_forces(x, sigma, box, nbj, count, f)
+        worst = overlap_forces(x, sigma, box, nbj, count, f)
         if worst < tol:
             return x
         if worst < 0.999 * lowest:

@@ -302,11 +302,10 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
         return [status[p.case_id] | {"case_id": p.case_id} for p in points]
     if spec.settings.backend == "builtin" and runner is run_point and workers > 1:
         # the workers would compile the same kernels at once, which Numba's disk cache does not survive
-        from .combination import combination
-        from .compile import compile_kernels
+        from .compile import compile_for
 
         echo("sweep: compiling the engine's kernels for these cases (loaded from the cache if compiled before)")
-        compile_kernels(sorted({combination(p.case) for p in todo}), log=lambda line: echo(f"  kernels {line}"))
+        compile_for([_worker_threads(p.case, workers) for p in todo], log=lambda line: echo(f"  kernels {line}"))
     tasks = []
     for p in todo:
         case = _worker_threads(p.case, workers)
