@@ -763,3 +763,27 @@ def test_the_frictional_engine_refuses_unresolvable_tangential_parameters(field,
     p = subprocess.run([sys.executable, "-c", ENGINE_SCRIPT, field, value], capture_output=True, text=True, timeout=300)
     assert p.returncode == 2, p.stderr[-2000:]
     assert field in p.stdout or "tangential" in p.stdout, p.stdout
+
+
+@pytest.mark.parametrize("value", [0.3, np.float64(0.3), np.asarray(0.3), np.array([0.1, 0.3]), [0.2, 0.4]])
+def test_a_single_number_takes_the_quick_check_and_gets_the_same_answer(value):
+    """One float64 number is range-checked without NumPy's array machinery (a jackknife evaluates the
+    models thousands of times); it must return what the general check returns, and refuse the same."""
+    from sskt import _validate as v
+
+    got = v.in_range("phi", value, 0.0, 0.64)
+    assert isinstance(got, np.ndarray) and got.dtype == np.float64
+    assert np.array_equal(got, np.asarray(value, dtype=np.float64))
+    assert np.array_equal(v.positive("T_k", value), got) and np.array_equal(v.non_negative("T_k", value), got)
+    if type(value) is np.ndarray:
+        assert got is value  # as np.asarray gives it back
+    for bad, check in [(0.0, lambda x: v.positive("k", x)), (-1e-300, lambda x: v.non_negative("T_k", x)),
+                       (0.64, lambda x: v.in_range("phi", x, 0.0, 0.64)),
+                       (1.0 + 1e-16 * 3, lambda x: v.restitution(x)), (math.inf, lambda x: v.positive("k", x)),
+                       (math.nan, lambda x: v.non_negative("T_k", x)), (math.nan, lambda x: v.restitution(x))]:
+        for form in (bad, np.float64(bad), np.asarray(bad)):
+            with pytest.raises(v.ParameterError):
+                check(form)
+    assert float(v.restitution(1.0)) == 1.0 and float(v.at_most("x", 2.0, 2.0)) == 2.0  # closed ends
+    with pytest.raises(v.ParameterError, match=r"e = 0 is out of range: must be in \(0, 1\]"):
+        v.restitution(0.0)

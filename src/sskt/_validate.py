@@ -31,6 +31,24 @@ def _fmt(value) -> str:
     return f"array with values in [{np.nanmin(arr):.6g}, {np.nanmax(arr):.6g}]"
 
 
+def _scalar(value) -> float | None:
+    """``value`` as a float if it is one float64 number (a Python float, a NumPy float64 or a 0-d
+    float64 array), else None. The checks below take this path first: a model evaluated point by
+    point (a jackknife, a root finder) validates its inputs thousands of times, and NumPy's array
+    checks cost microseconds each on a single number."""
+    t = type(value)
+    if t is float or t is np.float64:
+        return float(value)
+    if t is np.ndarray and value.ndim == 0 and value.dtype == np.float64:
+        return float(value)
+    return None
+
+
+def _as_array(value) -> np.ndarray:
+    """What :func:`_as_float_array` returns for a value :func:`_scalar` accepted."""
+    return value if type(value) is np.ndarray else np.asarray(value, dtype=np.float64)
+
+
 def _as_float_array(name: str, value) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=np.float64)
@@ -43,6 +61,9 @@ def _as_float_array(name: str, value) -> np.ndarray:
 
 def positive(name: str, value, unit: str = "") -> np.ndarray:
     """Return ``value`` as float64 after checking ``value > 0`` (finite)."""
+    x = _scalar(value)
+    if x is not None and 0.0 < x < math.inf:
+        return _as_array(value)
     arr = _as_float_array(name, value)
     if np.any(arr <= 0.0):
         raise ParameterError(f"{name} = {_fmt(arr)} is out of range: must be > 0{_unit(unit)}")
@@ -51,6 +72,9 @@ def positive(name: str, value, unit: str = "") -> np.ndarray:
 
 def non_negative(name: str, value, unit: str = "") -> np.ndarray:
     """Return ``value`` as float64 after checking ``value >= 0`` (finite)."""
+    x = _scalar(value)
+    if x is not None and 0.0 <= x < math.inf:
+        return _as_array(value)
     arr = _as_float_array(name, value)
     if np.any(arr < 0.0):
         raise ParameterError(f"{name} = {_fmt(arr)} is out of range: must be >= 0{_unit(unit)}")
@@ -72,6 +96,10 @@ def in_range(
     ``low_open``/``high_open`` choose open or closed ends; the message prints the interval in
     standard notation, e.g. ``e = 1.2 is out of range: must be in (0, 1]``.
     """
+    x = _scalar(value)
+    if (x is not None and math.isfinite(x) and (x > low if low_open else x >= low)
+            and (x < high if high_open else x <= high)):
+        return _as_array(value)
     arr = _as_float_array(name, value)
     bad_low = arr <= low if low_open else arr < low
     bad_high = arr >= high if high_open else arr > high

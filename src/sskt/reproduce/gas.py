@@ -181,8 +181,9 @@ def gas_points(ctx: Context, phis=None, kappas=None) -> list[dict]:
         series = ctx.dem(case, tag)
         p = analyse_gas(series, mat, phi, sz["n"], case["run"]["average_after"])
         p["kappa_target"] = kappa
-        p["series"] = {"t": series["t"], "Te_Tk": series["T_e"] / series["T_k"],
-                       "Te_Tk_eq318": [model("sskt", mat).elastic_temperature(phi, T) / T for T in series["T_k"]]}
+        tk = series["T_k"]
+        p["series"] = {"t": series["t"], "Te_Tk": series["T_e"] / tk,
+                       "Te_Tk_eq318": model("sskt", mat).elastic_temperature(phi, tk) / tk}
         pts.append(p)
     return pts
 

@@ -54,6 +54,14 @@ def _full_step(v_half, f, i, h):
     return v_half[i, 0] + h * f[i, 0], v_half[i, 1] + h * f[i, 1], v_half[i, 2] + h * f[i, 2]
 
 
+@njit(inline="always", cache=True)
+def _store_row(out, c, s):
+    """``out[c, :] = s`` written out: the slice assignment would compile Numba's shape-mismatch error
+    (its message formatting takes seconds to compile), which these shapes can never meet."""
+    for k in range(s.shape[0]):
+        out[c, k] = s[k]
+
+
 @njit(parallel=True, cache=True)
 def kinetic_sums(x, v_half, f, inv_mass, mass, dt, shear_rate, ly, chunk_lo):
     """Per-chunk [Σm, Σm c (3), Σ m c_a c_b (6: xx yy zz xy xz yz)] of the full-step velocity
@@ -77,7 +85,7 @@ def kinetic_sums(x, v_half, f, inv_mass, mass, dt, shear_rate, ly, chunk_lo):
             s[7] += m * a * b
             s[8] += m * a * g
             s[9] += m * b * g
-        out[c, :] = s
+        _store_row(out, c, s)
     return out
 
 
@@ -99,7 +107,7 @@ def spin_sums(w_half, tq, inv_inertia, inertia, dt, chunk_lo):
             s[2] += I * b
             s[3] += I * g
             s[4] += I * (a * a + b * b + g * g)
-        out[c, :] = s
+        _store_row(out, c, s)
     return out
 
 
@@ -150,7 +158,7 @@ def _contact_chunk(c, le, fric, x, vp, wp, radius, nbj, off, hist, law, box, off
                 s[8] += d2 * F0
                 s[9] += d2 * F1
                 s[10] += d2 * F2
-    out[c, :] = s
+    _store_row(out, c, s)
 
 
 @njit(parallel=True, cache=True)

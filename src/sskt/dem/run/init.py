@@ -64,7 +64,13 @@ def _overlap_forces(x, sigma, box, nbj, count, f):
         f[i, 1] = f1
         f[i, 2] = f2
         worst[i] = w
-    return worst.max()
+    m = 0.0
+    for i in range(n):  # worst.max() written out (np.max compiles a second for what this loop does)
+        if not worst[i] <= m:
+            m = worst[i]
+            if m != m:  # NaN, as np.max gives it
+                break
+    return m
 
 
 _overlap_forces_serial = serial_twin(_overlap_forces)
