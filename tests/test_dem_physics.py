@@ -333,6 +333,47 @@ def test_one_thread_runs_compile_no_parallel_kernel(tmp_path):
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
 
 
+def test_the_options_a_run_does_not_use_are_not_compiled(tmp_path):
+    """The boundary and contact-law flags are the literal True or None, and Numba removes the branches
+    ``flag is not None`` decides before it types a kernel: a periodic frictionless run's pair loop, kick
+    and contact sums type no variable of the tangential law, the spins or the sliding boundary, which
+    the Lees–Edwards frictional kick does. Checked in a fresh process with an empty kernel cache (the
+    types of cached kernels are not kept)."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent("""
+        import numpy as np
+        from sskt.dem.engine import quantity as q, simulate as s, specialize
+        from sskt.dem.run.compile import compile_kernels
+        compile_kernels(["periodic/frictionless"], threads=1)
+
+        def names(kernel, at, flags):  # the variables typed in the specialization whose flags (arguments at, at + 1) are flags
+            for sig, cres in kernel.overloads.items():
+                if tuple(str(t) for t in sig[at:at + 2]) == flags:
+                    return {v.split(".")[0] for v in cres.type_annotation.typemap}
+            raise AssertionError(f"{kernel}: no specialization for {flags}")
+
+        unused = {"vt0", "ft0", "s0", "sliding", "o0", "q0", "ri", "crossed", "v0n"}  # friction, spins, shear
+        for kernel, at in ((s._pair_entries, 2), (s._kick_range, 2), (q._contact_chunk, 1)):
+            got = names(kernel, at, ("none", "none"))
+            assert len(got) > 20 and not got & unused, (kernel, got & unused)
+        n = 8
+        z3, z1 = np.zeros((n, 3)), np.zeros(n)
+        specialize.call(s.kick_drift_serial, True, True, z3.copy(), z3.copy(), z3.copy(), z3.copy(), z3.copy(),
+                        z3.copy(), z3.copy(), z1 + 1.0, z1 + 1.0, np.ones(3), 1.0, 0.0, 1e-3,
+                        np.array([0, n]), np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(n, dtype=np.int32))
+        got = names(s._kick_range, 2, ("Literal[bool](True)", "Literal[bool](True)"))
+        assert {"o0", "crossed", "v0n"} <= got, got
+        print("ok")
+    """)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
+
+
 def test_lists_that_last_few_steps_are_not_pruned():
     """Where lists last under 4 prunes' worth of steps (the gas of t_c/t_f = 0.1: ~30 steps), pruning
     would cost more than it saves, and the engine keeps every entry."""

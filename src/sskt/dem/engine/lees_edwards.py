@@ -65,13 +65,22 @@ def le_min_image(d0, d1, d2, lx, ly, lz, ilx, ily, ilz, offset):
 @njit(inline="always", cache=True)
 def pair_separation(le, x, i, j, box, ilx, ily, ilz, offset):
     """Separation d = x_i − (nearest image of x_j) [m] of particles i, j of positions x and the image row
-    n_y of j: Lees–Edwards (``le``, image offset δ = ``offset`` [m]) or the periodic cube (n_y = 0).
-    ``ilx`` … are 1/L."""
-    if le:
+    n_y of j: Lees–Edwards (``le`` True, image offset δ = ``offset`` [m]) or the periodic cube (``le``
+    None, n_y = 0). ``ilx`` … are 1/L. ``le`` is a kernel flag (:mod:`sskt.dem.engine.specialize`), so
+    the branch not taken is never compiled; with a plain bool use :func:`pair_separation_bool`."""
+    if le is not None:
         return le_min_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1], x[i, 2] - x[j, 2], box[0], box[1], box[2], ilx,
                             ily, ilz, offset)
     return (min_image(x[i, 0] - x[j, 0], box[0], ilx), min_image(x[i, 1] - x[j, 1], box[1], ily),
             min_image(x[i, 2] - x[j, 2], box[2], ilz), 0.0)
+
+
+@njit(inline="always", cache=True)
+def pair_separation_bool(sheared, x, i, j, box, ilx, ily, ilz, offset):
+    """:func:`pair_separation` with ``sheared`` a plain bool (True: Lees–Edwards images)."""
+    if sheared:
+        return pair_separation(True, x, i, j, box, ilx, ily, ilz, offset)
+    return pair_separation(None, x, i, j, box, ilx, ily, ilz, offset)
 
 
 @njit(inline="always", cache=True)

@@ -33,7 +33,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .lees_edwards import pair_separation
+from .lees_edwards import pair_separation_bool
 from .specialize import serial_twin
 
 #: History field: fractional step index at which the overlap began (INACTIVE if not in contact).
@@ -214,7 +214,7 @@ def build_list_brute(x, radius, box, skin, nbj, count, half=False, le=False, off
         for j in range(0, i if half else n):
             if j == i:
                 continue
-            d0, d1, d2, _ = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
+            d0, d1, d2, _ = pair_separation_bool(le, x, i, j, box, ilx, ily, ilz, offset)
             rc = radius[i] + radius[j] + skin
             if d0 * d0 + d1 * d1 + d2 * d2 < rc * rc:
                 if m < cap:
@@ -236,7 +236,7 @@ def brute_force_contacts(x, radius, box, le=False, offset=0.0):
     ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     for i in range(n):
         for j in range(i + 1, n):
-            d0, d1, d2, _ = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
+            d0, d1, d2, _ = pair_separation_bool(le, x, i, j, box, ilx, ily, ilz, offset)
             s = radius[i] + radius[j]
             if d0 * d0 + d1 * d1 + d2 * d2 < s * s:
                 out.append((i, j))

@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import njit, prange
 
 from ...theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature
 from .contact import lsd_normal
@@ -130,14 +130,14 @@ def _contact_chunk(c, le, fric, x, vp, wp, radius, nbj, off, hist, law, box, off
                 r = math.sqrt(r2)
                 n0, n1, n2 = d0 / r, d1 / r, d2 / r
                 w0 = vp[i, 0] - vp[j, 0]
-                if le:
+                if le is not None:
                     w0 = w0 - ny * jump
                 w1 = vp[i, 1] - vp[j, 1]
                 w2 = vp[i, 2] - vp[j, 2]
                 xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
                 fn, en = lsd_normal(sig - r, xi_dot, k, eta_n, clip)
                 F0, F1, F2 = fn * n0, fn * n1, fn * n2
-                if fric:
+                if fric is not None:
                     vt0, vt1, vt2 = contact_point_velocity(wp, radius[i], radius[j], i, j, n0, n1, n2, w0, w1, w2)
                     q0 = hist[HIST_SPRING, kk]
                     q1 = hist[HIST_SPRING + 1, kk]
@@ -169,8 +169,6 @@ def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
     The tangential force is −k_t ξ_t − η_t v_t from the stored (post-step) spring, which equals the
     force used, at or below the Coulomb limit.
     """
-    literally(le)
-    literally(fric)
     nchunk = chunk_lo.shape[0] - 1
     out = np.zeros((nchunk, CONTACT_SUM_FIELDS))
     ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]

@@ -1,9 +1,10 @@
 """Integration: velocity-Verlet over the state arrays, with the pair loop written once for every
 boundary and contact law.
 
-Two choices are fixed per run and passed to every kernel as compile-time constants (Numba
-``Literal[bool]`` arguments, so each combination is its own compiled, cached specialization and the
-branches of the options not in use are removed when it compiles):
+Two choices are fixed per run and passed to every kernel as flags that are fixed when it compiles:
+the literal True for on, None for off (:mod:`sskt.dem.engine.specialize`). Each combination is its own
+compiled, cached specialization, and the branches of an option that is off (tested ``flag is not
+None``) are removed before Numba types the function, so their code is not compiled at all:
 
 * ``le``: Lees–Edwards sliding-brick boundaries (flow x, gradient y; :mod:`sskt.dem.engine.lees_edwards`),
   else the periodic cube. Pair separations and relative velocities come from
@@ -70,7 +71,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import njit, prange
 
 from .contact import lsd_normal
 from .friction import tangential_force
@@ -159,7 +160,7 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
     half_ly = 0.5 * ly
     for i in range(np.uint64(lo), np.uint64(hi)):  # unsigned: no wraparound code (see _pair_entries)
         v0, v1, v2, p0, p1, p2 = _kicked(v, f, i, dt * inv_mass[i])
-        if le:
+        if le is not None:
             c0 = v0 - shear_rate * (x[i, 1] - half_ly)
             x0, x1, x2, v0n, crossed = le_wrap_particle(x[i, 0] + dt * v0, x[i, 1] + dt * v1, x[i, 2] + dt * v2,
                                                         v0, lx, ly, lz, offset, jump)
@@ -181,7 +182,7 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
         vp[i, 0] = p0
         vp[i, 1] = p1
         vp[i, 2] = p2
-        if fric:
+        if fric is not None:
             o0, o1, o2, q0, q1, q2 = _kicked(w, tq, i, dt * inv_inertia[i])
             w[i, 0] = o0
             w[i, 1] = o1
@@ -211,8 +212,6 @@ def kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, she
     :func:`force_step` accumulates into; ``cross[c]`` accumulates chunk c's net upward crossings of
     the sliding boundary. ``offset`` is the image offset δ [m] at the new time.
     """
-    literally(le)
-    literally(fric)
     nchunk = chunk_lo.shape[0] - 1
     for c in prange(nchunk):
         vmax_chunk[c], cross[c] = _kick_range(chunk_lo[c], chunk_lo[c + 1], le, fric, x, v, vp, f, w, wp, tq,
@@ -304,7 +303,6 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
     loop; whole runs of the benchmark case, 19.6 against 27.9 ns per particle-step.
     """
     k, eta_n, clip, mu, k_t, eta_t = law
-    diss = le or fric
     nb = dur_c.shape[0]
     ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     jump = shear_rate * box[1]
@@ -328,7 +326,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
             n1 = d1 * inv_r
             n2 = d2 * inv_r
             w0 = vp[i, 0] - vp[j, 0]
-            if le:
+            if le is not None:
                 w0 = w0 - ny * jump
             w1 = vp[i, 1] - vp[j, 1]
             w2 = vp[i, 2] - vp[j, 2]
@@ -339,9 +337,9 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
             g1 = fn * n1
             g2 = fn * n2
             afn = abs(fn)
-            if diss:
+            if le is not None or fric is not None:  # sheared or frictional runs
                 diss_c[DISS_NORMAL] += eta_n * xi_dot * xi_dot * dt
-            if fric:
+            if fric is not None:
                 ri = radius[i]
                 rj = radius[j]
                 vt0, vt1, vt2 = contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2)
@@ -399,7 +397,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
             if c_prev[i] > 1 or c_prev[j] > 1:
                 nonbinary = 1.0
             w0 = vp[i, 0] - vp[j, 0]
-            if le:
+            if le is not None:
                 w0 = w0 - ny * jump
             w1 = vp[i, 1] - vp[j, 1]
             w2 = vp[i, 2] - vp[j, 2]
@@ -412,7 +410,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
             dur_c[_duration_bin(dur, bins_per_step, nb)] += 1.0
             hist[HIST_START, kk] = INACTIVE
             hist[HIST_NONBINARY, kk] = 0.0
-            if fric:
+            if fric is not None:
                 hist[HIST_SPRING, kk] = 0.0
                 hist[HIST_SPRING + 1, kk] = 0.0
                 hist[HIST_SPRING + 2, kk] = 0.0
@@ -459,8 +457,6 @@ def select_entries(le, fric, x, radius, box, offset, rowid, nbj, hist, off, psta
     and the others add nothing). ``offset``: the image offset δ [m] now. ``fric`` is unused (the
     kernels' common flag pair).
     """
-    literally(le)  # called from Python too: the same specialization as from advance
-    literally(fric)
     for q in prange(pstart.shape[0] - 1):
         _select_plane(np.int64(q), le, x, radius, box, offset, rowid, nbj, hist, off, pstart, reach, track, sel,
                       send)
@@ -609,8 +605,6 @@ def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nb
     ``nthreads``: the Numba thread count (it sets how the chunks are shared out, never the result);
     ``par``: True if it is above 1, else None (:func:`advance`).
     """
-    literally(le)  # called from Python too: the same specialization as from advance
-    literally(fric)
     # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in (for
     # cross the int64 fplanes, never written unfused), and ``fuse`` is a run-time flag (np.bool_, not the
     # literal False), so that the fused and the unfused sweep are one compiled specialization (each takes
@@ -724,9 +718,8 @@ def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inert
     permuted and the caller must switch to list buffer 1 − cur. ``par``: True for the parallel
     kernels, None for their serial twins (:func:`advance`).
     """
-    literally(le)  # called from Python too: the same specialization as from advance
-    literally(fric)
     n = x.shape[0]
+    sheared = le is not None  # the list builders take a plain bool (one compiled build for every combination)
     new = 1 - cur
     cell_sort(x, box, ncell, cell_of, cell_start, order)
     if par is not None:
@@ -737,13 +730,13 @@ def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inert
         tmp1[k] = radius[order[k]]
     if use_cells:  # each pair once
         if par is not None:
-            mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, le, offset)
+            mx = build_half_list(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, sheared, offset)
         else:
-            mx = build_half_list_serial(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, le, offset)
+            mx = build_half_list_serial(tmp3, tmp1, box, ncell, cell_start, skin, rows, count, sheared, offset)
     elif par is not None:
-        mx = build_list_brute(tmp3, tmp1, box, skin, rows, count, True, le, offset)
+        mx = build_list_brute(tmp3, tmp1, box, skin, rows, count, True, sheared, offset)
     else:
-        mx = build_list_brute_serial(tmp3, tmp1, box, skin, rows, count, True, le, offset)
+        mx = build_list_brute_serial(tmp3, tmp1, box, skin, rows, count, True, sheared, offset)
     if mx > rows.shape[1]:
         return OVERFLOW, mx, 0
     total = row_offsets(count, off2[new])  # writes only the new buffer: the current list stays intact
@@ -777,7 +770,7 @@ def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inert
     _permute3(par, v, order, tmp3)
     _permute3(par, vp, order, tmp3)
     _permute3(par, f, order, tmp3)
-    if fric:
+    if fric is not None:
         _permute3(par, w, order, tmp3)
         _permute3(par, wp, order, tmp3)
         _permute3(par, tq, order, tmp3)
@@ -812,7 +805,7 @@ def prune_reach(skin, life, prune_steps):
 @njit(cache=True)
 def image_offset_at(le, shear_rate, box, t):
     """The image offset δ(t) [m] the kernels use (0 in a periodic box)."""
-    if le:
+    if le is not None:
         return offset_at(shear_rate, box[0], box[1], t)
     return 0.0
 
@@ -825,8 +818,8 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
             track, nthreads, prune_steps, fuse=True):
     """Advance up to ``n_steps`` velocity-Verlet steps; the whole loop runs compiled.
 
-    ``le``, ``fric`` (the boundary and the contact law) are compile-time constants: the
-    specialization for the run's choice is compiled (and cached) once. ``par`` is True when the run
+    ``le``, ``fric`` (the boundary and the contact law) are flags, True or None, fixed when the
+    kernels compile: the specialization for the run's choice is compiled (and cached) once. ``par`` is True when the run
     is on several threads (``nthreads`` > 1) and None on one, a type of its own, so that it too is
     fixed when the kernels compile (:func:`sskt.dem.engine.specialize.parallel_flag`): with None every
     kernel called is a serial twin (:func:`sskt.dem.engine.specialize.serial_twin`) and no parallel
@@ -858,11 +851,9 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
     prune every ``prune_steps`` steps). Neither changes a result, only how many entries the pair
     loop visits.
     """
-    literally(le)
-    literally(fric)
     half_skin = 0.5 * skin
-    affine = 0.5 * shear_rate * rcut if le else 0.0
-    grow = 1.0 + shear_rate * dt if le else 1.0
+    affine = 0.5 * shear_rate * rcut if le is not None else 0.0
+    grow = 1.0 + shear_rate * dt if le is not None else 1.0
     nk = chunk_lo.shape[0] - 1
     cross_kick = cross[:nk]
     cross_fused = cross[nk:]

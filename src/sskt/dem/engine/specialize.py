@@ -1,13 +1,19 @@
-"""Calling kernels that take their boundary and contact-law flags as compile-time literals.
+"""Calling kernels whose boundary and contact-law flags are fixed when they compile.
 
 The kernels of :mod:`sskt.dem.engine.simulate` and :func:`sskt.dem.engine.quantity.contact_sums`
 take ``le`` (Lees–Edwards boundary) and ``fric`` (tangential law and spins) as their first two
-arguments and ask Numba to compile them as literals (``numba.literally``), so that each combination
-is its own specialization with the other combinations' branches removed. From Python those flags are
-plain ``bool``: Numba's dispatcher finds no overload for ``(bool, bool, ...)``, runs the front end of
-the compiler again until it meets ``literally``, and only then takes the literal specialization it
-already has — about 0.05–0.2 s on every call, whatever the work. :func:`call` does that look-up once
-per flag values and argument types and then calls the compiled specialization directly.
+arguments, each either the literal True (on) or None (off), and branch on them with ``flag is not
+None``. Numba removes the branches such a test decides before it types a function: where the flag's
+type is None, and where it is a literal (whose type can never be None). So each combination is its
+own compiled, cached specialization, and the code of the options it does not use is not even typed
+(a periodic frictionless run compiles in about three quarters of the time the full engine takes).
+Numba does not remove branches on the *value* of a boolean, even a literal one, which is why off is
+None and not False.
+
+From Python a True is typed as a plain ``bool``, not as the literal, so :func:`call` compiles (or
+loads from the disk cache) the specialization for the literal signature itself, once per flag values
+and argument types, and then calls its entry point directly. Kernels called from those kernels
+receive the flags' types as they are and specialize the same way.
 
 The argument types are recognised by the fingerprints Numba's own dispatcher keys its type cache on
 (a few bytes per argument: kind, dimensions, layout, dtype; about 0.3 µs each); where those are not
@@ -19,10 +25,7 @@ same order. The kernels' results never depend on the thread count, so a twin giv
 result bit for bit. A run on one thread calls the twins, so it never compiles a parallel region
 (about a fifth of a combination's compile time) nor launches one. Python callers pick with
 :func:`threaded`; the compiled kernels that call parallel ones take an argument ``par``,
-:func:`parallel_flag`: True on several threads, None on one. None is a type of its own, and Numba
-removes the branches a comparison ``par is None`` decides before it types a function (it does not
-do so for the value of a boolean, even a literal one), so each choice is its own specialization in
-which the other's kernels are never compiled.
+:func:`parallel_flag`: True on several threads, None on one, branched on in the same way.
 """
 
 from __future__ import annotations
@@ -83,17 +86,21 @@ def _key(kernel, flags: tuple, rest: tuple) -> tuple:
     return (kernel, flags, False, tuple(kernel.typeof_pyval(a) for a in rest))
 
 
+def flag(on: bool):
+    """A kernel's flag argument: True when ``on``, else None (see the module docstring)."""
+    return True if on else None
+
+
 def call(kernel, *args, n_flags: int = 2):
-    """``kernel(*args)``, where the first ``n_flags`` arguments are the kernel's literal flags."""
+    """``kernel(*args)``, where the first ``n_flags`` arguments are the kernel's flags, given as bools
+    and passed as the literal True or None (:func:`flag`)."""
     flags = tuple(bool(a) for a in args[:n_flags])
-    key = _key(kernel, flags, args[n_flags:])
+    rest = args[n_flags:]
+    key = _key(kernel, flags, rest)
     entry = _ENTRY.get(key)
-    if entry is not None:
-        return entry(*args)
-    out = kernel(*args)  # compiles, or loads from the disk cache, the literal specialization
-    want = tuple(types.literal(f) for f in flags) + tuple(kernel.typeof_pyval(a) for a in args[n_flags:])
-    for sig, cres in kernel.overloads.items():
-        if tuple(sig) == want:
-            _ENTRY[key] = cres.entry_point
-            break
-    return out
+    if entry is None:
+        sig = tuple(types.literal(True) if f else types.none for f in flags) + tuple(
+            kernel.typeof_pyval(a) for a in rest)
+        entry = kernel.compile(sig)  # compiles, or loads from the disk cache, that specialization
+        _ENTRY[key] = entry
+    return entry(*(True if f else None for f in flags), *rest)
