@@ -423,6 +423,34 @@ def test_fused_steps_equal_unfused_steps_sheared_and_frictional(combo):
     assert np.array_equal(fused.f, plain.f) and np.array_equal(fused.hist2[fused.cur], plain.hist2[plain.cur])
 
 
+@pytest.mark.parametrize("combo", ["periodic frictional", "sheared frictional"])
+def test_prefetching_changes_no_result(combo):
+    """The frictional pair loop's prefetches (on by default from PREFETCH_FROM particles) are hints to
+    the memory system: a run with them is bitwise the run without, fused steps and unfused alike,
+    including the first and last entries of every plane, where the entry ahead lies past the plane."""
+    from sskt.dem.engine import simulate
+
+    case = make_case(n=3000, phi=0.45, e=0.7, tc_over_tf=0.1)
+    st, kw = _combination(case, initial_state(case), combo)
+    params = ContactParams.from_material(case.material_obj())
+    assert not Engine(st, params, dt=case.dt, skin=0.1 * D, **kw).prefetch  # below PREFETCH_FROM
+    assert simulate.PREFETCH_FROM > 3000
+    runs = []
+    for prefetch, fuse in ((False, True), (True, True), (True, False)):
+        eng = Engine(st, params, dt=case.dt, skin=0.1 * D, **kw)
+        eng.prefetch, eng.fuse_steps = prefetch, fuse
+        eng.advance(300)
+        runs.append(eng)
+    ref = runs[0]
+    assert ref.n_rebuilds > 1 and int(ref.touch[ref.step % 2].sum()) > 100  # live contacts to prefetch
+    events, dissipated = ref.take_events(), ref.take_dissipation()
+    for eng in runs[1:]:
+        assert np.array_equal(eng.x, ref.x) and np.array_equal(eng.v, ref.v) and np.array_equal(eng.f, ref.f)
+        assert np.array_equal(eng.spins(), ref.spins()) and np.array_equal(eng.tq, ref.tq)
+        assert np.array_equal(eng.hist2[eng.cur], ref.hist2[ref.cur])
+        assert np.array_equal(eng.take_events(), events) and np.array_equal(eng.take_dissipation(), dissipated)
+
+
 @pytest.mark.parametrize("n, phi", [(3000, 0.3), (1500, 0.55), (60, 0.3)])
 def test_fused_steps_equal_unfused_steps_bitwise(n, phi):
     """A fused step (kick/drift inside the pair sweep) is bitwise an unfused one (kick pass, then

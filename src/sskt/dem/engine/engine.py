@@ -121,6 +121,9 @@ class Engine:
             self.tq = np.zeros((0, 3))
             self.inertia = np.zeros(0)
             self.inv_inertia = np.zeros(0)
+        #: prefetch in the frictional pair loop (large runs, :data:`sskt.dem.engine.simulate.PREFETCH_FROM`;
+        #: a hint to the memory system: the same result either way)
+        self.prefetch = bool(self.frictional and n >= simulate.PREFETCH_FROM)
         self.touch = np.zeros((2, n), dtype=np.int32)
         self.touch[self.step % 2] = state.n_touching
         self.rcut = 2.0 * float(self.radius.max()) + self.skin
@@ -301,7 +304,7 @@ class Engine:
                         self.sel, self.send, self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f,
                         self._law(), self.dt, s,
                         self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
-                        self.fbound, numba.get_num_threads())
+                        bool(self.prefetch), self.fbound, numba.get_num_threads())
         self.v -= 0.5 * self.dt * self.f * self.inv_mass[:, None]
         if self.frictional:
             self.w -= 0.5 * self.dt * self.tq * self.inv_inertia[:, None]
@@ -325,7 +328,7 @@ class Engine:
                 self.order, self.inv_order, self.tmp3, self.tmp1,
                 self.fplanes, self.pstart, self.fbound, self.inv_mass_max, law, self.dt, self.chunk_lo,
                 self.vmax_chunk, self.cross_chunk, self.acc, self.dur_hist, self.diss, self.bins_per_step,
-                self._track, numba.get_num_threads(), int(self.prune_steps), self.fuse_steps)
+                self._track, bool(self.prefetch), numba.get_num_threads(), int(self.prune_steps), self.fuse_steps)
             self.n_rebuilds += nreb
             self.n_fused += nfused
             left -= done

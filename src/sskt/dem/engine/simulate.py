@@ -76,6 +76,7 @@ from numba import njit, prange
 from .contact import lsd_normal
 from .friction import tangential_force
 from .lees_edwards import le_wrap_particle, offset_at, pair_separation
+from .prefetch import prefetch_read, prefetch_write, prefetch_write1
 from .partition import (
     ACTIVE_ABOVE,
     HIST_NONBINARY,
@@ -125,6 +126,17 @@ DISS_NORMAL = 0
 DISS_TANGENTIAL = 1
 DISS_SLIDING = 2
 DISS_FIELDS = 3
+
+#: Entries per block of the pair loop's prefetching (:func:`_pair_entries`): the live contacts of the
+#: next block are prefetched before a block runs, 16–32 entries (150–300 ns at 10 ns an entry) ahead.
+PREFETCH_BLOCK = 16
+#: Frictional runs of at least this many particles prefetch in the pair loop (:class:`sskt.dem.engine.engine.Engine`
+#: sets ``prefetch``). At N = 10⁵ (20 MB of particle arrays) the pair loop waits on the spring history and the
+#: partner's vp, ω_p, torque and force, which are not in cache; prefetching them made the frictional step
+#: 3–5 % quicker (a prefetch per entry instead of per block: 5–13 %, but 3 % slower with it off, at the
+#: recipes' dense N = 2000). Where the arrays fit in the cache the prefetches are overhead: per entry, 2–4 %
+#: slower at N = 10⁴ and 4·10⁴ (benchmarks/results/README.md).
+PREFETCH_FROM = 65_536
 
 # driver status codes
 OK = 0
@@ -282,7 +294,7 @@ def contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2):
 
 @njit(**STEP_KERNEL)
 def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev, c_now, f, tq, law, box,
-                  shear_rate, offset, dt, step, track, acc_c, dur_c, diss_c, bins_per_step, fnm, cm):
+                  shear_rate, offset, dt, step, track, prefetch, acc_c, dur_c, diss_c, bins_per_step, fnm, cm):
     """The pair loop over the entries ``sel[e0:e1]`` of the half list (entry e is the pair (rowid[e],
     nbj[e])); events into ``acc_c``, ``dur_c``, dissipated energy (sheared or frictional runs) into ``diss_c``.
     ``sel`` is the pruned list (:func:`select_entries`): every entry that can touch before the next prune.
@@ -291,6 +303,9 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
     when ``fric``) is added to i and subtracted from j; the torques (−r_i n) × F_t on i and
     (−r_j n) × F_t on j are written once here too. The spring in the entry's history is that of the
     (row, partner) order (:func:`sskt.dem.engine.partition.transfer_history_csr` keeps it so).
+
+    ``prefetch`` (frictional runs): prefetch the data of the next :data:`PREFETCH_BLOCK` entries' live
+    contacts before each block of as many (:mod:`sskt.dem.engine.prefetch`); it changes no result.
 
     Returns (max(fnm, max contact force bound) [N], max(cm, largest contact count reached)), from
     which :func:`advance` bounds the next step's max|c| (the bound is |F_n| + |F_t|₁ ≥ |F| per contact).
@@ -309,112 +324,134 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
     # unsigned indices (here and in the kick): Numba then omits the negative-index wraparound of every
     # array access, a shift, an and and an add each, and the registers they hold (this loop alone: 13 %
     # of the dense sheared frictional step; bitwise the same result)
-    for m in range(np.uint64(e0), np.uint64(e1)):
-        kk = np.uint64(sel[m])
-        i = np.uint64(rowid[kk])
-        j = np.uint64(nbj[kk])
-        d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
-        sig = radius[i] + radius[j]
-        # read for every entry (when tracking): a sequential stream, where reads of the contacts'
-        # entries alone would be scattered misses once the list outgrows the cache
-        live = track and hist[HIST_START, kk] > ACTIVE_ABOVE
-        if r2 < sig * sig:
-            r = math.sqrt(r2)
-            inv_r = 1.0 / r
-            n0 = d0 * inv_r
-            n1 = d1 * inv_r
-            n2 = d2 * inv_r
-            w0 = vp[i, 0] - vp[j, 0]
-            if le is not None:
-                w0 = w0 - ny * jump
-            w1 = vp[i, 1] - vp[j, 1]
-            w2 = vp[i, 2] - vp[j, 2]
-            xi = sig - r
-            xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
-            fn, _ = lsd_normal(xi, xi_dot, k, eta_n, clip)
-            g0 = fn * n0
-            g1 = fn * n1
-            g2 = fn * n2
-            afn = abs(fn)
-            if le is not None or fric is not None:  # sheared or frictional runs
-                diss_c[DISS_NORMAL] += eta_n * xi_dot * xi_dot * dt
-            if fric is not None:
-                ri = radius[i]
-                rj = radius[j]
-                vt0, vt1, vt2 = contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2)
-                s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
-                    hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], vt0, vt1, vt2,
-                    n0, n1, n2, fn, k_t, eta_t, mu, dt)
-                hist[HIST_SPRING, kk] = s0
-                hist[HIST_SPRING + 1, kk] = s1
-                hist[HIST_SPRING + 2, kk] = s2
-                hist[HIST_SLIDING, kk] = sliding
-                g0 += ft0
-                g1 += ft1
-                g2 += ft2
-                # torques (−r_i n) × F_t on i and (−r_j n) × F_t on j
-                q0 = n1 * ft2 - n2 * ft1
-                q1 = n2 * ft0 - n0 * ft2
-                q2 = n0 * ft1 - n1 * ft0
-                tq[i, 0] -= ri * q0
-                tq[i, 1] -= ri * q1
-                tq[i, 2] -= ri * q2
-                tq[j, 0] -= rj * q0
-                tq[j, 1] -= rj * q1
-                tq[j, 2] -= rj * q2
-                afn += abs(ft0) + abs(ft1) + abs(ft2)
-                diss_c[DISS_TANGENTIAL] += wd
-                diss_c[DISS_SLIDING] += ws
-            f[i, 0] += g0
-            f[i, 1] += g1
-            f[i, 2] += g2
-            f[j, 0] -= g0
-            f[j, 1] -= g1
-            f[j, 2] -= g2
-            if not afn <= fnm:  # also propagates NaN
-                fnm = afn
-            ci = c_now[i] + 1
-            cj = c_now[j] + 1
-            c_now[i] = ci
-            c_now[j] = cj
-            if ci > cm:
-                cm = ci
-            if cj > cm:
-                cm = cj
-            if not track:
-                continue
-            if live:
+    ue1 = np.uint64(e1)
+    lo = np.uint64(e0)
+    while lo < ue1:
+        hi = min(lo + np.uint64(PREFETCH_BLOCK), ue1)
+        if fric is not None:
+            if prefetch:
+                # the next block's live contacts (most contacts of a step were live at the last): their
+                # spring history and the partner's arrays, which (unlike the row's particle, just kicked)
+                # are scattered over two planes; a hint only, the result is the same bit for bit. Once a
+                # block, so that a run without it pays one test per block, not one per entry
+                for mp in range(hi, min(hi + np.uint64(PREFETCH_BLOCK), ue1)):
+                    kp = np.uint64(sel[mp])
+                    if track and hist[HIST_START, kp] > ACTIVE_ABOVE:
+                        jp = np.uint64(nbj[kp])
+                        prefetch_read(vp, jp, np.uint64(0))
+                        prefetch_read(wp, jp, np.uint64(0))
+                        prefetch_write(f, jp, np.uint64(0))
+                        prefetch_write(tq, jp, np.uint64(0))
+                        prefetch_write1(c_now, jp)
+                        for fld in range(HIST_SPRING, HIST_SLIDING + 1):
+                            prefetch_write(hist, np.uint64(fld), kp)
+        for m in range(lo, hi):
+            kk = np.uint64(sel[m])
+            i = np.uint64(rowid[kk])
+            j = np.uint64(nbj[kk])
+            d0, d1, d2, ny = pair_separation(le, x, i, j, box, ilx, ily, ilz, offset)
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            sig = radius[i] + radius[j]
+            # read for every entry (when tracking): a sequential stream, where reads of the contacts'
+            # entries alone would be scattered misses once the list outgrows the cache
+            live = track and hist[HIST_START, kk] > ACTIVE_ABOVE
+            if r2 < sig * sig:
+                r = math.sqrt(r2)
+                inv_r = 1.0 / r
+                n0 = d0 * inv_r
+                n1 = d1 * inv_r
+                n2 = d2 * inv_r
+                w0 = vp[i, 0] - vp[j, 0]
+                if le is not None:
+                    w0 = w0 - ny * jump
+                w1 = vp[i, 1] - vp[j, 1]
+                w2 = vp[i, 2] - vp[j, 2]
+                xi = sig - r
+                xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
+                fn, _ = lsd_normal(xi, xi_dot, k, eta_n, clip)
+                g0 = fn * n0
+                g1 = fn * n1
+                g2 = fn * n2
+                afn = abs(fn)
+                if le is not None or fric is not None:  # sheared or frictional runs
+                    diss_c[DISS_NORMAL] += eta_n * xi_dot * xi_dot * dt
+                if fric is not None:
+                    ri = radius[i]
+                    rj = radius[j]
+                    vt0, vt1, vt2 = contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2)
+                    s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
+                        hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], vt0, vt1, vt2,
+                        n0, n1, n2, fn, k_t, eta_t, mu, dt)
+                    hist[HIST_SPRING, kk] = s0
+                    hist[HIST_SPRING + 1, kk] = s1
+                    hist[HIST_SPRING + 2, kk] = s2
+                    hist[HIST_SLIDING, kk] = sliding
+                    g0 += ft0
+                    g1 += ft1
+                    g2 += ft2
+                    # torques (−r_i n) × F_t on i and (−r_j n) × F_t on j
+                    q0 = n1 * ft2 - n2 * ft1
+                    q1 = n2 * ft0 - n0 * ft2
+                    q2 = n0 * ft1 - n1 * ft0
+                    tq[i, 0] -= ri * q0
+                    tq[i, 1] -= ri * q1
+                    tq[i, 2] -= ri * q2
+                    tq[j, 0] -= rj * q0
+                    tq[j, 1] -= rj * q1
+                    tq[j, 2] -= rj * q2
+                    afn += abs(ft0) + abs(ft1) + abs(ft2)
+                    diss_c[DISS_TANGENTIAL] += wd
+                    diss_c[DISS_SLIDING] += ws
+                f[i, 0] += g0
+                f[i, 1] += g1
+                f[i, 2] += g2
+                f[j, 0] -= g0
+                f[j, 1] -= g1
+                f[j, 2] -= g2
+                if not afn <= fnm:  # also propagates NaN
+                    fnm = afn
+                ci = c_now[i] + 1
+                cj = c_now[j] + 1
+                c_now[i] = ci
+                c_now[j] = cj
+                if ci > cm:
+                    cm = ci
+                if cj > cm:
+                    cm = cj
+                if not track:
+                    continue
+                if live:
+                    if c_prev[i] > 1 or c_prev[j] > 1:
+                        hist[HIST_NONBINARY, kk] = 1.0
+                else:
+                    hist[HIST_START, kk] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
+                    hist[HIST_NONBINARY, kk] = 0.0
+                    acc_c[EV_BEGUN] += 1.0
+            elif live:  # a live contact that no longer overlaps has ended
+                t0 = hist[HIST_START, kk]
+                nonbinary = hist[HIST_NONBINARY, kk]
                 if c_prev[i] > 1 or c_prev[j] > 1:
-                    hist[HIST_NONBINARY, kk] = 1.0
-            else:
-                hist[HIST_START, kk] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
+                    nonbinary = 1.0
+                w0 = vp[i, 0] - vp[j, 0]
+                if le is not None:
+                    w0 = w0 - ny * jump
+                w1 = vp[i, 1] - vp[j, 1]
+                w2 = vp[i, 2] - vp[j, 2]
+                dur = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, sig - math.sqrt(r2), step) - t0
+                acc_c[EV_ENDED] += 1.0
+                acc_c[EV_DURATION_SUM] += dur
+                if nonbinary == 0.0:
+                    acc_c[EV_ENDED_BINARY] += 1.0
+                    acc_c[EV_DURATION_BINARY_SUM] += dur
+                dur_c[_duration_bin(dur, bins_per_step, nb)] += 1.0
+                hist[HIST_START, kk] = INACTIVE
                 hist[HIST_NONBINARY, kk] = 0.0
-                acc_c[EV_BEGUN] += 1.0
-        elif live:  # a live contact that no longer overlaps has ended
-            t0 = hist[HIST_START, kk]
-            nonbinary = hist[HIST_NONBINARY, kk]
-            if c_prev[i] > 1 or c_prev[j] > 1:
-                nonbinary = 1.0
-            w0 = vp[i, 0] - vp[j, 0]
-            if le is not None:
-                w0 = w0 - ny * jump
-            w1 = vp[i, 1] - vp[j, 1]
-            w2 = vp[i, 2] - vp[j, 2]
-            dur = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, sig - math.sqrt(r2), step) - t0
-            acc_c[EV_ENDED] += 1.0
-            acc_c[EV_DURATION_SUM] += dur
-            if nonbinary == 0.0:
-                acc_c[EV_ENDED_BINARY] += 1.0
-                acc_c[EV_DURATION_BINARY_SUM] += dur
-            dur_c[_duration_bin(dur, bins_per_step, nb)] += 1.0
-            hist[HIST_START, kk] = INACTIVE
-            hist[HIST_NONBINARY, kk] = 0.0
-            if fric is not None:
-                hist[HIST_SPRING, kk] = 0.0
-                hist[HIST_SPRING + 1, kk] = 0.0
-                hist[HIST_SPRING + 2, kk] = 0.0
-                hist[HIST_SLIDING, kk] = 0.0
+                if fric is not None:
+                    hist[HIST_SPRING, kk] = 0.0
+                    hist[HIST_SPRING + 1, kk] = 0.0
+                    hist[HIST_SPRING + 2, kk] = 0.0
+                    hist[HIST_SLIDING, kk] = 0.0
+        lo = hi
     return fnm, cm
 
 
@@ -467,11 +504,11 @@ select_entries_serial = serial_twin(select_entries)
 
 @njit(**STEP_KERNEL)
 def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-                 c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound):
+                 c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound):
     """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
     q = fplanes[c]
     fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev,
-                            c_now, f, tq, law, box, shear_rate, offset, dt, step, track, acc[c], dur_hist[c], diss[c],
+                            c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch, acc[c], dur_hist[c], diss[c],
                             bins_per_step, fbound[c, 1], int(fbound[c, 2]))
     fbound[c, 1] = fnm
     fbound[c, 2] = cm
@@ -480,7 +517,7 @@ def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, o
 @njit(**STEP_KERNEL)
 def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
                 nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-                bins_per_step, track, fbound, cross):
+                bins_per_step, track, prefetch, fbound, cross):
     """First part of chunk c: the rows of all its planes but the first, which write the chunk's own
     planes only. ``fuse``: kick/drift each plane just before its rows (:func:`fused_step`); its
     crossings of the sliding boundary go to ``cross[c]``."""
@@ -495,7 +532,7 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
                                   box, shear_rate, offset, dt, c_now, vm, net)
         if q > q0:
             fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist,
-                                    c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, acc[c],
+                                    c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch, acc[c],
                                     dur_hist[c], diss[c], bins_per_step, fnm, cm)
     if fuse:
         fbound[c, 0] = vm
@@ -507,7 +544,7 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
 @njit(**STEP_KERNEL)
 def _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
            nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-           bins_per_step, track, fbound, cross):
+           bins_per_step, track, prefetch, fbound, cross):
     """Block t of ``nblock`` (:func:`_sweep`): both parts of each of its chunks, but the second part
     of its first chunk."""
     nchunk = fplanes.shape[0] - 1
@@ -515,17 +552,17 @@ def _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_iner
     for c in range(c0, (t + 1) * nchunk // nblock):
         _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
                     nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
-                    diss, bins_per_step, track, fbound, cross)
+                    diss, bins_per_step, track, prefetch, fbound, cross)
         if c > c0:
             _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist,
                          c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-                         track, fbound)
+                         track, prefetch, fbound)
 
 
 @njit(parallel=True, cache=True)
 def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
            rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-           track, fbound, cross, nblock):
+           track, prefetch, fbound, cross, nblock):
     """The pair loop (and with ``fuse`` the kick/drift) over all chunks, on ``nblock`` threads.
 
     Chunk c is done in two parts (see the module docstring): its rows but the first plane's, then
@@ -543,28 +580,28 @@ def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius
         # type keeps the callees to one compiled specialization
         _block(np.int64(t), nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
                shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
-               dur_hist, diss, bins_per_step, track, fbound, cross)
+               dur_hist, diss, bins_per_step, track, prefetch, fbound, cross)
     _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound,
+                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound,
                         nblock)
 
 
 @njit(parallel=True, cache=True)
 def _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound,
+                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound,
                         nblock):
     """The second part of :func:`_sweep`: the first plane of each block's first chunk, on ``nblock`` threads."""
     nchunk = fplanes.shape[0] - 1
     for t in prange(nblock):
         _first_plane(np.int64(t) * nchunk // nblock, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
                      rowid, sel, send, hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-                     bins_per_step, track, fbound)
+                     bins_per_step, track, prefetch, fbound)
 
 
 @njit(**STEP_KERNEL)
 def _sweep_any(fuse, le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset,
                nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, cross, nthreads):
+               bins_per_step, track, prefetch, fbound, cross, nthreads):
     """:func:`_sweep` on ``min(nthreads, chunks)`` threads; on one, the same two calls without a
     parallel region (its launch, about 1 µs each, is a few ns per particle-step at N = 10³). With
     ``par`` None (the run is on one thread, :func:`advance`) the parallel sweep is not even compiled."""
@@ -573,19 +610,19 @@ def _sweep_any(fuse, le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inerti
         if nblock > 1:
             _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj,
                    off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-                   bins_per_step, track, fbound, cross, nblock)
+                   bins_per_step, track, prefetch, fbound, cross, nblock)
             return
     _block(np.int64(0), np.int64(1), fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
            shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
-           dur_hist, diss, bins_per_step, track, fbound, cross)
+           dur_hist, diss, bins_per_step, track, prefetch, fbound, cross)
     _first_plane(np.int64(0), le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send,
                  hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
-                 track, fbound)
+                 track, prefetch, fbound)
 
 
 @njit(**STEP_KERNEL)
 def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-               c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, fbound, nthreads):
+               c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound, nthreads):
     """Step 3: the pair loop — forces, torques and contact events at step ``step``.
 
     ``f``, ``tq`` and ``c_now`` must be zero on entry (:func:`kick_drift` zeroes them); each listed pair
@@ -602,6 +639,7 @@ def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nb
     receive chunk c's largest contact force bound [N] and contact count.
     ``track = False`` computes forces only (no history, no events): for benchmarks of the cost of
     the contact statistics, frictionless runs only (the spring is history); a run always tracks.
+    ``prefetch``: prefetch in the pair loop (:data:`PREFETCH_FROM`; never changes the result).
     ``nthreads``: the Numba thread count (it sets how the chunks are shared out, never the result);
     ``par``: True if it is above 1, else None (:func:`advance`).
     """
@@ -611,13 +649,13 @@ def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nb
     # several seconds to compile)
     _sweep_any(np.bool_(False), le, fric, par, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate,
                offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
-               diss, bins_per_step, track, fbound, fplanes, nthreads)
+               diss, bins_per_step, track, prefetch, fbound, fplanes, nthreads)
 
 
 @njit(**STEP_KERNEL)
 def fused_step(le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate, offset, nbj, off,
                rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
-               bins_per_step, track, fbound, cross, nthreads):
+               bins_per_step, track, prefetch, fbound, cross, nthreads):
     """Steps 1 and 3 in one sweep (no rebuild): bitwise the same as :func:`kick_drift` then
     :func:`force_step`; returns max |c(t+Δt/2)| [m/s].
 
@@ -626,7 +664,7 @@ def fused_step(le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, rad
     """
     _sweep_any(np.bool_(True), le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
                offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
-               diss, bins_per_step, track, fbound, cross, nthreads)
+               diss, bins_per_step, track, prefetch, fbound, cross, nthreads)
     m = 0.0
     for c in range(fbound.shape[0]):
         if not fbound[c, 0] <= m:
@@ -815,7 +853,7 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
             mass, inv_mass, inertia, inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, sel, send, prune,
             box, shear_rate, ncell, use_cells, skin, rcut, cell_of, cell_start, order, inv_order, tmp3, tmp1, fplanes,
             pstart, fbound, inv_mass_max, law, dt, chunk_lo, vmax_chunk, cross, acc, dur_hist, diss, bins_per_step,
-            track, nthreads, prune_steps, fuse=True):
+            track, prefetch, nthreads, prune_steps, fuse=True):
     """Advance up to ``n_steps`` velocity-Verlet steps; the whole loop runs compiled.
 
     ``le``, ``fric`` (the boundary and the contact law) are flags, True or None, fixed when the
@@ -870,7 +908,7 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
             offset = image_offset_at(le, shear_rate, box, t0 + s * dt)
             vmax = fused_step(le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
                               offset, nbj2[cur], off2[cur], rowid, sel, send, hist2[cur], touch[(s - 1) % 2],
-                              touch[s % 2], law, dt, s, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+                              touch[s % 2], law, dt, s, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch,
                               fbound, cross_fused, nthreads)
             step = s
             if not math.isfinite(vmax):
@@ -927,7 +965,7 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
                 prune[3] += 1.0
         force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, sel,
                    send, hist2[cur], touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc,
-                   dur_hist, diss, bins_per_step, track, fbound, nthreads)
+                   dur_hist, diss, bins_per_step, track, prefetch, fbound, nthreads)
         amax = accel_bound(fbound, inv_mass_max)
         pending = False
         done += 1
