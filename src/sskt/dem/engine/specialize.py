@@ -6,7 +6,7 @@ arguments, each either the literal True (on) or None (off), and branch on them w
 None``. Numba removes the branches such a test decides before it types a function: where the flag's
 type is None, and where it is a literal (whose type can never be None). So each combination is its
 own compiled, cached specialization, and the code of the options it does not use is not even typed
-(a periodic frictionless run compiles in about three quarters of the time the full engine takes).
+(7–10 % off the compile time of a combination other than the full one, against literal booleans).
 Numba does not remove branches on the *value* of a boolean, even a literal one, which is why off is
 None and not False.
 
@@ -103,4 +103,4 @@ def call(kernel, *args, n_flags: int = 2):
             kernel.typeof_pyval(a) for a in rest)
         entry = kernel.compile(sig)  # compiles, or loads from the disk cache, that specialization
         _ENTRY[key] = entry
-    return entry(*(True if f else None for f in flags), *rest)
+    return entry(*map(flag, flags), *rest)
