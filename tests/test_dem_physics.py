@@ -451,6 +451,43 @@ def test_prefetching_changes_no_result(combo):
         assert np.array_equal(eng.take_events(), events) and np.array_equal(eng.take_dissipation(), dissipated)
 
 
+@pytest.mark.parametrize("combo", ["periodic", "sheared frictional"])
+def test_a_rebuild_keeps_every_particle_its_counts_forces_and_spins(combo):
+    """A rebuild sorts the particles: each keeps its contact counts of the last two pair loops, which
+    the next decides binary contacts by, its force and torque, and so its full-step velocity and spin.
+
+    Inside a step the rebuild follows the kick, which zeroed F, the torque and the coming pair loop's
+    counts, so those are not permuted; an explicit rebuild (:meth:`Engine.rebuild`) permutes them all.
+    Checked per particle id, step by step across the rebuilds of a dense run, and across explicit rebuilds.
+    """
+    case = make_case(n=1500, phi=0.45, e=0.7, tc_over_tf=0.1)
+    st, kw = _combination(case, initial_state(case), combo)
+    eng = Engine(st, ContactParams.from_material(case.material_obj()), dt=case.dt, skin=0.1 * D, **kw)
+
+    def by_id(a):  # in the order of the particle ids (the torque is empty when frictionless)
+        out = np.empty_like(a)
+        out[eng.ids[:len(a)]] = a
+        return out
+
+    last = by_id(eng.touch[eng.step % 2])
+    reordered = 0
+    for _ in range(200):
+        ids = eng.ids.copy()
+        eng.advance(1)
+        reordered += not np.array_equal(eng.ids, ids)
+        assert np.array_equal(by_id(eng.touch[(eng.step - 1) % 2]), last)  # the previous pair loop's counts
+        last = by_id(eng.touch[eng.step % 2])
+    assert reordered >= 2 and eng.n_rebuilds >= 2 and np.count_nonzero(last > 1) > 50
+    for _ in range(2):
+        before = [by_id(a) for a in (eng.touch[0], eng.touch[1], eng.velocities(), eng.f, eng.spins(), eng.tq)]
+        ids = eng.ids.copy()
+        eng.x[:, 0] = (eng.x[:, 0] + 0.37 * D) % eng.box[0]  # a shift along the flow: other cells, a new order
+        eng.rebuild()
+        assert not np.array_equal(eng.ids, ids)
+        after = [by_id(a) for a in (eng.touch[0], eng.touch[1], eng.velocities(), eng.f, eng.spins(), eng.tq)]
+        assert all(np.array_equal(a, b) for a, b in zip(before, after))
+
+
 @pytest.mark.parametrize("n, phi", [(3000, 0.3), (1500, 0.55), (60, 0.3)])
 def test_fused_steps_equal_unfused_steps_bitwise(n, phi):
     """A fused step (kick/drift inside the pair sweep) is bitwise an unfused one (kick pass, then

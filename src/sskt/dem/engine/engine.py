@@ -247,7 +247,7 @@ class Engine:
                 self.tq, self.radius, self.mass, self.inv_mass, self.inertia, self.inv_inertia, self.ids, self.touch,
                 self.rows, self.count, self.nbj2, self.off2, self.rowid, self.hist2, self.cur, self.box, self.offset, self.ncell,
                 self.use_cells, self.skin, self.cell_of, self.cell_start, self.order, self.inv_order, self.tmp3,
-                self.tmp1, self.pstart, self._track)
+                self.tmp1, self.pstart, self._track, -1)
             if status == simulate.OVERFLOW:
                 self._grow(mx, total)
                 continue

@@ -744,7 +744,7 @@ def _permute1(par, a, order, tmp1):
 @njit(cache=True)
 def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia, inv_inertia, ids, touch, rows,
             count, nbj2, off2, rowid, hist2, cur, box, offset, ncell, use_cells, skin, cell_of, cell_start, order,
-            inv_order, tmp3, tmp1, pstart, strict=True):
+            inv_order, tmp3, tmp1, pstart, strict=True, kicked_row=-1):
     """Sort particles by cell, build the half list into buffer 1 − cur, carry the history over.
 
     ``offset``: the image offset δ [m] now (Lees–Edwards). Also sets ``pstart``, the first particle
@@ -754,7 +754,9 @@ def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inert
     or more entries than ``nbj2.shape[1]``) nothing has changed (particles unsorted, old list
     intact): grow and call again. On success the particle arrays (spins too, with ``fric``) are
     permuted and the caller must switch to list buffer 1 − cur. ``par``: True for the parallel
-    kernels, None for their serial twins (:func:`advance`).
+    kernels, None for their serial twins (:func:`advance`). ``kicked_row`` ≥ 0: the rebuild comes
+    between a kick and the pair loop (:func:`advance`), so ``f``, ``tq`` and ``touch[kicked_row]`` (the
+    coming pair loop's contact counts) are zero, and they are left as they are rather than permuted.
     """
     n = x.shape[0]
     sheared = le is not None  # the list builders take a plain bool (one compiled build for every combination)
@@ -805,13 +807,16 @@ def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inert
         _copy3(tmp3, x)
     else:
         _copy3_serial(tmp3, x)
+    zero = kicked_row >= 0
     _permute3(par, v, order, tmp3)
     _permute3(par, vp, order, tmp3)
-    _permute3(par, f, order, tmp3)
+    if not zero:
+        _permute3(par, f, order, tmp3)
     if fric is not None:
         _permute3(par, w, order, tmp3)
         _permute3(par, wp, order, tmp3)
-        _permute3(par, tq, order, tmp3)
+        if not zero:
+            _permute3(par, tq, order, tmp3)
         _permute1(par, inertia, order, tmp1)
         _permute1(par, inv_inertia, order, tmp1)
     _permute1(par, radius, order, tmp1)
@@ -819,8 +824,9 @@ def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inert
     _permute1(par, inv_mass, order, tmp1)
     _permute1(par, ids, order, np.empty_like(ids))
     tmp_touch = np.empty_like(touch[0])
-    _permute1(par, touch[0], order, tmp_touch)
-    _permute1(par, touch[1], order, tmp_touch)
+    for row in range(2):
+        if row != kicked_row:
+            _permute1(par, touch[row], order, tmp_touch)
     return OK, mx, total
 
 
@@ -943,7 +949,7 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
             status, mx, total = rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inertia,
                                         inv_inertia, ids, touch, rows, count, nbj2, off2, rowid, hist2, cur, box,
                                         offset, ncell, use_cells, skin, cell_of, cell_start, order, inv_order, tmp3,
-                                        tmp1, pstart, track)
+                                        tmp1, pstart, track, step % 2)
             if status != OK:
                 return status, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             cur = 1 - cur
