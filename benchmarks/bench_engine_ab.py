@@ -14,7 +14,10 @@ Name the baseline twice to see the harness's own spread (an A/A run here: 1–2 
 
 ``--part list-build`` times each version's half-list build (``build_half_list``) instead, all on the
 baseline's positions and cell sort, and hashes the lists they build (equal hashes: the same list,
-row by row, in the same order).
+row by row, in the same order). ``--part rebuild-step`` times single steps that rebuild the list
+(each version's displacement bound is set past half the skin first): the kick, the whole rebuild
+(cell sort, list, history transfer, the particle arrays permuted) and the pair loop, on each
+version's own state (equal state hashes: the same trajectories).
 
 Cases (``--case``):
 
@@ -29,6 +32,7 @@ Every version compiles its kernels into its own temporary copy (a minute or so e
     python benchmarks/bench_engine_ab.py HEAD~1 HEAD --case dense:0.55:0.5
     python benchmarks/bench_engine_ab.py main main /path/to/checkout --case periodic-frictional:1e5 --steps 60
     python benchmarks/bench_engine_ab.py HEAD~1 HEAD --case periodic:1e5 --part list-build
+    python benchmarks/bench_engine_ab.py HEAD~1 HEAD HEAD~1 --case periodic-frictional:1e5 --part rebuild-step
 """
 
 from __future__ import annotations
@@ -129,6 +133,19 @@ def _list_build_burst(names: list[str], engines: list):
     return burst
 
 
+def _rebuild_step_burst(engines: list):
+    """A function k -> one step of version k that rebuilds the list (its bound set past half the skin)."""
+
+    def burst(k: int) -> None:
+        e = engines[k]
+        e.bound = e.skin  # > skin/2: the step is taken unfused and rebuilds
+        builds = e.n_rebuilds
+        e.advance(1)
+        assert e.n_rebuilds == builds + 1, "the step did not rebuild"
+
+    return burst
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("versions", nargs="+", help="git revisions or checkout folders; the first is the baseline")
@@ -136,8 +153,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=40, help="bursts per version (default 40)")
     ap.add_argument("--steps", type=int, default=200, help="steps per burst (default 200)")
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--part", choices=["step", "list-build"], default="step",
-                    help="time whole steps (default) or the half-list build alone")
+    ap.add_argument("--part", choices=["step", "list-build", "rebuild-step"], default="step",
+                    help="time whole steps (default), the half-list build alone, or steps that rebuild the list")
     args = ap.parse_args(argv)
     if len(args.versions) < 2:
         ap.error("name at least two versions")
@@ -151,7 +168,8 @@ def main(argv=None) -> int:
             print(f"[{name}] {labels[-1]}: compiling and warming up", flush=True)
             engines.append(build_engine(name, args.case, args.threads))
             names.append(name)
-        burst = _list_build_burst(names, engines) if args.part == "list-build" else None
+        burst = {"list-build": lambda: _list_build_burst(names, engines),
+                 "rebuild-step": lambda: _rebuild_step_burst(engines)}.get(args.part, lambda: None)()
         reps = 1 if burst else args.steps
         times = np.zeros((len(names), args.rounds))
         for r in range(args.rounds):
@@ -165,15 +183,17 @@ def main(argv=None) -> int:
                 times[k, r] = time.perf_counter() - t0
         n = engines[0].n
         ns = times / (n * reps) * 1e9
-        what = "list builds" if burst else f"bursts of {args.steps} steps each"
-        unit = "ns/particle-build" if burst else "ns/particle-step"
+        what = {"list-build": "list builds", "rebuild-step": "steps that rebuild"}.get(
+            args.part, f"bursts of {args.steps} steps each")
+        unit = "ns/particle-step" if args.part != "list-build" else "ns/particle-build"
+        listed = args.part == "list-build"
         print(f"\ncase {args.case}, N = {n}, {args.threads} thread(s), {args.rounds} {what}")
         print(f"{'version':<40} {unit + ' min':>20} {'q25':>7} {'median':>7} {'ratio':>7}  "
-              f"{'list hash' if burst else 'state hash'}")
+              f"{'list hash' if listed else 'state hash'}")
         for k, label in enumerate(labels):
             ratio = float(np.median(times[k] / times[0]))
             e = engines[k]
-            if burst:
+            if listed:
                 rows = [e.rows[i, :c].tobytes() for i, c in enumerate(e.count)]
                 h = hashlib.sha1(e.count.tobytes() + b"".join(rows)).hexdigest()[:12]
             else:
