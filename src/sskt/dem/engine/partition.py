@@ -282,41 +282,46 @@ def compact_rows(rows, count, off, nbj, rowid):
 compact_rows_serial = serial_twin(compact_rows)
 
 
-#: particles per task of :func:`transfer_history_csr`'s parallel loop
+#: list entries per task of :func:`transfer_history_csr`'s parallel loop
 TRANSFER_BLOCK = 1024
 
 
 @njit(cache=True)
-def _transfer_rows(lo, hi, order, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
-    """The live contacts of the old rows of new particles [lo, hi), carried over (:func:`transfer_history_csr`);
+def _transfer_entries(lo, hi, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
+    """The live contacts among the old entries [lo, hi), carried over (:func:`transfer_history_csr`);
     returns how many found no entry."""
     nf = new_hist.shape[0]
     lost = 0
-    for i in range(lo, hi):
-        io = order[i]
-        for eo in range(old_off[io], old_off[io + 1]):
-            if old_hist[0, eo] > ACTIVE_ABOVE:
-                jn = inv_order[old_nbj[eo]]
-                hit = -1
-                for e in range(new_off[i], new_off[i + 1]):
-                    if new_nbj[e] == jn:
+    io = np.searchsorted(old_off, lo, side="right") - 1  # the old row of entry lo
+    for eo in range(lo, hi):
+        if old_hist[0, eo] > ACTIVE_ABOVE:
+            # the old row of the entry, found from the last live one's: the rows are walked only
+            # where a live entry lies, not one by one in a loop whose exit (a row holds 0-3 entries in
+            # a gas) is a branch miss per particle
+            while old_off[io + 1] <= eo:
+                io += 1
+            i = inv_order[io]
+            jn = inv_order[old_nbj[eo]]
+            hit = -1
+            for e in range(new_off[i], new_off[i + 1]):
+                if new_nbj[e] == jn:
+                    hit = e
+                    break
+            flip = False
+            if hit < 0:
+                for e in range(new_off[jn], new_off[jn + 1]):
+                    if new_nbj[e] == i:
                         hit = e
+                        flip = True
                         break
-                flip = False
-                if hit < 0:
-                    for e in range(new_off[jn], new_off[jn + 1]):
-                        if new_nbj[e] == i:
-                            hit = e
-                            flip = True
-                            break
-                if hit < 0:
-                    lost += 1
-                else:
-                    for f in range(nf):
-                        new_hist[f, hit] = old_hist[f, eo]
-                    if flip and nf > HIST_SPRING:
-                        for f in range(HIST_SPRING, HIST_SPRING + 3):
-                            new_hist[f, hit] = -old_hist[f, eo]
+            if hit < 0:
+                lost += 1
+            else:
+                for f in range(nf):
+                    new_hist[f, hit] = old_hist[f, eo]
+                if flip and nf > HIST_SPRING:
+                    for f in range(HIST_SPRING, HIST_SPRING + 3):
+                        new_hist[f, hit] = -old_hist[f, eo]
     return lost
 
 
@@ -329,24 +334,25 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
     half-stencil depends on the cells), so both rows are searched; a pair that moved to the other
     partner's row has its separation, and so its tangential spring (fields
     :data:`HIST_SPRING` .. + 2, when the history has them), reversed: the spring is negated. All new
-    entries are reset first; each live pair then writes its one new entry (no two writers).
+    entries are reset first; each live pair then writes its one new entry (no two writers, so the
+    result does not depend on the order in which the pairs are carried over).
     Returns the number of live contacts with no entry in the new list (must be 0: the skin
     guarantees it).
     """
     n = order.shape[0]
     nf = new_hist.shape[0]
-    for i in prange(n):
-        for e in range(new_off[i], new_off[i + 1]):
-            new_hist[0, e] = INACTIVE
-            for f in range(1, nf):
-                new_hist[f, e] = 0.0
+    for e in prange(new_off[n]):  # flat loops over the entries: no exit of a short loop per row
+        new_hist[0, e] = INACTIVE
+        for f in range(1, nf):
+            new_hist[f, e] = 0.0
     lost = 0
-    nblock = (n + TRANSFER_BLOCK - 1) // TRANSFER_BLOCK
+    total = old_off[n]
+    nblock = (total + TRANSFER_BLOCK - 1) // TRANSFER_BLOCK
     for b in prange(nblock):
-        # one call per block of particles: the parallel region's body stays small, which is what makes it
+        # one call per block of entries: the parallel region's body stays small, which is what makes it
         # quick to compile, and the call is paid once per block
-        lost += _transfer_rows(np.int64(b) * TRANSFER_BLOCK, min(n, (np.int64(b) + 1) * TRANSFER_BLOCK), order,
-                               inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist)
+        lost += _transfer_entries(np.int64(b) * TRANSFER_BLOCK, min(total, (np.int64(b) + 1) * TRANSFER_BLOCK),
+                                  inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist)
     return lost
 
 
