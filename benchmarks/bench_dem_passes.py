@@ -13,7 +13,14 @@ contacts per particle.
 The fused step of a run does both passes in one sweep, so a whole step costs less than the sum;
 this script says which pass an option makes dearer and by how much.
 
+``--rebuild`` times the pieces of a list build instead, on one thread (the serial kernels that
+``simulate.rebuild`` calls, one by one on each combination's state, 25 steps on from the last
+round's): the cell sort, the half-list
+build, the compaction into the entry list, the history transfer, one (N, 3) and one (N,) permutation,
+and the whole rebuild; ns per particle per build.
+
     python benchmarks/bench_dem_passes.py --size 1e5 --threads 1 --rounds 25
+    python benchmarks/bench_dem_passes.py --size 1e5 --rebuild --rounds 15
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ import numba
 import numpy as np
 
 import bench_dem
-from sskt.dem.engine import simulate, specialize
+from sskt.dem.engine import partition, simulate, specialize
 from sskt.dem.engine.contact import ContactParams
 from sskt.dem.engine.engine import Engine, set_threads
 
@@ -47,16 +54,62 @@ def _pairs(e: Engine) -> None:
                     e.dur_hist, e.diss, e.bins_per_step, True, bool(e.prefetch), e.fbound, numba.get_num_threads())
 
 
+def _rebuild_pieces(e: Engine) -> dict:
+    """One list build of ``e`` piece by piece (serial kernels), then a whole rebuild; seconds per piece."""
+    t = {}
+
+    def timed(key, fn, *a):
+        t0 = time.perf_counter()
+        out = fn(*a)
+        t[key] = time.perf_counter() - t0
+        return out
+
+    n = e.n
+    cur = e.cur
+    new = 1 - cur
+    timed("cell sort", partition.cell_sort, e.x, e.box, e.ncell, e.cell_of, e.cell_start, e.order)
+    simulate._gather3_serial(e.x, e.order, e.tmp3)
+    e.tmp1[:] = e.radius[e.order]
+    mx = timed("half-list build", partition.build_half_list_serial, e.tmp3, e.tmp1, e.box, e.ncell, e.cell_start,
+               e.skin, e.rows, e.count, e.sheared, e.offset)
+    if mx > e.rows.shape[1] or partition.row_offsets(e.count, e.off2[new]) > e.nbj2.shape[1]:
+        raise SystemExit("the list outgrew its buffers: run the engine longer before timing")
+    timed("compaction", partition.compact_rows_serial, e.rows, e.count, e.off2[new], e.nbj2[new], e.rowid)
+    e.inv_order[e.order] = np.arange(n)
+    timed("history transfer", partition.transfer_history_csr_serial, e.order, e.inv_order, e.nbj2[cur], e.off2[cur],
+          e.hist2[cur], e.nbj2[new], e.off2[new], e.hist2[new])
+    # the engine's own list is untouched so far (rowid aside, which the rebuild below writes again)
+    timed("permutation (N, 3)", simulate._permute3, None, e.v.copy(), e.order, e.tmp3)
+    timed("permutation (N,)", simulate._permute1, None, e.radius.copy(), e.order, e.tmp1)
+    timed("whole rebuild", e.rebuild)
+    return t
+
+
+def rebuild_report(engines: dict, rounds: int, n: int) -> None:
+    times: dict[str, dict[str, list[float]]] = {name: {} for name in engines}
+    for _ in range(rounds):
+        for name, e in engines.items():
+            for key, sec in _rebuild_pieces(e).items():
+                times[name].setdefault(key, []).append(sec)
+            e.advance(25)  # the particles move on, as between two builds of a run
+    print(f"# N = {n}, 1 thread, best of {rounds} interleaved rounds; ns per particle per list build")
+    keys = list(next(iter(times.values())))
+    print(f"{'':20s}  " + "  ".join(f"{k:>18s}" for k in keys))
+    for name, d in times.items():
+        print(f"{name:20s}  " + "  ".join(f"{min(d[k]) / n * 1e9:18.1f}" for k in keys))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", default="1e5", help="N (default 1e5)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=25)
+    ap.add_argument("--rebuild", action="store_true", help="time the pieces of a list build (1 thread)")
     args = ap.parse_args(argv)
     n = int(float(args.size))
     if n < 1000 or args.threads < 1 or args.rounds < 1:
         ap.error("--size must be at least 1e3, --threads and --rounds at least 1")
-    threads = set_threads(args.threads)
+    threads = set_threads(1 if args.rebuild else args.threads)
     s = bench_dem.setups(n)
     case = s["case"]
     engines = {}
@@ -65,6 +118,9 @@ def main(argv=None) -> int:
         e = Engine(st, ContactParams.from_material(bench_dem.MAT), case.dt, case.neighbor.skin * bench_dem.MAT.d, **kw)
         e.advance(20)
         engines[name] = e
+    if args.rebuild:
+        rebuild_report(engines, args.rounds, n)
+        return 0
     times = {name: np.full((3, args.rounds), np.inf) for name in COMBINATIONS}
     for r in range(args.rounds):
         for name, e in engines.items():
