@@ -76,7 +76,7 @@ def _rebuild_pieces(e: Engine) -> dict:
         raise SystemExit("the list outgrew its buffers: run the engine longer before timing")
     timed("compaction", partition.compact_rows_serial, e.rows, e.count, e.off2[new], e.nbj2[new], e.rowid)
     e.inv_order[e.order] = np.arange(n)
-    timed("history transfer", partition.transfer_history_csr_serial, e.order, e.inv_order, e.nbj2[cur], e.off2[cur],
+    timed("history transfer", partition.transfer_history_csr_serial, e.inv_order, e.nbj2[cur], e.off2[cur],
           e.hist2[cur], e.nbj2[new], e.off2[new], e.hist2[new])
     # the engine's own list is untouched so far (rowid aside, which the rebuild below writes again)
     timed("permutation (N, 3)", simulate._permute3, None, e.v.copy(), e.order, e.tmp3)

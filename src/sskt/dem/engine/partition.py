@@ -326,12 +326,12 @@ def _transfer_entries(lo, hi, inv_order, old_nbj, old_off, old_hist, new_nbj, ne
 
 
 @njit(parallel=True, cache=True)
-def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
+def transfer_history_csr(inv_order, old_nbj, old_off, old_hist, new_nbj, new_off, new_hist):
     """Carry every live contact's history (all fields) from the old half list to the new one.
 
-    ``order[k]`` is the old index of new particle k and ``inv_order`` its inverse. A pair listed in
-    row i of the old list may be listed in the row of either partner in the new one (the
-    half-stencil depends on the cells), so both rows are searched; a pair that moved to the other
+    ``inv_order[i]`` is the new index of old particle i (the inverse of the cell sort's order). A
+    pair listed in row i of the old list may be listed in the row of either partner in the new one
+    (the half-stencil depends on the cells), so both rows are searched; a pair that moved to the other
     partner's row has its separation, and so its tangential spring (fields
     :data:`HIST_SPRING` .. + 2, when the history has them), reversed: the spring is negated. All new
     entries are reset first; each live pair then writes its one new entry (no two writers, so the
@@ -339,7 +339,7 @@ def transfer_history_csr(order, inv_order, old_nbj, old_off, old_hist, new_nbj, 
     Returns the number of live contacts with no entry in the new list (must be 0: the skin
     guarantees it).
     """
-    n = order.shape[0]
+    n = inv_order.shape[0]
     nf = new_hist.shape[0]
     for e in prange(new_off[n]):  # flat loops over the entries: no exit of a short loop per row
         new_hist[0, e] = INACTIVE

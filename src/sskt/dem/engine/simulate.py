@@ -504,12 +504,13 @@ select_entries_serial = serial_twin(select_entries)
 
 @njit(**STEP_KERNEL)
 def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-                 c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound):
+                 c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch,
+                 fbound):
     """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
     q = fplanes[c]
     fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev,
-                            c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch, acc[c], dur_hist[c], diss[c],
-                            bins_per_step, fbound[c, 1], int(fbound[c, 2]))
+                            c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch, acc[c],
+                            dur_hist[c], diss[c], bins_per_step, fbound[c, 1], int(fbound[c, 2]))
     fbound[c, 1] = fnm
     fbound[c, 2] = cm
 
@@ -532,8 +533,8 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
                                   box, shear_rate, offset, dt, c_now, vm, net)
         if q > q0:
             fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist,
-                                    c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch, acc[c],
-                                    dur_hist[c], diss[c], bins_per_step, fnm, cm)
+                                    c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch,
+                                    acc[c], dur_hist[c], diss[c], bins_per_step, fnm, cm)
     if fuse:
         fbound[c, 0] = vm
         cross[c] += net
@@ -582,14 +583,14 @@ def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius
                shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
                dur_hist, diss, bins_per_step, track, prefetch, fbound, cross)
     _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound,
-                        nblock)
+                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+                        prefetch, fbound, nblock)
 
 
 @njit(parallel=True, cache=True)
 def _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound,
-                        nblock):
+                        c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+                        prefetch, fbound, nblock):
     """The second part of :func:`_sweep`: the first plane of each block's first chunk, on ``nblock`` threads."""
     nchunk = fplanes.shape[0] - 1
     for t in prange(nblock):
@@ -622,7 +623,8 @@ def _sweep_any(fuse, le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inerti
 
 @njit(**STEP_KERNEL)
 def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
-               c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound, nthreads):
+               c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound,
+               nthreads):
     """Step 3: the pair loop — forces, torques and contact events at step ``step``.
 
     ``f``, ``tq`` and ``c_now`` must be zero on entry (:func:`kick_drift` zeroes them); each listed pair
@@ -796,10 +798,10 @@ def rebuild(le, fric, par, x, v, vp, f, w, wp, tq, radius, mass, inv_mass, inert
     for k in range(n):
         inv_order[order[k]] = k
     if par is not None:
-        lost = transfer_history_csr(order, inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
+        lost = transfer_history_csr(inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
                                     hist2[new])
     else:
-        lost = transfer_history_csr_serial(order, inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
+        lost = transfer_history_csr_serial(inv_order, nbj2[cur], off2[cur], hist2[cur], nbj2[new], off2[new],
                                            hist2[new])
     if lost > 0 and strict:  # not strict: history is not being tracked (benchmarks)
         return LOST_CONTACT, mx, total
@@ -914,8 +916,8 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
             offset = image_offset_at(le, shear_rate, box, t0 + s * dt)
             vmax = fused_step(le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box, shear_rate,
                               offset, nbj2[cur], off2[cur], rowid, sel, send, hist2[cur], touch[(s - 1) % 2],
-                              touch[s % 2], law, dt, s, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch,
-                              fbound, cross_fused, nthreads)
+                              touch[s % 2], law, dt, s, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
+                              prefetch, fbound, cross_fused, nthreads)
             step = s
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
