@@ -200,6 +200,37 @@ def test_bit_identical_for_any_thread_count(combo, poly):
         assert c1 != 0 or np.abs(d1).sum() > 0
 
 
+@pytest.mark.parametrize("combo", COMBINATIONS)
+@pytest.mark.parametrize("fuse", [True, False])
+def test_a_non_finite_velocity_of_any_particle_stops_the_run_with_an_error(combo, fuse):
+    """A NaN or infinite velocity of a particle anywhere in a chunk (not only the last one the kick
+    visits) ends the run with the engine's error at the next step, fused or not, on 1 and 2 threads:
+    the running maxima the step bound is made of keep a NaN once they have seen one. (A NaN that slipped
+    through would reach the cell sort at the next rebuild and index out of its arrays.)"""
+    import numba
+
+    from sskt.dem.engine.engine import EngineError
+
+    case = make_case(n=1000, phi=0.3, e=0.9, tc_over_tf=0.1)
+    st, kw = _combination(case, initial_state(case), combo)
+    mat = case.material_obj()
+    try:
+        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+            set_threads(threads)
+            for bad in (np.nan, np.inf):
+                eng = Engine(st, ContactParams.from_material(mat), dt=case.dt, skin=0.1 * D, **kw)
+                eng.fuse_steps = fuse
+                eng.advance(5)
+                k = int(eng.pstart[1]) // 2  # the middle of the first z-plane, of the first chunk
+                assert 0 < k < eng.n - 1
+                eng.v[k, 1] = bad
+                with pytest.raises(EngineError, match="non-finite velocity"):
+                    eng.advance(5)
+                assert eng.step <= 6  # at the first step after the velocity went bad
+    finally:
+        set_threads(None)
+
+
 def _pruned_and_whole(st, params, dt, steps, threads=1, spoil=False, **kw):
     """The same run with the pair loop on the pruned list (the default) and on the whole list (``spoil``:
     the pruned one only, its list cut to the contacts of the moment once and never pruned again)."""

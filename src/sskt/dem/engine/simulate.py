@@ -158,6 +158,17 @@ def _kicked(v, f, i, h):
     return v0, v1, v2, v0 + 0.5 * a0, v1 + 0.5 * a1, v2 + 0.5 * a2
 
 
+@njit(inline="always", cache=True)
+def max_keep_nan(m, s):
+    """max(m, s), NaN as soon as either is NaN, and kept once there: a running maximum over values any
+    of which may be NaN ends NaN if one was. (``m if s <= m else s`` is not that: it drops a NaN ``m``
+    for the next finite ``s``, so that a non-finite velocity in the middle of a chunk would go unnoticed.)
+    Bit for bit the plain maximum on finite values."""
+    if s > m or s != s:
+        return s
+    return m
+
+
 @njit(**STEP_KERNEL)
 def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
                 c_next, vm, net):
@@ -209,9 +220,7 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
         f[i, 1] = 0.0
         f[i, 2] = 0.0
         c_next[i] = 0
-        s = c0 * c0 + v1 * v1 + v2 * v2
-        if not s <= vm:  # also propagates NaN
-            vm = s
+        vm = max_keep_nan(vm, c0 * c0 + v1 * v1 + v2 * v2)
     return vm, net
 
 
@@ -231,8 +240,7 @@ def kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, she
                                               cross[c])
     m = 0.0
     for c in range(nchunk):
-        if not vmax_chunk[c] <= m:
-            m = vmax_chunk[c]
+        m = max_keep_nan(m, vmax_chunk[c])
     return math.sqrt(m)
 
 
@@ -408,8 +416,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
                 f[j, 0] -= g0
                 f[j, 1] -= g1
                 f[j, 2] -= g2
-                if not afn <= fnm:  # also propagates NaN
-                    fnm = afn
+                fnm = max_keep_nan(fnm, afn)
                 ci = c_now[i] + 1
                 cj = c_now[j] + 1
                 c_now[i] = ci
@@ -669,8 +676,7 @@ def fused_step(le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, rad
                diss, bins_per_step, track, prefetch, fbound, cross, nthreads)
     m = 0.0
     for c in range(fbound.shape[0]):
-        if not fbound[c, 0] <= m:
-            m = fbound[c, 0]
+        m = max_keep_nan(m, fbound[c, 0])
     return math.sqrt(m)
 
 
@@ -684,8 +690,7 @@ def accel_bound(fbound, inv_mass_max):
     fnm = 0.0
     cm = 0.0
     for c in range(fbound.shape[0]):
-        if not fbound[c, 1] <= fnm:
-            fnm = fbound[c, 1]
+        fnm = max_keep_nan(fnm, fbound[c, 1])
         if fbound[c, 2] > cm:
             cm = fbound[c, 2]
     return cm * fnm * inv_mass_max
