@@ -105,6 +105,8 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=25)
     ap.add_argument("--rebuild", action="store_true", help="time the pieces of a list build (1 thread)")
+    ap.add_argument("--warm-steps", type=int, default=250,
+                    help="steps run before timing (default 250, the middle of bench_dem_shear.py's 500-step window)")
     args = ap.parse_args(argv)
     n = int(float(args.size))
     if n < 1000 or args.threads < 1 or args.rounds < 1:
@@ -116,7 +118,7 @@ def main(argv=None) -> int:
     for name in COMBINATIONS:
         st, kw = s[name]
         e = Engine(st, ContactParams.from_material(bench_dem.MAT), case.dt, case.neighbor.skin * bench_dem.MAT.d, **kw)
-        e.advance(20)
+        e.advance(args.warm_steps)
         engines[name] = e
     if args.rebuild:
         rebuild_report(engines, args.rounds, n)
