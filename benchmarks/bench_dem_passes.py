@@ -2,11 +2,12 @@
 
 For each of ``bench_dem.py``'s four combinations of the reference case (periodic or sheared at the
 kinetic-theory balanced rate, frictionless or with μ = 0.5) at N particles, an :class:`Engine` is
-run 20 steps, and then, round after round and combination after combination (interleaved, so that a
-drift of the machine's speed hits all alike), the two passes of an unfused step are timed on its
-state: the kick/drift pass with Δt = 0 (every array is read and written as in a step, nothing moves)
-and the pair pass (forces, torques, contact events) twice in a row — right after the kick, as in an
-unfused step, and again at once, with what the first left in the cache. Prints the best of the
+run ``--warm-steps`` steps (250: the middle of the window ``bench_dem_shear.py`` times, where the gas,
+which starts without contacts, has its 0.08–0.09 contacts per particle), and then, round after
+round and combination after combination (interleaved, so that a drift of the machine's speed hits
+all alike), the two passes of an unfused step are timed on its state: the kick/drift pass with
+Δt = 0 (every array is read and written as in a step, nothing moves) and the pair pass (forces,
+torques, contact events) twice in a row — right after the kick, as in an unfused step, and again at once, with what the first left in the cache. Prints the best of the
 rounds in ns per particle and its ratio to the periodic frictionless case, with the list entries and
 contacts per particle.
 
@@ -126,7 +127,7 @@ def main(argv=None) -> int:
     times = {name: np.full((3, args.rounds), np.inf) for name in COMBINATIONS}
     for r in range(args.rounds):
         for name, e in engines.items():
-            # Δt = 0: nothing moves, so each round sees the state of step 20 (the kick zeroes the forces
+            # Δt = 0: nothing moves, so each round sees the state after the warm-up (the kick zeroes the forces
             # and counts the pair passes add to; the second pass adds them again, which is all the same
             # to its cost)
             t0 = time.perf_counter()

@@ -168,8 +168,11 @@ def main(argv=None) -> int:
             print(f"[{name}] {labels[-1]}: compiling and warming up", flush=True)
             engines.append(build_engine(name, args.case, args.threads))
             names.append(name)
-        burst = {"list-build": lambda: _list_build_burst(names, engines),
-                 "rebuild-step": lambda: _rebuild_step_burst(engines)}.get(args.part, lambda: None)()
+        burst = None  # whole steps: bursts of advance(args.steps)
+        if args.part == "list-build":
+            burst = _list_build_burst(names, engines)
+        elif args.part == "rebuild-step":
+            burst = _rebuild_step_burst(engines)
         reps = 1 if burst else args.steps
         times = np.zeros((len(names), args.rounds))
         for r in range(args.rounds):
