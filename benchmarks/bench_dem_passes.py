@@ -1,15 +1,15 @@
 """Where a step's time goes, combination by combination: the kick and the pair pass timed alone.
 
 For each of ``bench_dem.py``'s four combinations of the reference case (periodic or sheared at the
-kinetic-theory balanced rate, frictionless or with μ = 0.5) at N particles, an :class:`Engine` is
-run ``--warm-steps`` steps (250: the middle of the window ``bench_dem_shear.py`` times, where the gas,
-which starts without contacts, has its 0.08–0.09 contacts per particle), and then, round after
-round and combination after combination (interleaved, so that a drift of the machine's speed hits
-all alike), the two passes of an unfused step are timed on its state: the kick/drift pass with
-Δt = 0 (every array is read and written as in a step, nothing moves) and the pair pass (forces,
-torques, contact events) twice in a row — right after the kick, as in an unfused step, and again at once, with what the first left in the cache. Prints the best of the
-rounds in ns per particle and its ratio to the periodic frictionless case, with the list entries and
-contacts per particle.
+kinetic-theory balanced rate, frictionless or with μ = 0.5) at N particles, an :class:`Engine` is run
+``--warm-steps`` steps (250: the middle of the window ``bench_dem_shear.py`` times, where the gas, which
+starts without contacts, has its 0.08–0.09 contacts per particle), and then, round after round and
+combination after combination (interleaved, so that a drift of the machine's speed hits all alike), the
+two passes of an unfused step are timed on its state: the kick/drift pass with Δt = 0 (every array is
+read and written as in a step, nothing moves) and the pair pass (forces, torques, contact events) twice
+in a row — right after the kick, as in an unfused step, and again at once, with what the first left in
+the cache. Prints the best of the rounds in ns per particle and its ratio to the periodic frictionless
+case, with the list entries and contacts per particle.
 
 The fused step of a run does both passes in one sweep, so a whole step costs less than the sum;
 this script says which pass an option makes dearer and by how much.
