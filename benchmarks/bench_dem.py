@@ -134,7 +134,7 @@ def gather_probe(case, state, threads: int, sweeps: int = 5) -> float:
         t0 = time.perf_counter()
         specialize.call(specialize.threaded(simulate.kick_drift), False, False, eng.x, eng.v, eng.vp, eng.f, eng.w, eng.wp, eng.tq,
                         eng.inv_mass, eng.inv_inertia, eng.box, 0.0, 0.0, 0.0, eng.chunk_lo, eng.vmax_chunk,
-                        eng.cross_chunk, eng.touch[(eng.step + 1) % 2])
+                        eng.cross_chunk, eng.touch[(eng.step + 1) % 2], eng.touch[eng.step % 2])
         _gather(*args)
         best = min(best, time.perf_counter() - t0)
     return best / eng.n * 1e9

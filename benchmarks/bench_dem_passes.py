@@ -44,7 +44,7 @@ def _kick(e: Engine) -> None:
     kernel = simulate.kick_drift if numba.get_num_threads() > 1 else simulate.kick_drift_serial
     specialize.call(kernel, e.sheared, e.frictional, e.x, e.v, e.vp, e.f, e.w, e.wp, e.tq, e.inv_mass,
                     e.inv_inertia, e.box, e.shear_rate, e.offset, 0.0, e.chunk_lo, e.vmax_chunk, e.cross_chunk,
-                    e.touch[e.step % 2])
+                    e.touch[e.step % 2], e.touch[(e.step - 1) % 2])
 
 
 def _pairs(e: Engine) -> None:

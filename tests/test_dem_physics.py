@@ -395,7 +395,8 @@ def test_the_options_a_run_does_not_use_are_not_compiled(tmp_path):
         z3, z1 = np.zeros((n, 3)), np.zeros(n)
         specialize.call(s.kick_drift_serial, True, True, z3.copy(), z3.copy(), z3.copy(), z3.copy(), z3.copy(),
                         z3.copy(), z3.copy(), z1 + 1.0, z1 + 1.0, np.ones(3), 1.0, 0.0, 1e-3,
-                        np.array([0, n]), np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(n, dtype=np.int32))
+                        np.array([0, n]), np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(n, dtype=np.int32),
+                        np.ones(n, dtype=np.int32))
         got = names(s._kick_range, 2, ("Literal[bool](True)", "Literal[bool](True)"))
         assert {"o0", "crossed", "v0n"} <= got, got
         print("ok")
@@ -517,6 +518,46 @@ def test_a_rebuild_keeps_every_particle_its_counts_forces_and_spins(combo):
         assert not np.array_equal(eng.ids, ids)
         after = [by_id(a) for a in (eng.touch[0], eng.touch[1], eng.velocities(), eng.f, eng.spins(), eng.tq)]
         assert all(np.array_equal(a, b) for a, b in zip(before, after))
+
+
+@pytest.mark.parametrize("combo", ["periodic frictional", "sheared frictional"])
+@pytest.mark.parametrize("given", [False, True])
+def test_every_spin_is_kicked_bit_for_bit_though_only_those_in_contact_are_visited(combo, given):
+    """The kick visits the spins of the particles that touched another in the last two pair loops only;
+    every particle's ω and ω_p after each step must still be those of kicking all, bitwise:
+    ω ← ω + (Δt/I) T and ω_p ← ω + ½ (Δt/I) T, with T the torque of the last pair loop. Checked per
+    particle id, step by step, fused and unfused steps and rebuilds alike, on a dense gas; with
+    ``given``, from a state that carries a torque and ω(t) ≠ ω(t − Δt/2) on particles with no contact
+    (which the engine's own states never do, and which the kick must still take)."""
+    case = make_case(n=1500, phi=0.45, e=0.7, tc_over_tf=0.1)
+    st, kw = _combination(case, initial_state(case), combo)
+    if given:
+        rng = np.random.default_rng(3)
+        n = st.n
+        omega = rng.normal(0.0, 50.0, (n, 3))
+        st = State(x=st.x, v=st.v, radius=st.radius, mass=st.mass, box=st.box, v_half=st.v.copy(),
+                   force=np.zeros((n, 3)), omega=omega, omega_half=omega + rng.normal(0.0, 1.0, (n, 3)),
+                   torque=rng.normal(0.0, 1e-9, (n, 3)))
+    eng = Engine(st, ContactParams.from_material(case.material_obj()), dt=case.dt, skin=0.1 * D, **kw)
+
+    def by_id(a):
+        out = np.empty_like(a)
+        out[eng.ids] = a
+        return out
+
+    kicked = 0
+    for _ in range(150):
+        h = by_id(eng.dt * eng.inv_inertia)[:, None]
+        a = h * by_id(eng.tq)
+        w = by_id(eng.w) + a
+        wp = w + 0.5 * a
+        idle = by_id((eng.touch[0] == 0) & (eng.touch[1] == 0))
+        eng.advance(1)
+        assert np.array_equal(by_id(eng.w), w) and np.array_equal(by_id(eng.wp), wp)
+        kicked += np.count_nonzero(~idle)
+    assert eng.n_rebuilds >= 2 and eng.n_fused >= 100
+    assert 0 < kicked < 0.9 * 150 * eng.n  # some particles were left alone, and some were not
+    assert np.abs(eng.w).max() > 0
 
 
 @pytest.mark.parametrize("n, phi", [(3000, 0.3), (1500, 0.55), (60, 0.3)])

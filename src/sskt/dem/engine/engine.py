@@ -188,6 +188,28 @@ class Engine:
             self.select_entries(math.inf)
         if state.force is None or state.v_half is None or (self.frictional and state.omega_half is None):
             self._initial_force()
+        if self.frictional:
+            self._mark_spins()
+
+    def _mark_spins(self) -> None:
+        """Mark the particles whose spins the next two kicks must take although they had no contact.
+
+        The kick leaves alone the spins of the particles with no contact in the last two pair loops
+        (:func:`sskt.dem.engine.simulate._kick_range`), which is exact when their torque is zero and
+        ω_p = ω. A state from this engine (a checkpoint, or the first forces of a fresh one) has that
+        for every particle without contact; one given otherwise (a torque, or ω(t) ≠ ω(t − Δt/2),
+        on a particle with no contact) may not. Those particles get a count of 1 in the row of the
+        pair loop before last, which only the next kick reads (then zeroes), and, where they have a
+        torque, in the last pair loop's row, which the next pair loop reads only to ask whether a
+        count exceeds 1 and the kick after the next reads: so both kicks take them, and no result
+        differs from kicking every particle.
+        """
+        s = self.step
+        torque = (self.tq != 0.0).any(axis=1)
+        odd = torque | (self.wp != self.w).any(axis=1)
+        last = self.touch[s % 2]
+        self.touch[(s + 1) % 2][odd & (last == 0)] = 1
+        last[torque & (last == 0)] = 1
 
     # ------------------------------------------------------------------ buffers
     def _alloc_list(self, capacity: int, entries: int, keep: bool) -> None:

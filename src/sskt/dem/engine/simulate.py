@@ -171,16 +171,32 @@ def max_keep_nan(m, s):
 
 @njit(**STEP_KERNEL)
 def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
-                c_next, vm, net):
+                c_next, c_last, vm, net):
     """Kick/drift particles [lo, hi) (step 1 of the module docstring).
+
+    ``c_next`` holds, on entry, the contact counts of the pair loop before last, and is zeroed for the
+    coming one; ``c_last`` holds those of the last pair loop.
 
     Returns (max(vm, max |c|²), net + upward crossings of the sliding boundary − downward ones), c the
     peculiar velocity v − γ̇ (y − L_y/2) x̂ after the kick, at the position before the drift (c = v in
     a periodic box).
+
+    Spins (``fric``) are kicked only for the particles that touched another in one of the last two
+    pair loops, about 15 % of a granular gas's. The others' are left as they are, which is what the
+    kick would give bit for bit: a particle without contact in the last pair loop has zero torque (the
+    kick before zeroed it, and no pair added to it), so ω ← ω + 0 and ω_p ← ω; and if it had no contact
+    in the one before either, ω_p already equals ω and the torque is already zero. (The one exception,
+    ω = −0.0, which the kick would turn into +0.0, changes no result.) :class:`sskt.dem.engine.engine.Engine`
+    marks the particles of a given state for which this does not hold yet. The particles to kick are
+    collected in ``c_next[lo:]`` as the loop over [lo, hi) passes them (the count of each is read
+    before its slot is overwritten), then kicked, then ``c_next[lo:hi]`` is zeroed. Streaming the spin
+    arrays (ω, ω_p, the torque, 1/I) of every particle cost more than reaching those of the few kicked,
+    and a branch per particle on the counts cost more still (benchmarks/results/README.md).
     """
     lx, ly, lz = box[0], box[1], box[2]
     jump = shear_rate * ly
     half_ly = 0.5 * ly
+    n_kick = np.uint64(lo)  # c_next[lo:n_kick]: the particles whose spins are kicked
     for i in range(np.uint64(lo), np.uint64(hi)):  # unsigned: no wraparound code (see _pair_entries)
         v0, v1, v2, p0, p1, p2 = _kicked(v, f, i, dt * inv_mass[i])
         if le is not None:
@@ -205,7 +221,20 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
         vp[i, 0] = p0
         vp[i, 1] = p1
         vp[i, 2] = p2
+        f[i, 0] = 0.0
+        f[i, 1] = 0.0
+        f[i, 2] = 0.0
         if fric is not None:
+            # without a branch: the slot n_kick ≤ i has been read (it is i or a particle before it)
+            touched = (c_last[i] | c_next[i]) != 0
+            c_next[n_kick] = np.int32(i)
+            n_kick += np.uint64(touched)
+        else:
+            c_next[i] = 0
+        vm = max_keep_nan(vm, c0 * c0 + v1 * v1 + v2 * v2)
+    if fric is not None:
+        for m in range(np.uint64(lo), n_kick):
+            i = np.uint64(c_next[m])
             o0, o1, o2, q0, q1, q2 = _kicked(w, tq, i, dt * inv_inertia[i])
             w[i, 0] = o0
             w[i, 1] = o1
@@ -216,27 +245,24 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
             tq[i, 0] = 0.0
             tq[i, 1] = 0.0
             tq[i, 2] = 0.0
-        f[i, 0] = 0.0
-        f[i, 1] = 0.0
-        f[i, 2] = 0.0
-        c_next[i] = 0
-        vm = max_keep_nan(vm, c0 * c0 + v1 * v1 + v2 * v2)
+        for i in range(np.uint64(lo), np.uint64(hi)):
+            c_next[i] = 0
     return vm, net
 
 
 @njit(parallel=True, cache=True)
 def kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt, chunk_lo,
-               vmax_chunk, cross, c_next):
+               vmax_chunk, cross, c_next, c_last):
     """Step 1: merged kick + drift + predicted velocities; returns max |c(t+Δt/2)| [m/s] (peculiar).
 
-    Zeroes ``f``, ``tq`` and ``c_next`` (the contact counts of the coming step), which
-    :func:`force_step` accumulates into; ``cross[c]`` accumulates chunk c's net upward crossings of
+    Zeroes ``f`` and ``c_next`` (the contact counts of the coming step; ``c_last`` are the last step's)
+    and leaves ``tq`` zero, which :func:`force_step` accumulates into; ``cross[c]`` accumulates chunk c's net upward crossings of
     the sliding boundary. ``offset`` is the image offset δ [m] at the new time.
     """
     nchunk = chunk_lo.shape[0] - 1
     for c in prange(nchunk):
         vmax_chunk[c], cross[c] = _kick_range(chunk_lo[c], chunk_lo[c + 1], le, fric, x, v, vp, f, w, wp, tq,
-                                              inv_mass, inv_inertia, box, shear_rate, offset, dt, c_next, 0.0,
+                                              inv_mass, inv_inertia, box, shear_rate, offset, dt, c_next, c_last, 0.0,
                                               cross[c])
     m = 0.0
     for c in range(nchunk):
@@ -537,7 +563,7 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
     for q in range(q0, fplanes[c + 1]):
         if fuse:
             vm, net = _kick_range(pstart[q], pstart[q + 1], le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
-                                  box, shear_rate, offset, dt, c_now, vm, net)
+                                  box, shear_rate, offset, dt, c_now, c_prev, vm, net)
         if q > q0:
             fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist,
                                     c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch,
@@ -938,10 +964,10 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
             c_next = touch[(step + 1) % 2]
             if par is not None:
                 vmax = kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate, offset, dt,
-                                  chunk_lo, vmax_chunk, cross_kick, c_next)
+                                  chunk_lo, vmax_chunk, cross_kick, c_next, touch[step % 2])
             else:
                 vmax = kick_drift_serial(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, shear_rate,
-                                         offset, dt, chunk_lo, vmax_chunk, cross_kick, c_next)
+                                         offset, dt, chunk_lo, vmax_chunk, cross_kick, c_next, touch[step % 2])
             if not math.isfinite(vmax):
                 return NOT_FINITE, done, step, bound, cur, pending, need, vmax, amax, mx, total, rebuilds, fused
             bound += (vmax + affine) * dt
