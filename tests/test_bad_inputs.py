@@ -787,3 +787,15 @@ def test_a_single_number_takes_the_quick_check_and_gets_the_same_answer(value):
     assert float(v.restitution(1.0)) == 1.0 and float(v.at_most("x", 2.0, 2.0)) == 2.0  # closed ends
     with pytest.raises(v.ParameterError, match=r"e = 0 is out of range: must be in \(0, 1\]"):
         v.restitution(0.0)
+
+
+def test_a_sheared_run_too_short_for_error_bars_prints_no_nan(tmp_path, capsys):
+    """A sheared run whose steady window holds too few samples for a standard error prints its means
+    without "± nan", and says why and what to change."""
+    data = _set(_set(_set(SHEAR, "run.strain", 0.05), "run.sample_every", 0.01), "flow.steady_after_strain", 0.01)
+    case = write_case(tmp_path / "case.toml", data)
+    rc, out, err = run_main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"], capsys)
+    assert rc == 0, err
+    line = next(ln for ln in out.splitlines() if ln.startswith("steady shear:"))
+    assert "nan" not in line.lower() and "T_star = " in line, line
+    assert "no error bar" in err and "sample_every" in err, err
