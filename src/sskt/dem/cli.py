@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from .._validate import ParameterError, writable_folder
+from ..reproduce.core import pm
 from .run.combination import COMBINATIONS
 
 
@@ -67,7 +68,7 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
     if m.get("T_star") is not None and "shear" in s:  # sheared run: steady reduced means ± standard errors
         e = s["stderr"]
         names = ("T_star", "p_star", "tau_star", "tau_over_p", "tDEM_over_tc")
-        click.echo("steady shear: " + ", ".join(_mean_pm(c, m[c], e.get(c)) for c in names)
+        click.echo("steady shear: " + ", ".join(f"{c} = {pm(m[c], e.get(c), 4)}" for c in names)
                    + ("" if s["shear"].get("profile", {}).get("linear", True) else "; WARNING: velocity profile not linear"))
         if any(_finite(m[c]) and not _finite(e.get(c)) for c in names):
             click.echo("sskt: note: no error bar where fewer than 2 finite samples fall in the steady window; run longer "
@@ -82,16 +83,6 @@ run_cmd.name = "run"
 
 def _finite(x) -> bool:
     return isinstance(x, (int, float)) and math.isfinite(x)
-
-
-def _mean_pm(name: str, mean, err) -> str:
-    """``name = mean ± err``; "n/a" for a mean that could not be formed (no contact ended in the
-    window, for t_DEM/t_c), no "± …" for an error that could not (fewer than 2 samples)."""
-    if not _finite(mean):
-        return f"{name} = n/a"
-    if not _finite(err):
-        return f"{name} = {mean:.4g}"
-    return f"{name} = {mean:.4g} ± {err:.2g}"
 
 
 @dem.command("compile")

@@ -201,14 +201,14 @@ class Engine:
         on a particle with no contact) may not. Those particles get a count of 1 in the row of the
         pair loop before last, which only the next kick reads (then zeroes), and, where they have a
         torque, in the last pair loop's row, which the next pair loop reads only to ask whether a
-        count exceeds 1 and the kick after the next reads: so both kicks take them, and no result
+        count exceeds 1 and the next two kicks read: so both kicks take them, and no result
         differs from kicking every particle.
         """
         s = self.step
         torque = (self.tq != 0.0).any(axis=1)
         odd = torque | (self.wp != self.w).any(axis=1)
         last = self.touch[s % 2]
-        self.touch[(s + 1) % 2][odd & (last == 0)] = 1
+        self.touch[(s + 1) % 2][odd] = 1
         last[torque & (last == 0)] = 1
 
     # ------------------------------------------------------------------ buffers

@@ -256,14 +256,14 @@ def kick_drift(le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, box, she
     """Step 1: merged kick + drift + predicted velocities; returns max |c(t+Δt/2)| [m/s] (peculiar).
 
     Zeroes ``f`` and ``c_next`` (the contact counts of the coming step; ``c_last`` are the last step's)
-    and leaves ``tq`` zero, which :func:`force_step` accumulates into; ``cross[c]`` accumulates chunk c's net upward crossings of
-    the sliding boundary. ``offset`` is the image offset δ [m] at the new time.
+    and leaves ``tq`` zero, which :func:`force_step` accumulates into; ``cross[c]`` accumulates chunk
+    c's net upward crossings of the sliding boundary. ``offset`` is the image offset δ [m] at the new time.
     """
     nchunk = chunk_lo.shape[0] - 1
     for c in prange(nchunk):
         vmax_chunk[c], cross[c] = _kick_range(chunk_lo[c], chunk_lo[c + 1], le, fric, x, v, vp, f, w, wp, tq,
-                                              inv_mass, inv_inertia, box, shear_rate, offset, dt, c_next, c_last, 0.0,
-                                              cross[c])
+                                              inv_mass, inv_inertia, box, shear_rate, offset, dt, c_next, c_last,
+                                              0.0, cross[c])
     m = 0.0
     for c in range(nchunk):
         m = max_keep_nan(m, vmax_chunk[c])
