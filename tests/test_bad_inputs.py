@@ -791,10 +791,12 @@ def test_a_single_number_takes_the_quick_check_and_gets_the_same_answer(value):
 
 def test_a_sheared_run_too_short_for_error_bars_prints_no_nan(tmp_path, capsys):
     """A sheared run whose steady window holds too few samples for a standard error prints its means
-    without "± nan", and says why and what to change."""
+    without "± nan", and says why and what to change. (Not under :func:`run_main`'s alarm: the run may
+    have to compile the sheared frictional kernels first.)"""
     data = _set(_set(_set(SHEAR, "run.strain", 0.05), "run.sample_every", 0.01), "flow.steady_after_strain", 0.01)
     case = write_case(tmp_path / "case.toml", data)
-    rc, out, err = run_main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"], capsys)
+    rc = main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"])
+    out, err = capsys.readouterr()
     assert rc == 0, err
     line = next(ln for ln in out.splitlines() if ln.startswith("steady shear:"))
     assert "nan" not in line.lower() and "T_star = " in line, line
