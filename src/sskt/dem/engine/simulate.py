@@ -159,6 +159,14 @@ def _kicked(v, f, i, h):
 
 
 @njit(inline="always", cache=True)
+def _put3(a, i, a0, a1, a2):
+    """a[i] = (a0, a1, a2), a row of an (N, 3) array."""
+    a[i, 0] = a0
+    a[i, 1] = a1
+    a[i, 2] = a2
+
+
+@njit(inline="always", cache=True)
 def max_keep_nan(m, s):
     """max(m, s), NaN as soon as either is NaN, and kept once there: a running maximum over values any
     of which may be NaN ends NaN if one was. (``m if s <= m else s`` is not that: it drops a NaN ``m``
@@ -218,12 +226,8 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
             x[i, 2] = wrap(x[i, 2] + dt * v2, lz)
         v[i, 1] = v1
         v[i, 2] = v2
-        vp[i, 0] = p0
-        vp[i, 1] = p1
-        vp[i, 2] = p2
-        f[i, 0] = 0.0
-        f[i, 1] = 0.0
-        f[i, 2] = 0.0
+        _put3(vp, i, p0, p1, p2)
+        _put3(f, i, 0.0, 0.0, 0.0)
         if fric is not None:
             # without a branch: the slot n_kick ≤ i has been read (it is i or a particle before it)
             touched = (c_last[i] | c_next[i]) != 0
@@ -236,15 +240,9 @@ def _kick_range(lo, hi, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
         for m in range(np.uint64(lo), n_kick):
             i = np.uint64(c_next[m])
             o0, o1, o2, q0, q1, q2 = _kicked(w, tq, i, dt * inv_inertia[i])
-            w[i, 0] = o0
-            w[i, 1] = o1
-            w[i, 2] = o2
-            wp[i, 0] = q0
-            wp[i, 1] = q1
-            wp[i, 2] = q2
-            tq[i, 0] = 0.0
-            tq[i, 1] = 0.0
-            tq[i, 2] = 0.0
+            _put3(w, i, o0, o1, o2)
+            _put3(wp, i, q0, q1, q2)
+            _put3(tq, i, 0.0, 0.0, 0.0)
         for i in range(np.uint64(lo), np.uint64(hi)):
             c_next[i] = 0
     return vm, net
