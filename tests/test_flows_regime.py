@@ -67,6 +67,17 @@ def test_H_exact_scales_contour_by_H_squared():
     assert contour_closed_form(0.4, 0.1, 0.7, 0.1, 0.61) / a == pytest.approx(4.0)  # ∝ 1/c^2
 
 
+def test_a_level_too_high_for_any_contour_gives_k_star_zero_not_an_overflow():
+    """k* ∝ 1/c²: past c ≈ 1e154 the square of a float overflows; k* is then 0, below every grid."""
+    a = contour_closed_form(0.4, 1e100, 0.7, 0.1, 0.61)
+    assert a > 0.0 and a == pytest.approx(contour_closed_form(0.4, 0.2, 0.7, 0.1, 0.61) * (0.2 / 1e100) ** 2)
+    assert contour_closed_form(0.4, 1e200, 0.7, 0.1, 0.61) == 0.0
+    r = regime_map(0.5, 0.7, np.linspace(0.05, 0.5, 6), KS, levels=[1e200, 0.2])
+    assert not np.isfinite(r.contours[1e200]["k_star_grid"]).any()
+    assert np.all(r.contours[1e200]["k_star_closed"] == 0.0)
+    assert np.isfinite(r.contours[0.2]["k_star_grid"]).sum() > 0
+
+
 def test_phi_c_defaults():
     assert PHI_C_DEFAULTS[0.1] == 0.61 and PHI_C_DEFAULTS[0.5] == 0.587 and PHI_C_DEFAULTS[1.0] == 0.58
     assert phi_c_default(0.0) == 0.634

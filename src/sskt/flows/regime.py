@@ -31,6 +31,7 @@ Choices (stated here because the paper leaves them implicit):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -96,7 +97,11 @@ def contour_closed_form(phi, level, e, mu, phi_c, H: str = "paper"):
     g0 = np.asarray(rdf_module.chialvo_sundaresan(phi, phi_c), dtype=float)
     T = np.asarray(shear_temperature_cs(phi, e, mu, phi_c), dtype=float)
     ln_e = np.log(e)
-    return v.scalar_or_array(12.0 * Hval**2 * np.asarray(phi) ** 2 * g0**2 * T * (np.pi**2 + ln_e**2) / level**2)
+    try:
+        level2 = level**2
+    except OverflowError:  # a Python float's ** raises past c ≈ 1e154: then k* = 0, below every grid of k*
+        level2 = math.inf
+    return v.scalar_or_array(12.0 * Hval**2 * np.asarray(phi) ** 2 * g0**2 * T * (np.pi**2 + ln_e**2) / level2)
 
 
 @dataclass
