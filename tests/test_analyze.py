@@ -324,6 +324,26 @@ def test_changing_atom_count_and_box_are_refused(tmp_path):
         list(read_frames(p))
 
 
+@pytest.mark.parametrize("bad", ["nan", "inf", "-inf", "1e400", "0", "-0.0005"])
+def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_path, bad):
+    """A non-finite mass would give NaN temperatures and a non-finite box bound a crash in the cell
+    grid; each is refused with the file, the frame and the column named."""
+    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 0.005 0.1 0 0" for i in range(3)]
+    for col, at in [("radius", 2), ("mass", 3)]:
+        bad_rows = [r.split() for r in rows]
+        bad_rows[1][at] = bad
+        text = (HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius mass x y z vx vy vz\n"
+                + "".join(" ".join(r) + "\n" for r in bad_rows))
+        p = _write(tmp_path / f"{col}.dump", text)
+        with pytest.raises(TrajectoryError, match=rf"{col}\.dump, frame 0 \(step 0\): {col} must be a finite "
+                                                  rf"number > 0 .*atom line 2 "):
+            analyze(p, material=LAW, dt=1e-6, progress=False)
+    if bad not in ("0", "-0.0005"):
+        p = _write(tmp_path / "b.dump", _frame(0, 3).replace("0 0.01\n0 0.01\n0 0.01", f"0 0.01\n0 {bad}\n0 0.01"))
+        with pytest.raises(TrajectoryError, match=r"frame 0 \(step 0\): box bounds must be finite"):
+            analyze(p, material=LAW, dt=1e-6, progress=False)
+
+
 def test_box_that_does_not_match_the_case(tmp_path):
     case = _case(n=3, phi=0.01)
     p = _write(tmp_path / "c.dump", _frame(0, 3))

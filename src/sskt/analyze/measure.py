@@ -82,6 +82,15 @@ class Particles(State):
             self.v[:, 0] -= self.rows * shear_rate * self.box[1]
 
 
+def _positive_finite(a: np.ndarray, name: str, unit: str, where: str) -> None:
+    """Refuse a per-atom column with a value that is not a finite number > 0 (naming the first such)."""
+    bad = ~((a > 0) & np.isfinite(a))
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise TrajectoryError(f"{where}: {name} must be a finite number > 0 [{unit}]; atom line {k + 1} of the "
+                              f"frame has {float(a[k]):.6g}")
+
+
 def _pick(frame: Frame, groups) -> tuple[str, ...] | None:
     for g in groups:
         if all(c in frame.columns for c in g):
@@ -111,12 +120,10 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
         radius = 0.5 * cols["diameter"] * units.length
     else:
         raise TrajectoryError(f"{where}: no particle size (column radius or diameter); the frame has {' '.join(cols)}")
-    if np.any(~(radius > 0)):
-        raise TrajectoryError(f"{where}: radius must be > 0 (smallest {float(np.min(radius)):.6g} m)")
+    _positive_finite(radius, "radius", "m", where)
     if "mass" in cols:
         mass = cols["mass"] * units.mass
-        if np.any(~(mass > 0)):
-            raise TrajectoryError(f"{where}: mass must be > 0 (smallest {float(np.min(mass)):.6g} kg)")
+        _positive_finite(mass, "mass", "kg", where)
     elif rho is not None:
         mass = rho * 4.0 / 3.0 * math.pi * radius**3
     else:

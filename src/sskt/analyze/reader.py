@@ -253,6 +253,8 @@ def _lammps_box(fh, key: str, where: str):
             raise TrajectoryError(f"{where}: the {axis} box bounds line needs {3 if triclinic else 2} numbers, "
                                   f"has {len(rows[-1])}")
     b = np.array(rows)
+    if not np.all(np.isfinite(b)):
+        raise TrajectoryError(f"{where}: box bounds must be finite numbers, the dump has {b.tolist()}")
     tilt = b[:, 2].copy() if triclinic else np.zeros(3)
     xy, xz, yz = tilt
     lo = b[:, 0].copy()
@@ -336,6 +338,8 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         if abs(lat[0, 1]) + abs(lat[0, 2]) + abs(lat[1, 2]) > 1e-12 * float(np.abs(lat).max()):
             raise TrajectoryError(f"{where}: the cell is not in LAMMPS' restricted triclinic form (a along x, "
                                   f"b in the xy plane): Lattice={info['lattice']!r}")
+        if not np.all(np.isfinite(lat)):
+            raise TrajectoryError(f"{where}: Lattice must hold 9 finite numbers, got {info['lattice']!r}")
         lengths = np.array([lat[0, 0], lat[1, 1], lat[2, 2]])
         if np.any(lengths <= 0):
             raise TrajectoryError(f"{where}: Lattice gives non-positive edge lengths {lengths.tolist()}")
@@ -346,8 +350,8 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         except ValueError:
             text = comment.decode(errors="replace").strip()[:120]
             raise TrajectoryError(f"{where}: Origin= or Time= is not numeric: {text!r}") from None
-        if lo.shape != (3,):
-            raise TrajectoryError(f"{where}: Origin must hold 3 numbers, got {info['origin']!r}")
+        if lo.shape != (3,) or not np.all(np.isfinite(lo)):
+            raise TrajectoryError(f"{where}: Origin must hold 3 finite numbers, got {info['origin']!r}")
         spec = info.get("properties", "species:S:1:pos:R:3")
         names, usecols, ncols = _xyz_properties(spec, where)
         data = _atoms(fh, n, ncols, usecols, where)
