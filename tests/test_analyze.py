@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sskt import Material
+from sskt import Material, ParameterError
 from sskt.analyze import TrajectoryError, analyze, read_frames
 from sskt.analyze.core import mser_start
 from sskt.cli import main
@@ -355,6 +355,21 @@ def test_no_time_and_no_dt_asks_for_dt(tmp_path):
     p = _write(tmp_path / "d.dump", _frame(0, 3) + _frame(10, 3))
     with pytest.raises(TrajectoryError, match="give dt"):
         analyze(p, material=LAW, progress=False)
+
+
+@pytest.mark.parametrize("given, match", [({"dt": -1e-6}, r"dt = -1e-06 is out of range: must be > 0 \[s\]"),
+                                          ({"dt": 0.0}, r"dt = 0 is out of range"),
+                                          ({"material": {**LAW, "d": 0.0}}, r"d = 0 is out of range"),
+                                          ({"material": {**LAW, "d": -1e-3}}, r"d = -0.001 is out of range"),
+                                          ({"material": {**LAW, "rho": 0.0}}, r"rho = 0 is out of range")])
+def test_a_time_step_size_or_density_out_of_range_is_refused_though_the_file_could_do_without(tmp_path, given,
+                                                                                           match):
+    """The frames carry times and sizes, so dt and d are not needed here; given out of range they are still
+    refused (d = 0 was taken as 'not given', a negative dt ignored)."""
+    p = _write(tmp_path / "g.dump", _frame(0, 3).replace("ITEM: TIMESTEP", "ITEM: TIME\n0.0\nITEM: TIMESTEP"))
+    kw = {"material": LAW, **given}
+    with pytest.raises(ParameterError, match=match):
+        analyze(p, progress=False, **kw)
 
 
 def test_contact_law_never_guessed(tmp_path):

@@ -21,7 +21,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .._validate import ParameterError
+from .._validate import ParameterError, magnitude, positive
 from ..dem.run.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 from ..dem.engine.quantity import block_average
 from ..dem.run.columns import SHEAR_COLUMNS
@@ -138,6 +138,9 @@ def _resolve_material(material, case) -> tuple[dict, object]:
     if unknown:
         raise ParameterError(f"material: unknown key(s) {', '.join(sorted(unknown))}; the keys are d [m], rho [kg/m^3], "
                              "k [N/m], e [-], mu [-]")
+    for key, unit in (("d", "[m]"), ("rho", "[kg/m^3]")):
+        if law.get(key) is not None:
+            magnitude(key, law[key], unit)
     missing = [k for k in CONTACT_LAW if law.get(k) is None]
     if missing:
         raise ParameterError(f"the contact law's parameters are not given: {', '.join(missing)} (k [N/m], e [-], "
@@ -184,6 +187,8 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         raise ParameterError(f"profile = {profile!r} is unknown: use 'box' or 'fit'")
     if not 0 < tolerance < 10:
         raise ParameterError(f"tolerance = {tolerance!r} is out of range: must be in (0, 10)")
+    if dt is not None:
+        positive("dt", dt, "[s]")
     if out is not None:
         out = Path(out)
         if out.exists() and not out.is_dir():
