@@ -524,6 +524,29 @@ def test_a_later_os_error_is_one_line_naming_the_path(tmp_path, capsys, monkeypa
     assert_one_line(rc, err, 1, [where, "No space left on device"])
 
 
+# ---------------------------------------------------------------------------- a run's folder is not replaced unasked
+def test_a_fresh_run_into_the_folder_of_another_run_is_refused_unless_overwrite(tmp_path, capsys):
+    """A finished run's results, or a checkpoint that --resume would continue, are not replaced by a fresh
+    run into the same folder unless --overwrite is given (main() directly: no 60 s alarm over the compile)."""
+    case = write_case(tmp_path / "case.toml", BASE)
+    other = write_case(tmp_path / "other.toml", _set(BASE, "system.seed", 2))
+    out = tmp_path / "o"
+    assert main(["dem", "run", str(case), "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    rc, _, err = run_main(["dem", "run", str(other), "--out", str(out), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, ["--out", "finished run", "summary.json", "--overwrite"])
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    (out / "summary.json").unlink()  # as a run killed after its last checkpoint leaves it
+    assert (out / "checkpoint.npz").is_file()
+    rc, _, err = run_main(["dem", "run", str(other), "--out", str(out), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, ["interrupted run", "checkpoint.npz", f"--resume {out}", "--overwrite"])
+    rc, _, err = run_main(["dem", "run", str(other), "--out", str(out), "--quiet", "--overwrite"], capsys)
+    assert rc == 0, err
+    assert "seed = 2" in (out / "case.resolved.toml").read_text()
+    assert (out / "summary.json").is_file()
+
+
 # ---------------------------------------------------------------------------- long runs need --yes
 def test_a_run_beyond_the_step_limit_needs_yes(tmp_path, capsys):
     from sskt.dem import case_from_dict

@@ -31,8 +31,10 @@ def dem() -> None:
               help="--backend lammps: also measure contact events (collision rate, durations; 1 rank, slower)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 @click.option("--yes", is_flag=True, help="run even if longer than the step limit (10^8 steps) without asking")
+@click.option("--overwrite", is_flag=True,
+              help="start afresh in a folder that holds a finished run or a checkpoint (they are replaced)")
 def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threads: int | None, backend: str,
-            np_ranks: int, track_contacts: bool, quiet: bool, yes: bool) -> None:
+            np_ranks: int, track_contacts: bool, quiet: bool, yes: bool, overwrite: bool) -> None:
     """Run CASE_FILE (TOML); write series.csv, summary.json, case.resolved.toml, run.log and checkpoints."""
     from .run.case import load_case
     from .run.runner import run
@@ -57,6 +59,8 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
         if backend != "lammps" and (np_ranks != 1 or track_contacts):
             raise ParameterError("--np and --track-contacts need --backend lammps")
         writable_folder(folder, "--out" if out is not None else f"{case_file}: [output] folder")
+        if not overwrite:
+            _refuse_to_replace(folder, "--out" if out is not None else f"{case_file}: [output] folder")
         res = run(case, out=folder, progress=not quiet, threads=threads, backend=backend, backend_options=opts,
                   confirm=yes)
         out = folder
@@ -79,6 +83,20 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
 
 
 run_cmd.name = "run"
+
+
+def _refuse_to_replace(folder: Path, what: str) -> None:
+    """A fresh run would replace what a run left in ``folder``: refuse a finished run's results and a
+    checkpoint (an interrupted run, which ``--resume`` continues) unless ``--overwrite`` is given."""
+    from .run.checkpoint import CURRENT, PREVIOUS
+
+    if (folder / "summary.json").is_file():
+        raise ParameterError(f"{what} {folder} holds the results of a finished run (summary.json): give another "
+                             "folder, or --overwrite to replace them")
+    held = [name for name in (CURRENT, PREVIOUS) if (folder / name).is_file()]
+    if held:
+        raise ParameterError(f"{what} {folder} holds an interrupted run ({held[0]}): continue it with "
+                             f"'sskt dem run --resume {folder}', or give --overwrite to start afresh")
 
 
 def _finite(x) -> bool:
