@@ -344,6 +344,22 @@ def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_
             analyze(p, material=LAW, dt=1e-6, progress=False)
 
 
+def test_a_gz_that_is_not_gzip_or_is_cut_short_is_refused_naming_the_file(tmp_path):
+    import gzip
+
+    p = _write(tmp_path / "a.dump.gz", "ITEM: TIMESTEP\n0\n")  # a text file with a .gz name
+    with pytest.raises(TrajectoryError, match=r"a\.dump\.gz: not a readable gzip file"):
+        list(read_frames(p))
+    whole = gzip.compress(("".join(_frame(10 * k, 200) for k in range(40))).encode())
+    cut = tmp_path / "b.dump.gz"
+    cut.write_bytes(whole[: len(whole) // 2])
+    with pytest.raises(TrajectoryError, match=r"b\.dump\.gz, frame \d+: (the gzip data cannot be read|truncated)"):
+        list(read_frames(cut))
+    good = tmp_path / "c.dump.gz"
+    good.write_bytes(whole)
+    assert len(list(read_frames(good))) == 40
+
+
 def test_box_that_does_not_match_the_case(tmp_path):
     case = _case(n=3, phi=0.01)
     p = _write(tmp_path / "c.dump", _frame(0, 3))

@@ -26,6 +26,7 @@ from __future__ import annotations
 import gzip
 import itertools
 import shlex
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -101,11 +102,18 @@ def _open(path: Path):
     return gzip.open(path, "rb") if path.suffix == ".gz" else open(path, "rb", buffering=1 << 20)
 
 
+#: what reading a ``.gz`` that is not (or no longer) gzip data raises
+_GZIP_ERRORS = (gzip.BadGzipFile, EOFError, zlib.error)
+
+
 def detect_format(path: str | Path) -> str:
     """``"lammps"`` or ``"xyz"`` from the first line of the file."""
     path = Path(path)
-    with _open(path) as fh:
-        first = fh.readline().strip()
+    try:
+        with _open(path) as fh:
+            first = fh.readline().strip()
+    except _GZIP_ERRORS as exc:
+        raise TrajectoryError(f"{path}: not a readable gzip file ({exc})") from None
     if first.startswith(b"ITEM:"):
         return "lammps"
     if first.isdigit():
@@ -162,12 +170,16 @@ def _frames(path: Path, progress, parse) -> Iterator[Frame]:
     index = 0
     with _open(path) as fh:
         while True:
-            line = fh.readline()
-            if not line:
-                return
-            if not line.strip():
-                continue
-            yield parse(fh, line, index, path)
+            try:
+                line = fh.readline()
+                if not line:
+                    return
+                if not line.strip():
+                    continue
+                frame = parse(fh, line, index, path)
+            except _GZIP_ERRORS as exc:  # a .gz cut short or corrupt after its start
+                raise TrajectoryError(f"{path}, frame {index}: the gzip data cannot be read on ({exc})") from None
+            yield frame
             if progress is not None:
                 progress(fh.tell())
             index += 1
@@ -186,14 +198,14 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
                 raise TrajectoryError(f"{where}: expected an 'ITEM:' line, got {item[:60]!r}")
             key = item[5:].strip()
             if key.startswith("TIMESTEP"):
-                step = _int(_header_line(fh, where, "the time step"), where, "TIMESTEP")
+                step = _int(_header_line(fh, where, "the time step"), where, "ITEM: TIMESTEP")
                 where = f"{path}, frame {index} (step {step})"
             elif key.startswith("TIME"):
-                time = _float(_header_line(fh, where, "the time"), where, "TIME")
+                time = _float(_header_line(fh, where, "the time"), where, "ITEM: TIME")
             elif key.startswith("UNITS"):
                 units[0] = _header_line(fh, where, "the units")
             elif key.startswith("NUMBER OF ATOMS"):
-                n = _int(_header_line(fh, where, "the number of atoms"), where, "NUMBER OF ATOMS")
+                n = _int(_header_line(fh, where, "the number of atoms"), where, "ITEM: NUMBER OF ATOMS")
             elif key.startswith("BOX BOUNDS"):
                 lo, hi, tilt = _lammps_box(fh, key, where)
             elif key.startswith("ATOMS"):
@@ -225,14 +237,14 @@ def _int(text: str, where: str, what: str) -> int:
     try:
         return int(text.split()[0])
     except (ValueError, IndexError):
-        raise TrajectoryError(f"{where}: ITEM: {what} is not an integer: {text[:60]!r}") from None
+        raise TrajectoryError(f"{where}: {what} is not an integer: {text[:60]!r}") from None
 
 
 def _float(text: str, where: str, what: str) -> float:
     try:
         return float(text.split()[0])
     except (ValueError, IndexError):
-        raise TrajectoryError(f"{where}: ITEM: {what} is not a number: {text[:60]!r}") from None
+        raise TrajectoryError(f"{where}: {what} is not a number: {text[:60]!r}") from None
 
 
 def _lammps_box(fh, key: str, where: str):
