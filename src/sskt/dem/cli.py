@@ -58,9 +58,10 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
         opts = {"np": np_ranks, "track_contacts": track_contacts} if backend == "lammps" else None
         if backend != "lammps" and (np_ranks != 1 or track_contacts):
             raise ParameterError("--np and --track-contacts need --backend lammps")
-        writable_folder(folder, "--out" if out is not None else f"{case_file}: [output] folder")
+        label = "--out" if out is not None else f"{case_file}: [output] folder"
+        writable_folder(folder, label)
         if not overwrite:
-            _refuse_to_replace(folder, "--out" if out is not None else f"{case_file}: [output] folder")
+            _refuse_to_replace(folder, label)
         res = run(case, out=folder, progress=not quiet, threads=threads, backend=backend, backend_options=opts,
                   confirm=yes)
         out = folder
