@@ -139,6 +139,9 @@ def derived_rows() -> list[tuple[str, dict, list[str]]]:
         rows.append((f"etat_over_etan={r:g} with friction", _set(fric, "contact.etat_over_etan", r),
                      ["[contact] etat_over_etan", "must be in"]))
     rows.append(("kt_over_kn=inf with friction", _set(fric, "contact.kt_over_kn", math.inf), ["[contact] kt_over_kn"]))
+    for r in (1e-7, 1e-200, 1e-300):  # the spring reset at the Coulomb limit, ~1/k_t, would overflow below ~1e-150
+        rows.append((f"kt_over_kn={r:g} with friction", _set(fric, "contact.kt_over_kn", r),
+                     ["[contact] kt_over_kn", "range", "1e-06"]))
     rows.append(("average_after beyond the end", _set(BASE, "run.average_after", 1.0),
                  ["[run] average_after", "end of the run", "t_end"]))
     rows.append(("average_after past the last sample", _set(BASE, "run.average_after", 1.001e-3), ["[run] average_after"]))

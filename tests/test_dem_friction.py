@@ -264,6 +264,20 @@ def test_frictional_shear_resumes_bit_identically(tmp_path):
     assert 0 < s["sliding_fraction"] < 1 and s["T_r"] > 0 and s["coordination"] > 0
 
 
+def test_the_softest_tangential_spring_allowed_runs_to_the_end_with_finite_results(tmp_path):
+    """At [contact] kt_over_kn = KT_OVER_KN_MIN the spring the Coulomb cap leaves, −(F_t + η_t v_t)/k_t, is 10⁶
+    times longer than at k_t = k; the run still ends with every sampled quantity finite (the first sample's
+    sliding fraction aside, 0/0 before the first contact), and slides."""
+    from sskt.dem.run.limits import KT_OVER_KN_MIN
+
+    case = case_from_dict({**frictional_case(mu=0.5).model_dump(), "contact": {"kt_over_kn": KT_OVER_KN_MIN}})
+    res = run(case, progress=False, out=tmp_path)
+    for c in ("T_k", "T_e", "p", "tau_xy", "T_r", "sliding_fraction"):
+        assert np.all(np.isfinite(res.series[c][1:])), c
+    m = res.summary["mean"]
+    assert m["sliding_fraction"] > 0 and m["T_r"] > 0 and m["p"] > 0
+
+
 @pytest.mark.parametrize("poly", [False, True])
 def test_frictional_shear_energy_balance(poly):
     """Frictional sheared run: shear work = Δ(kinetic + rotational + elastic) + dissipation (2 %); with

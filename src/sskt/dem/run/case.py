@@ -47,7 +47,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from ..._validate import SI_MAX, SI_MIN, ParameterError, read_toml
 from ...theory.material import Material
-from .limits import MAX_STEPS, check_initial_speed, friction_resolution
+from .limits import KT_OVER_KN_MIN, MAX_STEPS, check_initial_speed, friction_resolution
 from ...theory.scales import stiffness_from_reduced
 
 #: Highest solid fraction the initialiser can reach with a disordered packing.
@@ -124,7 +124,8 @@ class FlowSection(_Section):
 
 class ContactSection(_Section):
     clip_attractive: bool = Field(default=False, description="clip the attractive dashpot force to zero")
-    kt_over_kn: float = Field(default=2.0 / 7.0, gt=0, le=SI_MAX, description="tangential/normal stiffness ratio")
+    kt_over_kn: float = Field(default=2.0 / 7.0, ge=KT_OVER_KN_MIN, le=SI_MAX,
+                             description="tangential/normal stiffness ratio")
     etat_over_etan: float = Field(default=0.5, ge=0, le=SI_MAX, description="tangential/normal damping ratio")
 
 

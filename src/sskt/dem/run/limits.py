@@ -25,6 +25,11 @@ from pathlib import Path
 from ..._validate import ParameterError
 from ..engine.guard import FRICTION_OMEGA_DT, check_overlaps, check_state, speed_limit, tangential_rates
 
+#: Smallest tangential/normal stiffness ratio. At the Coulomb limit the spring is reset to
+#: ξ_t = −(F_t + η_t v_t)/k_t (:mod:`sskt.dem.engine.friction`), so its length grows as 1/k_t while the
+#: force k_t ξ_t stays bounded; below about 10⁻¹⁵⁰ its square overflows and the run ends in NaN. A spring
+#: a millionth as stiff as the normal one carries no force that matters, and nothing overflows above it.
+KT_OVER_KN_MIN = 1e-6
 #: Steps a run may take without confirmation.
 STEP_LIMIT = 100_000_000
 #: Steps no run may take (2^53: the last integer a float64 step index or time holds exactly).
@@ -85,7 +90,8 @@ def friction_resolution(case) -> str | None:
     if not w_t < FRICTION_OMEGA_DT:
         r_max = r * (FRICTION_OMEGA_DT / w_t) ** 2
         return (f"[contact] kt_over_kn = {r:.4g} (tangential/normal stiffness ratio): the tangential spring oscillates "
-                f"{w_t:.3g} rad per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in (0, {r_max:.4g}] "
+                f"{w_t:.3g} rad per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in "
+                f"[{KT_OVER_KN_MIN:g}, {r_max:.4g}] "
                 f"at [run] dt_per_contact = {case.run.dt_per_contact:g} (raise it for stiffer tangential springs)")
     if not w_d < FRICTION_OMEGA_DT:
         re_max = re * FRICTION_OMEGA_DT / w_d
