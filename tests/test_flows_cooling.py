@@ -127,6 +127,9 @@ M = Material(d=1e-3, rho=2500.0, k=1e3, e=0.8)
 BAD = [
     (dict(model="sskt", phi=0.3, T_k0=-1.0, tau=[0, 1], material=M), "T_k0"),
     (dict(model="sskt", phi=0.3, T_k0=0.0, tau=[0, 1], material=M), "T_k0"),
+    # above 1e30 m^2/s^2 the elastic temperature, ∝ T_k^{3/2}, overflows (a NaN once, not a refusal)
+    (dict(model="sskt", phi=0.3, T_k0=1.1e30, tau=[0, 1], material=M), r"T_k0 = 1.1e\+30 .*\(0, 1e\+30\]"),
+    (dict(model="sskt", phi=0.3, T_k0=1e300, tau=[0, 1], material=M), "T_k0"),
     (dict(model="sskt", phi=0.7, T_k0=1e-2, tau=[0, 1], material=M), "phi"),
     (dict(model="sskt", phi=[0.2, 0.3], T_k0=1e-2, tau=[0, 1], material=M), "phi"),
     (dict(model="sskt", phi=0.3, T_k0=1e-2, tau=[1, 0], material=M), "non-decreasing"),
@@ -145,3 +148,13 @@ BAD = [
 def test_invalid_inputs(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         homogeneous_cooling(**kwargs)
+
+
+def test_the_hottest_start_allowed_gives_finite_temperatures():
+    """T_k0 = 1e30 m^2/s^2: kinetic theory follows Haff's law; SSKT, at t_c/t_f ~ 1e15, barely cools in τ."""
+    tau = [0.0, 1.0, 20.0]
+    kt = homogeneous_cooling("classical", 0.3, 1e30, tau=tau, material=M)
+    assert kt.theta == pytest.approx(haff_theta(np.array(tau)), rel=1e-6)
+    soft = homogeneous_cooling("sskt", 0.3, 1e30, tau=tau, material=M)
+    assert np.all(np.isfinite(soft.T_e)) and soft.kappa0 > 1e14
+    assert np.all(np.diff(soft.theta) <= 0) and 1.0 - soft.theta[-1] < 1e-6

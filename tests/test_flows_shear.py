@@ -132,6 +132,20 @@ def test_invalid_inputs(kwargs, match):
         steady_shear(**kwargs)
 
 
+@pytest.mark.parametrize("name", ["classical", "berzi-jenkins", "sskt"])
+def test_dilute_limit_holds_down_to_where_float64_underflows_then_phi_is_refused_by_name(name):
+    """T* is φ-independent in the dilute limit down to φ = 1e-150 (Γ and τ ∝ φ², both still normal floats
+    at d = 1 mm); at φ = 1e-170 both underflow to 0 and the 0/0 balance is refused naming phi, not a NaN."""
+    mat = Material.from_k_star(d=1e-3, rho=2500.0, k_star=1e3, shear_rate=1.0, e=0.7)
+    t = [float(steady_shear(name, phi, 1.0, material=mat).T_star) for phi in (1e-8, 1e-80, 1e-150)]
+    assert np.isfinite(t).all() and t[1] == pytest.approx(t[0], rel=1e-6) and t[2] == pytest.approx(t[0], rel=1e-6)
+    for kw in ({}, {"T_k": 1e-3}):
+        with pytest.raises(ParameterError, match=r"phi = 1e-170.*dissipation.*shear stress"):
+            steady_shear(name, 1e-170, 1.0, material=mat, **kw)
+    with pytest.raises(ParameterError, match=r"phi = 1e-200"):
+        steady_shear(name, np.array([0.3, 1e-200]), 1.0, material=mat)
+
+
 def test_elastic_with_measured_temperature_works():
     r = steady_shear("sskt", 0.3, 1.0, material=Material(1.0, 1.0, 1e3, 1.0), T_k=0.2)
     assert np.isfinite(float(r.p)) and float(r.balance_residual) == -1.0  # nothing dissipates

@@ -157,7 +157,7 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
 def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_points, rdf, phi_c, J, out):
     """Homogeneous cooling T_k(t) of several models (paper Figs. 8-9); theta vs rescaled time."""
     material = Material(d=d, rho=rho, k=k, e=e, mu=mu)
-    v.positive("T_k0", T_k0, "[m^2/s^2]")
+    v.in_range("T_k0", T_k0, 0.0, v.SI_MAX, high_open=False, unit="[m^2/s^2]")
     v.positive("tau_max", tau_max)
     built = build_models(material, names(model_names), rdf, phi_c, J)
     v.writable_folder(out)

@@ -192,6 +192,29 @@ def _balance(model: KineticModel, phi, T_k, ell, rate):
     return model.dissipation(phi, T_k) / ell / (model.shear_stress(phi, T_k, rate) * rate) - 1.0
 
 
+def _checked_balance(model: KineticModel, phi, T_k, ell, rate) -> np.ndarray:
+    """:func:`_balance`, refusing the states where it is not a number (ParameterError naming φ).
+
+    Both Γ and τ scale as φ² in the dilute limit, so far below any φ of interest (φ ≲ 1e-150 at
+    laboratory scales) both underflow to 0 and their ratio, finite in exact arithmetic, is 0/0.
+    """
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        res = np.asarray(_balance(model, phi, T_k, ell, rate), dtype=float)
+    bad = ~np.isfinite(res)
+    if np.any(bad):
+        k = np.flatnonzero(np.broadcast_to(bad, np.shape(res)))[0]
+        ph = float(np.broadcast_to(phi, np.shape(res)).flat[k])
+        Tk = float(np.broadcast_to(T_k, np.shape(res)).flat[k])
+        with np.errstate(all="ignore"):
+            gam = float(np.broadcast_to(model.dissipation(ph, Tk), ()))
+            tau = float(np.broadcast_to(model.shear_stress(ph, Tk, rate), ()))
+        raise v.ParameterError(
+            f"phi = {ph:.4g}: the {model.name} model's dissipation ({gam:.4g} W/m^3) and shear stress ({tau:.4g} Pa) "
+            f"at T_k = {Tk:.4g} m^2/s^2 do not give a steady-shear balance in float64 (both scale as phi^2 and "
+            "underflow at very small phi, or overflow at extreme scales); choose a larger phi")
+    return res
+
+
 def steady_shear(
     model,
     phi,
@@ -263,7 +286,7 @@ def steady_shear(
         Tk = np.asarray(temperature_from_reduced(c.steady_shear_temperature(J, mat.e, ell), mat.d, rate), dtype=float)
         # Newton in ln T_k on the model's own balance (no-op when f/f_KT cancels, as in Table 1)
         for _ in range(50):
-            res = np.asarray(_balance(model, phi_arr, Tk, ell, rate), dtype=float)
+            res = _checked_balance(model, phi_arr, Tk, ell, rate)
             if np.all(np.abs(res) < 1e-12):
                 break
             h = 1e-6
@@ -275,7 +298,7 @@ def steady_shear(
     else:
         Tk = np.asarray(v.positive("T_k", T_k, "[m^2/s^2]"), dtype=float) * np.ones_like(phi_arr)
         given = True
-    res = np.asarray(_balance(model, phi_arr, Tk, ell, rate), dtype=float)
+    res = _checked_balance(model, phi_arr, Tk, ell, rate)
     p = np.asarray(model.pressure(phi_arr, Tk), dtype=float)
     tau = np.asarray(model.shear_stress(phi_arr, Tk, rate), dtype=float)
     return ShearResult(
