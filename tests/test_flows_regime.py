@@ -1,5 +1,7 @@
 """Regime maps: grid contours equal the closed form; T_e/T_k ∝ k*^-1/2; Chialvo–Sundaresan inputs."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -67,8 +69,9 @@ def test_H_exact_scales_contour_by_H_squared():
     assert contour_closed_form(0.4, 0.1, 0.7, 0.1, 0.61) / a == pytest.approx(4.0)  # ∝ 1/c^2
 
 
-def test_a_level_too_high_for_any_contour_gives_k_star_zero_not_an_overflow():
-    """k* ∝ 1/c²: past c ≈ 1e154 the square of a float overflows; k* is then 0, below every grid."""
+def test_a_level_too_high_or_low_for_any_contour_gives_k_star_zero_or_inf_not_an_overflow():
+    """k* ∝ 1/c²: past c ≈ 1e154 the square of a float overflows; k* is then 0, below every grid. Below
+    c ≈ 1e-154 it underflows to 0; k* is then inf, above every grid, with no NumPy warning."""
     a = contour_closed_form(0.4, 1e100, 0.7, 0.1, 0.61)
     assert a > 0.0 and a == pytest.approx(contour_closed_form(0.4, 0.2, 0.7, 0.1, 0.61) * (0.2 / 1e100) ** 2)
     assert contour_closed_form(0.4, 1e200, 0.7, 0.1, 0.61) == 0.0
@@ -76,6 +79,12 @@ def test_a_level_too_high_for_any_contour_gives_k_star_zero_not_an_overflow():
     assert not np.isfinite(r.contours[1e200]["k_star_grid"]).any()
     assert np.all(r.contours[1e200]["k_star_closed"] == 0.0)
     assert np.isfinite(r.contours[0.2]["k_star_grid"]).sum() > 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert contour_closed_form(0.4, 1e-200, 0.7, 0.1, 0.61) == np.inf
+        r = regime_map(0.5, 0.7, np.linspace(0.05, 0.5, 6), KS, levels=[1e-200])
+    assert not np.isfinite(r.contours[1e-200]["k_star_grid"]).any()
+    assert np.all(r.contours[1e-200]["k_star_closed"] == np.inf)
 
 
 def test_phi_c_defaults():

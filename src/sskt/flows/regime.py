@@ -101,7 +101,9 @@ def contour_closed_form(phi, level, e, mu, phi_c, H: str = "paper"):
         level2 = level**2
     except OverflowError:  # a Python float's ** raises past c ≈ 1e154: then k* = 0, below every grid of k*
         level2 = math.inf
-    return v.scalar_or_array(12.0 * Hval**2 * np.asarray(phi) ** 2 * g0**2 * T * (np.pi**2 + ln_e**2) / level2)
+    # below c ≈ 1e-154 the square underflows to 0: k* = inf, above every grid of k* (no division warning)
+    with np.errstate(divide="ignore"):
+        return v.scalar_or_array(12.0 * Hval**2 * np.asarray(phi) ** 2 * g0**2 * T * (np.pi**2 + ln_e**2) / level2)
 
 
 @dataclass
