@@ -109,6 +109,7 @@ def case_rows() -> list[tuple[str, dict, list[str]]]:
         for name, bad in {"number": 1, "bool": True}.items():
             rows.append((f"{dotted}={name}", _set(BASE, dotted, bad), [f"[{sec}] {key}"]))
     rows.append(("flow.kind=unknown", _set(BASE, "flow.kind", "couette"), ["[flow] kind"]))
+    rows.append(("output.folder=empty", _set(BASE, "output.folder", ""), ["[output] folder", "at least 1 character"]))
     rows.append(("output.trajectory_format=unknown", _set(BASE, "output.trajectory_format", "vtk"),
                  ["[output] trajectory_format"]))
     # keys and sections
@@ -262,6 +263,10 @@ SWEEP_ROWS = [
     ("grid value not a list", {"grid": {"system.phi": 0.1}}, ["[grid]", "list"]),
     ("grid empty list", {"grid": {"system.phi": []}}, ["[grid]", "list"]),
     ("grid unknown key", {"grid": {"system.radius": [1.0]}}, ["[grid] point", "[system] radius"]),
+    ("folder empty", {"sweep": {"folder": ""}}, ["[sweep] folder", "at least 1 character"]),
+    # one case twice would run twice, into one folder (or two folders of the same case)
+    ("grid value twice", {"grid": {"system.phi": [0.1, 0.2, 0.1]}}, ["[grid]", "'system.phi'", "0.1", "more than once"]),
+    ("grid int and float", {"grid": {"system.n_particles": [300, 300.0]}}, ["[grid] points", "the same case"]),
     ("base case missing", {"base": {"case": "nope.toml"}}, ["[base] case file", "nope.toml", "does not exist"]),
     ("too long without --yes", {"grid": {"run.duration": [1e-3, 1e3]}}, ["[grid] point", "--yes", "steps"]),
     ("folder under a file", {"sweep": {"folder": "/etc/hostname/sw"}}, ["[sweep] folder", "/etc/hostname"]),

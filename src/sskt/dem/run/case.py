@@ -109,7 +109,7 @@ class RunSection(_Section):
 
 
 class OutputSection(_Section):
-    folder: str = Field(default="runs/case", description="output folder")
+    folder: str = Field(default="runs/case", min_length=1, description="output folder")
     trajectory_every: float = Field(default=0.0, ge=0, description="trajectory dump interval [s] (0: none)")
     trajectory_format: Literal["lammps", "xyz"] = "lammps"
     checkpoint_every: float = Field(default=0.0, ge=0, description="checkpoint interval [s] (0: end only)")

@@ -53,7 +53,7 @@ __all__ = ["SweepSpec", "SweepPoint", "load_sweep", "expand", "run_sweep", "swee
 
 class SweepSection(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)  # types as in case files: no coercion
-    folder: str = Field(default="runs/sweep", description="sweep folder")
+    folder: str = Field(default="runs/sweep", min_length=1, description="sweep folder")
     workers: int = Field(default=1, ge=1, description="worker processes")
     backend: Literal["builtin", "lammps"] = "builtin"
     np: int = Field(default=1, ge=1, description="MPI ranks per case (lammps)")
@@ -121,6 +121,12 @@ def sweep_from_dict(data: dict, source: str = "sweep", root: Path | None = None)
             raise ParameterError(f"{source}: [grid] key {key!r} must be 'section.key' (e.g. 'system.phi')")
         if not isinstance(vals, list) or not vals:
             raise ParameterError(f"{source}: [grid] {key!r} must be a non-empty list of values")
+        seen = set()
+        for val in vals:  # a value twice would be one case run twice, into the same folder
+            rep = json.dumps(val, sort_keys=True, default=str)
+            if rep in seen:
+                raise ParameterError(f"{source}: [grid] {key!r} lists {rep} more than once")
+            seen.add(rep)
     return SweepSpec(settings=settings, base=base, grid=dict(grid), source=source, root=root)
 
 
@@ -160,6 +166,14 @@ def expand(spec: SweepSpec) -> list[SweepPoint]:
         case = case_from_dict(data, source=f"{spec.source} [grid] point {cid}")
         points.append(SweepPoint(case_id=cid, values=values, case=case, folder=folder,
                                  backend=spec.settings.backend))
+    first: dict[str, str] = {}
+    for p in points:  # e.g. n_particles = 100 and 100.0: two folders, one case (a thread count alone may differ)
+        d = p.case.model_dump()
+        d["output"].pop("folder", None)
+        key = json.dumps(d, sort_keys=True, default=str)
+        if key in first:
+            raise ParameterError(f"{spec.source}: [grid] points {first[key]} and {p.case_id} are the same case")
+        first[key] = p.case_id
     return points
 
 
