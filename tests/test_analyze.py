@@ -84,6 +84,25 @@ def test_round_trip_of_a_sheared_run_with_the_rate_from_the_box_tilt(sheared):
     assert fit.summary["shear"]["shear_rate"] == pytest.approx(case.flow.shear_rate, rel=0.2)
 
 
+@pytest.mark.parametrize("strain_per_frame", [1.0, 1.5])
+def test_frames_a_whole_strain_apart_give_the_shear_rate_not_zero(tmp_path, strain_per_frame):
+    """Frames one strain apart move the tilt by exactly L_x, which reads γ̇ = 0 from the tilt alone (and
+    1.5 strains apart, −½ L_x, which reads −γ̇/2): the rate nearest the velocity profile's slope, or the
+    given one, is taken, so the peculiar velocities and T_k are the run's."""
+    rate = 40.0
+    base = _case(shear=rate)
+    steps = int(round(strain_per_frame / rate / base.dt))
+    case = _case(shear=rate, steps=4 * steps, every=steps, traj_every=steps)
+    res = run(case, out=tmp_path / "run", progress=False)
+    traj = tmp_path / "run" / "trajectory.dump"
+    for ana in (analyze(traj, material=LAW, progress=False), analyze(traj, case=case, progress=False)):
+        assert ana.summary["shear"]["shear_rate"] == pytest.approx(rate, rel=1e-6)
+        t_run, t_an = res.series["t"], ana.series["t"]
+        common, i, j = np.intersect1d(t_run, t_an, return_indices=True)
+        assert common.size == 5
+        np.testing.assert_allclose(ana.series["T_k"][j], res.series["T_k"][i], rtol=1e-9)
+
+
 def test_sheared_trajectory_is_a_triclinic_cell_with_the_offset_as_tilt(sheared):
     kind, case, res, traj = sheared
     frames = list(read_frames(traj))

@@ -229,6 +229,23 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     return state.finish(trajectory, out, t_from, t_to, tolerance)
 
 
+def _profile_slope(p) -> float:
+    """The velocity profile's slope dv_x/dy [1/s] if it differs from 0 by more than 3 standard errors, else 0.
+
+    A hint only (:meth:`_Loop._box_rate`): the thermal scatter of a gas gives a slope of order
+    √T_k/(L √N), which must not be taken for a shear rate.
+    """
+    y = p.x[:, 1] - p.x[:, 1].mean()
+    syy = float(np.dot(y, y))
+    if p.n < 3 or not syy > 0:
+        return 0.0
+    u = p.v[:, 0] - p.v[:, 0].mean()
+    slope = float(np.dot(y, u)) / syy
+    se = math.sqrt(float(np.dot(u - slope * y, u - slope * y)) / (p.n - 2) / syy)
+    return slope if math.isfinite(slope) and abs(slope) > 3.0 * se else 0.0
+
+
+
 class _Loop:
     """The frame loop's state: checks against the first frame, the rows, events and profiles."""
 
@@ -277,17 +294,24 @@ class _Loop:
         raise TrajectoryError(f"{frame.where()}: the frame carries no time and the time step is not known: give dt "
                               "[s] (or a case file, or the LAMMPS log with its timestep command)")
 
-    def _box_rate(self, frame, nxt, p) -> float | None:
-        """γ̇ from the tilt change to the next frame (or from the previous one for the last frame)."""
+    def _box_rate(self, frame, nxt, p, near: float) -> float | None:
+        """γ̇ from the tilt change to the next frame (or from the previous one for the last frame).
+
+        The tilt is known only modulo L_x (LAMMPS' ``flip yes`` shifts it by L_x, and the Lees–Edwards
+        offset wraps at L_x), so its change between frames is that of every rate (Δxy + n L_x)/(L_y Δt):
+        the one nearest ``near`` [1/s] is taken, the given shear rate or the slope of the frame's velocity
+        profile (:func:`_profile_slope`; 0 where it is not significant). Frames a whole strain apart, a
+        common dump interval, move the tilt by exactly L_x: the change alone would read γ̇ = 0.
+        """
         if nxt is None:
             return self.box_rates[-1] if self.box_rates else None
         dxy = (nxt.tilt[0] - frame.tilt[0]) * self.units.length
-        lx = p.box[0]
-        dxy -= lx * round(dxy / lx)  # a flip of the tilt (LAMMPS flip yes) is a shift by L_x
+        lx, ly = p.box[0], p.box[1]
         tdiff = self._time(nxt) - self._time(frame)
         if not tdiff > 0:
             raise TrajectoryError(f"{nxt.where()}: time does not increase from the frame before")
-        rate = dxy / (p.box[1] * tdiff)
+        dxy += lx * round((near * ly * tdiff - dxy) / lx)
+        rate = dxy / (ly * tdiff)
         self.box_rates.append(rate)
         return rate
 
@@ -312,7 +336,7 @@ class _Loop:
         t = self._time(frame)
         if self.rate_given is not None:
             rate = float(self.rate_given)
-            brate = self._box_rate(frame, nxt, p) if (nxt is not None or self.box_rates) else None
+            brate = self._box_rate(frame, nxt, p, rate) if (nxt is not None or self.box_rates) else None
             if brate is not None and rate > 0 and abs(brate / rate - 1.0) > RATE_RTOL:
                 raise TrajectoryError(f"{where}: the box tilt changes at a shear rate {brate:.6g} 1/s, the given shear "
                                       f"rate is {rate:.6g} 1/s")
@@ -328,7 +352,7 @@ class _Loop:
                 rate = fitted_shear_rate(p)
             source = "fitted"
         else:
-            brate = self._box_rate(frame, nxt, p)
+            brate = self._box_rate(frame, nxt, p, _profile_slope(p) if nxt is not None else 0.0)
             if brate is None:
                 if frame.tilt[0] != 0.0:
                     raise TrajectoryError(f"{where}: a tilted box in a single frame: its deformation rate is unknown; "
