@@ -17,7 +17,12 @@ baseline's positions and cell sort, and hashes the lists they build (equal hashe
 row by row, in the same order). ``--part rebuild-step`` times single steps that rebuild the list
 (each version's displacement bound is set past half the skin first): the kick, the whole rebuild
 (cell sort, list, history transfer, the particle arrays permuted) and the pair loop, on each
-version's own state (equal state hashes: the same trajectories).
+version's own state (equal state hashes: the same trajectories). ``--part pair-pass`` times the pair
+pass alone (forces, torques, contact events), right after an unfused kick with Δt = 0, on each version's
+own state 245 steps on (:data:`PAIR_PASS_WARM_STEPS`), restored before every round (the history and the
+contact counts), so that every round sees the same contacts; the hash is then of the forces and torques
+it leaves (equal hashes: the same forces, bit for bit): a change to the pair loop measured without the
+kick's and the list build's share of the step.
 
 Cases (``--case``):
 
@@ -33,6 +38,7 @@ Every version compiles its kernels into its own temporary copy (a minute or so e
     python benchmarks/bench_engine_ab.py main main /path/to/checkout --case periodic-frictional:1e5 --steps 60
     python benchmarks/bench_engine_ab.py HEAD~1 HEAD --case periodic:1e5 --part list-build
     python benchmarks/bench_engine_ab.py HEAD~1 HEAD HEAD~1 --case periodic-frictional:1e5 --part rebuild-step
+    python benchmarks/bench_engine_ab.py HEAD HEAD /path/to/checkout --case periodic-frictional:1e5 --part pair-pass
 """
 
 from __future__ import annotations
@@ -146,6 +152,41 @@ def _rebuild_step_burst(engines: list):
     return burst
 
 
+#: Steps each engine runs on before ``--part pair-pass`` takes its state (after the 5 of :func:`build_engine`).
+PAIR_PASS_WARM_STEPS = 245
+
+
+def _pair_pass_burst(names: list[str], engines: list):
+    """A function k -> the seconds of one pair pass of version k on its own state, restored first.
+
+    The kick before it (Δt = 0: nothing moves, every array is written as in a step) zeroes the forces,
+    torques and the counts the pass adds to; the history and the counts of the step before are put back
+    from a copy taken now, so that every round starts from the same contacts."""
+    sims = [importlib.import_module(name + ".dem.engine.simulate") for name in names]
+    specs = [importlib.import_module(name + ".dem.engine.specialize") for name in names]
+    for e in engines:  # the reference case starts without contacts: on to step 250, as bench_dem_passes.py
+        e.advance(PAIR_PASS_WARM_STEPS)
+    saved = [(e.hist2.copy(), e.touch.copy()) for e in engines]
+
+    def burst(k: int) -> float:
+        e, sim, spec = engines[k], sims[k], specs[k]
+        hist, touch = saved[k]
+        e.hist2[...] = hist
+        e.touch[...] = touch
+        s, c = e.step, e.cur
+        spec.call(sim.kick_drift_serial, e.sheared, e.frictional, e.x, e.v, e.vp, e.f, e.w, e.wp, e.tq, e.inv_mass,
+                  e.inv_inertia, e.box, e.shear_rate, e.offset, 0.0, e.chunk_lo, e.vmax_chunk, e.cross_chunk,
+                  e.touch[s % 2], e.touch[(s - 1) % 2])
+        t0 = time.perf_counter()
+        spec.call(sim.force_step, e.sheared, e.frictional, None, e.x, e.vp, e.wp, e.tq, e.radius, e.box,
+                  e.shear_rate, e.offset, e.nbj2[c], e.off2[c], e.rowid, e.sel, e.send, e.hist2[c],
+                  e.touch[(s - 1) % 2], e.touch[s % 2], e.f, e._law(), e.dt, s, e.fplanes, e.pstart, e.acc,
+                  e.dur_hist, e.diss, e.bins_per_step, True, bool(e.prefetch), e.fbound, 1)
+        return time.perf_counter() - t0
+
+    return burst
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("versions", nargs="+", help="git revisions or checkout folders; the first is the baseline")
@@ -153,11 +194,14 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=40, help="bursts per version (default 40)")
     ap.add_argument("--steps", type=int, default=200, help="steps per burst (default 200)")
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--part", choices=["step", "list-build", "rebuild-step"], default="step",
-                    help="time whole steps (default), the half-list build alone, or steps that rebuild the list")
+    ap.add_argument("--part", choices=["step", "list-build", "rebuild-step", "pair-pass"], default="step",
+                    help="time whole steps (default), the half-list build alone, steps that rebuild the list, or "
+                         "the pair pass alone (one thread)")
     args = ap.parse_args(argv)
     if len(args.versions) < 2:
         ap.error("name at least two versions")
+    if args.part == "pair-pass" and args.threads != 1:
+        ap.error("--part pair-pass runs on one thread (the serial kernels)")
     tmp = Path(tempfile.mkdtemp(prefix="sskt-ab-"))
     try:
         sys.path.insert(0, str(tmp))
@@ -173,6 +217,8 @@ def main(argv=None) -> int:
             burst = _list_build_burst(names, engines)
         elif args.part == "rebuild-step":
             burst = _rebuild_step_burst(engines)
+        elif args.part == "pair-pass":
+            burst = _pair_pass_burst(names, engines)
         reps = 1 if burst else args.steps
         times = np.zeros((len(names), args.rounds))
         for r in range(args.rounds):
@@ -180,25 +226,27 @@ def main(argv=None) -> int:
             for k in order:
                 t0 = time.perf_counter()
                 if burst:
-                    burst(k)
+                    sec = burst(k)  # a burst may time its own part and return the seconds
                 else:
-                    engines[k].advance(args.steps)
-                times[k, r] = time.perf_counter() - t0
+                    sec = engines[k].advance(args.steps)
+                times[k, r] = sec if isinstance(sec, float) else time.perf_counter() - t0
         n = engines[0].n
         ns = times / (n * reps) * 1e9
-        what = {"list-build": "list builds", "rebuild-step": "steps that rebuild"}.get(
+        what = {"list-build": "list builds", "rebuild-step": "steps that rebuild", "pair-pass": "pair passes"}.get(
             args.part, f"bursts of {args.steps} steps each")
-        unit = "ns/particle-step" if args.part != "list-build" else "ns/particle-build"
+        unit = {"list-build": "ns/particle-build", "pair-pass": "ns/particle-pass"}.get(args.part, "ns/particle-step")
         listed = args.part == "list-build"
         print(f"\ncase {args.case}, N = {n}, {args.threads} thread(s), {args.rounds} {what}")
         print(f"{'version':<40} {unit + ' min':>20} {'q25':>7} {'median':>7} {'ratio':>7}  "
-              f"{'list hash' if listed else 'state hash'}")
+              f"{'list hash' if listed else 'force hash' if args.part == 'pair-pass' else 'state hash'}")
         for k, label in enumerate(labels):
             ratio = float(np.median(times[k] / times[0]))
             e = engines[k]
             if listed:
                 rows = [e.rows[i, :c].tobytes() for i, c in enumerate(e.count)]
                 h = hashlib.sha1(e.count.tobytes() + b"".join(rows)).hexdigest()[:12]
+            elif args.part == "pair-pass":
+                h = hashlib.sha1(e.f.tobytes() + e.tq.tobytes()).hexdigest()[:12]
             else:
                 h = hashlib.sha1(e.x.tobytes() + e.v.tobytes()).hexdigest()[:12]
             print(f"{label:<40} {ns[k].min():20.2f} {np.percentile(ns[k], 25):7.2f} {np.median(ns[k]):7.2f} "
