@@ -103,6 +103,25 @@ def test_frames_a_whole_strain_apart_give_the_shear_rate_not_zero(tmp_path, stra
         np.testing.assert_allclose(ana.series["T_k"][j], res.series["T_k"][i], rtol=1e-9)
 
 
+def test_an_unsheared_box_keeps_a_zero_shear_rate_whatever_its_velocity_profile(tmp_path):
+    """The profile's slope picks among the tilt's aliases only in a tilted cell: two frames of an orthogonal
+    box whose gas streams as v_x = c (y − L/2), c Δt = 1 (which in a sheared cell would read γ̇ = c), are
+    analysed as unsheared, their streaming counted in T_k."""
+    L, c, n = 0.01, 100.0, 200
+    rng = np.random.default_rng(3)
+    frames = []
+    for t in (0.0, 1.0 / c):
+        x = rng.uniform(0.05, 0.95, (n, 3)) * L
+        v = rng.normal(0.0, 0.01, (n, 3))
+        v[:, 0] += c * (x[:, 1] - L / 2)
+        frames.append(_S(x, v, [L] * 3, t=t, radius=0.1 * D))
+    ana = analyze(_dump(tmp_path / "g.dump", frames), material=LAW, progress=False)
+    assert ana.summary.get("shear", {}).get("shear_rate", 0.0) == 0.0
+    m = Material(d=D, rho=RHO, k=K, e=E).mass
+    u = frames[1].v - frames[1].v.mean(axis=0)
+    assert ana.series["T_k"][1] == pytest.approx(m * np.sum(u * u) / (3 * n * m), rel=1e-9)
+
+
 def test_sheared_trajectory_is_a_triclinic_cell_with_the_offset_as_tilt(sheared):
     kind, case, res, traj = sheared
     frames = list(read_frames(traj))

@@ -352,7 +352,10 @@ class _Loop:
                 rate = fitted_shear_rate(p)
             source = "fitted"
         else:
-            brate = self._box_rate(frame, nxt, p, _profile_slope(p) if nxt is not None else 0.0)
+            # the profile's slope picks among the rates a tilt change allows only where the cell is tilted: an
+            # unsheared box (tilt 0 in both frames) keeps γ̇ = 0 whatever large-scale flow its gas develops
+            tilted = nxt is not None and (frame.tilt[0] != 0.0 or nxt.tilt[0] != 0.0)
+            brate = self._box_rate(frame, nxt, p, _profile_slope(p) if tilted else 0.0)
             if brate is None:
                 if frame.tilt[0] != 0.0:
                     raise TrajectoryError(f"{where}: a tilted box in a single frame: its deformation rate is unknown; "
