@@ -87,7 +87,7 @@ def test_round_trip_of_a_sheared_run_with_the_rate_from_the_box_tilt(sheared):
 @pytest.mark.parametrize("strain_per_frame", [1.0, 1.5])
 def test_frames_a_whole_strain_apart_give_the_shear_rate_not_zero(tmp_path, strain_per_frame):
     """Frames one strain apart move the tilt by exactly L_x, which reads γ̇ = 0 from the tilt alone (and
-    1.5 strains apart, −½ L_x, which reads −γ̇/2): the rate nearest the velocity profile's slope, or the
+    1.5 strains apart, ±½ L_x, which reads ±γ̇/3): the rate nearest the velocity profile's slope, or the
     given one, is taken, so the peculiar velocities and T_k are the run's."""
     rate = 40.0
     base = _case(shear=rate)
