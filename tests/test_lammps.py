@@ -67,6 +67,20 @@ def test_deck_states_the_mapping(tmp_path):
     assert "xy xz yz" in (tmp_path / "s" / "data.lammps").read_text()
 
 
+def test_deck_dumps_the_trajectory_the_case_asks_for_and_refuses_xyz(tmp_path):
+    from sskt import ParameterError
+
+    assert "dump " not in write_deck(tmp_path / "none", make_case(), lattice_state(make_case())).read_text()
+    case = make_case(output__trajectory_every=1e-3)
+    deck = write_deck(tmp_path / "t", case, lattice_state(case)).read_text()
+    assert (f"dump traj all custom {case.trajectory_every_steps} trajectory.dump id type radius mass x y z vx vy vz "
+            "omegax omegay omegaz") in deck
+    assert case.trajectory_every_steps == round(1e-3 / case.dt) and "dump_modify traj sort id time yes" in deck
+    xyz = make_case(output__trajectory_every=1e-3, output__trajectory_format="xyz")
+    with pytest.raises(ParameterError, match=r"\[output\] trajectory_format = 'xyz'.*built-in engine only"):
+        write_deck(tmp_path / "x", xyz, lattice_state(xyz))
+
+
 def test_benchmark_reports_why_when_unavailable(monkeypatch):
     from sskt.dem.lammps import bench, env
 
@@ -210,6 +224,32 @@ def test_sheared_case_reaches_the_kinetic_theory_temperature(tmp_path):
     T_star = sm["T_k_mean"] / (d * g) ** 2
     assert T_star == pytest.approx(0.256, rel=0.15)
     assert sm["tau_xy_mean"] > 0 and 0.2 < sm["tau_xy_mean"] / sm["p_mean"] < 0.7
+
+
+@pytest.mark.lammps
+def test_sheared_trajectory_from_lammps_analyses_to_its_own_series(tmp_path):
+    """A LAMMPS run with [output] trajectory_every writes trajectory.dump (fix deform's tilt, lab velocities);
+    sskt analyze of it, given the case, gives LAMMPS' own T_k (temp/deform) at the frames' times, frames a
+    whole strain apart included."""
+    need_lammps()
+    from sskt.analyze import analyze
+
+    g, d = 10.0, 1e-3
+    kw = dict(material__k=None, material__k_star=1e4, material__e=0.7, system__phi=0.4, system__n_particles=300,
+              flow__kind="shear", flow__shear_rate=g, run__duration=None, run__strain=3.0,
+              initial__T_k=0.25 * (d * g) ** 2)
+    dt = make_case(**kw).dt
+    every = round(0.5 / g / dt)  # samples every half strain, frames every 2 samples: (nearly) a whole strain
+    case = make_case(**kw, run__sample_every_steps=every, output__trajectory_every=2 * every * dt)
+    st = lattice_state(case)
+    st.v[:, 0] += g * (st.x[:, 1] - 0.5 * st.box[1])
+    r = run_case(case, st, out=tmp_path)
+    ana = analyze(tmp_path / "trajectory.dump", case=case, progress=False)
+    assert len(ana.series["t"]) == 4 and ana.summary["shear"]["shear_rate"] == g
+    common, i, j = np.intersect1d(np.round(r.series["t"] / case.dt), np.round(ana.series["t"] / case.dt),
+                                  return_indices=True)
+    assert common.size == 4
+    np.testing.assert_allclose(ana.series["T_k"][j], r.series["T_k"][i], rtol=2e-2)
 
 
 @pytest.mark.lammps

@@ -43,7 +43,9 @@ from pathlib import Path
 import numpy as np
 
 from ..engine.friction import FrictionParams
+from ..._validate import ParameterError
 from ..run.case import Case
+from ..run.trajectory import trajectory_name
 
 __all__ = ["ContactParameters", "contact_parameters", "read_data", "write_data", "write_deck", "write_slurm", "SERIES_FILE", "DATA_FILE", "DECK_FILE"]
 
@@ -54,6 +56,9 @@ FINAL_DATA_FILE = "final.data"
 INPUTS_LOCAL_SINCE = 20220602
 #: file written by ``fix ave/time`` in the deck, parsed by :mod:`sskt.dem.lammps.parse`
 SERIES_FILE = "lammps_series.txt"
+#: the trajectory a deck writes where ``[output] trajectory_every`` > 0 (``dump custom``, LAMMPS text), named
+#: as the built-in engine's
+TRAJECTORY_FILE = trajectory_name("lammps")
 
 
 def _num(x: float) -> str:
@@ -296,6 +301,19 @@ def write_deck(
             f"compute r2sum all reduce sumsq c_contacts{inputs_local}",
             f"compute rmean all reduce ave c_contacts{inputs_local}",
             f"fix series all ave/time {every} 1 {every} c_Tp c_pkin[*] c_pcol[*] c_rsum c_r2sum c_rmean file {series_file} format ' %.17g'",
+        ]
+    if case.trajectory_every_steps:
+        if case.output.trajectory_format != "lammps":
+            raise ParameterError(
+                f"[output] trajectory_format = {case.output.trajectory_format!r} is written by the built-in engine only: "
+                "a LAMMPS run writes its trajectory as a LAMMPS dump (trajectory_format = 'lammps')")
+        lines += [
+            "",
+            f"# the trajectory, as the built-in engine's {TRAJECTORY_FILE} (lab-frame velocities; the box tilt is the",
+            "# Lees-Edwards offset under shear), for sskt analyze, OVITO or VMD",
+            f"dump traj all custom {case.trajectory_every_steps} {TRAJECTORY_FILE} id type radius mass x y z vx vy vz "
+            "omegax omegay omegaz",
+            "dump_modify traj sort id time yes format float %.17g",
         ]
     lines += [
         "",

@@ -246,6 +246,13 @@ class Case(_Section):
         return max(1, self.n_steps // 100)
 
     @property
+    def trajectory_every_steps(self) -> int:
+        """Trajectory interval in steps ([output] trajectory_every / Δt, at least 1); 0: no trajectory."""
+        if self.output.trajectory_every <= 0:
+            return 0
+        return max(1, int(round(self.output.trajectory_every / self.dt)))
+
+    @property
     def box_length(self) -> float:
         """Edge of the periodic cube L = (N π d³/(6φ))^(1/3) [m]."""
         m, s = self.material, self.system

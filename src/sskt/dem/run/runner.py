@@ -214,7 +214,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     C = 0
     if case.output.checkpoint_every > 0:
         C = max(1, int(math.ceil(round(case.output.checkpoint_every / dt) / S))) * S
-    Tr = max(1, int(round(case.output.trajectory_every / dt))) if case.output.trajectory_every > 0 else 0
+    Tr = case.trajectory_every_steps
     case_hash = ckpt.identity_hash(case)
 
     ck = None
