@@ -79,6 +79,7 @@ def test_deck_dumps_the_trajectory_the_case_asks_for_and_refuses_xyz(tmp_path):
     xyz = make_case(output__trajectory_every=1e-3, output__trajectory_format="xyz")
     with pytest.raises(ParameterError, match=r"\[output\] trajectory_format = 'xyz'.*built-in engine only"):
         write_deck(tmp_path / "x", xyz, lattice_state(xyz))
+    assert not (tmp_path / "x" / "data.lammps").exists()  # refused before any file is written
 
 
 def test_benchmark_reports_why_when_unavailable(monkeypatch):

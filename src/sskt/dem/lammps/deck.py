@@ -219,6 +219,10 @@ def write_deck(
 
     Returns the path of the input deck.
     """
+    if case.trajectory_every_steps and case.output.trajectory_format != "lammps":  # before any file is written
+        raise ParameterError(
+            f"[output] trajectory_format = {case.output.trajectory_format!r} is written by the built-in engine only: "
+            "a LAMMPS run writes its trajectory as a LAMMPS dump (trajectory_format = 'lammps')")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if write_data_file:
@@ -303,10 +307,6 @@ def write_deck(
             f"fix series all ave/time {every} 1 {every} c_Tp c_pkin[*] c_pcol[*] c_rsum c_r2sum c_rmean file {series_file} format ' %.17g'",
         ]
     if case.trajectory_every_steps:
-        if case.output.trajectory_format != "lammps":
-            raise ParameterError(
-                f"[output] trajectory_format = {case.output.trajectory_format!r} is written by the built-in engine only: "
-                "a LAMMPS run writes its trajectory as a LAMMPS dump (trajectory_format = 'lammps')")
         lines += [
             "",
             f"# the trajectory, as the built-in engine's {TRAJECTORY_FILE} (lab-frame velocities; the box tilt is the",
