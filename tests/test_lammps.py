@@ -231,9 +231,10 @@ def test_sheared_case_reaches_the_kinetic_theory_temperature(tmp_path):
 def test_sheared_trajectory_from_lammps_analyses_to_its_own_series(tmp_path):
     """A LAMMPS run with [output] trajectory_every writes trajectory.dump (fix deform's tilt, lab velocities);
     sskt analyze of it, given the case, gives LAMMPS' own T_k (temp/deform) at the frames' times, frames a
-    whole strain apart included."""
+    whole strain apart included. The case's checkpoint interval, the built-in engine's, is said to be unused."""
     need_lammps()
     from sskt.analyze import analyze
+    from sskt.dem.lammps.run import run as lammps_run
 
     g, d = 10.0, 1e-3
     kw = dict(material__k=None, material__k_star=1e4, material__e=0.7, system__phi=0.4, system__n_particles=300,
@@ -241,10 +242,12 @@ def test_sheared_trajectory_from_lammps_analyses_to_its_own_series(tmp_path):
               initial__T_k=0.25 * (d * g) ** 2)
     dt = make_case(**kw).dt
     every = round(0.5 / g / dt)  # samples every half strain, frames every 2 samples: (nearly) a whole strain
-    case = make_case(**kw, run__sample_every_steps=every, output__trajectory_every=2 * every * dt)
+    case = make_case(**kw, run__sample_every_steps=every, output__trajectory_every=2 * every * dt,
+                     output__checkpoint_every=1.0 / g)
     st = lattice_state(case)
     st.v[:, 0] += g * (st.x[:, 1] - 0.5 * st.box[1])
-    r = run_case(case, st, out=tmp_path)
+    r = lammps_run(case, state=st, out=tmp_path)
+    assert any(line.startswith("note: [output] checkpoint_every is the built-in engine's") for line in r.log)
     ana = analyze(tmp_path / "trajectory.dump", case=case, progress=False)
     assert len(ana.series["t"]) == 4 and ana.summary["shear"]["shear_rate"] == g
     common, i, j = np.intersect1d(np.round(r.series["t"] / case.dt), np.round(ana.series["t"] / case.dt),

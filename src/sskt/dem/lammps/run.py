@@ -354,6 +354,12 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
             final_state.omega = final["omega"]
     log = [f"LAMMPS {r.facts['lammps_version']} via {r.facts['via']} on {r.facts['np']} rank(s): "
            f"{case.n_steps} steps in {r.facts['loop_s']} s loop time"]
+    unused = [(k, what) for k, what, on in (
+        ("checkpoint_every", "no checkpoint", case.output.checkpoint_every > 0),
+        ("contact_histogram", "no contact-duration histogram", case.output.contact_histogram)) if on]
+    if unused:  # the same case file runs on both backends: said, not refused
+        log.append(f"note: [output] {' and '.join(k for k, _ in unused)} {'are' if len(unused) > 1 else 'is'} the "
+                   f"built-in engine's: this LAMMPS run wrote {' and '.join(w for _, w in unused)}")
     if write:
         series.to_csv(folder / "series.csv")
         write_json(folder / "summary.json", summary)
