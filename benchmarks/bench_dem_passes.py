@@ -40,19 +40,22 @@ from sskt.dem.engine.engine import Engine, set_threads
 COMBINATIONS = ("periodic", "sheared", "periodic frictional", "sheared frictional")
 
 
-def _kick(e: Engine) -> None:
-    kernel = simulate.kick_drift if numba.get_num_threads() > 1 else simulate.kick_drift_serial
-    specialize.call(kernel, e.sheared, e.frictional, e.x, e.v, e.vp, e.f, e.w, e.wp, e.tq, e.inv_mass,
-                    e.inv_inertia, e.box, e.shear_rate, e.offset, 0.0, e.chunk_lo, e.vmax_chunk, e.cross_chunk,
-                    e.touch[e.step % 2], e.touch[(e.step - 1) % 2])
+def _kick(e: Engine, sim=simulate, spec=specialize) -> None:
+    """The kick/drift pass of ``e`` with Δt = 0; ``sim``, ``spec``: the ``simulate`` and ``specialize`` modules of
+    the sskt that built ``e`` (``bench_engine_ab.py`` passes another version's)."""
+    kernel = sim.kick_drift if numba.get_num_threads() > 1 else sim.kick_drift_serial
+    spec.call(kernel, e.sheared, e.frictional, e.x, e.v, e.vp, e.f, e.w, e.wp, e.tq, e.inv_mass,
+              e.inv_inertia, e.box, e.shear_rate, e.offset, 0.0, e.chunk_lo, e.vmax_chunk, e.cross_chunk,
+              e.touch[e.step % 2], e.touch[(e.step - 1) % 2])
 
 
-def _pairs(e: Engine) -> None:
+def _pairs(e: Engine, sim=simulate, spec=specialize) -> None:
+    """The pair pass of ``e`` (forces, torques, contact events) at its step; modules as for :func:`_kick`."""
     c, s = e.cur, e.step
-    specialize.call(simulate.force_step, e.sheared, e.frictional, specialize.parallel_flag(), e.x, e.vp, e.wp, e.tq,
-                    e.radius, e.box, e.shear_rate, e.offset, e.nbj2[c], e.off2[c], e.rowid, e.sel, e.send, e.hist2[c],
-                    e.touch[(s - 1) % 2], e.touch[s % 2], e.f, e._law(), e.dt, s, e.fplanes, e.pstart, e.acc,
-                    e.dur_hist, e.diss, e.bins_per_step, True, bool(e.prefetch), e.fbound, numba.get_num_threads())
+    spec.call(sim.force_step, e.sheared, e.frictional, spec.parallel_flag(), e.x, e.vp, e.wp, e.tq,
+              e.radius, e.box, e.shear_rate, e.offset, e.nbj2[c], e.off2[c], e.rowid, e.sel, e.send, e.hist2[c],
+              e.touch[(s - 1) % 2], e.touch[s % 2], e.f, e._law(), e.dt, s, e.fplanes, e.pstart, e.acc,
+              e.dur_hist, e.diss, e.bins_per_step, True, bool(e.prefetch), e.fbound, numba.get_num_threads())
 
 
 def _rebuild_pieces(e: Engine) -> dict:

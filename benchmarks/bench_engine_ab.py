@@ -168,20 +168,17 @@ def _pair_pass_burst(names: list[str], engines: list):
         e.advance(PAIR_PASS_WARM_STEPS)
     saved = [(e.hist2.copy(), e.touch.copy()) for e in engines]
 
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_dem_passes import _kick, _pairs  # the two passes, given each version's modules
+
     def burst(k: int) -> float:
         e, sim, spec = engines[k], sims[k], specs[k]
         hist, touch = saved[k]
         e.hist2[...] = hist
         e.touch[...] = touch
-        s, c = e.step, e.cur
-        spec.call(sim.kick_drift_serial, e.sheared, e.frictional, e.x, e.v, e.vp, e.f, e.w, e.wp, e.tq, e.inv_mass,
-                  e.inv_inertia, e.box, e.shear_rate, e.offset, 0.0, e.chunk_lo, e.vmax_chunk, e.cross_chunk,
-                  e.touch[s % 2], e.touch[(s - 1) % 2])
+        _kick(e, sim, spec)
         t0 = time.perf_counter()
-        spec.call(sim.force_step, e.sheared, e.frictional, None, e.x, e.vp, e.wp, e.tq, e.radius, e.box,
-                  e.shear_rate, e.offset, e.nbj2[c], e.off2[c], e.rowid, e.sel, e.send, e.hist2[c],
-                  e.touch[(s - 1) % 2], e.touch[s % 2], e.f, e._law(), e.dt, s, e.fplanes, e.pstart, e.acc,
-                  e.dur_hist, e.diss, e.bins_per_step, True, bool(e.prefetch), e.fbound, 1)
+        _pairs(e, sim, spec)
         return time.perf_counter() - t0
 
     return burst

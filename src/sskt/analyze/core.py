@@ -239,11 +239,10 @@ def _profile_slope(p) -> float:
     syy = float(np.dot(y, y))
     if p.n < 3 or not syy > 0:
         return 0.0
-    u = p.v[:, 0] - p.v[:, 0].mean()
-    slope = float(np.dot(y, u)) / syy
-    se = math.sqrt(float(np.dot(u - slope * y, u - slope * y)) / (p.n - 2) / syy)
+    slope = fitted_shear_rate(p)
+    r = p.v[:, 0] - p.v[:, 0].mean() - slope * y
+    se = math.sqrt(float(np.dot(r, r)) / (p.n - 2) / syy)
     return slope if math.isfinite(slope) and abs(slope) > 3.0 * se else 0.0
-
 
 
 class _Loop:

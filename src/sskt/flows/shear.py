@@ -202,12 +202,12 @@ def _checked_balance(model: KineticModel, phi, T_k, ell, rate) -> np.ndarray:
         res = np.asarray(_balance(model, phi, T_k, ell, rate), dtype=float)
     bad = ~np.isfinite(res)
     if np.any(bad):
-        k = np.flatnonzero(np.broadcast_to(bad, np.shape(res)))[0]
-        ph = float(np.broadcast_to(phi, np.shape(res)).flat[k])
-        Tk = float(np.broadcast_to(T_k, np.shape(res)).flat[k])
+        k = int(np.flatnonzero(bad)[0])
+        ph = float(np.broadcast_to(phi, res.shape).flat[k])
+        Tk = float(np.broadcast_to(T_k, res.shape).flat[k])
         with np.errstate(all="ignore"):
-            gam = float(np.broadcast_to(model.dissipation(ph, Tk), ()))
-            tau = float(np.broadcast_to(model.shear_stress(ph, Tk, rate), ()))
+            gam = float(model.dissipation(ph, Tk))
+            tau = float(model.shear_stress(ph, Tk, rate))
         raise v.ParameterError(
             f"phi = {ph:.4g}: the {model.name} model's dissipation ({gam:.4g} W/m^3) and shear stress ({tau:.4g} Pa) "
             f"at T_k = {Tk:.4g} m^2/s^2 do not give a steady-shear balance in float64 (both scale as phi^2 and "

@@ -309,8 +309,8 @@ def write_deck(
     if case.trajectory_every_steps:
         lines += [
             "",
-            f"# the trajectory, as the built-in engine's {TRAJECTORY_FILE} (lab-frame velocities; the box tilt is the",
-            "# Lees-Edwards offset under shear), for sskt analyze, OVITO or VMD",
+            "# the trajectory, named as the built-in engine's (lab-frame velocities; under shear the box tilt is the",
+            "# Lees-Edwards offset), for sskt analyze, OVITO or VMD",
             f"dump traj all custom {case.trajectory_every_steps} {TRAJECTORY_FILE} id type radius mass x y z vx vy vz "
             "omegax omegay omegaz",
             "dump_modify traj sort id time yes format float %.17g",
