@@ -669,6 +669,30 @@ def test_an_engine_that_heats_mid_run_stops_with_one_clear_error():
         eng2.advance(1)
 
 
+def test_a_pair_that_separates_by_more_than_the_skin_in_one_step_is_called_a_coarse_step_not_a_bug():
+    """A contact's two particles each move at most the displacement bound since the last build, so the
+    pair separates by up to twice it: a pair in contact that leaves the list while each of its particles
+    moved between half the skin and the skin is the step being too coarse, not an engine fault."""
+    from sskt import Material
+    from sskt.dem.engine.contact import ContactParams
+    from sskt.dem.engine.engine import Engine, EngineError
+    from sskt.dem.engine.state import State
+
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
+    L = 12 * mat.d
+    dt = mat.contact_time / 50
+    u = 0.06 * mat.d / dt  # each 0.06 d per step: the pair 0.12 d apart after one step, skin 0.1 d
+    x = np.array([[0.5 * L - 0.499 * mat.d, 0.5 * L, 0.5 * L], [0.5 * L + 0.499 * mat.d, 0.5 * L, 0.5 * L]])
+    st = State(x=x, v=np.array([[-u, 0.0, 0.0], [u, 0.0, 0.0]]), radius=0.5 * mat.d, mass=mat.mass,
+               box=np.full(3, L))
+    eng = Engine(st, ContactParams.from_material(mat), dt=dt, skin=0.1 * mat.d)
+    with pytest.raises(EngineError) as info:
+        eng.advance(5)
+    msg = str(info.value)
+    assert "too coarse for these speeds" in msg and "dt_per_contact" in msg, msg
+    assert "bug" not in msg, msg
+
+
 def test_wrap_handles_any_number_of_box_lengths():
     from sskt.dem.engine.space import wrap
 

@@ -370,15 +370,16 @@ class Engine:
     def _check(self, status: int) -> None:
         if status == simulate.LOST_CONTACT:
             msg = f"step {self.step}: a live contact is missing from the rebuilt neighbour list"
-            if self.bound > self.skin:
-                # a pair that touched at the last step is now more than a skin apart: it moved
-                # through the skin between two builds, which only a too coarse step allows
+            if 2.0 * self.bound > self.skin:
+                # a pair that touched at the last step is now more than a skin apart: its two particles,
+                # each of which moved at most `bound` since the last build, moved apart by more than the
+                # skin in one step, which only a too coarse step allows
                 d = 2.0 * float(np.mean(self.radius))
                 raise EngineError(
-                    f"{msg}: particles moved up to {self.bound / d:.3g} d since the last list build, more than the "
-                    f"skin of {self.skin / d:.3g} d. The time step is too coarse for these speeds (the initial T_k is "
-                    "too high for the stiffness k, or the run went unstable): raise [run] dt_per_contact or "
-                    "[neighbor] skin, or lower [initial] T_k")
+                    f"{msg}: particles moved up to {self.bound / d:.3g} d since the last list build, so a pair up to "
+                    f"{2.0 * self.bound / d:.3g} d, more than the skin of {self.skin / d:.3g} d. The time step is too "
+                    "coarse for these speeds (the initial T_k is too high for the stiffness k, or the run went "
+                    "unstable): raise [run] dt_per_contact or [neighbor] skin, or lower [initial] T_k")
             raise EngineError(f"{msg} (particles moved {self.bound:.3g} m since the last build, skin "
                               f"{self.skin:.3g} m): please report this as a bug")
         if status == simulate.NOT_FINITE:
