@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import errno
 import math
+import re
 import signal
 import subprocess
 import sys
@@ -130,9 +131,15 @@ def derived_rows() -> list[tuple[str, dict, list[str]]]:
         rows.append((f"hot T_k={T:g}", _set(BASE, "initial.T_k", T), ["[initial] T_k", "must be below", "m^2/s^2"]))
     soft = _set(BASE, "material.k", 1e-2)
     rows.append(("hot for a soft k", _set(soft, "initial.T_k", 1e-2), ["[initial] T_k", "must be below"]))
-    rows.append(("hot, coarse step", _set(_set(BASE, "run.dt_per_contact", 2.0), "initial.T_k", 20.0),
+    rows.append(("hot, coarse step", _set(_set(BASE, "run.dt_per_contact", 5.0), "initial.T_k", 20.0),
                  ["[initial] T_k"]))
+    for e in (1e-5, 1e-30, 1e-300):  # t_c, and Δt = t_c/50 with it, grows as ln(1/e)/ω₀
+        rows.append((f"e={e:g} at the default step", _set(BASE, "material.e", e),
+                     ["[run] dt_per_contact", "[material] e", "must be at least"]))
+    rows.append(("dt_per_contact=2", _set(BASE, "run.dt_per_contact", 2.0), ["[run] dt_per_contact", "must be at least"]))
     fric = _set(BASE, "material.mu", 0.5)
+    rows.append(("e=0.01 with friction at the default step", _set(fric, "material.e", 0.01),
+                 ["[contact] etat_over_etan", "must be in", "dt_per_contact", "at least"]))
     for r in (1e3, 1e8, 1e30):
         rows.append((f"kt_over_kn={r:g} with friction", _set(fric, "contact.kt_over_kn", r),
                      ["[contact] kt_over_kn", "must be in"]))

@@ -80,3 +80,85 @@ def test_time_step_resolution_converges():
         errs.append(abs((v[order[1], 0] - v[order[0], 0]) / 0.5 - 0.7))
     assert errs[2] < errs[0]
     assert math.isfinite(errs[1])
+
+
+# ---------------------------------------------------------------- what the step integrates stably
+
+
+def _scheme_restitution(e: float, n_per_tc: float, x_before: float) -> float:
+    """A head-on LSD collision advanced by guard._amplification's matrix alone, in units ω₀ = 1 and approach
+    speed 1, from the last step before contact, at overlap ``x_before`` < 0: the restitution it gives."""
+    from sskt.dem.engine.guard import _amplification
+
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=e)
+    w = mat.omega0 * mat.contact_time / n_per_tc
+    d = mat.eta_n / mat.m_eff * mat.contact_time / n_per_tc
+    m = _amplification(w, d, tangential=False)
+    u = m @ np.array([x_before, w, 0.0])  # (overlap, Δt·velocity, Δt²·acceleration): no force before contact
+    while u[0] > 0.0:
+        u = m @ u
+    return -u[1] / w  # the separation speed after the step that ended the contact, which no force changes
+
+
+@pytest.mark.parametrize("e, n", [(0.7, 50), (1e-4, 50), (1e-12, 50), (0.9, 3.0)])
+def test_the_amplification_matrix_is_the_engines_step(e, n, monkeypatch):
+    """guard._amplification, which decides what the step integrates stably, is the engine's own scheme: a
+    binary collision iterated with it restores what the engine gives, whether the step resolves the
+    contact (e = 0.7) or not (e = 1e-12 at n = 50 leaves with more speed than it came with). The engine
+    refuses the last three; here its check is bypassed to show what it would integrate."""
+    from sskt.dem.engine import guard
+
+    monkeypatch.setattr(guard, "contact_problem", lambda *args: None)
+    V = 0.05
+    eng, mat = collide(e, n_per_tc=n, V=V)
+    v = eng.velocities()
+    order = np.argsort(eng.ids)
+    e_engine = (v[order[1], 0] - v[order[0], 0]) / V
+    # collide() starts the pair 0.1 d apart; the overlap after k steps is k Δt V − 0.1 d
+    dt = mat.contact_time / n
+    k = math.floor(0.1 * mat.d / (V * dt))  # the last step without overlap
+    x_before = (k * dt * V - 0.1 * mat.d) * mat.omega0 / V
+    assert _scheme_restitution(e, n, x_before) == pytest.approx(e_engine, rel=1e-6, abs=1e-9)
+
+
+def test_the_step_is_stable_where_the_leapfrog_and_the_explicit_dashpot_are():
+    from sskt.dem.engine.guard import step_is_stable
+
+    assert step_is_stable(1.99, 0.0) and not step_is_stable(2.01, 0.0)  # undamped: the leapfrog's ω Δt < 2
+    # the tangential spring, advanced by the predicted velocity v + ½Δt a, is stable to ω Δt < √2 only
+    assert step_is_stable(1.41, 0.0, tangential=True) and not step_is_stable(1.42, 0.0, tangential=True)
+    for tangential in (False, True):
+        assert step_is_stable(0.1, 0.98, tangential)
+        assert not step_is_stable(0.1, 1.01, tangential)  # a dashpot that overshoots in one step
+        assert not step_is_stable(math.inf, 0.0, tangential) and not step_is_stable(0.1, math.nan, tangential)
+
+
+def test_the_network_factor_is_the_fastest_mode_of_the_densest_packing_of_equal_spheres():
+    """fcc, central springs k between the 12 neighbours: the largest eigenvalue of the dynamical matrix
+    over the Brillouin zone is NETWORK_FACTOR times a pair's 2k/m."""
+    import itertools
+
+    from sskt.dem.engine.guard import NETWORK_FACTOR
+
+    nb = {p for s in itertools.product((1, -1), repeat=2) for p in itertools.permutations((s[0], s[1], 0))}
+    r = np.array(sorted(nb), dtype=float)  # the 12 neighbours, |r| = √2 (cube edge 2)
+    nn = r / np.linalg.norm(r, axis=1)[:, None]
+    q = np.array(list(itertools.product(np.linspace(0, np.pi, 9), repeat=3)))
+    lam = 0.0
+    for qq in q:
+        dyn = np.einsum("p,pi,pj->ij", 1 - np.cos(r @ qq), nn, nn)  # k = m = 1
+        lam = max(lam, np.linalg.eigvalsh(dyn).max())
+    assert len(r) == 12
+    assert lam / 2.0 == pytest.approx(NETWORK_FACTOR, rel=1e-12)
+
+
+def test_the_engine_refuses_a_step_that_cannot_integrate_a_dense_contact():
+    """At small e, t_c (and with it Δt = t_c/n) grows as √(π² + ln² e)/ω₀ while the contact's rates do not."""
+    from sskt import ParameterError
+
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=1e-5)
+    st = State(x=np.array([[1e-3, 1e-3, 1e-3], [3e-3, 3e-3, 3e-3]]), v=np.zeros((2, 3)), radius=0.5 * mat.d,
+               mass=mat.mass, box=np.full(3, 6e-3))
+    with pytest.raises(ParameterError, match="normal contact.*not integrate it stably"):
+        Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 50, skin=0.1 * mat.d)
+    Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 100, skin=0.1 * mat.d)

@@ -17,6 +17,15 @@ first step (a :class:`~sskt.ParameterError`), :func:`too_fast` to the velocities
 run (the engine raises its EngineError: a state that heated beyond it, e.g. through an instability,
 stops with one clear line rather than corrupting memory). The periodic box is wrapped by any number of box
 lengths (:func:`sskt.dem.engine.space.wrap`), so even an unresolved step cannot write outside an array.
+
+The contact itself must be integrated stably by the step, not only a binary one but a particle with many
+contacts (:func:`resolves`): the step of :mod:`sskt.dem.engine.simulate` is explicit in the dashpot, and a
+mode whose damping rate times Δt approaches 1 grows instead of decaying. A particle's contacts add their
+stiffness and damping; in the densest packing of equal spheres (fcc, 12 contacts) the fastest vibration
+has :data:`NETWORK_FACTOR` times a pair's k/m_eff and η/m_eff. Because Δt = t_c/n and t_c grows as
+√(π² + ln² e)/ω₀ for small e while ω₀ and the damping rate do not, this is what limits n at small e
+(about e < 2·10⁻³ at n = 50 frictionless, e < 0.03 with friction): there a run at a too coarse step heats
+itself (a dense shear flow at e = 10⁻⁵, n = 50: T* = 0.63 against 0.28 at n = 200) or blows up.
 """
 
 from __future__ import annotations
@@ -53,16 +62,52 @@ def speed_limit(k: float, mass_min: float, radius_min: float, dt: float) -> floa
     return min(OVERLAP_LIMIT * d_min * omega0, STEP_LIMIT * d_min / (2.0 * dt))
 
 
-#: Largest ω Δt of the tangential spring and of the tangential dashpot rate (frictional runs).
-FRICTION_OMEGA_DT = 1.0
+#: The fastest mode of a contact network in units of one pair's k/m_eff and η/m_eff: that of the densest
+#: packing of equal spheres (fcc, 12 contacts a particle), whose dynamical matrix with central springs k
+#: has the largest eigenvalue 8k/m against a pair's 2k/m (twice the frequency, four times the damping rate).
+NETWORK_FACTOR = 4.0
+
+
+def _amplification(w: float, d: float, tangential: bool) -> np.ndarray:
+    """The matrix that advances one contact mode by a step of :mod:`sskt.dem.engine.simulate` (module docstring).
+
+    The mode ẍ = −ω² x − γ ẋ, with w = ω Δt and d = γ Δt, in the scaled variables (x, Δt v(t − Δt/2),
+    Δt² a): the kick v ← v + Δt a, the predicted velocity v_p = v + ½Δt a on which the dashpot acts, and
+    the elongation advanced by Δt v (the normal overlap, from the drifted positions) or by Δt v_p (the
+    tangential spring, advanced by the contact-point velocity the pair loop sees).
+    """
+    c = 1.5 if tangential else 1.0
+    return np.array([[1.0, 1.0, c], [0.0, 1.0, 1.0], [-w * w, -w * w - d, -c * w * w - 1.5 * d]])
+
+
+def step_is_stable(w: float, d: float, tangential: bool = False) -> bool:
+    """Whether the step integrates the mode of angular frequency w/Δt and damping rate d/Δt [-] without
+    growth: the spectral radius of :func:`_amplification` is at most 1 (within rounding; undamped, the
+    leapfrog is stable for w < 2)."""
+    if not (math.isfinite(w) and math.isfinite(d)):
+        return False
+    return float(np.abs(np.linalg.eigvals(_amplification(w, d, tangential))).max()) <= 1.0 + 1e-9
+
+
+def resolves(w: float, d: float, tangential: bool = False) -> bool:
+    """Whether the step integrates a contact of pair rates ω Δt = ``w``, (η/m) Δt = ``d`` [-] stably also
+    where a particle has many contacts: at √:data:`NETWORK_FACTOR` times the frequency and
+    :data:`NETWORK_FACTOR` times the damping rate (:func:`step_is_stable`)."""
+    return step_is_stable(math.sqrt(NETWORK_FACTOR) * w, NETWORK_FACTOR * d, tangential)
+
+
+def normal_rates(k: float, eta_n: float, mass_min: float, dt: float) -> tuple[float, float]:
+    """ω₀ Δt of the normal spring and η_n Δt/m_eff of its dashpot [-] for the lightest pair (m_eff = m/2)."""
+    m_eff = 0.5 * mass_min
+    return math.sqrt(k / m_eff) * dt, eta_n / m_eff * dt
 
 
 def tangential_rates(k_t: float, eta_t: float, mass_min: float, dt: float) -> tuple[float, float]:
     """ω_t Δt of the tangential spring and η_t Δt/m_t of its dashpot [-] for the lightest pair.
 
     With rotation the contact point of two equal spheres has the effective mass m_t = (2/7) m_eff
-    (m_eff = m/2), so ω_t = √(k_t/m_t); the explicit step is stable, and the spring resolved, only
-    while both stay below :data:`FRICTION_OMEGA_DT` (an infinite k_t makes every force NaN).
+    (m_eff = m/2), so ω_t = √(k_t/m_t); the step must resolve both (:func:`resolves`; an infinite k_t
+    makes every force NaN).
     """
     m_t = (2.0 / 7.0) * 0.5 * mass_min
     return math.sqrt(k_t / m_t) * dt, eta_t / m_t * dt
@@ -70,19 +115,26 @@ def tangential_rates(k_t: float, eta_t: float, mass_min: float, dt: float) -> tu
 
 def contact_problem(params, friction, mass_min: float, dt: float) -> str | None:
     """What the engine cannot integrate in the contact parameters (non-finite or negative values, a
-    tangential spring or dashpot the step does not resolve), or None."""
+    normal or tangential spring and dashpot the step does not resolve, :func:`resolves`), or None."""
     values = {"k": params.k, "eta_n": params.eta_n}
     if friction is not None:
         values.update(mu=friction.mu, k_t=friction.k_t, eta_t=friction.eta_t)
     for name, val in values.items():
         if not (math.isfinite(val) and val >= 0.0):
             return f"contact parameter {name} = {val!r} must be finite and >= 0"
+    w, d = normal_rates(params.k, params.eta_n, mass_min, dt)
+    if not resolves(w, d):
+        return (f"the normal contact k = {params.k:.4g} N/m, eta_n = {params.eta_n:.4g} kg/s turns {w:.3g} rad and its "
+                f"dashpot damps {d:.3g} of a pair's relative velocity per step of {dt:.4g} s: the step does not integrate "
+                f"it stably where a particle has many contacts ({math.sqrt(NETWORK_FACTOR):g} times the frequency and "
+                f"{NETWORK_FACTOR:g} times the damping rate of a pair); lower the time step")
     if friction is not None and friction.mu > 0:
         w_t, w_d = tangential_rates(friction.k_t, friction.eta_t, mass_min, dt)
-        if not (w_t < FRICTION_OMEGA_DT and w_d < FRICTION_OMEGA_DT):
+        if not resolves(w_t, w_d, tangential=True):
             return (f"the tangential spring k_t = {friction.k_t:.4g} N/m turns {w_t:.3g} rad and its dashpot "
-                    f"eta_t = {friction.eta_t:.4g} kg/s relaxes {w_d:.3g} per step of {dt:.4g} s: the step resolves at "
-                    f"most {FRICTION_OMEGA_DT:g} each; lower k_t or eta_t or the time step")
+                    f"eta_t = {friction.eta_t:.4g} kg/s damps {w_d:.3g} per step of {dt:.4g} s: the step does not "
+                    f"integrate them stably where a particle has many contacts ({math.sqrt(NETWORK_FACTOR):g} times the "
+                    f"frequency and {NETWORK_FACTOR:g} times the damping rate of a pair); lower k_t or eta_t or the time step")
     return None
 
 

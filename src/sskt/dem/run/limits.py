@@ -10,7 +10,8 @@
 * the initial temperature must be one the engine resolves: the fastest of N Maxwellian particles
   (at most q_N √T_k but for a chance of 1 %, :func:`speed_quantile`) below the engine's speed limit
   (:func:`sskt.dem.engine.guard.speed_limit`): see :func:`hottest_T_k`.
-* with friction, the tangential spring and dashpot must be resolved by the step (:func:`friction_resolution`).
+* the normal contact (and with friction the tangential spring and dashpot) must be integrated stably by the
+  step where a particle has many contacts (:func:`contact_resolution`).
 
 The first two need the machine and the caller's intent and are checked by :func:`check_run`; the
 last two depend on the case alone and are part of its validation (:mod:`sskt.dem.run.case`).
@@ -23,7 +24,15 @@ import os
 from pathlib import Path
 
 from ..._validate import ParameterError
-from ..engine.guard import FRICTION_OMEGA_DT, check_overlaps, check_state, speed_limit, tangential_rates
+from ..engine.guard import (
+    NETWORK_FACTOR,
+    check_overlaps,
+    check_state,
+    normal_rates,
+    resolves,
+    speed_limit,
+    tangential_rates,
+)
 
 #: Smallest tangential/normal stiffness ratio. At the Coulomb limit the spring is reset to
 #: ξ_t = −(F_t + η_t v_t)/k_t (:mod:`sskt.dem.engine.friction`), so its length grows as 1/k_t while the
@@ -73,32 +82,70 @@ def check_initial_speed(case) -> str | None:
             "or raise [material] k or [run] dt_per_contact")
 
 
-def friction_resolution(case) -> str | None:
-    """The problem with the tangential contact parameters of a frictional case, or None.
+def _largest(ok, lo: float, hi: float) -> float:
+    """The largest y in [lo, hi], to a relative 10⁻⁴ and on its safe side, with ``ok(y)``: ``ok`` true at lo
+    and, above some y, false (bisection in log y); ``hi`` if ``ok(hi)``."""
+    if ok(hi):
+        return hi
+    while hi > lo * (1.0 + 1e-4):
+        mid = math.sqrt(lo * hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
-    The tangential spring of two equal spheres oscillates at ω_t = √(7 k_t / (2 k)) ω₀ and its dashpot
-    relaxes at 7 (η_t/η_n) β ω₀ (:func:`sskt.dem.engine.guard.tangential_rates`); both times Δt must
-    stay below :data:`~sskt.dem.engine.guard.FRICTION_OMEGA_DT`, and the message gives the largest
-    ratios that do.
+
+def _smallest_steps(ok, n: float) -> float:
+    """The smallest [run] dt_per_contact m ≥ n, rounded up to 3 significant digits, with ``ok(n/m)``: ``ok(y)``
+    says whether the step's rates, each proportional to Δt, are resolved when scaled by y ≤ 1."""
+    m = n / _largest(ok, 1e-12, 1.0)
+    unit = 10.0 ** (math.floor(math.log10(m)) - 2)
+    return math.ceil(m / unit) * unit
+
+
+def contact_resolution(case) -> str | None:
+    """The problem with the time step or the tangential contact parameters, or None.
+
+    The step must integrate the normal contact, and with friction the tangential spring and dashpot, stably
+    where a particle has many contacts (:func:`sskt.dem.engine.guard.resolves`: at
+    :data:`~sskt.dem.engine.guard.NETWORK_FACTOR` times a pair's rates). Δt = t_c/n, and t_c grows as
+    √(π² + ln² e)/ω₀ for small e, so this limits n there. The tangential spring of two equal spheres oscillates
+    at ω_t = √(7 k_t / (2 k)) ω₀ and its dashpot relaxes at 7 (η_t/η_n) β ω₀
+    (:func:`sskt.dem.engine.guard.tangential_rates`). The message gives the smallest [run] dt_per_contact
+    that works, and, for the tangential spring and dashpot, the largest ratios that do.
     """
-    if case.material.mu <= 0:
-        return None
     mat = case.material_obj()
     dt = case.dt
+    n = case.run.dt_per_contact
+    w, d = normal_rates(mat.k, mat.eta_n, mat.mass, dt)
+    fix = (f"a particle with many contacts (up to {math.sqrt(NETWORK_FACTOR):g} times a pair's frequency and "
+           f"{NETWORK_FACTOR:g} times its damping rate) is then integrated unstably, and a dense flow heats itself or "
+           "blows up")
+    if not resolves(w, d):
+        n_min = _smallest_steps(lambda sc: resolves(w * sc, d * sc), n)
+        why = (" (t_c = sqrt(pi^2 + ln^2 e)/omega_0 grows as e falls, the contact's rates do not)"
+               if mat.e < 0.1 else "")
+        return (f"[run] dt_per_contact = {n:g} at [material] e = {mat.e:.4g} is too coarse: the step t_c/{n:g} = "
+                f"{dt:.4g} s turns the normal spring {w:.3g} rad and damps {d:.3g} of a pair's relative velocity, and "
+                f"{fix}: must be at least {n_min:.4g}{why}")
+    if case.material.mu <= 0:
+        return None
     r, re = case.contact.kt_over_kn, case.contact.etat_over_etan
     w_t, w_d = tangential_rates(r * mat.k, re * mat.eta_n, mat.mass, dt)
-    if not w_t < FRICTION_OMEGA_DT:
-        r_max = r * (FRICTION_OMEGA_DT / w_t) ** 2
-        return (f"[contact] kt_over_kn = {r:.4g} (tangential/normal stiffness ratio): the tangential spring oscillates "
-                f"{w_t:.3g} rad per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in "
-                f"[{KT_OVER_KN_MIN:g}, {r_max:.4g}] "
-                f"at [run] dt_per_contact = {case.run.dt_per_contact:g} (raise it for stiffer tangential springs)")
-    if not w_d < FRICTION_OMEGA_DT:
-        re_max = re * FRICTION_OMEGA_DT / w_d
-        return (f"[contact] etat_over_etan = {re:.4g} (tangential/normal damping ratio): the tangential dashpot relaxes "
-                f"{w_d:.3g} per step, the step resolves at most {FRICTION_OMEGA_DT:g}: must be in [0, {re_max:.4g}] "
-                f"at [run] dt_per_contact = {case.run.dt_per_contact:g}")
-    return None
+    if resolves(w_t, w_d, tangential=True):
+        return None
+    n_min = _smallest_steps(lambda sc: resolves(w_t * sc, w_d * sc, tangential=True), n)
+    at = f"at [run] dt_per_contact = {n:g} (or raise it to at least {n_min:.4g})"
+    if not resolves(w_t, 0.0, tangential=True):
+        r_max = _largest(lambda x: resolves(w_t * math.sqrt(x / r), 0.0, tangential=True), KT_OVER_KN_MIN, r)
+        return (f"[contact] kt_over_kn = {r:.4g} (tangential/normal stiffness ratio) is too stiff for the step: the "
+                f"tangential spring turns {w_t:.3g} rad per step, and {fix}: must be in [{KT_OVER_KN_MIN:g}, "
+                f"{r_max:.4g}] {at}")
+    re_max = _largest(lambda x: resolves(w_t, w_d * x / re, tangential=True), re * 1e-12, re)
+    return (f"[contact] etat_over_etan = {re:.4g} (tangential/normal damping ratio) is too high for the step: the "
+            f"tangential dashpot damps {w_d:.3g} of the contact points' sliding velocity per step, and {fix}: must be "
+            f"in [0, {re_max:.4g}] {at}")
 
 
 def memory_estimate(case) -> int:
