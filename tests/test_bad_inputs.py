@@ -676,6 +676,44 @@ def test_an_engine_that_heats_mid_run_stops_with_one_clear_error():
         eng2.advance(1)
 
 
+@pytest.mark.parametrize("e, mu, kt", [(1e-5, 0.0, None), (1e-3, 0.0, None), (1.0, 0.0, None), (0.01, 0.5, None),
+                                       (1e-4, 0.5, None), (0.9, 0.5, 1e3), (0.5, 0.3, 0.01)])
+def test_the_step_a_refusal_asks_for_is_the_coarsest_that_runs(e, mu, kt):
+    """A step too coarse for the contact is refused naming the smallest [run] dt_per_contact that works (to
+    its three digits), and for friction the largest etat_over_etan or kt_over_kn at this step: each is
+    accepted, and a step or a ratio 1 % beyond it is refused again."""
+    from sskt._validate import ParameterError
+    from sskt.dem import case_from_dict
+
+    case = _set(_set(BASE, "material.e", e), "material.mu", mu)
+    if kt is not None:
+        case = _set(case, "contact.kt_over_kn", kt)
+
+    def refusal(data):
+        try:
+            case_from_dict(data)
+        except ParameterError as err:
+            return str(err)
+        return None
+
+    n = {1.0: 3.0, 0.5: 6.0}.get(e, 50.0)  # the coarsest steps that are refused at these e
+    msg = refusal(_set(case, "run.dt_per_contact", n))
+    assert msg is not None
+    n_min = float(re.search(r"at least ([0-9.e+]+)", msg).group(1))
+    assert n_min > n
+    assert refusal(_set(case, "run.dt_per_contact", n_min)) is None
+    assert refusal(_set(case, "run.dt_per_contact", 0.99 * n_min)) is not None
+    at_n = _set(case, "run.dt_per_contact", n)
+    for key in ("etat_over_etan", "kt_over_kn"):
+        if f"[contact] {key}" in msg:
+            bound = float(re.search(r"must be in \[[0-9.e+-]+, ([0-9.e+-]+)\]", msg).group(1))
+            assert refusal(_set(at_n, f"contact.{key}", bound)) is None
+            assert refusal(_set(at_n, f"contact.{key}", 1.01 * bound)) is not None
+            break
+    else:
+        assert mu == 0.0 or "[run] dt_per_contact" in msg, msg
+
+
 def test_a_pair_that_separates_by_more_than_the_skin_in_one_step_is_called_a_coarse_step_not_a_bug():
     """A contact's two particles each move at most the displacement bound since the last build, so the
     pair separates by up to twice it: a pair in contact that leaves the list while each of its particles

@@ -104,6 +104,12 @@ def _smallest_steps(ok, n: float) -> float:
     return math.ceil(m / unit) * unit
 
 
+def _floor_digits(x: float, digits: int = 4) -> float:
+    """x rounded down to ``digits`` significant digits (a bound quoted in a message stays on its safe side)."""
+    unit = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.floor(x / unit) * unit
+
+
 def contact_resolution(case) -> str | None:
     """The problem with the time step or the tangential contact parameters, or None.
 
@@ -119,33 +125,45 @@ def contact_resolution(case) -> str | None:
     dt = case.dt
     n = case.run.dt_per_contact
     w, d = normal_rates(mat.k, mat.eta_n, mat.mass, dt)
+    frictional = case.material.mu > 0
+    r, re = case.contact.kt_over_kn, case.contact.etat_over_etan
+    w_t, w_d = tangential_rates(r * mat.k, re * mat.eta_n, mat.mass, dt)
+
+    def resolved(y: float = 1.0) -> bool:  # everything, at the step scaled by y
+        if not resolves(w * y, d * y):
+            return False
+        return not frictional or resolves(w_t * y, w_d * y, tangential=True)
+
+    if resolved():
+        return None
+    n_min = _smallest_steps(resolved, n)
     fix = (f"a particle with many contacts (up to {math.sqrt(NETWORK_FACTOR):g} times a pair's frequency and "
            f"{NETWORK_FACTOR:g} times its damping rate) is then integrated unstably, and a dense flow heats itself or "
            "blows up")
     if not resolves(w, d):
-        n_min = _smallest_steps(lambda sc: resolves(w * sc, d * sc), n)
         why = (" (t_c = sqrt(pi^2 + ln^2 e)/omega_0 grows as e falls, the contact's rates do not)"
                if mat.e < 0.1 else "")
         return (f"[run] dt_per_contact = {n:g} at [material] e = {mat.e:.4g} is too coarse: the step t_c/{n:g} = "
                 f"{dt:.4g} s turns the normal spring {w:.3g} rad and damps {d:.3g} of a pair's relative velocity, and "
                 f"{fix}: must be at least {n_min:.4g}{why}")
-    if case.material.mu <= 0:
-        return None
-    r, re = case.contact.kt_over_kn, case.contact.etat_over_etan
-    w_t, w_d = tangential_rates(r * mat.k, re * mat.eta_n, mat.mass, dt)
-    if resolves(w_t, w_d, tangential=True):
-        return None
-    n_min = _smallest_steps(lambda sc: resolves(w_t * sc, w_d * sc, tangential=True), n)
-    at = f"at [run] dt_per_contact = {n:g} (or raise it to at least {n_min:.4g})"
-    if not resolves(w_t, 0.0, tangential=True):
-        r_max = _largest(lambda x: resolves(w_t * math.sqrt(x / r), 0.0, tangential=True), KT_OVER_KN_MIN, r)
+    at = f"at [run] dt_per_contact = {n:g} (or raise that to at least {n_min:.4g})"
+
+    def spring(x: float) -> float:  # ω_t Δt at kt_over_kn = x
+        return w_t * math.sqrt(x / r)
+
+    if resolves(spring(KT_OVER_KN_MIN), w_d, tangential=True):  # a softer spring would do
+        r_max = _floor_digits(_largest(lambda x: resolves(spring(x), w_d, tangential=True), KT_OVER_KN_MIN, r))
         return (f"[contact] kt_over_kn = {r:.4g} (tangential/normal stiffness ratio) is too stiff for the step: the "
                 f"tangential spring turns {w_t:.3g} rad per step, and {fix}: must be in [{KT_OVER_KN_MIN:g}, "
                 f"{r_max:.4g}] {at}")
-    re_max = _largest(lambda x: resolves(w_t, w_d * x / re, tangential=True), re * 1e-12, re)
-    return (f"[contact] etat_over_etan = {re:.4g} (tangential/normal damping ratio) is too high for the step: the "
-            f"tangential dashpot damps {w_d:.3g} of the contact points' sliding velocity per step, and {fix}: must be "
-            f"in [0, {re_max:.4g}] {at}")
+    if resolves(w_t, 0.0, tangential=True):  # a weaker dashpot would do
+        re_max = _floor_digits(_largest(lambda x: resolves(w_t, w_d * x / re, tangential=True), re * 1e-12, re))
+        return (f"[contact] etat_over_etan = {re:.4g} (tangential/normal damping ratio) is too high for the step: the "
+                f"tangential dashpot damps {w_d:.3g} of the contact points' sliding velocity per step, and {fix}: "
+                f"must be in [0, {re_max:.4g}] {at}")
+    return (f"[contact] kt_over_kn = {r:.4g} and etat_over_etan = {re:.4g} are too high for the step: the tangential "
+            f"spring turns {w_t:.3g} rad and its dashpot damps {w_d:.3g} per step, and {fix}: [run] dt_per_contact = "
+            f"{n:g} must be at least {n_min:.4g}, or both ratios lower")
 
 
 def memory_estimate(case) -> int:
