@@ -676,6 +676,7 @@ def test_an_engine_that_heats_mid_run_stops_with_one_clear_error():
         eng2.advance(1)
 
 
+@pytest.mark.filterwarnings("ignore:.*resolves a contact coarsely")  # the steps of e = 1 and 0.5 are coarse
 @pytest.mark.parametrize("e, mu, kt", [(1e-5, 0.0, None), (1e-3, 0.0, None), (1.0, 0.0, None), (0.01, 0.5, None),
                                        (1e-4, 0.5, None), (0.9, 0.5, 1e3), (0.5, 0.3, 0.01)])
 def test_the_step_a_refusal_asks_for_is_the_coarsest_that_runs(e, mu, kt):
