@@ -715,6 +715,22 @@ def test_the_step_a_refusal_asks_for_is_the_coarsest_that_runs(e, mu, kt):
         assert mu == 0.0 or "[run] dt_per_contact" in msg, msg
 
 
+@pytest.mark.filterwarnings("ignore:.*resolves a contact coarsely")
+def test_a_too_hot_start_is_told_the_fix_that_helps():
+    """The fastest particle is limited by the overlap of a head-on hit (set by k alone) or by its approach
+    per step (set by Δt too): the refusal suggests a finer step only where the step is what binds."""
+    from sskt._validate import ParameterError
+    from sskt.dem import case_from_dict
+
+    hot = _set(BASE, "initial.T_k", 100.0)
+    for n, step_helps in ((50.0, False), (5.0, True)):
+        with pytest.raises(ParameterError) as info:
+            case_from_dict(_set(hot, "run.dt_per_contact", n))
+        msg = str(info.value)
+        assert "[initial] T_k" in msg and "[material] k" in msg, msg
+        assert ("dt_per_contact" in msg) == step_helps, msg
+
+
 def test_a_pair_that_separates_by_more_than_the_skin_in_one_step_is_called_a_coarse_step_not_a_bug():
     """A contact's two particles each move at most the displacement bound since the last build, so the
     pair separates by up to twice it: a pair in contact that leaves the list while each of its particles
