@@ -62,6 +62,17 @@ def speed_limit(k: float, mass_min: float, radius_min: float, dt: float) -> floa
     return min(OVERLAP_LIMIT * d_min * omega0, STEP_LIMIT * d_min / (2.0 * dt))
 
 
+def step_binds(k: float, mass_min: float, radius_min: float, dt: float) -> bool:
+    """Whether :func:`speed_limit` is set by the approach per step (a finer step raises it) rather than by
+    the overlap of a head-on hit, which only k changes."""
+    return STEP_LIMIT * radius_min / dt < OVERLAP_LIMIT * 2.0 * radius_min * math.sqrt(2.0 * k / mass_min)
+
+
+def speed_fix(k: float, mass_min: float, radius_min: float, dt: float) -> str:
+    """What raises the speed limit: k, and the step too where :func:`step_binds`."""
+    return "[run] dt_per_contact or k" if step_binds(k, mass_min, radius_min, dt) else "k"
+
+
 #: The fastest mode of a contact network in units of one pair's k/m_eff and η/m_eff: that of the densest
 #: packing of equal spheres (fcc, 12 contacts a particle), whose dynamical matrix with central springs k
 #: has the largest eigenvalue 8k/m against a pair's 2k/m (twice the frequency, four times the damping rate).
@@ -197,7 +208,7 @@ def check_state(state, k: float, dt: float, *, shear_rate: float = 0.0, what: st
         raise ParameterError(
             f"{what}: particle {int(state.ids[i])} moves at {vmax:.4g} m/s, faster than the {lim:.4g} m/s that the "
             f"stiffness k = {k:.4g} N/m and the time step dt = {dt:.4g} s resolve: {_why(vmax, k, m_min, r_min, dt)}; "
-            "lower the velocities ([initial] T_k) or raise k or [run] dt_per_contact")
+            f"lower the velocities ([initial] T_k) or raise {speed_fix(k, m_min, r_min, dt)}")
 
 
 def coincident_pairs(state, fraction: float = 0.5) -> np.ndarray:

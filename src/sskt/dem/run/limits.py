@@ -31,6 +31,7 @@ from ..engine.guard import (
     normal_rates,
     resolves,
     speed_limit,
+    step_binds,
     tangential_rates,
 )
 
@@ -75,8 +76,7 @@ def check_initial_speed(case) -> str | None:
     v = q * math.sqrt(T)
     lim = speed_limit(mat.k, mat.mass, 0.5 * mat.d, case.dt)
     omega0 = math.sqrt(2.0 * mat.k / mat.mass)
-    # which limit binds: the overlap of a head-on hit (no time step changes it) or the approach per step
-    fix = "[material] k" if lim >= mat.d * omega0 * (1.0 - 1e-12) else "[run] dt_per_contact or [material] k"
+    fix = "[run] dt_per_contact or [material] k" if step_binds(mat.k, mat.mass, 0.5 * mat.d, case.dt) else "[material] k"
     return (f"[initial] T_k = {T:.4g} m^2/s^2 is too hot for the stiffness and the time step: the fastest of "
             f"{case.system.n_particles} particles moves at up to {v:.4g} m/s ({q:.3g} sqrt(T_k)), above the {lim:.4g} m/s "
             f"the engine resolves (a head-on hit would overlap {v / omega0 / mat.d:.3g} d, two such particles approach "
