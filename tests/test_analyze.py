@@ -382,6 +382,31 @@ def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_
             analyze(p, material=LAW, dt=1e-6, progress=False)
 
 
+@pytest.mark.parametrize("bad", ["1.5", "nan", "inf", "1e300"])
+def test_an_atom_id_that_is_not_an_integer_is_refused(tmp_path, bad):
+    """An id is cast to an integer to sort the atoms: 1.5 would be taken as 1, NaN as some huge number."""
+    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 0.005 0.1 0 0" for i in range(3)]
+    rows[1] = bad + rows[1][1:]
+    text = HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius mass x y z vx vy vz\n" + "\n".join(rows) + "\n"
+    p = _write(tmp_path / "id.dump", text)
+    with pytest.raises(TrajectoryError, match=r"id\.dump, frame 0 \(step 0\): atom ids must be integers; atom line 2 "):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+
+
+@pytest.mark.parametrize("comment, words", [
+    ('Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:Q:3 Step=0', "the type of 'pos' is 'Q'"),
+    ('Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:0:velo:R:3', "count of 'pos' must be at least 1"),
+    ('Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3 Step=x', "Step= must be an integer"),
+    ('Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3 Step=1.5', "Step= must be an integer"),
+])
+def test_an_extended_xyz_header_with_an_unknown_type_a_zero_count_or_a_step_that_is_not_an_integer_is_refused(
+        tmp_path, comment, words):
+    text = f"2\n{comment}\nA 0.002 0.005 0.005 0.1 0 0\nA 0.006 0.005 0.005 -0.1 0 0\n"
+    p = _write(tmp_path / "h.xyz", text)
+    with pytest.raises(TrajectoryError, match="h\\.xyz, frame 0.*" + words.replace("(", "\\(").replace("'", ".")):
+        list(read_frames(p))
+
+
 def test_a_gz_that_is_not_gzip_or_is_cut_short_is_refused_naming_the_file(tmp_path):
     import gzip
 

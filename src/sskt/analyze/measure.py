@@ -129,7 +129,16 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
     else:
         raise TrajectoryError(f"{where}: no mass column and no density given")
     n = frame.n
-    ids = cols["id"].astype(np.int64) if "id" in cols else np.arange(1, n + 1, dtype=np.int64)
+    if "id" in cols:
+        raw = cols["id"]
+        bad = ~(np.isfinite(raw) & (raw == np.round(raw)) & (np.abs(raw) < 2.0**53))
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise TrajectoryError(f"{where}: atom ids must be integers; atom line {k + 1} of the frame has id "
+                                  f"{float(raw[k]):.17g}")
+        ids = raw.astype(np.int64)
+    else:
+        ids = np.arange(1, n + 1, dtype=np.int64)
     order = np.argsort(ids, kind="stable")
     ids = ids[order]
     if n > 1 and np.any(ids[1:] == ids[:-1]):

@@ -307,6 +307,11 @@ def _xyz_properties(spec: str, where: str) -> tuple[list[str], list[int], int]:
             count = int(count)
         except ValueError:
             raise TrajectoryError(f"{where}: Properties: the count of {name!r} is not an integer: {count!r}") from None
+        if count < 1:
+            raise TrajectoryError(f"{where}: Properties: the count of {name!r} must be at least 1, got {count}")
+        if typ not in ("S", "R", "I", "L"):
+            raise TrajectoryError(f"{where}: Properties: the type of {name!r} is {parts[k + 1]!r}; extended XYZ types "
+                                  "are S (string), R (real), I (integer) and L (logical)")
         if typ in ("R", "I") or (typ == "L"):
             if typ == "L":  # logical T/F columns cannot go through the float parser
                 col += count
@@ -334,7 +339,11 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         if not comment:
             raise TrajectoryError(f"{where}: truncated frame, the file ends before the comment line")
         info = _parse_xyz_comment(comment.decode(errors="replace"), where)
-        step = int(info["step"]) if "step" in info and info["step"].lstrip("-").isdigit() else None
+        step = None
+        if "step" in info:
+            if not info["step"].lstrip("-").isdigit():
+                raise TrajectoryError(f"{where}: Step= must be an integer time step, got {info['step']!r}")
+            step = int(info["step"])
         if step is not None:
             where = f"{path}, frame {index} (step {step})"
         if "lattice" not in info:
