@@ -137,6 +137,8 @@ def derived_rows() -> list[tuple[str, dict, list[str]]]:
         rows.append((f"e={e:g} at the default step", _set(BASE, "material.e", e),
                      ["[run] dt_per_contact", "[material] e", "must be at least"]))
     rows.append(("dt_per_contact=2", _set(BASE, "run.dt_per_contact", 2.0), ["[run] dt_per_contact", "must be at least"]))
+    for data, what in ((SHEAR, "sheared"), (BASE, "periodic")):  # pairs leave the list within a step or two
+        rows.append((f"skin=1e-6 {what}", _set(data, "neighbor.skin", 1e-6), ["[neighbor] skin", "must be more than"]))
     fric = _set(BASE, "material.mu", 0.5)
     rows.append(("e=0.01 with friction at the default step", _set(fric, "material.e", 0.01),
                  ["[contact] etat_over_etan", "must be in", "dt_per_contact", "at least"]))
@@ -729,6 +731,19 @@ def test_a_too_hot_start_is_told_the_fix_that_helps():
         msg = str(info.value)
         assert "[initial] T_k" in msg and "[material] k" in msg, msg
         assert ("dt_per_contact" in msg) == step_helps, msg
+
+
+def test_a_skin_a_step_crosses_is_refused_and_the_one_it_asks_for_is_accepted():
+    from sskt._validate import ParameterError
+    from sskt.dem import case_from_dict
+
+    for data in (SHEAR, BASE):
+        with pytest.raises(ParameterError) as info:
+            case_from_dict(_set(data, "neighbor.skin", 1e-6))
+        need = float(re.search(r"must be more than ([0-9.e+-]+)", str(info.value)).group(1))
+        case_from_dict(_set(data, "neighbor.skin", 1.01 * need))
+        with pytest.raises(ParameterError, match=r"\[neighbor\] skin"):
+            case_from_dict(_set(data, "neighbor.skin", 0.99 * need))
 
 
 def test_a_pair_that_separates_by_more_than_the_skin_in_one_step_is_called_a_coarse_step_not_a_bug():

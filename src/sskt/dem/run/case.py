@@ -47,7 +47,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from ..._validate import SI_MAX, SI_MIN, ParameterError, read_toml
 from ...theory.material import Material
-from .limits import KT_OVER_KN_MIN, MAX_STEPS, check_initial_speed, contact_resolution
+from .limits import KT_OVER_KN_MIN, MAX_STEPS, check_initial_speed, check_skin, contact_resolution
 from ...theory.scales import stiffness_from_reduced
 
 #: Highest solid fraction the initialiser can reach with a disordered packing.
@@ -170,7 +170,7 @@ class Case(_Section):
                 f"[system] n_particles = {self.system.n_particles} at phi = {self.system.phi:g} makes a periodic box "
                 f"of edge {edge:.3g} d; it must exceed 2 (1 + skin) d = {need:.3g} d: use n_particles >= {n_min}")
         self._check_scales()
-        for problem in (contact_resolution(self), check_initial_speed(self)):
+        for problem in (contact_resolution(self), check_initial_speed(self), check_skin(self)):
             if problem:
                 raise ValueError(problem)
         return self

@@ -84,6 +84,32 @@ def check_initial_speed(case) -> str | None:
             f"or raise {fix}")
 
 
+def check_skin(case) -> str | None:
+    """The problem with [neighbor] skin, or None.
+
+    A contact is carried from one list to the next only if its pair is still within the list's reach
+    d + skin: a pair that touched at the last step must not separate by more than the skin in one step.
+    Two touching particles one above the other separate by γ̇ (d + skin) Δt a step under shear, and a pair
+    of thermal speeds by up to 2 |c| Δt; a skin below γ̇ (d + skin) Δt + 2 √(3 T_k) Δt (the root mean square
+    speed at the initial T_k) is lost by typical pairs from the first steps on, and is refused. (Faster
+    pairs, or a flow heated beyond its initial T_k, stop a run with the engine's own message.)
+    """
+    d = case.material.d
+    s = case.neighbor.skin * d
+    dt = case.dt
+    rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
+    rate = rate or 0.0
+    thermal = 2.0 * math.sqrt(3.0 * case.initial.T_k) * dt
+    if rate * (d + s) * dt + thermal < s:
+        return None
+    grow = 1.0 - rate * dt
+    need = (rate * d * dt + thermal) / grow if grow > 0 else math.inf
+    sheared = f" and the shear rate {rate:.4g} 1/s" if rate else ""
+    return (f"[neighbor] skin = {case.neighbor.skin:.4g} (in d) is smaller than what two touching particles separate in "
+            f"one step at the initial T_k{sheared} (Δt = {dt:.4g} s): {(rate * (d + s) * dt + thermal) / d:.3g} d, so "
+            f"contacts would leave the neighbour list while they last: must be more than {need / d:.3g}")
+
+
 def _largest(ok, lo: float, hi: float) -> float:
     """The largest y in [lo, hi], to a relative 10⁻⁴ and on its safe side, with ``ok(y)``: ``ok`` true at lo
     and, above some y, false (bisection in log y); ``hi`` if ``ok(hi)``."""
