@@ -120,9 +120,15 @@ def test_coarse_time_step_warns(tmp_path, capsys):
 
 def test_a_too_coarse_step_for_the_speeds_is_a_one_line_error(tmp_path, capsys):
     """Particles that cross the skin between two list builds lose contacts: the run stops with a
-    message that says so and what to change (exit 1), not with a traceback. An initial temperature
-    the step cannot resolve at all is refused before the first step (exit 2)."""
-    case_file = write_case(tmp_path / "hot.toml", {**BASE, "initial": {"T_k": 20.0}, "neighbor": {"skin": 0.002}})
+    message that says so and what to change (exit 1), not with a traceback. A skin that typical pairs
+    cross in a step, and an initial temperature the step cannot resolve at all, are refused before the
+    first step (exit 2). At skin 0.026 d typical pairs (2 √(3 T_k) Δt = 0.025 d a step) stay listed, and a
+    fast one leaves the list at step 159."""
+    case_file = write_case(tmp_path / "thin.toml", {**BASE, "initial": {"T_k": 20.0}, "neighbor": {"skin": 0.002}})
+    rc = main(["dem", "run", str(case_file), "--out", str(tmp_path / "o0"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "[neighbor] skin" in err[0] and "must be more than" in err[0]
+    case_file = write_case(tmp_path / "hot.toml", {**BASE, "initial": {"T_k": 20.0}, "neighbor": {"skin": 0.026}})
     rc = main(["dem", "run", str(case_file), "--out", str(tmp_path / "o"), "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1
