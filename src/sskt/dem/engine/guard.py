@@ -57,20 +57,21 @@ def speed_limit(k: float, mass_min: float, radius_min: float, dt: float) -> floa
     dt : float [s]
         Time step.
     """
+    return min(_speed_limits(k, mass_min, radius_min, dt))
+
+
+def _speed_limits(k: float, mass_min: float, radius_min: float, dt: float) -> tuple[float, float]:
+    """The two terms of :func:`speed_limit` [m/s]: the overlap of a head-on hit, the approach per step."""
     d_min = 2.0 * radius_min
     omega0 = math.sqrt(2.0 * k / mass_min)
-    return min(OVERLAP_LIMIT * d_min * omega0, STEP_LIMIT * d_min / (2.0 * dt))
+    return OVERLAP_LIMIT * d_min * omega0, STEP_LIMIT * d_min / (2.0 * dt)
 
 
-def step_binds(k: float, mass_min: float, radius_min: float, dt: float) -> bool:
-    """Whether :func:`speed_limit` is set by the approach per step (a finer step raises it) rather than by
-    the overlap of a head-on hit, which only k changes."""
-    return STEP_LIMIT * radius_min / dt < OVERLAP_LIMIT * 2.0 * radius_min * math.sqrt(2.0 * k / mass_min)
-
-
-def speed_fix(k: float, mass_min: float, radius_min: float, dt: float) -> str:
-    """What raises the speed limit: k, and the step too where :func:`step_binds`."""
-    return "[run] dt_per_contact or k" if step_binds(k, mass_min, radius_min, dt) else "k"
+def speed_fix(k: float, mass_min: float, radius_min: float, dt: float, k_name: str = "k") -> str:
+    """What raises :func:`speed_limit`: k, and a finer step too where the approach per step is the term that
+    binds (the overlap of a head-on hit changes with k only)."""
+    overlap, step = _speed_limits(k, mass_min, radius_min, dt)
+    return f"[run] dt_per_contact or {k_name}" if step < overlap else k_name
 
 
 #: The fastest mode of a contact network in units of one pair's k/m_eff and η/m_eff: that of the densest
@@ -98,6 +99,11 @@ def step_is_stable(w: float, d: float, tangential: bool = False) -> bool:
     if not (math.isfinite(w) and math.isfinite(d)):
         return False
     return float(np.abs(np.linalg.eigvals(_amplification(w, d, tangential))).max()) <= 1.0 + 1e-9
+
+
+#: How a refusal names the condition :func:`resolves` checks.
+MANY_CONTACTS = (f"where a particle has many contacts ({math.sqrt(NETWORK_FACTOR):g} times the frequency and "
+                 f"{NETWORK_FACTOR:g} times the damping rate of a pair)")
 
 
 def resolves(w: float, d: float, tangential: bool = False) -> bool:
@@ -137,15 +143,13 @@ def contact_problem(params, friction, mass_min: float, dt: float) -> str | None:
     if not resolves(w, d):
         return (f"the normal contact k = {params.k:.4g} N/m, eta_n = {params.eta_n:.4g} kg/s turns {w:.3g} rad and its "
                 f"dashpot damps {d:.3g} of a pair's relative velocity per step of {dt:.4g} s: the step does not integrate "
-                f"it stably where a particle has many contacts ({math.sqrt(NETWORK_FACTOR):g} times the frequency and "
-                f"{NETWORK_FACTOR:g} times the damping rate of a pair); lower the time step")
+                f"it stably {MANY_CONTACTS}; lower the time step")
     if friction is not None and friction.mu > 0:
         w_t, w_d = tangential_rates(friction.k_t, friction.eta_t, mass_min, dt)
         if not resolves(w_t, w_d, tangential=True):
             return (f"the tangential spring k_t = {friction.k_t:.4g} N/m turns {w_t:.3g} rad and its dashpot "
                     f"eta_t = {friction.eta_t:.4g} kg/s damps {w_d:.3g} per step of {dt:.4g} s: the step does not "
-                    f"integrate them stably where a particle has many contacts ({math.sqrt(NETWORK_FACTOR):g} times the "
-                    f"frequency and {NETWORK_FACTOR:g} times the damping rate of a pair); lower k_t or eta_t or the time step")
+                    f"integrate them stably {MANY_CONTACTS}; lower k_t or eta_t or the time step")
     return None
 
 

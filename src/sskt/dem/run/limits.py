@@ -12,9 +12,10 @@
   (:func:`sskt.dem.engine.guard.speed_limit`): see :func:`hottest_T_k`.
 * the normal contact (and with friction the tangential spring and dashpot) must be integrated stably by the
   step where a particle has many contacts (:func:`contact_resolution`).
+* typical touching pairs must not cross the neighbour list's skin in one step (:func:`check_skin`).
 
 The first two need the machine and the caller's intent and are checked by :func:`check_run`; the
-last two depend on the case alone and are part of its validation (:mod:`sskt.dem.run.case`).
+last three depend on the case alone and are part of its validation (:mod:`sskt.dem.run.case`).
 """
 
 from __future__ import annotations
@@ -25,13 +26,13 @@ from pathlib import Path
 
 from ..._validate import ParameterError
 from ..engine.guard import (
-    NETWORK_FACTOR,
+    MANY_CONTACTS,
     check_overlaps,
     check_state,
     normal_rates,
     resolves,
+    speed_fix,
     speed_limit,
-    step_binds,
     tangential_rates,
 )
 
@@ -76,7 +77,7 @@ def check_initial_speed(case) -> str | None:
     v = q * math.sqrt(T)
     lim = speed_limit(mat.k, mat.mass, 0.5 * mat.d, case.dt)
     omega0 = math.sqrt(2.0 * mat.k / mat.mass)
-    fix = "[run] dt_per_contact or [material] k" if step_binds(mat.k, mat.mass, 0.5 * mat.d, case.dt) else "[material] k"
+    fix = speed_fix(mat.k, mat.mass, 0.5 * mat.d, case.dt, k_name="[material] k")
     return (f"[initial] T_k = {T:.4g} m^2/s^2 is too hot for the stiffness and the time step: the fastest of "
             f"{case.system.n_particles} particles moves at up to {v:.4g} m/s ({q:.3g} sqrt(T_k)), above the {lim:.4g} m/s "
             f"the engine resolves (a head-on hit would overlap {v / omega0 / mat.d:.3g} d, two such particles approach "
@@ -97,16 +98,16 @@ def check_skin(case) -> str | None:
     d = case.material.d
     s = case.neighbor.skin * d
     dt = case.dt
-    rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
-    rate = rate or 0.0
+    rate = (case.flow.shear_rate or 0.0) if case.flow.kind == "shear" else 0.0
     thermal = 2.0 * math.sqrt(3.0 * case.initial.T_k) * dt
-    if rate * (d + s) * dt + thermal < s:
+    sep = rate * (d + s) * dt + thermal  # [m] what typical touching pairs separate in one step
+    if sep < s:
         return None
     grow = 1.0 - rate * dt
     need = (rate * d * dt + thermal) / grow if grow > 0 else math.inf
     sheared = f" and the shear rate {rate:.4g} 1/s" if rate else ""
     return (f"[neighbor] skin = {case.neighbor.skin:.4g} (in d) is smaller than what two touching particles separate in "
-            f"one step at the initial T_k{sheared} (Δt = {dt:.4g} s): {(rate * (d + s) * dt + thermal) / d:.3g} d, so "
+            f"one step at the initial T_k{sheared} (Δt = {dt:.4g} s): {sep / d:.3g} d, so "
             f"contacts would leave the neighbour list while they last: must be more than {need / d:.3g}")
 
 
@@ -165,9 +166,7 @@ def contact_resolution(case) -> str | None:
     if resolved():
         return None
     n_min = _smallest_steps(resolved, n)
-    fix = (f"a particle with many contacts (up to {math.sqrt(NETWORK_FACTOR):g} times a pair's frequency and "
-           f"{NETWORK_FACTOR:g} times its damping rate) is then integrated unstably, and a dense flow heats itself or "
-           "blows up")
+    fix = f"the step does not integrate it stably {MANY_CONTACTS}, and a dense flow then heats itself or blows up"
     if not resolves(w, d):
         why = (" (t_c = sqrt(pi^2 + ln^2 e)/omega_0 grows as e falls, the contact's rates do not)"
                if mat.e < 0.1 else "")
