@@ -72,7 +72,9 @@ def test_regime_map(tmp_path, capsys):
         assert (tmp_path / f).stat().st_size > 0
     assert _header(tmp_path / "regime_map.csv") == ["mu", "phi_c", "level", "phi", "k_star_grid", "k_star_closed", "rel_diff"]
     assert _header(tmp_path / "regime_map_grid.csv") == ["mu", "phi", "k_star", "T_star", "g0", "Te_over_Tk"]
-    assert json.loads((tmp_path / "regime_map.json").read_text())["phi_c"] == [0.61, 0.587, 0.58]
+    params = json.loads((tmp_path / "regime_map.json").read_text())
+    assert params["phi_c"] == [0.61, 0.587, 0.58]
+    assert params["phi_max_used"] == pytest.approx([0.608, 0.585, 0.578])  # phi_c(mu) - 0.002 when not given
 
 
 def test_config_file(tmp_path, capsys):
@@ -141,3 +143,21 @@ def test_example_configs(tmp_path, capsys, cmd, cfg, small):
     path = Path(__file__).resolve().parents[1] / "examples" / "flows" / cfg
     rc, out, err = _run(capsys, cmd, "--config", str(path), *small, "--out", str(tmp_path))
     assert rc == 0, err
+
+
+def test_cooling_half_time_is_exact_on_a_coarse_grid_and_the_g0_is_the_apis(tmp_path, capsys):
+    """tau_1/2 of classical KT is Haff's 2(sqrt 2 - 1) whatever --tau-max and --n-points are, and the
+    command's default g0 is Carnahan-Starling, as homogeneous_cooling's (conventions §5)."""
+    from sskt import Material
+    from sskt.flows import homogeneous_cooling
+
+    rc, out, err = _run(capsys, "cooling", "--d", "1e-3", "--rho", "2500", "--k", "100", "--e", "0.9", "--phi", "0.55",
+                        "--T-k0", "2e-2", "--tau-max", "1000", "--n-points", "11", "--models", "classical,sskt",
+                        "--out", str(tmp_path))
+    assert rc == 0, err
+    rows = {line.split()[0]: line.split() for line in out.splitlines() if line.startswith(("classical", "sskt"))}
+    assert float(rows["classical"][-1]) == pytest.approx(0.8284, abs=1e-4)
+    api = homogeneous_cooling("sskt", 0.55, 2e-2, tau=[0.0, 1000.0], material=Material(1e-3, 2500.0, 100.0, 0.9))
+    assert float(rows["sskt"][-1]) == pytest.approx(api.tau_half, rel=1e-3)
+    assert "(carnahan-starling)" in out
+    assert json.loads((tmp_path / "cooling.json").read_text())["g0"] == pytest.approx(api.g0, rel=1e-14)

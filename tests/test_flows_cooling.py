@@ -109,6 +109,26 @@ def test_elastic_no_cooling():
         assert np.all(np.isfinite(r.T_e))
 
 
+@pytest.mark.parametrize("name", ALL_MODELS)
+def test_the_half_time_is_located_exactly_and_kappa0_is_there_whatever_the_output_times(name):
+    """Classical: Haff's theta = (1 + tau/2)^-2 halves at tau = 2(sqrt 2 - 1), however coarse the output
+    grid; every model's theta at its half time is 1/2; kappa0 is t_c/t_f at T_k0 even when the output
+    times do not start at 0."""
+    m = Material(d=1e-3, rho=2500.0, k=1e2, e=0.9)
+    coarse = homogeneous_cooling(name, 0.2, 1e-2, tau=[0.0, 5.0, 1000.0], material=m)
+    fine = homogeneous_cooling(name, 0.2, 1e-2, tau=[0.0, coarse.tau_half], material=m)
+    assert fine.theta[-1] == pytest.approx(0.5, rel=1e-9)
+    assert coarse.t_half == pytest.approx(coarse.tau_half / coarse.tau[1] * coarse.t[1], rel=1e-12)
+    if name == "classical":
+        assert coarse.tau_half == pytest.approx(2 * (np.sqrt(2) - 1), rel=1e-9)
+    late = homogeneous_cooling(name, 0.2, 1e-2, tau=[1.0, 2.0], material=m)
+    assert late.kappa0 == pytest.approx(float(model(name, m).tc_over_tf(0.2, 1e-2)), rel=1e-14)
+    assert late.kappa0 == coarse.kappa0
+    # not cooled to half by the last output time, and no cooling at e = 1: inf
+    assert homogeneous_cooling(name, 0.2, 1e-2, tau=[0.0, 0.5], material=m).tau_half == np.inf
+    assert homogeneous_cooling(name, 0.2, 1e-2, t=[0.0, 1.0], material=Material(1e-3, 2500.0, 1e2, 1.0)).t_half == np.inf
+
+
 def test_t_zero_only():
     r = homogeneous_cooling("sskt", 0.3, 1e-2, t=[0.0], material=Material(1e-3, 2500.0, 1e3, 0.8))
     assert r.theta.tolist() == [1.0]

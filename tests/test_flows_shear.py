@@ -149,3 +149,37 @@ def test_dilute_limit_holds_down_to_where_float64_underflows_then_phi_is_refused
 def test_elastic_with_measured_temperature_works():
     r = steady_shear("sskt", 0.3, 1.0, material=Material(1.0, 1.0, 1e3, 1.0), T_k=0.2)
     assert np.isfinite(float(r.p)) and float(r.balance_residual) == -1.0  # nothing dissipates
+
+
+def test_chialvo_sundaresan_dense_temperature_with_either_freezing_value():
+    """conventions §7: CS g0 (phi_c = 0.634) at Table 2's state gives T* = 0.618 with its own g0(0.49),
+    0.644 with the hard-sphere fluid's 5.691627."""
+    m = Material.from_k_star(d=1.0, rho=1.0, k_star=1e3, shear_rate=1.0, e=0.7)
+    kw = dict(material=m, rdf="chialvo-sundaresan", rdf_params={"phi_c": 0.634})
+    own = steady_shear("sskt", 0.6, 1.0, **kw)
+    assert float(model("sskt", m, rdf="chialvo-sundaresan", rdf_params={"phi_c": 0.634}).g0(0.49)) == pytest.approx(
+        8.240, abs=5e-4)
+    assert float(own.T_star) == pytest.approx(0.618, abs=5e-4)
+    assert float(steady_shear("sskt", 0.6, 1.0, g0_f=5.691627, **kw).T_star) == pytest.approx(0.644, abs=5e-4)
+
+
+def test_a_g0_undefined_at_the_freezing_point_is_named_not_the_users_phi():
+    m = Material(1.0, 1.0, 1e3, 0.7)
+    with pytest.raises(ParameterError, match=r"g0_f = g0\(phi_f = 0.49\).*lun-savage.*give g0_f"):
+        steady_shear("sskt", 0.3, 1.0, material=m, rdf="lun-savage", rdf_params={"phi_max": 0.45})
+    # with g0_f given, or another correlation length, it runs
+    assert np.isfinite(float(steady_shear("sskt", 0.3, 1.0, material=m, rdf="lun-savage", rdf_params={"phi_max": 0.45},
+                                          g0_f=5.691627).T_star))
+    assert np.isfinite(float(steady_shear("sskt", 0.3, 1.0, "one", material=m, rdf="lun-savage",
+                                          rdf_params={"phi_max": 0.45}).T_star))
+
+
+@pytest.mark.parametrize("phi, T_k", [(0.3, [1e-3, 1e-2, 1e-1]), ([0.2, 0.3, 0.4], 1e-2), ([0.2, 0.3, 0.4], [1e-3, 1e-2, 1e-1])])
+def test_every_column_has_one_length_when_phi_or_T_k_is_an_array(phi, T_k):
+    mat = Material(1e-3, 2500.0, 1e3, 0.7)
+    r = steady_shear("sskt", phi, 10.0, material=mat, T_k=T_k)
+    assert {np.shape(c) for c in r.columns().values()} == {(3,)}
+    for i in range(3):
+        one = steady_shear("sskt", np.broadcast_to(phi, 3)[i], 10.0, material=mat, T_k=np.broadcast_to(T_k, 3)[i])
+        assert r.tau[i] == pytest.approx(float(one.tau), rel=1e-13)
+        assert r.g0[i] == pytest.approx(float(one.g0), rel=1e-13)

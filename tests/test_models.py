@@ -129,6 +129,22 @@ def test_garzo_dufty_J_option():
     assert full.shear_stress(0.05, 1e-2, 10.0) > dense.shear_stress(0.05, 1e-2, 10.0)
 
 
+@pytest.mark.parametrize("e", [0.3, 0.7, 0.99])
+def test_garzo_dufty_shear_stress_tends_to_the_kinetic_limit_and_stays_finite(e):
+    """tau = (8/5) rho d phi^2 g0 J sqrt(T/pi) gamma with the full J: as phi -> 0, phi^2 g0 J -> the kinetic
+    (pi/32) 25/[24 - 6(1-e)^2 - 5(1-e^2)], down to phi = 1e-300, where J alone overflows; at ordinary phi
+    it is the closure with J = J_garzo_dufty(e, phi g0)."""
+    m = ClassicalKT(Material(d=1e-3, rho=2500.0, k=1e3, e=e), J="garzo-dufty")
+    dilute = 1.6 * 2500.0 * 1e-3 * (np.pi / 32) * 25 / (24 - 6 * (1 - e) ** 2 - 5 * (1 - e * e)) * np.sqrt(1e-2 / np.pi) * 10
+    for phi in (1e-300, 1e-170, 1e-20, 1e-9):
+        assert float(m.shear_stress(phi, 1e-2, 10.0)) == pytest.approx(dilute, rel=1e-8)
+    phi = np.array([0.05, 0.3, 0.55])
+    g0 = m.g0(phi)
+    np.testing.assert_allclose(m.shear_stress(phi, 1e-2, 10.0),
+                               closures.shear_stress(1e-3, 2500.0, phi, g0, closures.J_garzo_dufty(e, phi * g0), 1e-2, 10.0),
+                               rtol=1e-13)
+
+
 def test_vectorised_equals_scalar():
     phi = np.array([0.02, 0.2, 0.45, 0.6])
     T = np.array([1e-6, 1e-3, 0.1, 5.0])

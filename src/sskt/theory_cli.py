@@ -48,11 +48,14 @@ def material_options(f):
     return f
 
 
-def model_options(f):
-    """Click options that choose the g0 and the optional closures."""
+def model_options(f=None, *, rdf: str = "torquato"):
+    """Click options that choose the g0 (default ``rdf``) and the optional closures; ``@model_options``
+    or ``@model_options(rdf=...)``."""
+    if f is None:
+        return lambda g: model_options(g, rdf=rdf)
     for opt in reversed(
         [
-            click.option("--rdf", default="torquato", show_default=True, type=click.Choice(list(RDFS)), help="g0(phi)"),
+            click.option("--rdf", default=rdf, show_default=True, type=click.Choice(list(RDFS)), help="g0(phi)"),
             click.option("--phi-c", type=v.FLOAT, default=None, help="g0 divergence phi_c (torquato, chialvo-sundaresan)"),
             click.option("--J", "J", default="dense", show_default=True, type=click.Choice(["dense", "garzo-dufty"])),
         ]

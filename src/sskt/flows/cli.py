@@ -152,7 +152,7 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
 @click.option("--k-values", default="", help="extra SSKT curves at these stiffnesses [N/m], comma-separated")
 @click.option("--tau-max", type=v.FLOAT, default=20.0, show_default=True, help="end of the rescaled time (or of t f_KT0 at e = 1)")
 @click.option("--n-points", type=click.IntRange(2, 100000), default=201, show_default=True)
-@model_options
+@model_options(rdf="carnahan-starling")  # the paper's g0 for cooling (conventions §5), as homogeneous_cooling's
 @out_option("sskt-out/cooling")
 def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_points, rdf, phi_c, J, out):
     """Homogeneous cooling T_k(t) of several models (paper Figs. 8-9); theta vs rescaled time."""
@@ -195,8 +195,9 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
     paths = plotting.write_figure(Path(out), "cooling", fig, cols, params)
     rows = []
     for lab, r in zip(labels, results):
-        # tau at which theta = 1/2; a model that has not cooled to half by tau_max says so
-        half = f"{np.interp(0.5, r.theta[::-1], r.tau[::-1]):.4g}" if r.theta[-1] < 0.5 else f"> {tau_max:g}"
+        # tau at which theta = 1/2, located by the integrator; a model that has not cooled to half by
+        # tau_max says so
+        half = f"{r.tau_half:.4g}" if np.isfinite(r.tau_half) else f"> {tau_max:g}"
         rows.append(
             [
                 lab,
@@ -207,7 +208,8 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
             ]
         )
     click.echo(f"homogeneous cooling: phi = {phi:g}, e = {e:g}, T_k0 = {T_k0:g} m^2/s^2, g0 = {results[0].g0:.5g} ({rdf})")
-    click.echo(_table(["model", "t_c/t_f(0)", "T_e/T_k(0)", f"theta(tau={tau_max:g})", "tau_1/2"], rows))
+    axis = "tau" if rate > 0 else "t f_KT0"  # e = 1: the grid is in collision times
+    click.echo(_table(["model", "t_c/t_f(0)", "T_e/T_k(0)", f"theta({axis}={tau_max:g})", "tau_1/2"], rows))
     click.echo("wrote " + ", ".join(str(p) for p in paths))
 
 
@@ -332,7 +334,8 @@ def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_
         "H_value": maps[0].H,
         "levels": lv,
         "k_star": [k_star_min, k_star_max, n_k_star],
-        "phi": [phi_min, phi_max, n_phi],
+        "phi": [phi_min, phi_max, n_phi],  # phi_max null: phi_c(mu) - 0.002, as phi_max_used says
+        "phi_max_used": [float(m.phi[-1]) for m in maps],
         "g0": "chialvo-sundaresan",
         "T_star": "max[2 J(e)/(15(1-e_eff^2)), 0.06/sqrt(phi_c-phi)] (conventions §8)",
         "closed_form": "k* = 12 H^2 phi^2 g0^2 T* (pi^2 + ln^2 e)/c^2",

@@ -22,6 +22,7 @@ dissipation relative to Haff's, divided by dT_g/dT_k): the problem is smooth, no
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -152,6 +153,13 @@ class CoolingResult:
         T_k/T_k0.
     T_k, T_e, T_g : array [m^2/s^2]
     tc_over_tf, f_over_f_KT : array [-]
+    kappa0 : float [-]
+        Initial t_c/t_f, at T_k0 (whatever the first output time).
+    t_half : float [s]
+        Time at which T_k = T_k0/2, located by the integrator (not interpolated on the output times);
+        inf when the gas has not cooled to half by the last output time (and at e = 1).
+    tau_half : float [-]
+        The same in the rescaled time τ (inf likewise).
     """
 
     model: str
@@ -167,12 +175,10 @@ class CoolingResult:
     T_g: np.ndarray
     tc_over_tf: np.ndarray
     f_over_f_KT: np.ndarray
+    kappa0: float
+    t_half: float
+    tau_half: float
     solver: dict = field(default_factory=dict)
-
-    @property
-    def kappa0(self) -> float:
-        """Initial t_c/t_f [-]."""
-        return float(self.tc_over_tf[0]) if self.t[0] == 0.0 else float("nan")
 
     def columns(self) -> dict[str, np.ndarray]:
         """Every time series, keyed by CSV column name."""
@@ -289,8 +295,12 @@ def homogeneous_cooling(
         # du/dt = -(1/2) θ^{-3/2} (dT_k/dt)/T_k0
         return [0.5 * gamma / capacity / (T_k0 * theta**1.5)]
 
+    def half(_t, u):  # θ = 1/2, i.e. u = √2 (u rises monotonically: at most one crossing)
+        return u[0] - math.sqrt(2.0)
+
     t_end = float(t_out[-1])
     info = {"method": method, "rtol": rtol, "variable": "u = (T_k/T_k0)^(-1/2)"}
+    t_half = math.inf
     if t_end == 0.0:
         u = np.ones_like(t_out)
         info["nfev"] = 0
@@ -306,10 +316,13 @@ def homogeneous_cooling(
             rtol=rtol,
             atol=1e-14,
             first_step=min(1e-3 / scale, t_end),
+            events=half if rate > 0.0 else None,
         )
         if not sol.success:  # pragma: no cover - the problem is smooth
             raise RuntimeError(f"cooling integration failed: {sol.message}")
         u = sol.y[0]
+        if rate > 0.0 and sol.t_events[0].size:
+            t_half = float(sol.t_events[0][0])
         info["nfev"] = int(sol.nfev)
     theta = 1.0 / (u * u)
     T_k = T_k0 * theta
@@ -327,5 +340,8 @@ def homogeneous_cooling(
         T_g=np.asarray(model.total_temperature(phi, T_k), dtype=float),
         tc_over_tf=np.asarray(model.tc_over_tf(phi, T_k), dtype=float),
         f_over_f_KT=np.asarray(model.frequency_ratio(phi, T_k), dtype=float),
+        kappa0=float(model.tc_over_tf(phi, T_k0)),
+        t_half=t_half,
+        tau_half=rate * t_half if math.isfinite(t_half) else math.inf,
         solver=info,
     )

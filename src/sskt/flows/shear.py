@@ -51,7 +51,16 @@ def ell_paper(model: KineticModel, phi, g0_f: float | None = None):
     """
     e = model.material.e
     g0 = np.asarray(model.g0(phi), dtype=float)
-    g0_f = model.g0(PHI_FREEZE) if g0_f is None else float(v.positive("g0_f", g0_f))
+    if g0_f is None:
+        try:
+            g0_f = model.g0(PHI_FREEZE)
+        except v.ParameterError:
+            raise v.ParameterError(
+                f"the paper's correlation length needs g0_f = g0(phi_f = {PHI_FREEZE}), which this g0 "
+                f"({model.rdf_name}) does not define: give g0_f, or choose another correlation_length "
+                f"({', '.join(k for k in CORRELATION_LENGTHS if k != 'paper')} or a number)") from None
+    else:
+        g0_f = float(v.positive("g0_f", g0_f))
     return np.maximum(2.0 * (1.0 - e) / 15.0 * (g0 - g0_f) + 1.0, 1.0)
 
 
@@ -296,7 +305,9 @@ def steady_shear(
             raise RuntimeError("steady shear balance did not converge")
         given = False
     else:
-        Tk = np.asarray(v.positive("T_k", T_k, "[m^2/s^2]"), dtype=float) * np.ones_like(phi_arr)
+        Tk = np.asarray(v.positive("T_k", T_k, "[m^2/s^2]"), dtype=float)
+        # one shape for every column: an array of T_k at one φ, or one T_k at an array of φ
+        phi_arr, Tk, g0, J, ell = (np.array(a) for a in np.broadcast_arrays(phi_arr, Tk, g0, J, ell))
         given = True
     res = _checked_balance(model, phi_arr, Tk, ell, rate)
     p = np.asarray(model.pressure(phi_arr, Tk), dtype=float)

@@ -52,6 +52,12 @@ def enskog_frequency(d, phi, g0, T_k):
 
     .. math:: t_{f,BJ}^{-1} = \\frac{24}{d}\\,\\phi\\, g_0 \\sqrt{T_k/\\pi}
 
+    Parameters
+    ----------
+    d : float [m]
+    phi, g0 : float or array [-]
+    T_k : float or array [m^2/s^2]
+
     Returns
     -------
     float or array [1/s]
@@ -135,6 +141,13 @@ def dissipation_rate(d, rho, phi, g0, e, T_k):
 
     .. math:: \\Gamma = \\frac{12}{d\\sqrt{\\pi}}\\,\\rho\\,\\phi^2 g_0 (1-e^2)\\, T_k^{3/2}
 
+    Parameters
+    ----------
+    d : float [m]
+    rho : float [kg/m^3]
+    phi, g0, e : float or array [-]
+    T_k : float or array [m^2/s^2]
+
     Returns
     -------
     Gamma : float or array [W/m^3] = [kg/(m s^3)]
@@ -143,7 +156,8 @@ def dissipation_rate(d, rho, phi, g0, e, T_k):
 
 
 def kinetic_pressure(rho, phi, T_k):
-    """Kinetic (streaming) pressure, p_kin = ρ φ T_k [Pa] [DF, Table 1]; not frequency-corrected."""
+    """Kinetic (streaming) pressure, p_kin = ρ φ T_k [Pa] [DF, Table 1]; not frequency-corrected.
+    ρ [kg/m^3], φ [-], T_k [m^2/s^2]."""
     return rho * phi * T_k
 
 
@@ -151,6 +165,12 @@ def collisional_pressure(rho, phi, g0, e, T_k):
     """Collisional pressure of hard spheres [DF, Table 1; BJ15 Eq. 25].
 
     .. math:: p_{col} = 2\\rho(1+e)\\phi^2 g_0 T_k
+
+    Parameters
+    ----------
+    rho : float [kg/m^3]
+    phi, g0, e : float or array [-]
+    T_k : float or array [m^2/s^2]
 
     Returns
     -------
@@ -163,6 +183,14 @@ def shear_stress(d, rho, phi, g0, J, T_k, shear_rate):
     """Shear stress of hard spheres [DF, Table 1; BJ15 Eq. 26].
 
     .. math:: \\tau = \\frac{8}{5}\\rho d \\phi^2 g_0 J \\sqrt{T_k/\\pi}\\,\\dot\\gamma
+
+    Parameters
+    ----------
+    d : float [m]
+    rho : float [kg/m^3]
+    phi, g0, J : float or array [-]
+    T_k : float or array [m^2/s^2]
+    shear_rate : float or array [1/s]
 
     Returns
     -------
@@ -202,6 +230,36 @@ def J_garzo_dufty(e, G):
     num = (5.0 + 2.0 * (1.0 + e) * (3.0 * e - 1.0) * G) * (5.0 + 4.0 * (1.0 + e) * G)
     den = (24.0 - 6.0 * (1.0 - e) ** 2 - 5.0 * (1.0 - e * e)) * G * G
     return 0.5 * (1.0 + e) + (np.pi / 32.0) * num / den
+
+
+def shear_stress_garzo_dufty(d, rho, phi, g0, e, T_k, shear_rate):
+    """Shear stress of hard spheres with the full Garzó–Dufty J [GD99; DF, Table 1; conventions §6].
+
+    :func:`shear_stress` with J = :func:`J_garzo_dufty` (e, G = φ g0), the product φ² g0 J formed with
+    φ² g0 / G² = 1/g0, so that it stays finite as φ → 0, where J ∝ 1/G² overflows:
+
+    .. math:: \\tau = \\frac{8}{5}\\rho d\\sqrt{T_k/\\pi}\\,\\dot\\gamma\\,\\Big[\\frac{1+e}{2}\\phi^2 g_0
+              + \\frac{\\pi}{32}\\,\\frac{[5 + 2(1+e)(3e-1)G]\\,[5 + 4(1+e)G]}{[24 - 6(1-e)^2 - 5(1-e^2)]\\,g_0}\\Big]
+
+    Its dilute limit is the kinetic (Chapman–Enskog) shear stress,
+    (8/5)(π/32) 25/[24 − 6(1−e)² − 5(1−e²)] ρ d √(T_k/π) γ̇.
+
+    Parameters
+    ----------
+    d : float [m]
+    rho : float [kg/m^3]
+    phi, g0, e : float or array [-]
+    T_k : float or array [m^2/s^2]
+    shear_rate : float or array [1/s]
+
+    Returns
+    -------
+    float or array [Pa]
+    """
+    G = phi * g0
+    num = (5.0 + 2.0 * (1.0 + e) * (3.0 * e - 1.0) * G) * (5.0 + 4.0 * (1.0 + e) * G)
+    den = (24.0 - 6.0 * (1.0 - e) ** 2 - 5.0 * (1.0 - e * e)) * g0
+    return 1.6 * rho * d * (0.5 * (1.0 + e) * phi**2 * g0 + (np.pi / 32.0) * num / den) * np.sqrt(T_k / np.pi) * shear_rate
 
 
 def binary_fraction(tc_tf):

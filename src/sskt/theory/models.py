@@ -5,7 +5,7 @@
   their fitted contact time; T_e = 0 (``elastic=True`` gives the paper's "extended" variant of
   Fig. 9b, with T_e and T_g = T_k + T_e/3).
 - :class:`SSKT` — soft-sphere kinetic theory: collisional terms × 1/(1 + (1−φ) t_c/t_f) with the
-  LSD contact time, and the elastic temperature T_e = H t_c f T_k.
+  LSD contact time, and the elastic temperature T_e = H t_c f_KT T_k (Table 1).
 
 Every method broadcasts over arrays of φ [-], T_k [m^2/s^2] (and shear rate [1/s]) and checks its
 inputs once (φ inside the g0's range, T_k ≥ 0, finite values). ``t_c/t_f`` always means the LSD
@@ -176,8 +176,11 @@ class KineticModel:
         phi, g0, T_k = self._state(phi, T_k)
         rate = v._as_float_array("shear_rate", shear_rate)
         m = self.material
-        J = self.J(phi)
-        return self._out(c.shear_stress(m.d, m.rho, phi, g0, J, T_k, rate) * self._ratio(phi, g0, T_k))
+        if self.J_form == "dense":
+            tau = c.shear_stress(m.d, m.rho, phi, g0, self.J(phi), T_k, rate)
+        else:  # φ² g0 J as one closed form: J alone overflows as φ → 0
+            tau = c.shear_stress_garzo_dufty(m.d, m.rho, phi, g0, m.e, T_k, rate)
+        return self._out(tau * self._ratio(phi, g0, T_k))
 
     def dissipation(self, phi, T_k):
         """Dissipation rate Γ = 12/(d√π) ρ φ² g0 (1−e²) T_k^{3/2} × f/f_KT [W/m^3] (Table 1)."""
