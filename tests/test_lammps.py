@@ -292,3 +292,26 @@ def test_cli_runs_a_case_on_lammps_with_two_ranks(tmp_path):
     header = (out / "series.csv").read_text().split("\n")[0].split(",")
     assert "collision_rate" not in header and header[:3] == ["t", "T_k", "T_e"]
     assert main(["dem", "run", str(tmp_path / "case.toml"), "--np", "2"]) == 2  # --np needs --backend lammps
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("pieces", ["progress", "track_contacts"])
+def test_a_sheared_lammps_run_in_pieces_is_the_run_in_one_piece(tmp_path, pieces):
+    """With a progress bar the Python-module run goes in pieces (about 100), and with contact tracking one
+    step at a time, each ``run ... pre no``: fix deform must tilt the box on across them as in one ``run``,
+    so the series is the one-piece run's (the same LAMMPS arithmetic; a tilt restarted at each piece
+    heats the flow and breaks the image offset)."""
+    need_lammps()
+    from sskt.dem.lammps.run import run as lammps_run
+
+    g, d = 10.0, 1e-3
+    case = make_case(material__k=None, material__k_star=1e4, material__e=0.7, system__phi=0.4, system__n_particles=200,
+                     flow__kind="shear", flow__shear_rate=g, run__duration=None, run__strain=1.0,
+                     initial__T_k=0.25 * (d * g) ** 2)
+    st = lattice_state(case)
+    st.v[:, 0] += g * (st.x[:, 1] - 0.5 * st.box[1])
+    one = lammps_run(case, state=st, out=tmp_path / "one", via="module")
+    kw = {"progress": True} if pieces == "progress" else {"track_contacts": True}
+    many = lammps_run(case, state=st, out=tmp_path / "many", via="module", **kw)
+    for q in ("T_k", "p", "tau_xy"):
+        np.testing.assert_allclose(many.series[q], one.series[q], rtol=1e-9, err_msg=q)

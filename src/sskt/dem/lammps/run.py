@@ -148,6 +148,11 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
         lmp = lammps.lammps(cmdargs=["-log", "log.lammps", "-screen", "none", "-nocite"])
         try:
             lmp.commands_string(setup)
+            # the run goes in pieces (per step when contacts are tracked, else for the progress bar) with
+            # "pre no", which does not set fix deform up again: each piece must name the whole run's first
+            # and last step, or the box tilt would restart from its value at the first piece in each
+            s0 = int(lmp.extract_global("ntimestep"))
+            span = f" start {s0} stop {s0 + n_steps}"
             t0 = time.perf_counter()
             if track:
                 lmp.command("compute sskt_pairs all property/local patom1 patom2 cutoff radius")
@@ -159,11 +164,11 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
                     a = lmp.numpy.extract_compute("sskt_pairs", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
                     return np.empty((0, 2)) if a is None else np.asarray(a).reshape(-1, 2)
 
-                lmp.command("run 0 post no")
+                lmp.command("run 0 post no" + span)
                 tracker.update(pairs(), 0)
                 tracker.flush()  # contacts present at t = 0 did not begin in any interval
                 for step in range(1, n_steps + 1):
-                    lmp.command("run 1 pre no post no")
+                    lmp.command("run 1 pre no post no" + span)
                     tracker.update(pairs(), step)
                     if step % every == 0:
                         began, dur, binary = tracker.flush()
@@ -179,7 +184,7 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
                 chunk = max(every, n_steps // 100) if progress else n_steps
                 while done < n_steps:
                     m = min(chunk, n_steps - done)
-                    lmp.command(f"run {m}" + (" pre no" if done else "") + (" post no" if done + m < n_steps else ""))
+                    lmp.command(f"run {m}" + (" pre no" if done else "") + (" post no" if done + m < n_steps else "") + span)
                     done += m
                     if bar is not None:
                         bar.update(m)
