@@ -52,7 +52,7 @@ def _kick(e: Engine, sim=simulate, spec=specialize) -> None:
 def _pairs(e: Engine, sim=simulate, spec=specialize) -> None:
     """The pair pass of ``e`` (forces, torques, contact events) at its step; modules as for :func:`_kick`."""
     c, s = e.cur, e.step
-    spec.call(sim.force_step, e.sheared, e.frictional, spec.parallel_flag(), e.x, e.vp, e.wp, e.tq,
+    spec.call(sim.force_step, e.sheared, e.frictional, spec.parallel_flag(), e.x, e.v, e.vp, e.w, e.wp, e.tq,
               e.radius, e.box, e.shear_rate, e.offset, e.nbj2[c], e.off2[c], e.rowid, e.sel, e.send, e.hist2[c],
               e.touch[(s - 1) % 2], e.touch[s % 2], e.f, e._law(), e.dt, s, e.fplanes, e.pstart, e.acc,
               e.dur_hist, e.diss, e.bins_per_step, True, bool(e.prefetch), e.fbound, numba.get_num_threads())

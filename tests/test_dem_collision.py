@@ -93,7 +93,7 @@ def _scheme_restitution(e: float, n_per_tc: float, x_before: float) -> float:
     mat = Material(d=1e-3, rho=2500.0, k=1e3, e=e)
     w = mat.omega0 * mat.contact_time / n_per_tc
     d = mat.eta_n / mat.m_eff * mat.contact_time / n_per_tc
-    m = _amplification(w, d, tangential=False)
+    m = _amplification(w, d)
     u = m @ np.array([x_before, w, 0.0])  # (overlap, Δt·velocity, Δt²·acceleration): no force before contact
     while u[0] > 0.0:
         u = m @ u
@@ -125,12 +125,9 @@ def test_the_step_is_stable_where_the_leapfrog_and_the_explicit_dashpot_are():
     from sskt.dem.engine.guard import step_is_stable
 
     assert step_is_stable(1.99, 0.0) and not step_is_stable(2.01, 0.0)  # undamped: the leapfrog's ω Δt < 2
-    # the tangential spring, advanced by the predicted velocity v + ½Δt a, is stable to ω Δt < √2 only
-    assert step_is_stable(1.41, 0.0, tangential=True) and not step_is_stable(1.42, 0.0, tangential=True)
-    for tangential in (False, True):
-        assert step_is_stable(0.1, 0.98, tangential)
-        assert not step_is_stable(0.1, 1.01, tangential)  # a dashpot that overshoots in one step
-        assert not step_is_stable(math.inf, 0.0, tangential) and not step_is_stable(0.1, math.nan, tangential)
+    assert step_is_stable(0.1, 0.98)
+    assert not step_is_stable(0.1, 1.01)  # a dashpot that overshoots in one step
+    assert not step_is_stable(math.inf, 0.0) and not step_is_stable(0.1, math.nan)
 
 
 def test_the_network_factor_is_the_fastest_mode_of_the_densest_packing_of_equal_spheres():

@@ -191,11 +191,11 @@ def test_sticking_collision_reverses_tangential_velocity_at_e1():
 def test_sticking_collision_of_unequal_spheres_reverses_tangential_velocity(size_ratio):
     """Unequal solid spheres: the tangential effective mass is m*/(1 + m*(r_i²/I_i + r_j²/I_j)) = (2/7) m*
     whatever the radii, so with k_t/k_n = 2/7, μ → ∞ and e = 1 the contact-point tangential velocity is
-    reversed exactly as for equal ones, if each sphere's torque arm, I and spin enter with its own radius.
-    (The smaller m*, the fewer steps a contact lasts at a given Δt: 800 steps per t_c of equal spheres keeps
-    the time-step error of the reversal below 0.3 % down to a size ratio of 0.5.)"""
+    reversed as for equal ones, if each sphere's torque arm, I and spin enter with its own radius. (Not
+    exactly: the pair's normal turns during the contact, which the linear analysis leaves out; the
+    reversal converges to 1.004–1.006 here, as for equal spheres, the same from 200 steps per t_c on.)"""
     mat, u0, u1, dvn, eng, E0, E1 = spin_collision(1.0, 1e6, 0.02, size_ratio=size_ratio, n_per_tc=800)
-    assert u1[1] / u0[1] == pytest.approx(-1.0, abs=5e-3)
+    assert u1[1] / u0[1] == pytest.approx(-1.0, abs=7e-3)
     assert E1 == pytest.approx(E0, rel=5e-5)
     # the pair's angular momentum: the torque arms r_i + r_j exceed the distance r_i + r_j − ξ between the
     # centres, so it changes by −∫ ξ n × F_t dt, about ξ/d of what the spins exchange (1–2 % here); the arm
@@ -231,13 +231,78 @@ def test_sliding_collision_obeys_the_coulomb_impulse():
     assert E1 < E0
 
 
-@pytest.mark.parametrize("e, mu, spin", [(0.8, 0.3, 0.3), (0.7, 0.1, 0.5), (0.9, 0.5, 0.05)])
-def test_energy_dissipated_equals_dashpot_and_sliding_work(e, mu, spin):
-    mat, u0, u1, dvn, eng, E0, E1 = spin_collision(e, mu, spin)
+@pytest.mark.parametrize("e, mu, spin", [(0.8, 0.3, 0.3), (0.7, 0.1, 0.5), (0.9, 0.5, 0.05), (0.95, 0.05, 1.0),
+                                         (0.68, 0.18, 2.0), (0.9, 1e6, 0.05)])
+@pytest.mark.parametrize("n_per_tc", [50, 400])
+def test_energy_dissipated_equals_dashpot_and_sliding_work(e, mu, spin, n_per_tc):
+    """The tallies of one collision (normal dashpot, tangential dashpot, sliding, and the spring energy a
+    contact takes with it when it ends) add up to the kinetic and rotational energy lost, to ~10⁻³ at
+    the default Δt = t_c/50 and as Δt² below it, sticking, sliding or both, at small μ too."""
+    mat, u0, u1, dvn, eng, E0, E1 = spin_collision(e, mu, spin, n_per_tc=n_per_tc)
     d = eng.take_dissipation()
     lost = E0 - E1
     assert lost > 0
-    assert d.sum() == pytest.approx(lost, rel=1e-2), f"normal {d[0]:.4g}, tangential {d[1]:.4g}, sliding {d[2]:.4g} J"
+    tol = 3e-3 if n_per_tc == 50 else 1e-4
+    assert d.sum() == pytest.approx(lost, rel=tol), f"normal {d[0]:.4g}, tangential {d[1]:.4g}, sliding {d[2]:.4g} J"
+    if mu > 1e3:  # sticking throughout: no sliding loss but the spring energy the contact ends with
+        assert d[2] < 1e-3 * d.sum()
+
+
+@pytest.mark.parametrize("e", [0.9, 0.7])
+def test_the_tangential_contact_is_as_accurate_as_the_normal_one(e):
+    """A sticking collision (μ → ∞) of small amplitude (overlap 10⁻⁶ d) against the exact tangential
+    oscillator (mass (2/7) m_eff, k_t, η_t) over t_c: at Δt = t_c/50 the contact-point velocity is
+    restored to 10⁻³ (the spring advanced by the half-step velocities that moved the pair; advanced by
+    the predicted full-step velocity instead, it is 5 % off)."""
+    k = 1e3
+    mat = Material(d=D, rho=RHO, k=k, e=e, mu=1e6)
+    r = 0.5 * D
+    m_eff = 0.5 * mat.mass
+    fr = FrictionParams.from_material(mat)
+    m_t = m_eff / 3.5
+    w0 = math.sqrt(fr.k_t / m_t)
+    beta = fr.eta_t / (2.0 * math.sqrt(fr.k_t * m_t))
+    wd = w0 * math.sqrt(1.0 - beta**2)
+    tc = mat.contact_time
+    want = math.exp(-beta * w0 * tc) * (math.cos(wd * tc) - beta / math.sqrt(1 - beta**2) * math.sin(wd * tc))
+    for n in (50, 100):
+        dt = tc / n
+        V = 1e-6 * D * math.sqrt(k / m_eff)
+        L = 12 * D
+        u = np.array([0.5 * V, 0.25 * V, 0.0])
+        st = State(x=[[0.5 * L - r - 1.7 * V * dt, 0.5 * L, 0.5 * L], [0.5 * L + r + 1.7 * V * dt, 0.5 * L, 0.5 * L]],
+                   v=[u, -u], radius=[r, r], mass=[mat.mass, mat.mass], box=np.full(3, L), omega=np.zeros((2, 3)))
+        eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, friction=fr)
+        eng.advance(3 * n)
+        o = np.argsort(eng.ids)
+        v, w = eng.velocities()[o], eng.spins()[o]
+        vc = (v[0] - v[1]) - np.cross(r * w[0] + r * w[1], np.array([-1.0, 0.0, 0.0]))
+        assert vc[1] / (0.5 * V) == pytest.approx(want, rel=1e-3), n
+
+
+def test_a_frictional_engine_at_mu_zero_holds_no_tangential_spring():
+    """μ = 0 with the tangential law on (Python API): the Coulomb limit is zero, so the spring stores
+    nothing (no tangential elastic energy) and nothing is tallied as tangential or sliding loss."""
+    mat = Material(d=D, rho=RHO, k=1e3, e=0.7, mu=0.0)
+    r = 0.5 * D
+    L = 12 * D
+    x = np.array([[0.5 * L - 0.52 * D, 0.5 * L, 0.5 * L], [0.5 * L + 0.52 * D, 0.5 * L, 0.5 * L]])
+    v = np.array([[0.25, 0.3, 0.0], [-0.25, -0.3, 0.0]])
+    st = State(x=x, v=v, radius=np.full(2, r), mass=np.full(2, mat.mass), box=np.full(3, L),
+               omega=np.array([[0.0, 0.0, 500.0], [0.0, 0.0, 0.0]]))
+    dt = mat.contact_time / 50
+    eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, friction=FrictionParams(0.0, 2 / 7 * mat.k,
+                                                                                           0.5 * mat.eta_n))
+    seen = False
+    for _ in range(200):
+        eng.advance(1)
+        m = eng.measure(D, RHO)
+        if m["n_contacts"]:
+            seen = True
+            assert m["E_el_t"] == 0.0
+    assert seen
+    d = eng.take_dissipation()
+    assert d[0] > 0 and d[1] == 0.0 and d[2] == 0.0
 
 
 # ------------------------------------------------------------------------------------------ runs

@@ -321,8 +321,9 @@ class Engine:
         self.f[:] = 0.0  # the pair loop accumulates into f, the torques and the contact counts
         self.tq[:] = 0.0
         self.touch[s % 2] = 0
+        # v and vp both hold v(t) here (the spring's increment in this first pair loop is v(t) Δt)
         specialize.call(simulate.force_step, self.sheared, self.frictional, specialize.parallel_flag(), self.x,
-                        self.vp, self.wp, self.tq, self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid,
+                        self.v, self.vp, self.w, self.wp, self.tq, self.radius, self.box, self.shear_rate, self.offset, self.nbj2[c], self.off2[c], self.rowid,
                         self.sel, self.send, self.hist2[c], self.touch[(s - 1) % 2], self.touch[s % 2], self.f,
                         self._law(), self.dt, s,
                         self.fplanes, self.pstart, self.acc, self.dur_hist, self.diss, self.bins_per_step, True,
@@ -434,8 +435,9 @@ class Engine:
         return tot
 
     def take_dissipation(self) -> np.ndarray:
-        """Energy dissipated since the last call [J]: [normal dashpot, tangential dashpot, Coulomb sliding]
-        (accumulated in sheared or frictional runs; zeros in a periodic frictionless one)."""
+        """Energy dissipated since the last call [J]: [normal dashpot, tangential force below the Coulomb
+        limit, at the limit and with the springs of contacts that end] (:mod:`sskt.dem.engine.friction`;
+        accumulated in sheared or frictional runs; zeros in a periodic frictionless one)."""
         tot = self.diss.sum(axis=0)
         self.diss[:] = 0.0
         return tot

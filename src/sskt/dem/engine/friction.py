@@ -11,22 +11,31 @@ tangent plane (projected, its length kept), then advanced and used (Cundall & St
 
 .. math::
 
-    \\xi_t \\leftarrow \\xi_t + v_t\\,\\Delta t,\\qquad F_t = -k_t\\,\\xi_t - \\eta_t\\,v_t,\\qquad
+    \\xi_t \\leftarrow \\xi_t + u_t\\,\\Delta t,\\qquad F_t = -k_t\\,\\xi_t - \\eta_t\\,v_t,\\qquad
     |F_t| > \\mu |F_n| \\Rightarrow F_t \\leftarrow \\mu|F_n|\\,\\frac{F_t}{|F_t|},\\;
     \\xi_t \\leftarrow -\\frac{F_t + \\eta_t v_t}{k_t}
 
-with k_t = (2/7) k and η_t = ½ η_n by default (``[contact] kt_over_kn``, ``etat_over_etan``). F_t is
-the tangential force on i; the torque on i is (−r_i n) × F_t and on j (−r_j n) × F_t. The elastic
-energy of the tangential spring is ½ k_t |ξ_t|². With μ = 0 the force and torques are exactly zero,
-so a frictional run with μ = 0 is the frictionless run bit for bit.
+with k_t = (2/7) k and η_t = ½ η_n by default (``[contact] kt_over_kn``, ``etat_over_etan``). The two
+velocities are those of the normal contact's step (:mod:`sskt.dem.engine.simulate`): the spring is
+advanced by u_t, the contact-point velocity of the half-step velocities v(t − Δt/2), ω(t − Δt/2) that
+moved the particles in the step (as the normal overlap follows from the drifted positions), and the
+dashpot acts on v_t, that of the predicted full-step velocities, as the normal dashpot does. The
+tangential contact is then integrated to second order in Δt like the normal one, and with the same
+stability limits; a spring advanced by v_t instead leads by half a step, an extra damping k_t Δt/2
+that made the tangential restitution of a sticking collision 5 % too small at Δt = t_c/50.
+With a Coulomb limit of zero (μ = 0, or F_n = 0) the spring holds nothing: F_t = 0 and ξ_t = 0.
 
-Energy dissipated in one step, by kind (:func:`tangential_force` returns the last two):
-normal dashpot η_n ξ̇² Δt; below the Coulomb limit, the tangential dashpot η_t |v_t|² Δt; at the
-limit, Coulomb sliding η_t |v_t|² Δt + ½ k_t (|ξ_trial|² − |ξ_t|²) — the dashpot is part of the capped
-force there, and the spring energy cut off by the cap is lost. (This is the discrete scheme's own
-bookkeeping: the energy balance of a sheared frictional packing closes with it to ~1 %; the
-"physical" −F_t·v_t Δt − Δ(½k_t ξ_t²) differs from it by ½ k_t |v_t Δt|² per sliding step, not small
-when the slip per step is comparable to μ times the overlap.)
+F_t is the tangential force on i; the torque on i is (−r_i n) × F_t and on j (−r_j n) × F_t. The
+elastic energy of the tangential spring is ½ k_t |ξ_t|². With μ = 0 the force and torques are exactly
+zero, so a frictional run with μ = 0 is the frictionless run bit for bit.
+
+Energy dissipated in one step: the work the particles lose to the tangential force, −F_t·v_t Δt,
+less what the spring stores, ½ k_t (|ξ_t,new|² − |ξ_t,old|²) (the old spring after its turn into the
+tangent plane, which keeps its length). It is counted as tangential dashpot loss in a step below the
+Coulomb limit and as sliding loss in a step at it; when a contact ends, the energy left in its spring
+is lost with it and is counted as sliding too (:mod:`sskt.dem.engine.simulate`). With the normal
+dashpot's η_n ξ̇² Δt this closes the energy balance of a binary frictional collision to ~10⁻³ at
+Δt = t_c/50, converging as Δt² (kinetic and rotational energy lost against the tallies).
 
 Moment of inertia of a solid sphere: I = m d²/10 (:func:`sphere_inertia`).
 """
@@ -73,15 +82,18 @@ class FrictionParams:
 
 
 @njit(inline="always", cache=True)
-def tangential_force(s0, s1, s2, vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, dt):
+def tangential_force(s0, s1, s2, u0, u1, u2, vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, dt):
     """Advance one contact's tangential spring and return its force.
 
     Parameters
     ----------
     s0, s1, s2 : float [m]
         Spring displacement from the last step (any plane; it is turned into the tangent plane).
+    u0, u1, u2 : float [m/s]
+        Tangential relative velocity of the contact points (i minus j) from the half-step velocities,
+        in the tangent plane: the spring's increment is u Δt.
     vt0, vt1, vt2 : float [m/s]
-        Tangential relative velocity of the contact points (i minus j), in the tangent plane.
+        The same from the predicted full-step velocities: the dashpot's velocity.
     n0, n1, n2 : float
         Unit normal from j to i.
     fn : float [N]
@@ -93,7 +105,8 @@ def tangential_force(s0, s1, s2, vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, 
     -------
     (s0, s1, s2, f0, f1, f2, sliding, dissipated_dashpot, dissipated_sliding)
         New spring [m], tangential force on i [N], 1.0 if at the Coulomb limit, and the energy [J]
-        dissipated in this step by the tangential dashpot and by sliding.
+        dissipated in this step (module docstring): all of it below the limit in the first, at the
+        limit in the second.
     """
     # turn the old spring into the current tangent plane, keeping its length
     sn = s0 * n0 + s1 * n1 + s2 * n2
@@ -107,30 +120,29 @@ def tangential_force(s0, s1, s2, vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, 
         p0 *= scale
         p1 *= scale
         p2 *= scale
-    p0 += vt0 * dt
-    p1 += vt1 * dt
-    p2 += vt2 * dt
+    turned2 = p0 * p0 + p1 * p1 + p2 * p2  # the stored energy before this step is ½ k_t turned2
+    p0 += u0 * dt
+    p1 += u1 * dt
+    p2 += u2 * dt
     f0 = -k_t * p0 - eta_t * vt0
     f1 = -k_t * p1 - eta_t * vt1
     f2 = -k_t * p2 - eta_t * vt2
     ft2 = f0 * f0 + f1 * f1 + f2 * f2
     limit = mu * abs(fn)
     sliding = 0.0
-    w_slide = 0.0
-    w_dash = eta_t * (vt0 * vt0 + vt1 * vt1 + vt2 * vt2) * dt
     if ft2 > limit * limit:
-        trial2 = p0 * p0 + p1 * p1 + p2 * p2
-        r = limit / math.sqrt(ft2)
-        f0 *= r
-        f1 *= r
-        f2 *= r
-        if k_t > 0.0:
-            p0 = -(f0 + eta_t * vt0) / k_t
-            p1 = -(f1 + eta_t * vt1) / k_t
-            p2 = -(f2 + eta_t * vt2) / k_t
         sliding = 1.0
-        # at the Coulomb limit the dashpot is part of the capped force: the step's whole tangential
-        # loss, dashpot plus the spring energy cut off, is sliding work
-        w_slide = w_dash + 0.5 * k_t * (trial2 - (p0 * p0 + p1 * p1 + p2 * p2))
-        w_dash = 0.0
-    return p0, p1, p2, f0, f1, f2, sliding, w_dash, w_slide
+        if limit > 0.0:
+            r = limit / math.sqrt(ft2)
+            f0 *= r
+            f1 *= r
+            f2 *= r
+            if k_t > 0.0:
+                p0 = -(f0 + eta_t * vt0) / k_t
+                p1 = -(f1 + eta_t * vt1) / k_t
+                p2 = -(f2 + eta_t * vt2) / k_t
+        else:  # no friction to hold a spring
+            f0 = f1 = f2 = 0.0
+            p0 = p1 = p2 = 0.0
+    loss = -(f0 * vt0 + f1 * vt1 + f2 * vt2) * dt - 0.5 * k_t * (p0 * p0 + p1 * p1 + p2 * p2 - turned2)
+    return p0, p1, p2, f0, f1, f2, sliding, (1.0 - sliding) * loss, sliding * loss

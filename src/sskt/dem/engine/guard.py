@@ -80,25 +80,25 @@ def speed_fix(k: float, mass_min: float, radius_min: float, dt: float, k_name: s
 NETWORK_FACTOR = 4.0
 
 
-def _amplification(w: float, d: float, tangential: bool) -> np.ndarray:
+def _amplification(w: float, d: float) -> np.ndarray:
     """The matrix that advances one contact mode by a step of :mod:`sskt.dem.engine.simulate` (module docstring).
 
     The mode ẍ = −ω² x − γ ẋ, with w = ω Δt and d = γ Δt, in the scaled variables (x, Δt v(t − Δt/2),
-    Δt² a): the kick v ← v + Δt a, the predicted velocity v_p = v + ½Δt a on which the dashpot acts, and
-    the elongation advanced by Δt v (the normal overlap, from the drifted positions) or by Δt v_p (the
-    tangential spring, advanced by the contact-point velocity the pair loop sees).
+    Δt² a): the kick v ← v + Δt a, the elongation advanced by Δt v (the normal overlap, from the drifted
+    positions; the tangential spring, by the half-step contact-point velocity,
+    :mod:`sskt.dem.engine.friction`), and the dashpot acting on the predicted velocity v_p = v + ½Δt a.
+    The normal and the tangential contact are therefore the same scheme, each at its own rates.
     """
-    c = 1.5 if tangential else 1.0
-    return np.array([[1.0, 1.0, c], [0.0, 1.0, 1.0], [-w * w, -w * w - d, -c * w * w - 1.5 * d]])
+    return np.array([[1.0, 1.0, 1.0], [0.0, 1.0, 1.0], [-w * w, -w * w - d, -w * w - 1.5 * d]])
 
 
-def step_is_stable(w: float, d: float, tangential: bool = False) -> bool:
+def step_is_stable(w: float, d: float) -> bool:
     """Whether the step integrates the mode of angular frequency w/Δt and damping rate d/Δt [-] without
     growth: the spectral radius of :func:`_amplification` is at most 1 (within rounding; undamped, the
     leapfrog is stable for w < 2)."""
     if not (math.isfinite(w) and math.isfinite(d)):
         return False
-    return float(np.abs(np.linalg.eigvals(_amplification(w, d, tangential))).max()) <= 1.0 + 1e-9
+    return float(np.abs(np.linalg.eigvals(_amplification(w, d))).max()) <= 1.0 + 1e-9
 
 
 #: How a refusal names the condition :func:`resolves` checks.
@@ -106,11 +106,11 @@ MANY_CONTACTS = (f"where a particle has many contacts ({math.sqrt(NETWORK_FACTOR
                  f"{NETWORK_FACTOR:g} times the damping rate of a pair)")
 
 
-def resolves(w: float, d: float, tangential: bool = False) -> bool:
+def resolves(w: float, d: float) -> bool:
     """Whether the step integrates a contact of pair rates ω Δt = ``w``, (η/m) Δt = ``d`` [-] stably also
     where a particle has many contacts: at √:data:`NETWORK_FACTOR` times the frequency and
     :data:`NETWORK_FACTOR` times the damping rate (:func:`step_is_stable`)."""
-    return step_is_stable(math.sqrt(NETWORK_FACTOR) * w, NETWORK_FACTOR * d, tangential)
+    return step_is_stable(math.sqrt(NETWORK_FACTOR) * w, NETWORK_FACTOR * d)
 
 
 def normal_rates(k: float, eta_n: float, mass_min: float, dt: float) -> tuple[float, float]:
@@ -146,7 +146,7 @@ def contact_problem(params, friction, mass_min: float, dt: float) -> str | None:
                 f"it stably {MANY_CONTACTS}; lower the time step")
     if friction is not None and friction.mu > 0:
         w_t, w_d = tangential_rates(friction.k_t, friction.eta_t, mass_min, dt)
-        if not resolves(w_t, w_d, tangential=True):
+        if not resolves(w_t, w_d):
             return (f"the tangential spring k_t = {friction.k_t:.4g} N/m turns {w_t:.3g} rad and its dashpot "
                     f"eta_t = {friction.eta_t:.4g} kg/s damps {w_d:.3g} per step of {dt:.4g} s: the step does not "
                     f"integrate them stably {MANY_CONTACTS}; lower k_t or eta_t or the time step")

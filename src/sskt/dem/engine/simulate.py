@@ -325,7 +325,7 @@ def contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2):
 
 
 @njit(**STEP_KERNEL)
-def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev, c_now, f, tq, law, box,
+def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hist, c_prev, c_now, f, tq, law, box,
                   shear_rate, offset, dt, step, track, prefetch, acc_c, dur_c, diss_c, bins_per_step, fnm, cm):
     """The pair loop over the entries ``sel[e0:e1]`` of the half list (entry e is the pair (rowid[e],
     nbj[e])); events into ``acc_c``, ``dur_c``, dissipated energy (sheared or frictional runs) into ``diss_c``.
@@ -411,9 +411,16 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
                     ri = radius[i]
                     rj = radius[j]
                     vt0, vt1, vt2 = contact_point_velocity(wp, ri, rj, i, j, n0, n1, n2, w0, w1, w2)
+                    # the spring is advanced by the half-step velocities that moved the pair in this step
+                    # (friction.py): v and ω hold v(t − Δt/2), ω(t − Δt/2) during the pair loop
+                    h0 = v[i, 0] - v[j, 0]
+                    if le is not None:
+                        h0 = h0 - ny * jump
+                    ut0, ut1, ut2 = contact_point_velocity(w, ri, rj, i, j, n0, n1, n2, h0, v[i, 1] - v[j, 1],
+                                                           v[i, 2] - v[j, 2])
                     s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
-                        hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], vt0, vt1, vt2,
-                        n0, n1, n2, fn, k_t, eta_t, mu, dt)
+                        hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], ut0, ut1, ut2,
+                        vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, dt)
                     hist[HIST_SPRING, kk] = s0
                     hist[HIST_SPRING + 1, kk] = s1
                     hist[HIST_SPRING + 2, kk] = s2
@@ -478,6 +485,11 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_
                 hist[HIST_START, kk] = INACTIVE
                 hist[HIST_NONBINARY, kk] = 0.0
                 if fric is not None:
+                    # the energy left in the spring is lost with the contact (friction.py)
+                    sp0 = hist[HIST_SPRING, kk]
+                    sp1 = hist[HIST_SPRING + 1, kk]
+                    sp2 = hist[HIST_SPRING + 2, kk]
+                    diss_c[DISS_SLIDING] += 0.5 * k_t * (sp0 * sp0 + sp1 * sp1 + sp2 * sp2)
                     hist[HIST_SPRING, kk] = 0.0
                     hist[HIST_SPRING + 1, kk] = 0.0
                     hist[HIST_SPRING + 2, kk] = 0.0
@@ -534,13 +546,13 @@ select_entries_serial = serial_twin(select_entries)
 
 
 @njit(**STEP_KERNEL)
-def _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+def _first_plane(c, le, fric, x, v, vp, w, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                  c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch,
                  fbound):
     """Second part of chunk c: the rows of its first plane (they write the chunk before, too)."""
     q = fplanes[c]
-    fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist, c_prev,
-                            c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch, acc[c],
+    fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hist,
+                            c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch, acc[c],
                             dur_hist[c], diss[c], bins_per_step, fbound[c, 1], int(fbound[c, 2]))
     fbound[c, 1] = fnm
     fbound[c, 2] = cm
@@ -563,7 +575,7 @@ def _chunk_rest(c, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia
             vm, net = _kick_range(pstart[q], pstart[q + 1], le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia,
                                   box, shear_rate, offset, dt, c_now, c_prev, vm, net)
         if q > q0:
-            fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, vp, wp, radius, hist,
+            fnm, cm = _pair_entries(off[pstart[q]], send[q], le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hist,
                                     c_prev, c_now, f, tq, law, box, shear_rate, offset, dt, step, track, prefetch,
                                     acc[c], dur_hist[c], diss[c], bins_per_step, fnm, cm)
     if fuse:
@@ -586,7 +598,7 @@ def _block(t, nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_iner
                     nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
                     diss, bins_per_step, track, prefetch, fbound, cross)
         if c > c0:
-            _first_plane(c, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist,
+            _first_plane(c, le, fric, x, v, vp, w, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist,
                          c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
                          track, prefetch, fbound)
 
@@ -613,19 +625,19 @@ def _sweep(fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius
         _block(np.int64(t), nblock, fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
                shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
                dur_hist, diss, bins_per_step, track, prefetch, fbound, cross)
-    _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+    _sweep_first_planes(le, fric, x, v, vp, w, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                         c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
                         prefetch, fbound, nblock)
 
 
 @njit(parallel=True, cache=True)
-def _sweep_first_planes(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+def _sweep_first_planes(le, fric, x, v, vp, w, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                         c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track,
                         prefetch, fbound, nblock):
     """The second part of :func:`_sweep`: the first plane of each block's first chunk, on ``nblock`` threads."""
     nchunk = fplanes.shape[0] - 1
     for t in prange(nblock):
-        _first_plane(np.int64(t) * nchunk // nblock, le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off,
+        _first_plane(np.int64(t) * nchunk // nblock, le, fric, x, v, vp, w, wp, radius, box, shear_rate, offset, nbj, off,
                      rowid, sel, send, hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss,
                      bins_per_step, track, prefetch, fbound)
 
@@ -647,13 +659,13 @@ def _sweep_any(fuse, le, fric, par, x, v, vp, f, w, wp, tq, inv_mass, inv_inerti
     _block(np.int64(0), np.int64(1), fuse, le, fric, x, v, vp, f, w, wp, tq, inv_mass, inv_inertia, radius, box,
            shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc,
            dur_hist, diss, bins_per_step, track, prefetch, fbound, cross)
-    _first_plane(np.int64(0), le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send,
+    _first_plane(np.int64(0), le, fric, x, v, vp, w, wp, radius, box, shear_rate, offset, nbj, off, rowid, sel, send,
                  hist, c_prev, c_now, f, tq, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step,
                  track, prefetch, fbound)
 
 
 @njit(**STEP_KERNEL)
-def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
+def force_step(le, fric, par, x, v, vp, w, wp, tq, radius, box, shear_rate, offset, nbj, off, rowid, sel, send, hist, c_prev,
                c_now, f, law, dt, step, fplanes, pstart, acc, dur_hist, diss, bins_per_step, track, prefetch, fbound,
                nthreads):
     """Step 3: the pair loop — forces, torques and contact events at step ``step``.
@@ -676,11 +688,11 @@ def force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nb
     ``nthreads``: the Numba thread count (it sets how the chunks are shared out, never the result);
     ``par``: True if it is above 1, else None (:func:`advance`).
     """
-    # v, w, inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in (for
-    # cross the int64 fplanes, never written unfused), and ``fuse`` is a run-time flag (np.bool_, not the
-    # literal False), so that the fused and the unfused sweep are one compiled specialization (each takes
-    # several seconds to compile)
-    _sweep_any(np.bool_(False), le, fric, par, x, vp, vp, f, wp, wp, tq, radius, radius, radius, box, shear_rate,
+    # inv_mass, inv_inertia and cross are not used unfused: arrays of the same types stand in (for cross the
+    # int64 fplanes, never written unfused), and ``fuse`` is a run-time flag (np.bool_, not the literal
+    # False), so that the fused and the unfused sweep are one compiled specialization (each takes several
+    # seconds to compile)
+    _sweep_any(np.bool_(False), le, fric, par, x, v, vp, f, w, wp, tq, radius, radius, radius, box, shear_rate,
                offset, nbj, off, rowid, sel, send, hist, c_prev, c_now, law, dt, step, fplanes, pstart, acc, dur_hist,
                diss, bins_per_step, track, prefetch, fbound, fplanes, nthreads)
 
@@ -1000,7 +1012,7 @@ def advance(le, fric, par, n_steps, step, t0, bound, cur, pending, need, vmax, a
             prune[0] = 0.0
             if not fresh:
                 prune[3] += 1.0
-        force_step(le, fric, par, x, vp, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, sel,
+        force_step(le, fric, par, x, v, vp, w, wp, tq, radius, box, shear_rate, offset, nbj2[cur], off2[cur], rowid, sel,
                    send, hist2[cur], touch[(step - 1) % 2], touch[step % 2], f, law, dt, step, fplanes, pstart, acc,
                    dur_hist, diss, bins_per_step, track, prefetch, fbound, nthreads)
         amax = accel_bound(fbound, inv_mass_max)

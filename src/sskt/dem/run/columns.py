@@ -44,8 +44,8 @@ _SHEAR = (
     ("omega_z", "rad/s", "mean spin about z"),
     ("tDEM_over_tc", "-", "mean contact duration over t_c"),
     ("dissipation_normal", "W", "power dissipated by the normal dashpot"),
-    ("dissipation_tangential", "W", "power dissipated by the tangential dashpot"),
-    ("dissipation_sliding", "W", "power dissipated by Coulomb sliding"),
+    ("dissipation_tangential", "W", "power dissipated by the tangential force below the Coulomb limit (its dashpot)"),
+    ("dissipation_sliding", "W", "power dissipated at the Coulomb limit, with the spring energy of contacts that end"),
 )
 
 #: Columns that only the trajectory analysis (:mod:`sskt.analyze`) adds.

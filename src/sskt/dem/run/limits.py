@@ -161,7 +161,7 @@ def contact_resolution(case) -> str | None:
     def resolved(y: float = 1.0) -> bool:  # everything, at the step scaled by y
         if not resolves(w * y, d * y):
             return False
-        return not frictional or resolves(w_t * y, w_d * y, tangential=True)
+        return not frictional or resolves(w_t * y, w_d * y)
 
     if resolved():
         return None
@@ -178,13 +178,13 @@ def contact_resolution(case) -> str | None:
     def spring(x: float) -> float:  # ω_t Δt at kt_over_kn = x
         return w_t * math.sqrt(x / r)
 
-    if resolves(spring(KT_OVER_KN_MIN), w_d, tangential=True):  # a softer spring would do
-        r_max = _floor_digits(_largest(lambda x: resolves(spring(x), w_d, tangential=True), KT_OVER_KN_MIN, r))
+    if resolves(spring(KT_OVER_KN_MIN), w_d):  # a softer spring would do
+        r_max = _floor_digits(_largest(lambda x: resolves(spring(x), w_d), KT_OVER_KN_MIN, r))
         return (f"[contact] kt_over_kn = {r:.4g} (tangential/normal stiffness ratio) is too stiff for the step: the "
                 f"tangential spring turns {w_t:.3g} rad per step, and {fix}: must be in [{KT_OVER_KN_MIN:g}, "
                 f"{r_max:.4g}] {at}")
-    if resolves(w_t, 0.0, tangential=True):  # a weaker dashpot would do
-        re_max = _floor_digits(_largest(lambda x: resolves(w_t, w_d * x / re, tangential=True), re * 1e-12, re))
+    if resolves(w_t, 0.0):  # a weaker dashpot would do
+        re_max = _floor_digits(_largest(lambda x: resolves(w_t, w_d * x / re), re * 1e-12, re))
         return (f"[contact] etat_over_etan = {re:.4g} (tangential/normal damping ratio) is too high for the step: the "
                 f"tangential dashpot damps {w_d:.3g} of the contact points' sliding velocity per step, and {fix}: "
                 f"must be in [0, {re_max:.4g}] {at}")
