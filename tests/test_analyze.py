@@ -477,3 +477,57 @@ def test_cli_writes_series_summary_and_comparison(tmp_path, capsys):
     assert math.isfinite(r["rel_err_percent"])
     assert "| sskt | T_e [m^2/s^2] |" in capsys.readouterr().out
     assert main(["analyze", str(p), "--out", str(p), "--material", "k=1e3,e=0.9,mu=0,rho=2500"]) == 2
+
+
+# ------------------------------------------------------------------------------------------ shear rate, given
+def _sheared_gas(path, rate, times, L=0.01, n=200, seed=5):
+    """Frames of a gas streaming as v_x = γ̇ (y − L/2) in a cell whose tilt is the Lees–Edwards offset γ̇ L t mod L."""
+    rng = np.random.default_rng(seed)
+    with open(path, "w") as fh:
+        for k, t in enumerate(times):
+            x = rng.uniform(0.05, 0.95, (n, 3)) * L
+            v = rng.normal(0.0, 0.01, (n, 3))
+            v[:, 0] += rate * (x[:, 1] - L / 2)
+            write_lammps_dump(fh, 10 * k, _S(x, v, [L] * 3, t=t, radius=0.1 * D), shear_rate=rate,
+                              offset=(rate * L * t) % L)
+    return path
+
+
+def test_a_given_shear_rate_that_is_an_alias_of_the_tilt_change_is_refused(tmp_path):
+    """The tilt's change Δxy allows the rates (Δxy + n L_x)/(L_y Δt): a given rate one alias away (here
+    γ̇ + 1000 1/s) must not be taken for the box's, which would put the streaming into T_k."""
+    rate, dt = 5.0, 1e-3
+    p = _sheared_gas(tmp_path / "s.dump", rate, [k * dt for k in range(4)])
+    right = analyze(p, material=LAW, shear_rate=rate, progress=False)
+    box = analyze(p, material=LAW, progress=False)
+    np.testing.assert_allclose(right.series["T_k"], box.series["T_k"], rtol=1e-9)
+    with pytest.raises(TrajectoryError, match=r"frame 0 \(step 0\): the box tilt changes at a shear rate of 5 1/s.*"
+                                              r"given shear rate is 1005 1/s"):
+        analyze(p, material=LAW, shear_rate=rate + 1.0 / dt, progress=False)
+
+
+def test_a_negative_shear_rate_is_taken_where_the_tilt_decreases_and_refused_where_it_grows(tmp_path):
+    dt = 1e-3
+    neg = _sheared_gas(tmp_path / "n.dump", -5.0, [k * dt for k in range(4)])
+    box = analyze(neg, material=LAW, progress=False)
+    assert box.summary["shear"]["shear_rate"] == pytest.approx(-5.0, rel=1e-9)
+    given = analyze(neg, material=LAW, shear_rate=-5.0, progress=False)
+    assert given.summary["shear"]["source"] == "given"
+    np.testing.assert_allclose(given.series["T_k"], box.series["T_k"], rtol=1e-9)
+    pos = _sheared_gas(tmp_path / "p.dump", 5.0, [k * dt for k in range(4)])
+    with pytest.raises(TrajectoryError, match="shear rate of 5 1/s.*given shear rate is -5 1/s"):
+        analyze(pos, material=LAW, shear_rate=-5.0, progress=False)
+
+
+def test_a_shear_rate_given_for_a_box_that_never_tilts_is_refused(tmp_path):
+    """Frames 2 s apart in an orthogonal box: γ̇ = 0.5 1/s would move the tilt by exactly L_x, an alias of no
+    change at all, but a tilt that is 0 in every frame is an unsheared box."""
+    L = 0.01
+    rng = np.random.default_rng(4)
+    frames = [_S(rng.uniform(0.1, 0.9, (50, 3)) * L, rng.normal(0, 0.01, (50, 3)), [L] * 3, t=2.0 * k,
+                 radius=0.1 * D) for k in range(3)]
+    p = _dump(tmp_path / "o.dump", frames)
+    with pytest.raises(TrajectoryError, match=r"frame 0 \(step 0\): the box tilt xy is 0 here and in .*frame 1 "
+                                              r"\(step 10\): the tilt never changes.*given shear rate is 0.5 1/s"):
+        analyze(p, material=LAW, shear_rate=0.5, progress=False)
+    assert analyze(p, material=LAW, shear_rate=0.0, progress=False).summary["shear"]["shear_rate"] == 0.0

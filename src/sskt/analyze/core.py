@@ -169,7 +169,9 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     fmt : "lammps", "xyz" or None (detected).
     log : LAMMPS log (its ``units`` and ``timestep`` commands and thermo table are read).
     dt : time step [s] of the run (needed when the frames carry steps but no time).
-    shear_rate : γ̇ [1/s] of the streaming profile u_x = γ̇ (y − L_y/2) (default: the case's, else from the box).
+    shear_rate : γ̇ [1/s] of the streaming profile u_x = γ̇ (y − L_y/2) (default: the case's, else from the box);
+        negative for a box whose tilt decreases. Checked against the box tilt's rate of change (refused where it
+        differs, and for a box whose tilt stays 0).
     profile : "box" (γ̇ from the rate of change of the box tilt xy, 0 for a fixed box), or "fit"
         (the least-squares slope of v_x(y) in each frame). Ignored when γ̇ is given.
     t_from, t_to : steady window [s] (default: detected, module docstring).
@@ -200,8 +202,8 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     rate_given = shear_rate
     if rate_given is None and case_obj is not None and case_obj.flow.kind == "shear":
         rate_given = float(case_obj.flow.shear_rate)
-    if rate_given is not None and not (rate_given >= 0 and math.isfinite(rate_given)):
-        raise ParameterError(f"shear_rate = {rate_given!r} is out of range: must be >= 0 [1/s]")
+    if rate_given is not None and not math.isfinite(rate_given):
+        raise ParameterError(f"shear_rate = {rate_given!r} is out of range: must be a finite number [1/s]")
     if not trajectory.is_file():
         raise FileNotFoundError(f"trajectory {trajectory} does not exist")
     size = trajectory.stat().st_size
@@ -298,9 +300,11 @@ class _Loop:
 
         The tilt is known only modulo L_x (LAMMPS' ``flip yes`` shifts it by L_x, and the Lees–Edwards
         offset wraps at L_x), so its change between frames is that of every rate (Δxy + n L_x)/(L_y Δt):
-        the one nearest ``near`` [1/s] is taken, the given shear rate or the slope of the frame's velocity
-        profile (:func:`_profile_slope`; 0 where it is not significant). Frames a whole strain apart, a
-        common dump interval, move the tilt by exactly L_x: the change alone would read γ̇ = 0.
+        the one nearest ``near`` [1/s] is taken, the slope of the frame's velocity profile
+        (:func:`_profile_slope`; 0 where it is not significant or the box is not tilted, which takes the
+        smallest change). A given shear rate is checked against this rate, never used to choose it.
+        Frames a whole strain apart, a common dump interval, move the tilt by exactly L_x: the change
+        alone would read γ̇ = 0.
         """
         if nxt is None:
             return self.box_rates[-1] if self.box_rates else None
@@ -313,6 +317,32 @@ class _Loop:
         rate = dxy / (ly * tdiff)
         self.box_rates.append(rate)
         return rate
+
+    def _check_given_rate(self, frame, nxt, p, rate: float) -> None:
+        """Refuse a given shear rate [1/s] that the box tilt's change between frames does not show."""
+        where = frame.where()
+        if nxt is None and not self.box_rates:
+            return  # a single frame: its tilt says nothing of a rate
+        tilted = nxt is not None and (frame.tilt[0] != 0.0 or nxt.tilt[0] != 0.0)
+        if nxt is not None and not tilted:
+            self._box_rate(frame, nxt, p, 0.0)
+            if rate != 0:
+                raise TrajectoryError(f"{where}: the box tilt xy is 0 here and in {nxt.where()}: the tilt never "
+                                      f"changes, the box is not sheared, but the given shear rate is {rate:.6g} 1/s "
+                                      "(give 0 or no shear rate)")
+            return
+        brate = self._box_rate(frame, nxt, p, _profile_slope(p) if tilted else 0.0)
+        if rate == 0 and brate != 0:
+            raise TrajectoryError(f"{where}: the box tilt changes (shear rate {brate:.6g} 1/s) but the shear rate "
+                                  "given is 0")
+        if rate != 0 and abs(brate - rate) > RATE_RTOL * abs(rate):
+            if brate == 0:
+                raise TrajectoryError(f"{where}: the box tilt does not change to the next frame (modulo L_x, and the "
+                                      f"velocity profile has no significant slope): shear rate 0, but the given "
+                                      f"shear rate is {rate:.6g} 1/s")
+            raise TrajectoryError(f"{where}: the box tilt changes at a shear rate of {brate:.6g} 1/s (of the rates "
+                                  "(dxy + n L_x)/(L_y dt) its change allows, the one nearest the velocity profile's "
+                                  f"slope), the given shear rate is {rate:.6g} 1/s")
 
     def add(self, frame, nxt) -> None:
         if self.first is None:
@@ -335,13 +365,7 @@ class _Loop:
         t = self._time(frame)
         if self.rate_given is not None:
             rate = float(self.rate_given)
-            brate = self._box_rate(frame, nxt, p, rate) if (nxt is not None or self.box_rates) else None
-            if brate is not None and rate > 0 and abs(brate / rate - 1.0) > RATE_RTOL:
-                raise TrajectoryError(f"{where}: the box tilt changes at a shear rate {brate:.6g} 1/s, the given shear "
-                                      f"rate is {rate:.6g} 1/s")
-            if brate is not None and rate == 0 and abs(brate) > 0:
-                raise TrajectoryError(f"{where}: the box tilt changes (shear rate {brate:.6g} 1/s) but the shear rate "
-                                      "given is 0")
+            self._check_given_rate(frame, nxt, p, rate)
             source = "given"
         elif self.profile == "fit":
             rate = fitted_shear_rate(p)
