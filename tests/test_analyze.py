@@ -531,3 +531,20 @@ def test_a_shear_rate_given_for_a_box_that_never_tilts_is_refused(tmp_path):
                                               r"\(step 10\): the tilt never changes.*given shear rate is 0.5 1/s"):
         analyze(p, material=LAW, shear_rate=0.5, progress=False)
     assert analyze(p, material=LAW, shear_rate=0.0, progress=False).summary["shear"]["shear_rate"] == 0.0
+
+
+def test_a_density_that_contradicts_the_masses_in_the_file_is_refused(tmp_path):
+    """The dump's masses and radii fix ρ = Σm/ΣV; a different ρ given would scale the reduced columns and
+    the models' state without a word."""
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)), [L] * 3, t=k * 1e-4) for k in range(2)]
+    p = _dump(tmp_path / "m.dump", frames)
+    assert analyze(p, material=LAW, progress=False).summary["input"]["material"]["rho"] == pytest.approx(RHO)
+    with pytest.raises(TrajectoryError, match=r"m\.dump, frame 0 \(step 0\): the masses and radii give a density "
+                                              r"sum\(m\)/sum\(V\) = 2500 kg/m\^3, the given rho = 1000 kg/m\^3"):
+        analyze(p, material={**LAW, "rho": 1000.0}, progress=False)
+    case = case_from_dict({"material": {"d": D, "rho": 1000.0, "k": K, "e": E, "mu": 0.0},
+                           "system": {"n_particles": 3, "phi": 3 * math.pi * D**3 / 6 / L**3, "seed": 1},
+                           "initial": {"T_k": 1e-2}, "run": {"duration": 1e-3}})
+    with pytest.raises(TrajectoryError, match="the case's rho = 1000 kg/m"):
+        analyze(p, case=case, progress=False)

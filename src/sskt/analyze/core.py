@@ -41,6 +41,8 @@ UNIT_SYSTEMS = {"si": (1.0, 1.0, 1.0), "cgs": (1e-2, 1e-3, 1.0), "micro": (1e-6,
 #: Relative tolerance of box and rate consistency checks.
 BOX_RTOL = 1e-9
 RATE_RTOL = 1e-2
+#: Relative tolerance of a given density against the file's masses and radii (their printed digits).
+RHO_RTOL = 1e-3
 CONTACT_LAW = ("k", "e", "mu")
 
 
@@ -271,8 +273,13 @@ class _Loop:
         if abs(d / d_file - 1.0) > 1e-6:
             raise TrajectoryError(f"{where}: mean particle diameter {d_file:.6g} m differs from the given d = {d:.6g} m")
         rho = law.get("rho")
-        if rho is None:
-            rho = float(np.sum(p.mass) / np.sum(4.0 / 3.0 * math.pi * p.radius**3))
+        if "mass" in frame.columns:
+            rho_file = float(np.sum(p.mass) / np.sum(4.0 / 3.0 * math.pi * p.radius**3))
+            if rho is not None and abs(rho / rho_file - 1.0) > RHO_RTOL:
+                given = "the case's" if self.case is not None else "the given"
+                raise TrajectoryError(f"{where}: the masses and radii give a density sum(m)/sum(V) = {rho_file:.6g} "
+                                      f"kg/m^3, {given} rho = {rho:.6g} kg/m^3 (omit rho to take the file's)")
+            rho = rho_file if rho is None else rho
         self.material = Material(d=d, rho=float(rho), k=float(law["k"]), e=float(law["e"]), mu=float(law["mu"]))
         self.poly = float(np.std(2.0 * p.radius) / d_file)
         self.events = ContactEvents(self.material.contact_time)
