@@ -159,7 +159,7 @@ class _S:
         n = len(x)
         self.x, self.v = np.asarray(x, float), np.asarray(v, float)
         self.radius = np.full(n, radius)
-        self.mass = np.full(n, Material(d=D, rho=RHO, k=K, e=E).mass)
+        self.mass = np.full(n, RHO * 4.0 / 3.0 * math.pi * radius**3)
         self.box, self.t, self.n, self.ids, self.omega = np.asarray(box, float), t, n, np.arange(n), omega
 
     def sorted_by_id(self):
@@ -315,7 +315,7 @@ HEADER = "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS p
 
 
 def _frame(step, n, cols="id type radius x y z vx vy vz", drop=0):
-    rows = "".join(f"{i + 1} 1 0.0005 {0.001 * (i + 1)} 0.005 0.005 0.1 0 0\n" for i in range(n - drop))
+    rows = "".join(f"{i + 1} 1 0.0005 {0.001 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0\n" for i in range(n - drop))
     return HEADER.format(step=step, n=n).replace("pp pp pp\n", "pp pp pp\n") + f"ITEM: ATOMS {cols}\n" + rows
 
 
@@ -339,7 +339,7 @@ def test_missing_columns_are_named(tmp_path):
     p = _write(tmp_path / "m.dump", _frame(0, 3, cols="id type x y z vx vy vz radius").replace(" 0 0\n", " 0\n"))
     with pytest.raises(TrajectoryError, match="frame 0"):
         analyze(p, material=LAW, dt=1e-6, progress=False)
-    rows = "".join(f"{i + 1} 1 {0.001 * (i + 1)} 0.005 0.005 0.1 0 0\n" for i in range(3))
+    rows = "".join(f"{i + 1} 1 {0.001 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0\n" for i in range(3))
     p = _write(tmp_path / "r.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type x y z vx vy vz\n" + rows)
     with pytest.raises(TrajectoryError, match=r"r\.dump, frame 0 \(step 0\): no particle size \(column radius or "
                                               r"diameter\)"):
@@ -366,7 +366,7 @@ def test_changing_atom_count_and_box_are_refused(tmp_path):
 def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_path, bad):
     """A non-finite mass would give NaN temperatures and a non-finite box bound a crash in the cell
     grid; each is refused with the file, the frame and the column named."""
-    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 0.005 0.1 0 0" for i in range(3)]
+    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0" for i in range(3)]
     for col, at in [("radius", 2), ("mass", 3)]:
         bad_rows = [r.split() for r in rows]
         bad_rows[1][at] = bad
@@ -385,7 +385,7 @@ def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_
 @pytest.mark.parametrize("bad", ["1.5", "nan", "inf", "1e300"])
 def test_an_atom_id_that_is_not_an_integer_is_refused(tmp_path, bad):
     """An id is cast to an integer to sort the atoms: 1.5 would be taken as 1, NaN as some huge number."""
-    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 0.005 0.1 0 0" for i in range(3)]
+    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0" for i in range(3)]
     rows[1] = bad + rows[1][1:]
     text = HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius mass x y z vx vy vz\n" + "\n".join(rows) + "\n"
     p = _write(tmp_path / "id.dump", text)
@@ -548,3 +548,60 @@ def test_a_density_that_contradicts_the_masses_in_the_file_is_refused(tmp_path):
                            "initial": {"T_k": 1e-2}, "run": {"duration": 1e-3}})
     with pytest.raises(TrajectoryError, match="the case's rho = 1000 kg/m"):
         analyze(p, case=case, progress=False)
+
+
+def test_a_two_dimensional_run_is_refused(tmp_path):
+    """LAMMPS ``dimension 2`` writes z and v_z unchanged (0): measured as 3-D, T_k would be 2/3 of the discs'."""
+    L = 0.01
+    rng = np.random.default_rng(2)
+    x = rng.uniform(0.1, 0.9, (20, 3)) * L
+    x[:, 2] = 0.5 * L
+    v = rng.normal(0, 0.01, (20, 3))
+    v[:, 2] = 0.0
+    p = _dump(tmp_path / "2d.dump", [_S(x, v, [L] * 3, radius=0.1 * D)])
+    with pytest.raises(TrajectoryError, match=r"2d\.dump, frame 0 \(step 0\): every particle has the same z and "
+                                              r"v_z = 0: a two-dimensional run"):
+        analyze(p, material=LAW, progress=False)
+    v[:, 2] = rng.normal(0, 0.01, 20)
+    p3 = _dump(tmp_path / "3d.dump", [_S(x, v, [L] * 3, radius=0.1 * D)])
+    log = _write(tmp_path / "log.lammps", "units si\ndimension 2\nStep Temp\n0 1.0\nLoop time of 0.1\n")
+    with pytest.raises(TrajectoryError, match=r"log\.lammps: the run is two-dimensional \('dimension 2'\)"):
+        analyze(p3, material=LAW, log=log, progress=False)
+    assert analyze(p3, material=LAW, progress=False).series["T_k"][0] > 0
+
+
+@pytest.mark.parametrize("tilt", [0.0, 0.009])
+def test_a_box_too_small_for_one_image_per_contact_is_refused(tmp_path, tilt):
+    """With an edge under 2 max(r_i + r_j) a pair touches through two images, and the minimum image counts one."""
+    L, r = 0.01, 0.26 * 0.01
+    x = [[0.002, 0.002, 0.002], [0.007, 0.002, 0.002], [0.002, 0.007, 0.007]]
+    p = _dump(tmp_path / "s.dump", [_S(x, np.zeros((3, 3)) + 0.01, [L] * 3, radius=r)], shear_rate=1.0 if tilt else 0.0,
+              offset=tilt)
+    with pytest.raises(TrajectoryError, match=r"s\.dump, frame 0 \(step 0\): box edge L_x = 0.01 m is shorter than "
+                                              r"twice the largest contact distance, 2 max\(r_i \+ r_j\) = 0.0104 m"):
+        analyze(p, material=LAW, shear_rate=1.0 if tilt else None, progress=False)
+    ok = _dump(tmp_path / "ok.dump", [_S(x, np.zeros((3, 3)) + 0.01, [L] * 3, radius=0.24 * L)])
+    assert analyze(ok, material=LAW, progress=False).series["n_contacts"][0] == 0
+
+
+@pytest.mark.parametrize("column", ["omegay", "c_s[4]"])
+def test_a_non_finite_angular_velocity_or_per_atom_stress_is_refused(tmp_path, column):
+    L = 0.01
+    x = _pair(2e-6, L)
+    frames = [_S(x, np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4, omega=np.ones((3, 3))) for k in range(2)]
+    text = _dump(tmp_path / "a.dump", frames).read_text().replace("vz ", "vz c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_s[6] ")
+    lines = text.splitlines()
+    for k, line in enumerate(lines):
+        if line.startswith("ITEM: ATOMS"):
+            names = line.split()[2:]
+            for j in range(1, 4):
+                w = lines[k + j].split()
+                w[names.index("vz") + 1:names.index("vz") + 1] = ["0"] * 6
+                lines[k + j] = " ".join(w)
+    w = lines[-1].split()
+    w[names.index(column)] = "nan"
+    lines[-1] = " ".join(w)
+    p = _write(tmp_path / "n.dump", "\n".join(lines) + "\n")
+    what = "angular velocities" if column.startswith("omega") else "per-atom stresses"
+    with pytest.raises(TrajectoryError, match=rf"n\.dump, frame 1 \(step 10\): non-finite {what}: the atom of id 3 has "):
+        analyze(p, material={**LAW, "mu": 0.5}, stress_columns="c_s", progress=False)

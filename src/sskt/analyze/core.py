@@ -113,6 +113,9 @@ def _log_facts(path: Path) -> dict:
             w = line.split()
             if len(w) >= 2 and w[0] == "units":
                 facts["units"] = w[1]
+            elif len(w) >= 2 and w[0] == "dimension" and w[1] == "2":
+                raise TrajectoryError(f"{path}: the run is two-dimensional ('dimension 2'); sskt analyze measures "
+                                      "three-dimensional gases of spheres only")
             elif len(w) >= 2 and w[0] == "timestep":
                 try:
                     facts["timestep"] = float(w[1])

@@ -174,13 +174,27 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
     if xz != 0.0 or yz != 0.0:
         raise TrajectoryError(f"{where}: tilt xz = {xz:g}, yz = {yz:g}: only an xy tilt (shear flow in x, gradient "
                               "in y) is supported")
+    if n > 1 and np.all(r[:, 2] == r[0, 2]) and np.all(v[:, 2] == 0.0):
+        raise TrajectoryError(f"{where}: every particle has the same z and v_z = 0: a two-dimensional run (LAMMPS "
+                              "dimension 2); sskt analyze measures three-dimensional gases of spheres only")
+    # two images of a particle differ by a lattice vector i a + n b + m c, whose y component is n L_y whatever
+    # the tilt: none is shorter than the shortest edge
+    contact = 2.0 * float(radius.max())  # the largest r_i + r_j
+    if np.any(box < 2.0 * contact):
+        k = int(np.argmin(box))
+        raise TrajectoryError(f"{where}: box edge L_{'xyz'[k]} = {box[k]:.6g} m is shorter than twice the largest "
+                              f"contact distance, 2 max(r_i + r_j) = {2.0 * contact:.6g} m: a pair could touch through "
+                              "two periodic images, and the minimum-image contact search counts one")
     offset = float(xy - box[0] * math.floor(xy / box[0]))
     if offset >= box[0]:
         offset = 0.0
     x, rows = to_primary_cell(r, box, offset)
-    for name, a in (("positions", x), ("velocities", v)):
-        if not np.all(np.isfinite(a)):
-            raise TrajectoryError(f"{where}: non-finite {name}")
+    for name, a in (("positions", x), ("velocities", v), ("angular velocities", omega),
+                    ("per-atom stresses", stress)):
+        if a is not None and not np.all(np.isfinite(a)):
+            k = int(np.argmax(~np.all(np.isfinite(a), axis=1)))
+            raise TrajectoryError(f"{where}: non-finite {name}: the atom of id {int(ids[k])} has "
+                                  f"{' '.join(f'{float(c):.6g}' for c in a[k])}")
     return Particles(ids=ids, x=x, v=np.ascontiguousarray(v), radius=np.ascontiguousarray(radius[order]),
                      mass=np.ascontiguousarray(mass[order]), omega=omega, stress=stress, box=box, offset=offset,
                      rows=rows if known else None)
