@@ -605,3 +605,37 @@ def test_a_non_finite_angular_velocity_or_per_atom_stress_is_refused(tmp_path, c
     what = "angular velocities" if column.startswith("omega") else "per-atom stresses"
     with pytest.raises(TrajectoryError, match=rf"n\.dump, frame 1 \(step 10\): non-finite {what}: the atom of id 3 has "):
         analyze(p, material={**LAW, "mu": 0.5}, stress_columns="c_s", progress=False)
+
+
+def _atoms_text(step, t, ids, x, v, radius, L=0.01):
+    """A LAMMPS dump frame with the given ids, positions, velocities and radii (masses from RHO)."""
+    head = HEADER.format(step=step, n=len(ids)).replace("ITEM: TIMESTEP", f"ITEM: TIME\n{t!r}\nITEM: TIMESTEP")
+    head = head.replace("0 0.01\n0 0.01\n0 0.01", f"0 {L!r}\n0 {L!r}\n0 {L!r}")
+    m = RHO * 4 / 3 * math.pi * radius**3
+    rows = "".join(f"{i} 1 {radius!r} {m!r} {' '.join(repr(float(c)) for c in xi)} "
+                   f"{' '.join(repr(float(c)) for c in vi)}\n" for i, xi, vi in zip(ids, np.asarray(x, float),
+                                                                                    np.asarray(v, float)))
+    return head + "ITEM: ATOMS id type radius mass x y z vx vy vz\n" + rows
+
+
+def test_contact_events_of_large_atom_ids_do_not_collide(tmp_path):
+    """Pairs (1, 2³¹ + 5) and (2, 5) have the same key lo·2³¹ + hi: one's end and the other's start, one frame
+    apart, would be seen as one contact going on."""
+    ids = [1, 2, 5, 2**31 + 5]
+    r = 0.1 * D
+    far = {1: [0.002, 0.002, 0.002], 2: [0.006, 0.006, 0.006], 5: [0.006, 0.006 + 3 * r, 0.006],
+           2**31 + 5: [0.002 + 3 * r, 0.002, 0.002]}
+    text = ""
+    for k in range(5):
+        x = {i: list(p) for i, p in far.items()}
+        if k in (1, 2):
+            x[2**31 + 5] = [0.002 + 1.9 * r, 0.002, 0.002]  # touches 1
+        elif k > 2:
+            x[5] = [0.006, 0.006 + 1.9 * r, 0.006]  # touches 2
+        text += _atoms_text(10 * k, k * 1e-7, ids, [x[i] for i in ids], np.full((4, 3), 1e-3), r)
+    ana = analyze(_write(tmp_path / "ids.dump", text), material=LAW, t_from=0.0, progress=False)
+    ev = ana.summary["events"]
+    assert ev["resolved_intervals"] == 4
+    assert (ev["begun"], ev["ended"]) == (2, 1)  # (1, 2³¹ + 5) begins and ends, (2, 5) begins
+    assert ev["mean_contact_duration"] == pytest.approx(2e-7, rel=1e-6)
+    assert list(ana.series["n_contacts"]) == [0, 1, 1, 1, 1]

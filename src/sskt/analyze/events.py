@@ -32,7 +32,8 @@ class ContactEvents:
 
     def __init__(self, t_c: float):
         self.t_c = float(t_c)
-        self.keys = np.zeros(0, dtype=np.int64)  # sorted id-pair keys of the last frame's contacts
+        self.keys = np.zeros(0, dtype=np.int64)  # sorted pair keys of the last frame's contacts (:meth:`_keys`)
+        self.ids = None
         self.start = np.zeros(0)  # estimated start time [s] (NaN: not seen starting)
         self.binary = np.zeros(0, dtype=bool)
         self.t = None
@@ -42,16 +43,21 @@ class ContactEvents:
         self.max_dt = 0.0
 
     @staticmethod
-    def _keys(ids: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-        a, b = ids[pairs[:, 0]], ids[pairs[:, 1]]
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        return lo * np.int64(1 << 31) + hi
+    def _keys(n: int, pairs: np.ndarray) -> np.ndarray:
+        """One int64 per pair, i_lo n + i_hi of its particle indices (id order): distinct pairs give distinct
+        keys for any ids, and the same pair the same key in every frame, whose particles are the same."""
+        a, b = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+        return np.minimum(a, b) * np.int64(n) + np.maximum(a, b)
 
     def frame(self, t: float, ids: np.ndarray, pairs: np.ndarray) -> dict:
-        """Add the frame at time t [s] (particle ids, contact pairs as indices); returns this interval's
-        ``collision_rate`` [1/s], ``binary_fraction``, ``mean_contact_duration`` [s] (absent if unresolved)."""
+        """Add the frame at time t [s] (particle ids, the same in every frame; contact pairs as indices); returns
+        this interval's ``collision_rate`` [1/s], ``binary_fraction``, ``mean_contact_duration`` [s] (absent if unresolved)."""
         n = ids.size
-        keys = self._keys(ids, pairs)
+        if self.ids is None:
+            self.ids = ids.copy()
+        elif not np.array_equal(ids, self.ids):
+            raise ValueError("contact events: the particles (ids in order) must be the same in every frame")
+        keys = self._keys(n, pairs)
         order = np.argsort(keys, kind="stable")
         keys = keys[order]
         ncon = np.bincount(pairs.ravel(), minlength=n)
