@@ -639,3 +639,18 @@ def test_contact_events_of_large_atom_ids_do_not_collide(tmp_path):
     assert (ev["begun"], ev["ended"]) == (2, 1)  # (1, 2³¹ + 5) begins and ends, (2, 5) begins
     assert ev["mean_contact_duration"] == pytest.approx(2e-7, rel=1e-6)
     assert list(ana.series["n_contacts"]) == [0, 1, 1, 1, 1]
+
+
+def test_a_quantity_measured_as_zero_is_left_out_of_the_plot_with_the_reason(tmp_path):
+    """A dilute gas whose frames see no contact: T_e, p_col and the collision rate are 0, model/DEM has no value."""
+    L = 0.01
+    rng = np.random.default_rng(8)
+    x = np.array([[0.002, 0.002, 0.002], [0.006, 0.006, 0.006], [0.002, 0.007, 0.004]])
+    frames = [_S(x + 1e-9 * k, rng.normal(0, 0.01, (3, 3)), [L] * 3, t=k * 1e-7, radius=0.1 * D) for k in range(6)]
+    out = tmp_path / "out"
+    assert main(["analyze", str(_dump(tmp_path / "g.dump", frames)), "--out", str(out), "--material",
+                 "k=1e3,e=0.9,mu=0", "--quiet"]) == 0
+    assert (out / "comparison.png").is_file()
+    rows = json.loads((out / "comparison.json").read_text())["rows"]
+    zero = [r for r in rows if r["quantity"] == "collision_rate"]
+    assert zero and all(r["dem"] == 0.0 and "not in comparison.png" in r["note"] for r in zero)

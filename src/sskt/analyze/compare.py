@@ -71,7 +71,7 @@ def compare_models(material, phi: float, T_k: float, T_k_se: float, mean: dict, 
                 rel = math.nan
                 nse = (pred - dem) / se if se > 0 else math.nan
                 verdict = HOLDS if pred == 0.0 else FAILS
-                note = note or "measured value is 0: relative error undefined"
+                note = note or "measured value is 0: relative error undefined, not in comparison.png"
             else:
                 rel = pred / dem - 1.0
                 comb = math.hypot(se if math.isfinite(se) else 0.0, pred_se)
@@ -108,7 +108,9 @@ def write_comparison(out, rows: list[dict], header: dict) -> list[str]:
           "toward the theory. DEM values are window means ± standard errors (block averages); a model's error is that",
           "of T_k propagated.", "", *(f"- {k}: {v}" for k, v in header.items()), "", comparison_text(rows), ""]
     (out / "comparison.md").write_text("\n".join(md))
-    quantities = [q for q in QUANTITIES if any(r["quantity"] == q and math.isfinite(r["dem"]) for r in rows)]
+    # model/DEM is plotted: a quantity measured as 0 has no ratio (its rows' notes say so)
+    plotted = [r for r in rows if math.isfinite(r["dem"]) and r["dem"] != 0.0 and math.isfinite(r["model_value"])]
+    quantities = [q for q in QUANTITIES if any(r["quantity"] == q for r in plotted)]
     if not quantities:
         return ["comparison.csv", "comparison.md"]
     fig, ax = figure(1, 1, size=(max(5.2, 1.1 * len(quantities) + 2), 4.0))
@@ -118,8 +120,8 @@ def write_comparison(out, rows: list[dict], header: dict) -> list[str]:
     for k, name in enumerate(models):
         ys, es, xs = [], [], []
         for j, q in enumerate(quantities):
-            r = next((r for r in rows if r["model"] == name and r["quantity"] == q), None)
-            if r is None or not math.isfinite(r["model_value"]):
+            r = next((r for r in plotted if r["model"] == name and r["quantity"] == q), None)
+            if r is None:
                 continue
             ys.append(r["model_value"] / r["dem"])
             comb = math.hypot(r["model_stderr"], r["model_value"] * (r["dem_stderr"] / r["dem"]
