@@ -654,3 +654,34 @@ def test_a_quantity_measured_as_zero_is_left_out_of_the_plot_with_the_reason(tmp
     rows = json.loads((out / "comparison.json").read_text())["rows"]
     zero = [r for r in rows if r["quantity"] == "collision_rate"]
     assert zero and all(r["dem"] == 0.0 and "not in comparison.png" in r["note"] for r in zero)
+
+
+@pytest.mark.parametrize("second", ["CPU Step Temp Press", "Step Temp Press"])
+def test_a_log_whose_thermo_columns_change_between_runs_is_averaged_over_every_run(tmp_path, second):
+    """Runs print their own columns (and ``thermo_style custom cpu step ...`` puts Step second): each run's
+    table is read, the window's rows of all of them averaged over the columns they share."""
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4) for k in range(4)]
+    p = _dump(tmp_path / "a.dump", frames)
+    extra = "0.5 " if second.startswith("CPU") else ""
+    log = _write(tmp_path / "log.lammps", "units si\ntimestep 1e-5\nStep Temp\n0 1.0\n10 2.0\nLoop time of 1.0\n"
+                 f"{second}\n{extra}10 2.0 9.0\n{extra}20 3.0 9.0\n{extra}30 4.0 9.0\nLoop time of 1.0\n")
+    lg = analyze(p, material=LAW, log=log, progress=False).summary["log_thermo"]
+    assert lg["rows"] == 4 and lg["mean"]["Temp"] == pytest.approx(2.5)
+    assert "Press" in lg["left_out"] and "note" not in lg
+
+
+def test_a_log_that_does_not_cover_the_window_says_so(tmp_path, capsys):
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4) for k in range(4)]
+    p = _dump(tmp_path / "a.dump", frames)
+    log = _write(tmp_path / "log.lammps", "units si\ntimestep 1e-5\nStep Temp\n100 1.0\n200 2.0\nLoop time of 1.0\n")
+    out = tmp_path / "out"
+    assert main(["analyze", str(p), "--out", str(out), "--material", "k=1e3,e=0.9,mu=0", "--log", str(log),
+                 "--quiet"]) == 0
+    lg = json.loads((out / "summary.json").read_text())["log_thermo"]
+    assert lg["rows"] == 0 and lg["mean"] == {}
+    note = ("the log's thermo rows (steps 100-200 (t = 0.001 to 0.002 s)) do not cover the window 0 s <= t <= "
+            "0.0003 s (steps 0-30): not averaged")
+    assert lg["note"] == note
+    assert note in capsys.readouterr().err

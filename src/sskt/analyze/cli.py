@@ -87,8 +87,9 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
                f"{w['t_from']:.6g} s <= t <= {w['t_to']:.6g} s ({w['n_samples']} frames, {w['chosen']})")
     click.echo("  " + ", ".join(f"{c} = {m[c]:.4g} ± {e[c]:.2g}" for c in ("phi", "T_k", "T_e", "contacts_per_particle")
                                 if c in m))
-    if w.get("note"):
-        click.echo(f"sskt: note: {w['note']}", err=True)
+    for note in (w.get("note"), s.get("log_thermo", {}).get("note")):
+        if note:
+            click.echo(f"sskt: note: {note}", err=True)
     click.echo(f"  events: {s['events']['statement']}")
     click.echo(comparison_text(res.comparison))
 

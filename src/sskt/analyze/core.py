@@ -423,20 +423,47 @@ class _Loop:
         self.n = p.n
 
     def _log_window(self, t_from: float, t_to: float) -> dict:
-        """The log's thermo columns (its own units) averaged over the window: block means ± standard errors."""
-        th = self.log_facts.get("thermo", {})
-        if "Step" in th and self.dt is not None:  # exact, where the printed Time is rounded
-            t = th["Step"] * self.dt
-        elif "Time" in th:
-            t = th["Time"] * self.units.time
-        else:
-            return {"note": "the thermo table has neither Time nor Step with a known time step: not averaged"}
+        """The log's thermo columns (its own units) averaged over the window: block means ± standard errors.
+
+        The rows are those in the window of every run of the log (a step repeated at a run boundary once),
+        over the columns all those runs print; a log whose steps do not cover the window says so in a note.
+        """
+        timed = []
+        for th in self.log_facts.get("thermo", []):
+            if self.dt is not None:  # exact, where the printed Time is rounded
+                timed.append((th, th["Step"] * self.dt))
+            elif "Time" in th:
+                timed.append((th, th["Time"] * self.units.time))
+        if not timed:
+            return {"note": "the thermo tables have neither Time nor Step with a known time step: not averaged"}
         eps = 1e-9 * max(abs(t_to), abs(t_from))
-        sel = (t >= t_from - eps) & (t <= t_to + eps)
-        out: dict = {"rows": int(sel.sum()), "units": self.log_facts.get("units", "si"), "mean": {}, "stderr": {}}
-        for name, col in th.items():
-            m, se, _ = block_average(col[sel])
-            out["mean"][name], out["stderr"][name] = m, se
+        span = [f"steps {th['Step'][0]:.0f}-{th['Step'][-1]:.0f} (t = {t[0]:.6g} to {t[-1]:.6g} s)" for th, t in timed]
+        window = f"the window {t_from:.6g} s <= t <= {t_to:.6g} s"
+        if self.dt is not None:
+            window += f" (steps {t_from / self.dt:.0f}-{t_to / self.dt:.0f})"
+        used = [(th, (t >= t_from - eps) & (t <= t_to + eps)) for th, t in timed]
+        used = [(th, sel) for th, sel in used if sel.any()]
+        out: dict = {"rows": 0, "units": self.log_facts.get("units", "si"), "runs": span, "mean": {}, "stderr": {}}
+        if not used:
+            out["note"] = f"the log's thermo rows ({', '.join(span)}) do not cover {window}: not averaged"
+            return out
+        if min(t[0] for _, t in timed) > t_from + eps or max(t[-1] for _, t in timed) < t_to - eps:
+            out["note"] = (f"the log's thermo rows ({', '.join(span)}) cover only part of {window}: averaged over "
+                           "the rows in it")
+        names = [c for c in used[0][0] if all(c in th for th, _ in used)]
+        if any(set(th) != set(names) for th, _ in used):
+            out["left_out"] = sorted(set().union(*(th for th, _ in used)) - set(names))
+        cols: dict = {c: [] for c in names}
+        last = None
+        for th, sel in used:
+            keep = sel & (th["Step"] != last)  # the last step of the run before, printed again
+            for c in names:
+                cols[c].append(th[c][keep])
+            last = th["Step"][sel][-1]
+        for c in names:
+            m, se, _ = block_average(np.concatenate(cols[c]))
+            out["mean"][c], out["stderr"][c] = m, se
+        out["rows"] = int(sum(a.size for a in cols["Step"]))
         return out
 
     def finish(self, trajectory, out, t_from, t_to, tolerance) -> Analysis:

@@ -383,40 +383,49 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
     return _frames(Path(path), progress, parse)
 
 
-def read_log_thermo(path: str | Path) -> dict[str, np.ndarray]:
-    """The thermo table(s) of a LAMMPS log: column name -> values over every ``run`` (SI or the log's units).
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
 
-    Rows of consecutive runs are concatenated (a repeated step at a run boundary is kept once).
+
+def read_log_thermo(path: str | Path) -> list[dict[str, np.ndarray]]:
+    """The thermo tables of a LAMMPS log, one per ``run``: column name -> values (the log's units).
+
+    A table's header is the line of column names that holds ``Step`` (anywhere: ``thermo_style custom
+    cpu step ...`` prints ``CPU Step ...``); its rows are the lines of as many numbers, up to the run's
+    ``Loop time`` line. The columns may differ from run to run. Tables without rows are left out.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"log {path} does not exist")
+    runs: list[tuple[list[str], list[list[float]]]] = []
     cols: list[str] | None = None
-    rows: list[list[float]] = []
     with open(path, errors="replace") as fh:
         for line in fh:
             words = line.split()
-            if not words:
+            if not words or words[0].startswith(("WARNING", "ERROR")):
                 continue
-            if words[0] == "Step" or (len(words) > 1 and words[1] == "Step" and words[0] == "Time"):
-                if cols is not None and words != cols:
-                    raise TrajectoryError(f"{path}: the thermo columns change between runs ({' '.join(cols)} -> "
-                                          f"{' '.join(words)})")
+            if "Step" in words and not any(_is_number(w) for w in words):
                 cols = words
+                runs.append((cols, []))
                 continue
             if cols is None:
                 continue
-            if words[0].startswith("Loop"):
+            if words[0] == "Loop":
+                cols = None
+                continue
+            if len(words) != len(cols):
                 continue
             try:
-                vals = [float(w) for w in words]
+                runs[-1][1].append([float(w) for w in words])
             except ValueError:
                 continue
-            if len(vals) == len(cols):
-                if rows and "Step" in cols and vals[cols.index("Step")] == rows[-1][cols.index("Step")]:
-                    continue
-                rows.append(vals)
-    if cols is None:
-        raise TrajectoryError(f"{path}: no thermo table (a line starting with 'Step') in this LAMMPS log")
-    a = np.array(rows, dtype=float).reshape(-1, len(cols))
-    return {c: a[:, k] for k, c in enumerate(cols)}
+    tables = [{c: a[:, k] for k, c in enumerate(names)}
+              for names, rows in runs if rows for a in [np.array(rows, dtype=float)]]
+    if not tables:
+        raise TrajectoryError(f"{path}: no thermo table (a line of column names with 'Step' followed by rows of "
+                              "numbers) in this LAMMPS log")
+    return tables
