@@ -3,6 +3,7 @@ contact events, units, and the errors for bad files and missing parameters."""
 
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -685,3 +686,61 @@ def test_a_log_that_does_not_cover_the_window_says_so(tmp_path, capsys):
             "0.0003 s (steps 0-30): not averaged")
     assert lg["note"] == note
     assert note in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------------------ reader messages
+def _xyz_frame(n, lines=None, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3 '
+                                      'Time=0.0'):
+    rows = "".join(f"A {0.001 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0\n" for i in range(n if lines is None
+                                                                                              else lines))
+    return f"{n}\n{comment}\n{rows}"
+
+
+@pytest.mark.parametrize("name, text, match", [
+    ("neg.dump", _frame(0, 3).replace("ATOMS\n3\n", "ATOMS\n-3\n"),
+     r"neg\.dump, frame 0 \(step 0\): ITEM: NUMBER OF ATOMS is -3: an atom count cannot be negative"),
+    ("neg.xyz", _xyz_frame(-2, lines=0), r"neg\.xyz, frame 0: the atom count \(line 1 of the frame\) is -2"),
+    ("zero.dump", _frame(0, 0), r"zero\.dump, frame 0 \(step 0\): the frame has no atoms"),
+    ("zero.xyz", _xyz_frame(0), r"zero\.xyz, frame 0: the frame has no atoms"),
+    ("more.dump", _frame(0, 3).replace("ATOMS\n3\n", "ATOMS\n2\n") + _frame(10, 3),
+     r"more\.dump, frame 0 \(step 0\): more atom lines than the 2 announced \(line 12: '3 1 0.0005"),
+    ("more.xyz", _xyz_frame(2, lines=3) + _xyz_frame(2), r"more\.xyz, frame 0: more atom lines than the 2 announced "
+                                                          r"\(line 5: 'A 0.003"),
+    ("cut.dump", _frame(0, 3) + _frame(10, 3)[:-9], r"cut\.dump, frame 1 \(step 10\): line 24 \(atom line 3 of 3\) "
+                                                    r"has 6 fields, the header names 9"),
+    ("cut.xyz", _xyz_frame(3)[:-6], r"cut\.xyz, frame 0: line 5 \(atom line 3 of 3\) has 5 fields, the header names 7"),
+    ("word.dump", _frame(0, 3).replace("0.1 0 0\n3 1", "0.1 0 zero\n3 1"),
+     r"word\.dump, frame 0 \(step 0\): line 11 \(atom line 2 of 3\): field 'zero' is not a number"),
+    ("general.dump", _frame(0, 3).replace("BOX BOUNDS pp pp pp\n0 0.01\n0 0.01\n0 0.01",
+                                          "BOX BOUNDS abc origin pp pp pp\n0.01 0 0 0\n0 0.01 0 0\n0 0 0.01 0"),
+     r"general\.dump, frame 0 \(step 0\): a general triclinic box .* is not supported"),
+])
+def test_a_bad_count_or_atom_line_is_named_with_its_file_frame_and_line(tmp_path, name, text, match):
+    with pytest.raises(TrajectoryError, match=match):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # no numpy warning on the way
+            list(read_frames(_write(tmp_path / name, text)))
+
+
+def test_a_leading_blank_line_is_skipped(tmp_path):
+    frames = list(read_frames(_write(tmp_path / "b.dump", "\n  \n" + _frame(0, 3) + _frame(10, 3))))
+    assert [f.step for f in frames] == [0, 10]
+
+
+def test_an_xyz_frame_without_time_or_step_says_so_though_dt_is_given(tmp_path):
+    comment = 'Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Timestep=5'
+    rows = "".join(f"A {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0.01 0.0005\n" for i in range(3))
+    p = _write(tmp_path / "n.xyz", f"3\n{comment}\n{rows}")
+    with pytest.raises(TrajectoryError, match=r"n\.xyz, frame 0: the frame has neither a time nor a time step \(Time= "
+                                              r"or Step=.*its time is unknown \(it has timestep=: only Step="):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+
+
+def test_the_progress_of_a_gz_counts_compressed_bytes(tmp_path):
+    import gzip
+
+    p = tmp_path / "a.dump.gz"
+    p.write_bytes(gzip.compress(("".join(_frame(10 * k, 200) for k in range(20))).encode()))
+    seen = []
+    assert len(list(read_frames(p, progress=seen.append))) == 20
+    assert seen == sorted(seen) and 0 < seen[-1] <= p.stat().st_size

@@ -302,6 +302,10 @@ class _Loop:
             return float(frame.time) * self.units.time
         if frame.step is not None and self.dt is not None:
             return frame.step * self.dt
+        if frame.step is None:
+            raise TrajectoryError(f"{frame.where()}: the frame has neither a time nor a time step (Time= or Step= on "
+                                  "an extended XYZ comment line, ITEM: TIME or ITEM: TIMESTEP in a LAMMPS dump): "
+                                  "its time is unknown" + (f" ({frame.note})" if frame.note else ""))
         raise TrajectoryError(f"{frame.where()}: the frame carries no time and the time step is not known: give dt "
                               "[s] (or a case file, or the LAMMPS log with its timestep command)")
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import gzip
 import itertools
+import re
 import shlex
 import zlib
 from dataclasses import dataclass, field
@@ -73,6 +74,8 @@ class Frame:
         The file it came from.
     units : str or None
         ``ITEM: UNITS`` of a LAMMPS dump (first frame), if written.
+    note : str
+        What a message about the frame's time should add (a key of its header not read as its step).
     """
 
     index: int
@@ -85,6 +88,7 @@ class Frame:
     columns: dict = field(default_factory=dict)
     path: str = ""
     units: str | None = None
+    note: str = ""
 
     def where(self) -> str:
         """'FILE, frame K (step S)' for messages."""
@@ -102,6 +106,30 @@ def _open(path: Path):
     return gzip.open(path, "rb") if path.suffix == ".gz" else open(path, "rb", buffering=1 << 20)
 
 
+class _Lines:
+    """A file read line by line that counts its lines (for messages) and tells how far into the file it is."""
+
+    def __init__(self, fh):
+        self.fh, self.no = fh, 0
+        self._raw = getattr(fh, "fileobj", None)  # a GzipFile's compressed stream
+
+    def readline(self) -> bytes:
+        line = self.fh.readline()
+        self.no += bool(line)
+        return line
+
+    def take(self, n: int) -> list[bytes]:
+        lines = list(itertools.islice(self.fh, n))
+        self.no += len(lines)
+        return lines
+
+    def tell(self) -> int:
+        """Bytes of the file (compressed bytes for a .gz) read so far."""
+        return self._raw.tell() if self._raw is not None else self.fh.tell()
+
+
+#: an extended XYZ frame's first line, its atom count (a sign is refused by the reader with a message)
+_XYZ_COUNT = re.compile(rb"\s*[-+]?\d+\s*")
 #: what reading a ``.gz`` that is not (or no longer) gzip data raises
 _GZIP_ERRORS = (gzip.BadGzipFile, EOFError, zlib.error)
 
@@ -111,12 +139,16 @@ def detect_format(path: str | Path) -> str:
     path = Path(path)
     try:
         with _open(path) as fh:
-            first = fh.readline().strip()
+            first = b""
+            for line in fh:  # the first line that is not blank
+                first = line.strip()
+                if first:
+                    break
     except _GZIP_ERRORS as exc:
         raise TrajectoryError(f"{path}: not a readable gzip file ({exc})") from None
     if first.startswith(b"ITEM:"):
         return "lammps"
-    if first.isdigit():
+    if _XYZ_COUNT.fullmatch(first):
         return "xyz"
     raise TrajectoryError(f"{path}: neither a LAMMPS text dump (first line 'ITEM: TIMESTEP') nor an extended XYZ "
                           f"file (first line the atom count); first line is {first[:60].decode(errors='replace')!r}")
@@ -138,19 +170,28 @@ def read_frames(path: str | Path, fmt: str | None = None, progress=None) -> Iter
     raise ParameterError(f"format = {fmt!r} is unknown: use 'lammps' or 'xyz'")
 
 
-def _atoms(fh, n: int, ncols: int, usecols, where: str) -> np.ndarray:
+def _atoms(fh: _Lines, n: int, ncols: int, usecols, where: str) -> np.ndarray:
     """n atom lines of ncols numbers (usecols of them) as a float64 (n, len(usecols)) array."""
-    lines = list(itertools.islice(fh, n))
+    lines = fh.take(n)
+    first = fh.no - len(lines) + 1  # line number of the first atom line
     try:
         a = np.loadtxt(lines, dtype=np.float64, usecols=usecols, ndmin=2, comments=None)
-    except ValueError as exc:
+    except ValueError:
+        cols = range(ncols) if usecols is None else usecols
         for k, line in enumerate(lines):
             words = line.split()
             if line.startswith(b"ITEM:") or (len(words) == 1 and words[0].isdigit() and ncols > 1):
                 raise TrajectoryError(f"{where}: fewer atom lines than the {n} the header announces: the next "
                                       f"frame's header comes after {k}") from None
-        raise TrajectoryError(f"{where}: an atom line does not have the {ncols} numbers the header names "
-                              f"(truncated or corrupt line): {str(exc).splitlines()[-1]}") from None
+            at = f"{where}: line {first + k} (atom line {k + 1} of {n})"
+            if len(words) < ncols or (usecols is None and len(words) != ncols):
+                raise TrajectoryError(f"{at} has {len(words)} fields, the header names {ncols} (a truncated or "
+                                      "corrupt line)") from None
+            bad = next((words[c] for c in cols if not _is_number(words[c].decode(errors="replace"))), None)
+            if bad is not None:
+                raise TrajectoryError(f"{at}: field {bad.decode(errors='replace')[:40]!r} is not a number") from None
+        raise TrajectoryError(f"{where}: lines {first}-{first + len(lines) - 1}: the atom lines cannot be read as "
+                              f"{ncols} numbers each") from None
     if a.shape[0] < n:
         raise TrajectoryError(f"{where}: truncated frame, {a.shape[0]} of {n} atom lines before the end of the file")
     if n and not lines[-1].endswith(b"\n"):
@@ -165,10 +206,13 @@ def _header_line(fh, where: str, what: str) -> str:
     return line.decode(errors="replace").strip()
 
 
-def _frames(path: Path, progress, parse) -> Iterator[Frame]:
-    """Frames of ``path``: ``parse(fh, first_line, index, path)`` reads one frame after its first line."""
+def _frames(path: Path, progress, parse, starts_frame) -> Iterator[Frame]:
+    """Frames of ``path``: ``parse(fh, first_line, index, path)`` reads one frame after its first line;
+    ``starts_frame(line)`` tells whether a line can be a frame's first (else it follows a frame's atoms)."""
     index = 0
-    with _open(path) as fh:
+    frame = None
+    with _open(path) as raw:
+        fh = _Lines(raw)
         while True:
             try:
                 line = fh.readline()
@@ -176,6 +220,9 @@ def _frames(path: Path, progress, parse) -> Iterator[Frame]:
                     return
                 if not line.strip():
                     continue
+                if frame is not None and not starts_frame(line):
+                    raise TrajectoryError(f"{frame.where()}: more atom lines than the {frame.n} announced (line "
+                                          f"{fh.no}: {line.decode(errors='replace').strip()[:60]!r})")
                 frame = parse(fh, line, index, path)
             except _GZIP_ERRORS as exc:  # a .gz cut short or corrupt after its start
                 raise TrajectoryError(f"{path}, frame {index}: the gzip data cannot be read on ({exc})") from None
@@ -218,6 +265,7 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
                 raise TrajectoryError(f"{where}: truncated frame, the file ends inside the header")
         if n is None:
             raise TrajectoryError(f"{where}: no 'ITEM: NUMBER OF ATOMS' before 'ITEM: ATOMS'")
+        _count(n, where, "ITEM: NUMBER OF ATOMS")
         if lo is None:
             raise TrajectoryError(f"{where}: no 'ITEM: BOX BOUNDS' before 'ITEM: ATOMS'")
         if not names:
@@ -230,7 +278,14 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
         return Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=hi - lo, tilt=tilt, columns=cols,
                      path=str(path), units=units[0])
 
-    return _frames(Path(path), progress, parse)
+    return _frames(Path(path), progress, parse, lambda line: line.startswith(b"ITEM:"))
+
+
+def _count(n: int, where: str, what: str) -> None:
+    if n < 0:
+        raise TrajectoryError(f"{where}: {what} is {n}: an atom count cannot be negative")
+    if n == 0:
+        raise TrajectoryError(f"{where}: the frame has no atoms ({what} is 0)")
 
 
 def _int(text: str, where: str, what: str) -> int:
@@ -249,6 +304,9 @@ def _float(text: str, where: str, what: str) -> float:
 
 def _lammps_box(fh, key: str, where: str):
     words = key.split()[2:]  # after 'BOX BOUNDS'
+    if "abc" in words or "origin" in words:
+        raise TrajectoryError(f"{where}: a general triclinic box ('BOX BOUNDS {' '.join(words)}') is not supported: "
+                              "dump the restricted triclinic box (dump_modify ... triclinic/general no, the default)")
     triclinic = words[:3] == ["xy", "xz", "yz"]
     flags = words[3:] if triclinic else words
     if flags and flags != ["pp", "pp", "pp"]:
@@ -335,6 +393,7 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
     def parse(fh, line, index, path) -> Frame:
         where = f"{path}, frame {index}"
         n = _int(line.decode(errors="replace").strip(), where, "atom count (line 1 of the frame)")
+        _count(n, where, "the atom count (line 1 of the frame)")
         comment = fh.readline()
         if not comment:
             raise TrajectoryError(f"{where}: truncated frame, the file ends before the comment line")
@@ -377,10 +436,13 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         names, usecols, ncols = _xyz_properties(spec, where)
         data = _atoms(fh, n, ncols, usecols, where)
         cols = {name: data[:, k] for k, name in enumerate(names)}
+        odd = [k for k in info if k in ("timestep", "time_step", "frame", "iteration")]
+        note = (f"it has {', '.join(odd)}=: only Step= is read as the time step" if odd and step is None and time is None
+                else "")
         return Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=lengths, tilt=tilt, columns=cols,
-                     path=str(path))
+                     path=str(path), note=note)
 
-    return _frames(Path(path), progress, parse)
+    return _frames(Path(path), progress, parse, lambda line: _XYZ_COUNT.fullmatch(line) is not None)
 
 
 def _is_number(word: str) -> bool:
