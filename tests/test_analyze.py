@@ -590,7 +590,8 @@ def test_a_non_finite_angular_velocity_or_per_atom_stress_is_refused(tmp_path, c
     L = 0.01
     x = _pair(2e-6, L)
     frames = [_S(x, np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4, omega=np.ones((3, 3))) for k in range(2)]
-    text = _dump(tmp_path / "a.dump", frames).read_text().replace("vz ", "vz c_s[1] c_s[2] c_s[3] c_s[4] c_s[5] c_s[6] ")
+    stress = " ".join(f"c_s[{k}]" for k in range(1, 7))
+    text = _dump(tmp_path / "a.dump", frames).read_text().replace("vz ", f"vz {stress} ")
     lines = text.splitlines()
     for k, line in enumerate(lines):
         if line.startswith("ITEM: ATOMS"):
@@ -604,7 +605,8 @@ def test_a_non_finite_angular_velocity_or_per_atom_stress_is_refused(tmp_path, c
     lines[-1] = " ".join(w)
     p = _write(tmp_path / "n.dump", "\n".join(lines) + "\n")
     what = "angular velocities" if column.startswith("omega") else "per-atom stresses"
-    with pytest.raises(TrajectoryError, match=rf"n\.dump, frame 1 \(step 10\): non-finite {what}: the atom of id 3 has "):
+    with pytest.raises(TrajectoryError, match=rf"n\.dump, frame 1 \(step 10\): non-finite {what}: the atom of id 3 "
+                                              "has "):
         analyze(p, material={**LAW, "mu": 0.5}, stress_columns="c_s", progress=False)
 
 

@@ -51,7 +51,8 @@ class ContactEvents:
 
     def frame(self, t: float, ids: np.ndarray, pairs: np.ndarray) -> dict:
         """Add the frame at time t [s] (particle ids, the same in every frame; contact pairs as indices); returns
-        this interval's ``collision_rate`` [1/s], ``binary_fraction``, ``mean_contact_duration`` [s] (absent if unresolved)."""
+        this interval's ``collision_rate`` [1/s], ``binary_fraction``, ``mean_contact_duration`` [s] (absent if
+        unresolved)."""
         n = ids.size
         if self.ids is None:
             self.ids = ids.copy()

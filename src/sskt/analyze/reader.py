@@ -437,8 +437,9 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         data = _atoms(fh, n, ncols, usecols, where)
         cols = {name: data[:, k] for k, name in enumerate(names)}
         odd = [k for k in info if k in ("timestep", "time_step", "frame", "iteration")]
-        note = (f"it has {', '.join(odd)}=: only Step= is read as the time step" if odd and step is None and time is None
-                else "")
+        note = ""
+        if odd and step is None and time is None:
+            note = f"it has {', '.join(odd)}=: only Step= is read as the time step"
         return Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=lengths, tilt=tilt, columns=cols,
                      path=str(path), note=note)
 
