@@ -3,6 +3,7 @@ contact events, units, and the errors for bad files and missing parameters."""
 
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -159,7 +160,7 @@ class _S:
         n = len(x)
         self.x, self.v = np.asarray(x, float), np.asarray(v, float)
         self.radius = np.full(n, radius)
-        self.mass = np.full(n, Material(d=D, rho=RHO, k=K, e=E).mass)
+        self.mass = np.full(n, RHO * 4.0 / 3.0 * math.pi * radius**3)
         self.box, self.t, self.n, self.ids, self.omega = np.asarray(box, float), t, n, np.arange(n), omega
 
     def sorted_by_id(self):
@@ -315,7 +316,7 @@ HEADER = "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS p
 
 
 def _frame(step, n, cols="id type radius x y z vx vy vz", drop=0):
-    rows = "".join(f"{i + 1} 1 0.0005 {0.001 * (i + 1)} 0.005 0.005 0.1 0 0\n" for i in range(n - drop))
+    rows = "".join(f"{i + 1} 1 0.0005 {0.001 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0\n" for i in range(n - drop))
     return HEADER.format(step=step, n=n).replace("pp pp pp\n", "pp pp pp\n") + f"ITEM: ATOMS {cols}\n" + rows
 
 
@@ -339,7 +340,7 @@ def test_missing_columns_are_named(tmp_path):
     p = _write(tmp_path / "m.dump", _frame(0, 3, cols="id type x y z vx vy vz radius").replace(" 0 0\n", " 0\n"))
     with pytest.raises(TrajectoryError, match="frame 0"):
         analyze(p, material=LAW, dt=1e-6, progress=False)
-    rows = "".join(f"{i + 1} 1 {0.001 * (i + 1)} 0.005 0.005 0.1 0 0\n" for i in range(3))
+    rows = "".join(f"{i + 1} 1 {0.001 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0\n" for i in range(3))
     p = _write(tmp_path / "r.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type x y z vx vy vz\n" + rows)
     with pytest.raises(TrajectoryError, match=r"r\.dump, frame 0 \(step 0\): no particle size \(column radius or "
                                               r"diameter\)"):
@@ -366,7 +367,7 @@ def test_changing_atom_count_and_box_are_refused(tmp_path):
 def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_path, bad):
     """A non-finite mass would give NaN temperatures and a non-finite box bound a crash in the cell
     grid; each is refused with the file, the frame and the column named."""
-    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 0.005 0.1 0 0" for i in range(3)]
+    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0" for i in range(3)]
     for col, at in [("radius", 2), ("mass", 3)]:
         bad_rows = [r.split() for r in rows]
         bad_rows[1][at] = bad
@@ -385,7 +386,7 @@ def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_
 @pytest.mark.parametrize("bad", ["1.5", "nan", "inf", "1e300"])
 def test_an_atom_id_that_is_not_an_integer_is_refused(tmp_path, bad):
     """An id is cast to an integer to sort the atoms: 1.5 would be taken as 1, NaN as some huge number."""
-    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 0.005 0.1 0 0" for i in range(3)]
+    rows = [f"{i + 1} 1 0.0005 1.3e-6 {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0" for i in range(3)]
     rows[1] = bad + rows[1][1:]
     text = HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius mass x y z vx vy vz\n" + "\n".join(rows) + "\n"
     p = _write(tmp_path / "id.dump", text)
@@ -477,3 +478,271 @@ def test_cli_writes_series_summary_and_comparison(tmp_path, capsys):
     assert math.isfinite(r["rel_err_percent"])
     assert "| sskt | T_e [m^2/s^2] |" in capsys.readouterr().out
     assert main(["analyze", str(p), "--out", str(p), "--material", "k=1e3,e=0.9,mu=0,rho=2500"]) == 2
+
+
+# ------------------------------------------------------------------------------------------ shear rate, given
+def _sheared_gas(path, rate, times, L=0.01, n=200, seed=5):
+    """Frames of a gas streaming as v_x = γ̇ (y − L/2) in a cell whose tilt is the Lees–Edwards offset γ̇ L t mod L."""
+    rng = np.random.default_rng(seed)
+    with open(path, "w") as fh:
+        for k, t in enumerate(times):
+            x = rng.uniform(0.05, 0.95, (n, 3)) * L
+            v = rng.normal(0.0, 0.01, (n, 3))
+            v[:, 0] += rate * (x[:, 1] - L / 2)
+            write_lammps_dump(fh, 10 * k, _S(x, v, [L] * 3, t=t, radius=0.1 * D), shear_rate=rate,
+                              offset=(rate * L * t) % L)
+    return path
+
+
+def test_a_given_shear_rate_that_is_an_alias_of_the_tilt_change_is_refused(tmp_path):
+    """The tilt's change Δxy allows the rates (Δxy + n L_x)/(L_y Δt): a given rate one alias away (here
+    γ̇ + 1000 1/s) must not be taken for the box's, which would put the streaming into T_k."""
+    rate, dt = 5.0, 1e-3
+    p = _sheared_gas(tmp_path / "s.dump", rate, [k * dt for k in range(4)])
+    right = analyze(p, material=LAW, shear_rate=rate, progress=False)
+    box = analyze(p, material=LAW, progress=False)
+    np.testing.assert_allclose(right.series["T_k"], box.series["T_k"], rtol=1e-9)
+    with pytest.raises(TrajectoryError, match=r"frame 0 \(step 0\): the box tilt changes at a shear rate of 5 1/s.*"
+                                              r"given shear rate is 1005 1/s"):
+        analyze(p, material=LAW, shear_rate=rate + 1.0 / dt, progress=False)
+
+
+def test_a_negative_shear_rate_is_taken_where_the_tilt_decreases_and_refused_where_it_grows(tmp_path):
+    dt = 1e-3
+    neg = _sheared_gas(tmp_path / "n.dump", -5.0, [k * dt for k in range(4)])
+    box = analyze(neg, material=LAW, progress=False)
+    assert box.summary["shear"]["shear_rate"] == pytest.approx(-5.0, rel=1e-9)
+    given = analyze(neg, material=LAW, shear_rate=-5.0, progress=False)
+    assert given.summary["shear"]["source"] == "given"
+    np.testing.assert_allclose(given.series["T_k"], box.series["T_k"], rtol=1e-9)
+    pos = _sheared_gas(tmp_path / "p.dump", 5.0, [k * dt for k in range(4)])
+    with pytest.raises(TrajectoryError, match="shear rate of 5 1/s.*given shear rate is -5 1/s"):
+        analyze(pos, material=LAW, shear_rate=-5.0, progress=False)
+
+
+def test_a_shear_rate_given_for_a_box_that_never_tilts_is_refused(tmp_path):
+    """Frames 2 s apart in an orthogonal box: γ̇ = 0.5 1/s would move the tilt by exactly L_x, an alias of no
+    change at all, but a tilt that is 0 in every frame is an unsheared box."""
+    L = 0.01
+    rng = np.random.default_rng(4)
+    frames = [_S(rng.uniform(0.1, 0.9, (50, 3)) * L, rng.normal(0, 0.01, (50, 3)), [L] * 3, t=2.0 * k,
+                 radius=0.1 * D) for k in range(3)]
+    p = _dump(tmp_path / "o.dump", frames)
+    with pytest.raises(TrajectoryError, match=r"frame 0 \(step 0\): the box tilt xy is 0 here and in .*frame 1 "
+                                              r"\(step 10\): the tilt never changes.*given shear rate is 0.5 1/s"):
+        analyze(p, material=LAW, shear_rate=0.5, progress=False)
+    assert analyze(p, material=LAW, shear_rate=0.0, progress=False).summary["shear"]["shear_rate"] == 0.0
+
+
+def test_a_density_that_contradicts_the_masses_in_the_file_is_refused(tmp_path):
+    """The dump's masses and radii fix ρ = Σm/ΣV; a different ρ given would scale the reduced columns and
+    the models' state without a word."""
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)), [L] * 3, t=k * 1e-4) for k in range(2)]
+    p = _dump(tmp_path / "m.dump", frames)
+    assert analyze(p, material=LAW, progress=False).summary["input"]["material"]["rho"] == pytest.approx(RHO)
+    with pytest.raises(TrajectoryError, match=r"m\.dump, frame 0 \(step 0\): the masses and radii give a density "
+                                              r"sum\(m\)/sum\(V\) = 2500 kg/m\^3, the given rho = 1000 kg/m\^3"):
+        analyze(p, material={**LAW, "rho": 1000.0}, progress=False)
+    case = case_from_dict({"material": {"d": D, "rho": 1000.0, "k": K, "e": E, "mu": 0.0},
+                           "system": {"n_particles": 3, "phi": 3 * math.pi * D**3 / 6 / L**3, "seed": 1},
+                           "initial": {"T_k": 1e-2}, "run": {"duration": 1e-3}})
+    with pytest.raises(TrajectoryError, match="the case's rho = 1000 kg/m"):
+        analyze(p, case=case, progress=False)
+
+
+def test_a_two_dimensional_run_is_refused(tmp_path):
+    """LAMMPS ``dimension 2`` writes z and v_z unchanged (0): measured as 3-D, T_k would be 2/3 of the discs'."""
+    L = 0.01
+    rng = np.random.default_rng(2)
+    x = rng.uniform(0.1, 0.9, (20, 3)) * L
+    x[:, 2] = 0.5 * L
+    v = rng.normal(0, 0.01, (20, 3))
+    v[:, 2] = 0.0
+    p = _dump(tmp_path / "2d.dump", [_S(x, v, [L] * 3, radius=0.1 * D)])
+    with pytest.raises(TrajectoryError, match=r"2d\.dump, frame 0 \(step 0\): every particle has the same z and "
+                                              r"v_z = 0: a two-dimensional run"):
+        analyze(p, material=LAW, progress=False)
+    v[:, 2] = rng.normal(0, 0.01, 20)
+    p3 = _dump(tmp_path / "3d.dump", [_S(x, v, [L] * 3, radius=0.1 * D)])
+    log = _write(tmp_path / "log.lammps", "units si\ndimension 2\nStep Temp\n0 1.0\nLoop time of 0.1\n")
+    with pytest.raises(TrajectoryError, match=r"log\.lammps: the run is two-dimensional \('dimension 2'\)"):
+        analyze(p3, material=LAW, log=log, progress=False)
+    assert analyze(p3, material=LAW, progress=False).series["T_k"][0] > 0
+
+
+@pytest.mark.parametrize("tilt", [0.0, 0.009])
+def test_a_box_too_small_for_one_image_per_contact_is_refused(tmp_path, tilt):
+    """With an edge under 2 max(r_i + r_j) a pair touches through two images, and the minimum image counts one."""
+    L, r = 0.01, 0.26 * 0.01
+    x = [[0.002, 0.002, 0.002], [0.007, 0.002, 0.002], [0.002, 0.007, 0.007]]
+    p = _dump(tmp_path / "s.dump", [_S(x, np.zeros((3, 3)) + 0.01, [L] * 3, radius=r)], shear_rate=1.0 if tilt else 0.0,
+              offset=tilt)
+    with pytest.raises(TrajectoryError, match=r"s\.dump, frame 0 \(step 0\): box edge L_x = 0.01 m is shorter than "
+                                              r"twice the largest contact distance, 2 max\(r_i \+ r_j\) = 0.0104 m"):
+        analyze(p, material=LAW, shear_rate=1.0 if tilt else None, progress=False)
+    ok = _dump(tmp_path / "ok.dump", [_S(x, np.zeros((3, 3)) + 0.01, [L] * 3, radius=0.24 * L)])
+    assert analyze(ok, material=LAW, progress=False).series["n_contacts"][0] == 0
+
+
+@pytest.mark.parametrize("column", ["omegay", "c_s[4]"])
+def test_a_non_finite_angular_velocity_or_per_atom_stress_is_refused(tmp_path, column):
+    L = 0.01
+    x = _pair(2e-6, L)
+    frames = [_S(x, np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4, omega=np.ones((3, 3))) for k in range(2)]
+    stress = " ".join(f"c_s[{k}]" for k in range(1, 7))
+    text = _dump(tmp_path / "a.dump", frames).read_text().replace("vz ", f"vz {stress} ")
+    lines = text.splitlines()
+    for k, line in enumerate(lines):
+        if line.startswith("ITEM: ATOMS"):
+            names = line.split()[2:]
+            for j in range(1, 4):
+                w = lines[k + j].split()
+                w[names.index("vz") + 1:names.index("vz") + 1] = ["0"] * 6
+                lines[k + j] = " ".join(w)
+    w = lines[-1].split()
+    w[names.index(column)] = "nan"
+    lines[-1] = " ".join(w)
+    p = _write(tmp_path / "n.dump", "\n".join(lines) + "\n")
+    what = "angular velocities" if column.startswith("omega") else "per-atom stresses"
+    with pytest.raises(TrajectoryError, match=rf"n\.dump, frame 1 \(step 10\): non-finite {what}: the atom of id 3 "
+                                              "has "):
+        analyze(p, material={**LAW, "mu": 0.5}, stress_columns="c_s", progress=False)
+
+
+def _atoms_text(step, t, ids, x, v, radius, L=0.01):
+    """A LAMMPS dump frame with the given ids, positions, velocities and radii (masses from RHO)."""
+    head = HEADER.format(step=step, n=len(ids)).replace("ITEM: TIMESTEP", f"ITEM: TIME\n{t!r}\nITEM: TIMESTEP")
+    head = head.replace("0 0.01\n0 0.01\n0 0.01", f"0 {L!r}\n0 {L!r}\n0 {L!r}")
+    m = RHO * 4 / 3 * math.pi * radius**3
+    rows = "".join(f"{i} 1 {radius!r} {m!r} {' '.join(repr(float(c)) for c in xi)} "
+                   f"{' '.join(repr(float(c)) for c in vi)}\n" for i, xi, vi in zip(ids, np.asarray(x, float),
+                                                                                    np.asarray(v, float)))
+    return head + "ITEM: ATOMS id type radius mass x y z vx vy vz\n" + rows
+
+
+def test_contact_events_of_large_atom_ids_do_not_collide(tmp_path):
+    """Pairs (1, 2³¹ + 5) and (2, 5) have the same key lo·2³¹ + hi: one's end and the other's start, one frame
+    apart, would be seen as one contact going on."""
+    ids = [1, 2, 5, 2**31 + 5]
+    r = 0.1 * D
+    far = {1: [0.002, 0.002, 0.002], 2: [0.006, 0.006, 0.006], 5: [0.006, 0.006 + 3 * r, 0.006],
+           2**31 + 5: [0.002 + 3 * r, 0.002, 0.002]}
+    text = ""
+    for k in range(5):
+        x = {i: list(p) for i, p in far.items()}
+        if k in (1, 2):
+            x[2**31 + 5] = [0.002 + 1.9 * r, 0.002, 0.002]  # touches 1
+        elif k > 2:
+            x[5] = [0.006, 0.006 + 1.9 * r, 0.006]  # touches 2
+        text += _atoms_text(10 * k, k * 1e-7, ids, [x[i] for i in ids], np.full((4, 3), 1e-3), r)
+    ana = analyze(_write(tmp_path / "ids.dump", text), material=LAW, t_from=0.0, progress=False)
+    ev = ana.summary["events"]
+    assert ev["resolved_intervals"] == 4
+    assert (ev["begun"], ev["ended"]) == (2, 1)  # (1, 2³¹ + 5) begins and ends, (2, 5) begins
+    assert ev["mean_contact_duration"] == pytest.approx(2e-7, rel=1e-6)
+    assert list(ana.series["n_contacts"]) == [0, 1, 1, 1, 1]
+
+
+def test_a_quantity_measured_as_zero_is_left_out_of_the_plot_with_the_reason(tmp_path):
+    """A dilute gas whose frames see no contact: T_e, p_col and the collision rate are 0, model/DEM has no value."""
+    L = 0.01
+    rng = np.random.default_rng(8)
+    x = np.array([[0.002, 0.002, 0.002], [0.006, 0.006, 0.006], [0.002, 0.007, 0.004]])
+    frames = [_S(x + 1e-9 * k, rng.normal(0, 0.01, (3, 3)), [L] * 3, t=k * 1e-7, radius=0.1 * D) for k in range(6)]
+    out = tmp_path / "out"
+    assert main(["analyze", str(_dump(tmp_path / "g.dump", frames)), "--out", str(out), "--material",
+                 "k=1e3,e=0.9,mu=0", "--quiet"]) == 0
+    assert (out / "comparison.png").is_file()
+    rows = json.loads((out / "comparison.json").read_text())["rows"]
+    zero = [r for r in rows if r["quantity"] == "collision_rate"]
+    assert zero and all(r["dem"] == 0.0 and "not in comparison.png" in r["note"] for r in zero)
+
+
+@pytest.mark.parametrize("second", ["CPU Step Temp Press", "Step Temp Press"])
+def test_a_log_whose_thermo_columns_change_between_runs_is_averaged_over_every_run(tmp_path, second):
+    """Runs print their own columns (and ``thermo_style custom cpu step ...`` puts Step second): each run's
+    table is read, the window's rows of all of them averaged over the columns they share."""
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4) for k in range(4)]
+    p = _dump(tmp_path / "a.dump", frames)
+    extra = "0.5 " if second.startswith("CPU") else ""
+    log = _write(tmp_path / "log.lammps", "units si\ntimestep 1e-5\nStep Temp\n0 1.0\n10 2.0\nLoop time of 1.0\n"
+                 f"{second}\n{extra}10 2.0 9.0\n{extra}20 3.0 9.0\n{extra}30 4.0 9.0\nLoop time of 1.0\n")
+    lg = analyze(p, material=LAW, log=log, progress=False).summary["log_thermo"]
+    assert lg["rows"] == 4 and lg["mean"]["Temp"] == pytest.approx(2.5)
+    assert "Press" in lg["left_out"] and "note" not in lg
+
+
+def test_a_log_that_does_not_cover_the_window_says_so(tmp_path, capsys):
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4) for k in range(4)]
+    p = _dump(tmp_path / "a.dump", frames)
+    log = _write(tmp_path / "log.lammps", "units si\ntimestep 1e-5\nStep Temp\n100 1.0\n200 2.0\nLoop time of 1.0\n")
+    out = tmp_path / "out"
+    assert main(["analyze", str(p), "--out", str(out), "--material", "k=1e3,e=0.9,mu=0", "--log", str(log),
+                 "--quiet"]) == 0
+    lg = json.loads((out / "summary.json").read_text())["log_thermo"]
+    assert lg["rows"] == 0 and lg["mean"] == {}
+    note = ("the log's thermo rows (steps 100-200 (t = 0.001 to 0.002 s)) do not cover the window 0 s <= t <= "
+            "0.0003 s (steps 0-30): not averaged")
+    assert lg["note"] == note
+    assert note in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------------------ reader messages
+def _xyz_frame(n, lines=None, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3 '
+                                      'Time=0.0'):
+    rows = "".join(f"A {0.001 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0\n" for i in range(n if lines is None
+                                                                                              else lines))
+    return f"{n}\n{comment}\n{rows}"
+
+
+@pytest.mark.parametrize("name, text, match", [
+    ("neg.dump", _frame(0, 3).replace("ATOMS\n3\n", "ATOMS\n-3\n"),
+     r"neg\.dump, frame 0 \(step 0\): ITEM: NUMBER OF ATOMS is -3: an atom count cannot be negative"),
+    ("neg.xyz", _xyz_frame(-2, lines=0), r"neg\.xyz, frame 0: the atom count \(line 1 of the frame\) is -2"),
+    ("zero.dump", _frame(0, 0), r"zero\.dump, frame 0 \(step 0\): the frame has no atoms"),
+    ("zero.xyz", _xyz_frame(0), r"zero\.xyz, frame 0: the frame has no atoms"),
+    ("more.dump", _frame(0, 3).replace("ATOMS\n3\n", "ATOMS\n2\n") + _frame(10, 3),
+     r"more\.dump, frame 0 \(step 0\): more atom lines than the 2 announced \(line 12: '3 1 0.0005"),
+    ("more.xyz", _xyz_frame(2, lines=3) + _xyz_frame(2), r"more\.xyz, frame 0: more atom lines than the 2 announced "
+                                                          r"\(line 5: 'A 0.003"),
+    ("cut.dump", _frame(0, 3) + _frame(10, 3)[:-9], r"cut\.dump, frame 1 \(step 10\): line 24 \(atom line 3 of 3\) "
+                                                    r"has 6 fields, the header names 9"),
+    ("cut.xyz", _xyz_frame(3)[:-6], r"cut\.xyz, frame 0: line 5 \(atom line 3 of 3\) has 5 fields, the header names 7"),
+    ("word.dump", _frame(0, 3).replace("0.1 0 0\n3 1", "0.1 0 zero\n3 1"),
+     r"word\.dump, frame 0 \(step 0\): line 11 \(atom line 2 of 3\): field 'zero' is not a number"),
+    ("general.dump", _frame(0, 3).replace("BOX BOUNDS pp pp pp\n0 0.01\n0 0.01\n0 0.01",
+                                          "BOX BOUNDS abc origin pp pp pp\n0.01 0 0 0\n0 0.01 0 0\n0 0 0.01 0"),
+     r"general\.dump, frame 0 \(step 0\): a general triclinic box .* is not supported"),
+])
+def test_a_bad_count_or_atom_line_is_named_with_its_file_frame_and_line(tmp_path, name, text, match):
+    with pytest.raises(TrajectoryError, match=match):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # no numpy warning on the way
+            list(read_frames(_write(tmp_path / name, text)))
+
+
+def test_a_leading_blank_line_is_skipped(tmp_path):
+    frames = list(read_frames(_write(tmp_path / "b.dump", "\n  \n" + _frame(0, 3) + _frame(10, 3))))
+    assert [f.step for f in frames] == [0, 10]
+
+
+def test_an_xyz_frame_without_time_or_step_says_so_though_dt_is_given(tmp_path):
+    comment = 'Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Timestep=5'
+    rows = "".join(f"A {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0.01 0.0005\n" for i in range(3))
+    p = _write(tmp_path / "n.xyz", f"3\n{comment}\n{rows}")
+    with pytest.raises(TrajectoryError, match=r"n\.xyz, frame 0: the frame has neither a time nor a time step \(Time= "
+                                              r"or Step=.*its time is unknown \(it has timestep=: only Step="):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+
+
+def test_the_progress_of_a_gz_counts_compressed_bytes(tmp_path):
+    import gzip
+
+    p = tmp_path / "a.dump.gz"
+    p.write_bytes(gzip.compress(("".join(_frame(10 * k, 200) for k in range(20))).encode()))
+    seen = []
+    assert len(list(read_frames(p, progress=seen.append))) == 20
+    assert seen == sorted(seen) and 0 < seen[-1] <= p.stat().st_size

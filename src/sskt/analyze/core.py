@@ -41,6 +41,8 @@ UNIT_SYSTEMS = {"si": (1.0, 1.0, 1.0), "cgs": (1e-2, 1e-3, 1.0), "micro": (1e-6,
 #: Relative tolerance of box and rate consistency checks.
 BOX_RTOL = 1e-9
 RATE_RTOL = 1e-2
+#: Relative tolerance of a given density against the file's masses and radii (their printed digits).
+RHO_RTOL = 1e-3
 CONTACT_LAW = ("k", "e", "mu")
 
 
@@ -111,6 +113,9 @@ def _log_facts(path: Path) -> dict:
             w = line.split()
             if len(w) >= 2 and w[0] == "units":
                 facts["units"] = w[1]
+            elif len(w) >= 2 and w[0] == "dimension" and w[1] == "2":
+                raise TrajectoryError(f"{path}: the run is two-dimensional ('dimension 2'); sskt analyze measures "
+                                      "three-dimensional gases of spheres only")
             elif len(w) >= 2 and w[0] == "timestep":
                 try:
                     facts["timestep"] = float(w[1])
@@ -169,7 +174,9 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     fmt : "lammps", "xyz" or None (detected).
     log : LAMMPS log (its ``units`` and ``timestep`` commands and thermo table are read).
     dt : time step [s] of the run (needed when the frames carry steps but no time).
-    shear_rate : γ̇ [1/s] of the streaming profile u_x = γ̇ (y − L_y/2) (default: the case's, else from the box).
+    shear_rate : γ̇ [1/s] of the streaming profile u_x = γ̇ (y − L_y/2) (default: the case's, else from the box);
+        negative for a box whose tilt decreases. Checked against the box tilt's rate of change (refused where it
+        differs, and for a box whose tilt stays 0).
     profile : "box" (γ̇ from the rate of change of the box tilt xy, 0 for a fixed box), or "fit"
         (the least-squares slope of v_x(y) in each frame). Ignored when γ̇ is given.
     t_from, t_to : steady window [s] (default: detected, module docstring).
@@ -200,8 +207,8 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     rate_given = shear_rate
     if rate_given is None and case_obj is not None and case_obj.flow.kind == "shear":
         rate_given = float(case_obj.flow.shear_rate)
-    if rate_given is not None and not (rate_given >= 0 and math.isfinite(rate_given)):
-        raise ParameterError(f"shear_rate = {rate_given!r} is out of range: must be >= 0 [1/s]")
+    if rate_given is not None and not math.isfinite(rate_given):
+        raise ParameterError(f"shear_rate = {rate_given!r} is out of range: must be a finite number [1/s]")
     if not trajectory.is_file():
         raise FileNotFoundError(f"trajectory {trajectory} does not exist")
     size = trajectory.stat().st_size
@@ -269,8 +276,13 @@ class _Loop:
         if abs(d / d_file - 1.0) > 1e-6:
             raise TrajectoryError(f"{where}: mean particle diameter {d_file:.6g} m differs from the given d = {d:.6g} m")
         rho = law.get("rho")
-        if rho is None:
-            rho = float(np.sum(p.mass) / np.sum(4.0 / 3.0 * math.pi * p.radius**3))
+        if "mass" in frame.columns:
+            rho_file = float(np.sum(p.mass) / np.sum(4.0 / 3.0 * math.pi * p.radius**3))
+            if rho is not None and abs(rho / rho_file - 1.0) > RHO_RTOL:
+                given = "the case's" if self.case is not None else "the given"
+                raise TrajectoryError(f"{where}: the masses and radii give a density sum(m)/sum(V) = {rho_file:.6g} "
+                                      f"kg/m^3, {given} rho = {rho:.6g} kg/m^3 (omit rho to take the file's)")
+            rho = rho_file if rho is None else rho
         self.material = Material(d=d, rho=float(rho), k=float(law["k"]), e=float(law["e"]), mu=float(law["mu"]))
         self.poly = float(np.std(2.0 * p.radius) / d_file)
         self.events = ContactEvents(self.material.contact_time)
@@ -290,6 +302,10 @@ class _Loop:
             return float(frame.time) * self.units.time
         if frame.step is not None and self.dt is not None:
             return frame.step * self.dt
+        if frame.step is None:
+            raise TrajectoryError(f"{frame.where()}: the frame has neither a time nor a time step (Time= or Step= on "
+                                  "an extended XYZ comment line, ITEM: TIME or ITEM: TIMESTEP in a LAMMPS dump): "
+                                  "its time is unknown" + (f" ({frame.note})" if frame.note else ""))
         raise TrajectoryError(f"{frame.where()}: the frame carries no time and the time step is not known: give dt "
                               "[s] (or a case file, or the LAMMPS log with its timestep command)")
 
@@ -298,9 +314,11 @@ class _Loop:
 
         The tilt is known only modulo L_x (LAMMPS' ``flip yes`` shifts it by L_x, and the Lees–Edwards
         offset wraps at L_x), so its change between frames is that of every rate (Δxy + n L_x)/(L_y Δt):
-        the one nearest ``near`` [1/s] is taken, the given shear rate or the slope of the frame's velocity
-        profile (:func:`_profile_slope`; 0 where it is not significant). Frames a whole strain apart, a
-        common dump interval, move the tilt by exactly L_x: the change alone would read γ̇ = 0.
+        the one nearest ``near`` [1/s] is taken, the slope of the frame's velocity profile
+        (:func:`_profile_slope`; 0 where it is not significant or the box is not tilted, which takes the
+        smallest change). A given shear rate is checked against this rate, never used to choose it.
+        Frames a whole strain apart, a common dump interval, move the tilt by exactly L_x: the change
+        alone would read γ̇ = 0.
         """
         if nxt is None:
             return self.box_rates[-1] if self.box_rates else None
@@ -313,6 +331,32 @@ class _Loop:
         rate = dxy / (ly * tdiff)
         self.box_rates.append(rate)
         return rate
+
+    def _check_given_rate(self, frame, nxt, p, rate: float) -> None:
+        """Refuse a given shear rate [1/s] that the box tilt's change between frames does not show."""
+        where = frame.where()
+        if nxt is None and not self.box_rates:
+            return  # a single frame: its tilt says nothing of a rate
+        tilted = nxt is not None and (frame.tilt[0] != 0.0 or nxt.tilt[0] != 0.0)
+        if nxt is not None and not tilted:
+            self._box_rate(frame, nxt, p, 0.0)
+            if rate != 0:
+                raise TrajectoryError(f"{where}: the box tilt xy is 0 here and in {nxt.where()}: the tilt never "
+                                      f"changes, the box is not sheared, but the given shear rate is {rate:.6g} 1/s "
+                                      "(give 0 or no shear rate)")
+            return
+        brate = self._box_rate(frame, nxt, p, _profile_slope(p) if tilted else 0.0)
+        if rate == 0 and brate != 0:
+            raise TrajectoryError(f"{where}: the box tilt changes (shear rate {brate:.6g} 1/s) but the shear rate "
+                                  "given is 0")
+        if rate != 0 and abs(brate - rate) > RATE_RTOL * abs(rate):
+            if brate == 0:
+                raise TrajectoryError(f"{where}: the box tilt does not change to the next frame (modulo L_x, and the "
+                                      f"velocity profile has no significant slope): shear rate 0, but the given "
+                                      f"shear rate is {rate:.6g} 1/s")
+            raise TrajectoryError(f"{where}: the box tilt changes at a shear rate of {brate:.6g} 1/s (of the rates "
+                                  "(dxy + n L_x)/(L_y dt) its change allows, the one nearest the velocity profile's "
+                                  f"slope), the given shear rate is {rate:.6g} 1/s")
 
     def add(self, frame, nxt) -> None:
         if self.first is None:
@@ -335,13 +379,7 @@ class _Loop:
         t = self._time(frame)
         if self.rate_given is not None:
             rate = float(self.rate_given)
-            brate = self._box_rate(frame, nxt, p, rate) if (nxt is not None or self.box_rates) else None
-            if brate is not None and rate > 0 and abs(brate / rate - 1.0) > RATE_RTOL:
-                raise TrajectoryError(f"{where}: the box tilt changes at a shear rate {brate:.6g} 1/s, the given shear "
-                                      f"rate is {rate:.6g} 1/s")
-            if brate is not None and rate == 0 and abs(brate) > 0:
-                raise TrajectoryError(f"{where}: the box tilt changes (shear rate {brate:.6g} 1/s) but the shear rate "
-                                      "given is 0")
+            self._check_given_rate(frame, nxt, p, rate)
             source = "given"
         elif self.profile == "fit":
             rate = fitted_shear_rate(p)
@@ -389,20 +427,47 @@ class _Loop:
         self.n = p.n
 
     def _log_window(self, t_from: float, t_to: float) -> dict:
-        """The log's thermo columns (its own units) averaged over the window: block means ± standard errors."""
-        th = self.log_facts.get("thermo", {})
-        if "Step" in th and self.dt is not None:  # exact, where the printed Time is rounded
-            t = th["Step"] * self.dt
-        elif "Time" in th:
-            t = th["Time"] * self.units.time
-        else:
-            return {"note": "the thermo table has neither Time nor Step with a known time step: not averaged"}
+        """The log's thermo columns (its own units) averaged over the window: block means ± standard errors.
+
+        The rows are those in the window of every run of the log (a step repeated at a run boundary once),
+        over the columns all those runs print; a log whose steps do not cover the window says so in a note.
+        """
+        timed = []
+        for th in self.log_facts.get("thermo", []):
+            if self.dt is not None:  # exact, where the printed Time is rounded
+                timed.append((th, th["Step"] * self.dt))
+            elif "Time" in th:
+                timed.append((th, th["Time"] * self.units.time))
+        if not timed:
+            return {"note": "the thermo tables have neither Time nor Step with a known time step: not averaged"}
         eps = 1e-9 * max(abs(t_to), abs(t_from))
-        sel = (t >= t_from - eps) & (t <= t_to + eps)
-        out: dict = {"rows": int(sel.sum()), "units": self.log_facts.get("units", "si"), "mean": {}, "stderr": {}}
-        for name, col in th.items():
-            m, se, _ = block_average(col[sel])
-            out["mean"][name], out["stderr"][name] = m, se
+        span = [f"steps {th['Step'][0]:.0f}-{th['Step'][-1]:.0f} (t = {t[0]:.6g} to {t[-1]:.6g} s)" for th, t in timed]
+        window = f"the window {t_from:.6g} s <= t <= {t_to:.6g} s"
+        if self.dt is not None:
+            window += f" (steps {t_from / self.dt:.0f}-{t_to / self.dt:.0f})"
+        used = [(th, (t >= t_from - eps) & (t <= t_to + eps)) for th, t in timed]
+        used = [(th, sel) for th, sel in used if sel.any()]
+        out: dict = {"rows": 0, "units": self.log_facts.get("units", "si"), "runs": span, "mean": {}, "stderr": {}}
+        if not used:
+            out["note"] = f"the log's thermo rows ({', '.join(span)}) do not cover {window}: not averaged"
+            return out
+        if min(t[0] for _, t in timed) > t_from + eps or max(t[-1] for _, t in timed) < t_to - eps:
+            out["note"] = (f"the log's thermo rows ({', '.join(span)}) cover only part of {window}: averaged over "
+                           "the rows in it")
+        names = [c for c in used[0][0] if all(c in th for th, _ in used)]
+        if any(set(th) != set(names) for th, _ in used):
+            out["left_out"] = sorted(set().union(*(th for th, _ in used)) - set(names))
+        cols: dict = {c: [] for c in names}
+        last = None
+        for th, sel in used:
+            keep = sel & (th["Step"] != last)  # the last step of the run before, printed again
+            for c in names:
+                cols[c].append(th[c][keep])
+            last = th["Step"][sel][-1]
+        for c in names:
+            m, se, _ = block_average(np.concatenate(cols[c]))
+            out["mean"][c], out["stderr"][c] = m, se
+        out["rows"] = int(sum(a.size for a in cols["Step"]))
         return out
 
     def finish(self, trajectory, out, t_from, t_to, tolerance) -> Analysis:
