@@ -49,14 +49,38 @@ def test_isolated_binary_contact_lasts_tc_at_e1():
     assert ev[4] / ev[2] * eng.dt == pytest.approx(mat.contact_time, rel=2e-3)
 
 
-def test_clipping_shortens_the_contact_and_raises_restitution():
-    eng_c, mat = collide(0.7, clip=True)
+@pytest.mark.parametrize("e", [0.9, 0.7, 0.4, 0.1])
+def test_clipping_shortens_the_contact_and_raises_restitution(e):
+    """The clipped contact against the exact clipped equation of motion (contact.clipped_binary_collision):
+    restitution within 1 % (the force's kink where it is clipped makes the step's error first order) and
+    duration within a step; far above e at small e (0.25 at e = 0.1)."""
+    from sskt.dem.engine.contact import clipped_binary_collision
+
+    eng_c, mat = collide(e, clip=True)
     ev = eng_c.take_events()
     v = eng_c.velocities()
     order = np.argsort(eng_c.ids)
     e_clipped = (v[order[1], 0] - v[order[0], 0]) / 0.5
+    want_e, want_dur = clipped_binary_collision(e)
+    assert e_clipped == pytest.approx(want_e, rel=1e-2)
+    assert e_clipped > e
+    # the engine's contact lasts while the overlap does; the force reaches zero inside the last step
+    assert ev[3] * eng_c.dt == pytest.approx(want_dur * mat.contact_time, abs=1.01 * eng_c.dt)
     assert ev[3] * eng_c.dt < mat.contact_time
-    assert e_clipped > 0.7
+
+
+def test_a_clipped_run_says_what_a_binary_contact_does(tmp_path):
+    from sskt.dem import case_from_dict, run
+    from sskt.dem.engine.contact import clipped_binary_collision
+
+    case = case_from_dict({"material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.4},
+                           "system": {"n_particles": 100, "phi": 0.1, "seed": 2}, "initial": {"T_k": 1e-4},
+                           "contact": {"clip_attractive": True}, "run": {"duration": 2e-3}})
+    r = run(case, out=tmp_path, progress=False)
+    want_e, want_dur = clipped_binary_collision(0.4)
+    ref = r.summary["reference"]["clipped_binary_contact"]
+    assert ref["restitution"] == pytest.approx(want_e) and ref["duration"] == pytest.approx(want_dur * case.material_obj().contact_time)
+    assert any("clip_attractive: a binary contact restitutes 0.472" in line for line in (tmp_path / "run.log").read_text().splitlines())
 
 
 def test_oblique_contact_is_shorter_than_tc():

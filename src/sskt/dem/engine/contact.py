@@ -8,11 +8,14 @@ kernel (force loop, measurements, tests) evaluates contacts through :func:`lsd_n
 
 with η_n from (k, e) as in :attr:`sskt.Material.eta_n`. By default F_n is *not* clipped, so a
 binary contact lasts exactly t_c and restitutes exactly e. With ``clip_attractive`` the force is
-set to max(F_n, 0): the contact ends slightly earlier and the restitution is slightly higher than e.
+set to max(F_n, 0): the force ends where it reaches 0, before the overlap does, and the contact
+restitutes more than e, by a margin that grows as e falls (:func:`clipped_binary_collision`: 0.718 at
+e = 0.7, 0.47 at e = 0.4, 0.25 at e = 0.1), and overlaps a little less than t_c.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from numba import njit
@@ -63,3 +66,32 @@ def lsd_normal(xi: float, xi_dot: float, k: float, eta_n: float, clip: bool) -> 
     if clip and fn < 0.0:
         fn = 0.0
     return fn, 0.5 * k * xi * xi
+
+
+def clipped_binary_collision(e: float) -> tuple[float, float]:
+    """Restitution [-] and duration over t_c [-] of a binary contact whose dashpot force is clipped to
+    F_n ≥ 0 (``clip_attractive``), for the η_n that gives restitution ``e`` unclipped.
+
+    In units ω₀ = √(k/m_eff) = 1 the overlap obeys ξ̈ = −max(ξ + 2ζ ξ̇, 0), ζ = |ln e|/√(π² + ln² e), from
+    ξ = 0, ξ̇ = 1 (integrated with :func:`scipy.integrate.solve_ivp`, rtol 1e-12). The force reaches zero
+    while the spheres still overlap, by ξ = −2ζ ξ̇; they leave with the speed they have then, and overlap
+    for 2ζ more (free flight): the duration returned is that of the overlap, which is what the engine
+    counts as the contact. e = 1 gives (1, 1).
+    """
+    from scipy.integrate import solve_ivp
+
+    if e >= 1.0:
+        return 1.0, 1.0
+    ln_e = math.log(e)
+    zeta = -ln_e / math.sqrt(math.pi**2 + ln_e**2)
+
+    def force(_t, u):
+        return u[0] + 2.0 * zeta * u[1]
+
+    force.terminal = True
+    force.direction = -1.0
+    sol = solve_ivp(lambda t, u: [u[1], -max(force(t, u), 0.0)], (0.0, 4.0 * math.pi), [0.0, 1.0], events=force,
+                    rtol=1e-12, atol=1e-14, max_step=0.01)
+    t_end = float(sol.t_events[0][0])
+    speed = float(sol.y_events[0][0][1])
+    return -speed, (t_end + 2.0 * zeta) * math.sqrt(1.0 - zeta * zeta) / math.pi

@@ -93,6 +93,7 @@ SUMMARY_UNITS = {
     "events.binary_fraction": "-", "events.mean_contact_duration": "s", "events.mean_binary_contact_duration": "s",
     "reference.t_c": "s", "reference.dt": "s", "reference.H": "-", "reference.H_exact": "-",
     "reference.tc_over_tf_KT": "-", "reference.tc_over_tf_KT_initial": "-",
+    "reference.clipped_binary_contact.restitution": "-", "reference.clipped_binary_contact.duration": "s",
     "run.n_particles": "-", "run.steps": "-", "run.wall_s": "s", "run.particle_steps_per_s": "1/s",
     "run.threads": "-", "run.list_builds": "-", "run.list_prunes": "-", "run.overflows": "-",
     "shear.shear_rate": "1/s", "shear.strain": "-", "shear.steady_after_strain": "-", "shear.mu": "-",

@@ -18,6 +18,7 @@ from tqdm import tqdm
 
 from ...provenance import provenance
 from ...theory.scales import tc_over_tf
+from ..engine.contact import clipped_binary_collision
 from ..engine.quantity import block_average
 from ..engine.state import State
 from .case import Case
@@ -100,6 +101,9 @@ def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | No
         "tc_over_tf_KT": tc_over_tf(mat, case.system.phi, T_k) if T_k == T_k else math.nan,
         "tc_over_tf_KT_initial": tc_over_tf(mat, case.system.phi, case.initial.T_k),
     }
+    if case.contact.clip_attractive:  # what a binary contact gives then: not e and t_c
+        e_clip, dur = clipped_binary_collision(mat.e)
+        out["reference"]["clipped_binary_contact"] = {"restitution": e_clip, "duration": dur * mat.contact_time}
     return out
 
 

@@ -35,6 +35,7 @@ import numba
 import numpy as np
 
 from ..._validate import ParameterError
+from ..engine.contact import clipped_binary_collision
 from ..engine.engine import HIST_BINS_PER_TC, HIST_NBINS, set_threads
 from ..engine.state import State
 from . import checkpoint as ckpt
@@ -272,6 +273,10 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
         log(f"sskt DEM builtin{adds.describe()}: N = {state.n}, dt = {dt:.6g} s (t_c/{case.run.dt_per_contact:g}), "
             f"{n_total} steps, sample every {S}, threads = {nthreads}, "
             f"python {platform.python_version()}, numba {numba.__version__}")
+        if case.contact.clip_attractive:
+            e_clip, dur = clipped_binary_collision(case.material.e)
+            log(f"note: [contact] clip_attractive: a binary contact restitutes {e_clip:.4g} (not e = "
+                f"{case.material.e:.4g}) and lasts {dur:.4g} t_c")
 
         t_build = time.perf_counter()
         stp = Stepper(case, state, log)
