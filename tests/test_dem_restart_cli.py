@@ -47,6 +47,51 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
     assert st.n == 600 and st.contacts_hist.shape[1] >= 2
 
 
+def test_a_run_resumed_into_another_folder_replaces_nothing_there_and_takes_its_own_files(tmp_path, capsys):
+    """--resume A --out B: B holding another run's results is refused without --overwrite (nothing of B
+    changes); with it, or into an empty B, B ends with the files of the uninterrupted run (series,
+    trajectory) and A's log continued, and A is left as it was."""
+    data = {**BASE, "output": {"checkpoint_every": 0.001, "trajectory_every": 0.0005}}
+    other = {**data, "material": {**BASE["material"], "e": 0.95}}
+    f_case = write_case(tmp_path / "c.toml", data)
+    f_other = write_case(tmp_path / "o.toml", other)
+    full = tmp_path / "full"
+    assert main(["dem", "run", str(f_case), "--out", str(full), "--quiet"]) == 0
+    run(load_case(f_case), out=tmp_path / "A", progress=False, stop_after_steps=1560)
+    a_before = {p.name: p.read_bytes() for p in (tmp_path / "A").iterdir() if p.is_file()}
+    assert main(["dem", "run", str(f_other), "--out", str(tmp_path / "B"), "--quiet"]) == 0
+    b_before = {p.name: p.read_bytes() for p in (tmp_path / "B").iterdir() if p.is_file()}
+    capsys.readouterr()
+    assert main(["dem", "run", "--resume", str(tmp_path / "A"), "--out", str(tmp_path / "B"), "--quiet"]) == 2
+    assert "holds the results of a finished run" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in (tmp_path / "B").iterdir() if p.is_file()} == b_before
+    for target, extra in ((tmp_path / "B", ["--overwrite"]), (tmp_path / "C", [])):
+        assert main(["dem", "run", "--resume", str(tmp_path / "A"), "--out", str(target), "--quiet", *extra]) == 0
+        for name in ("series.csv", "trajectory.dump"):
+            assert (target / name).read_bytes() == (full / name).read_bytes(), (target, name)
+        assert "\ne = 0.9\n" in (target / "case.resolved.toml").read_text()
+        log = (target / "run.log").read_text()
+        assert log.startswith(a_before["run.log"].decode()) and "resumed from" in log
+    assert {p.name: p.read_bytes() for p in (tmp_path / "A").iterdir() if p.is_file()} == a_before
+
+
+def test_a_folder_a_live_run_writes_to_is_named_busy_not_interrupted(tmp_path, capsys):
+    """A second run into a folder that a live run holds (its lock) is told that, with the pid, not that the
+    folder holds an interrupted run to resume (its checkpoint is the live run's)."""
+    from sskt.dem.run.files import FolderLock
+
+    f_case = write_case(tmp_path / "c.toml", BASE)
+    (tmp_path / "D").mkdir()
+    (tmp_path / "D" / "checkpoint.npz").write_bytes(b"")
+    lock = FolderLock(tmp_path / "D")
+    try:
+        assert main(["dem", "run", str(f_case), "--out", str(tmp_path / "D"), "--quiet"]) != 0
+        err = capsys.readouterr().err
+        assert "in use by another run" in err and "interrupted" not in err
+    finally:
+        lock.release()
+
+
 def test_resumed_run_prunes_its_list_as_the_uninterrupted_one(tmp_path):
     """Stiff frictional particles, lists that last long enough to be pruned: the checkpoint keeps the
     pruning's state, so the resumed run prunes when the uninterrupted one does (the same counts in the

@@ -32,7 +32,8 @@ def dem() -> None:
 @click.option("--quiet", is_flag=True, help="no progress bar")
 @click.option("--yes", is_flag=True, help="run even if longer than the step limit (10^8 steps) without asking")
 @click.option("--overwrite", is_flag=True,
-              help="start afresh in a folder that holds a finished run or a checkpoint (they are replaced)")
+              help="start afresh (or, with --resume DIR, go on) in a folder that holds a finished run or a checkpoint "
+                   "(they are replaced)")
 def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threads: int | None, backend: str,
             np_ranks: int, track_contacts: bool, quiet: bool, yes: bool, overwrite: bool) -> None:
     """Run CASE_FILE (TOML); write series.csv, summary.json, case.resolved.toml, run.log and checkpoints."""
@@ -44,6 +45,8 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
             raise ParameterError(f"--resume {resume}: no case.resolved.toml there: not the folder of a run, so no "
                                  "checkpoint to resume from")
         writable_folder(out if out is not None else resume, "--out" if out is not None else "--resume")
+        if out is not None and out.resolve() != resume.resolve() and not overwrite:
+            _refuse_to_replace(out, "--out")  # another folder: what it holds is not this run's
         res = run(case_file, resume=resume, out=out, progress=not quiet, threads=threads, backend=backend,
                   confirm=yes)
         if res.already_finished:
@@ -90,7 +93,9 @@ def _refuse_to_replace(folder: Path, what: str) -> None:
     """A fresh run would replace what a run left in ``folder``: refuse a finished run's results and a
     checkpoint (an interrupted run, which ``--resume`` continues) unless ``--overwrite`` is given."""
     from .run.checkpoint import CURRENT, PREVIOUS
+    from .run.files import FolderLock
 
+    FolderLock(folder).release()  # a folder a live run writes to is named as such, not as its files suggest
     if (folder / "summary.json").is_file():
         raise ParameterError(f"{what} {folder} holds the results of a finished run (summary.json): give another "
                              "folder, or --overwrite to replace them")

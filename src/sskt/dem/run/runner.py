@@ -78,30 +78,52 @@ def _ends_with(path: Path, size: int, text: str) -> bool:
         return fh.read(len(tail)) == tail
 
 
-def _open_series(out: Path, series: Series, ck) -> AppendFile:
-    """``series.csv`` ready for appending: new, or cut back to the checkpoint it resumes from."""
+def _open_series(out: Path, series: Series, ck, elsewhere: bool = False) -> AppendFile:
+    """``series.csv`` ready for appending: new, or cut back to the checkpoint it resumes from (rebuilt from
+    the checkpoint when the run resumes into another folder than its own, ``elsewhere``)."""
     path = out / "series.csv"
     if ck is None:
         return AppendFile(path, label="series", fresh=True, header=series.header_text())
     size = int(ck.meta["series_bytes"])
     last = series.row_text(len(series) - 1) if len(series) else series.header_text()
-    if path.is_file() and path.stat().st_size >= size and _ends_with(path, size, last):
+    if not elsewhere and path.is_file() and path.stat().st_size >= size and _ends_with(path, size, last):
         truncate(path, size, "series")
     else:  # missing, shorter than at the checkpoint, or another file: rebuilt from the checkpoint
         write_atomic(path, series.csv_text(), label="series.rebuilt")
     return AppendFile(path, label="series", fresh=False)
 
 
-def _open_trajectory(out: Path, case: Case, ck, log) -> AppendFile:
-    path = out / trajectory_name(case.output.trajectory_format)
+def _open_trajectory(out: Path, case: Case, ck, log, source: Path | None = None) -> AppendFile:
+    """The trajectory ready for appending: new, or cut back to the checkpoint; a run resumed into another
+    folder than its own, ``source``, takes the frames up to the checkpoint from the trajectory there."""
+    name = trajectory_name(case.output.trajectory_format)
+    path = out / name
     if ck is None:
         return AppendFile(path, label="trajectory", fresh=True)
     size = ck.meta.get("trajectory_bytes")
-    if size is not None and path.is_file() and path.stat().st_size >= size:
-        truncate(path, int(size), "trajectory")
+    origin = path if source is None else source / name
+    if size is not None and origin.is_file() and origin.stat().st_size >= size:
+        if source is None:
+            truncate(path, int(size), "trajectory")
+        else:
+            write_atomic(path, _head(origin, int(size)), label="trajectory.copied")
         return AppendFile(path, label="trajectory", fresh=False)
-    log(f"WARNING {path} is shorter than at the checkpoint: frames up to step {ck.step} are missing from it")
-    return AppendFile(path, label="trajectory", fresh=not path.is_file())
+    msg = f"{origin} is shorter than at the checkpoint: frames up to step {ck.step} are missing from {path}"
+    warnings.warn(msg, stacklevel=3)
+    log("WARNING " + msg)
+    if source is not None and origin.is_file():
+        write_atomic(path, origin.read_bytes(), label="trajectory.copied")
+        return AppendFile(path, label="trajectory", fresh=False)
+    return AppendFile(path, label="trajectory", fresh=not path.is_file() or source is not None)
+
+
+def _head(path: Path, size: int) -> bytes:
+    """The first ``size`` bytes of ``path``."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(size)
+    except OSError as exc:
+        raise os_error(path, exc) from None
 
 
 def _check_run_data(columns, extra_keys):
@@ -219,9 +241,11 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     case_hash = ckpt.identity_hash(case)
 
     ck = None
+    # resumed into another folder than the run's own: nothing of what that folder holds is the run's
+    elsewhere = resume is not None and out is not None and Path(out).resolve() != Path(resume).resolve()
     if resume is not None:
         ck = ckpt.load(resume, case_hash, check=_check_run_data(columns, tuple(adds.save())))
-        done = _finished_summary(out, n_total) if ck.step >= n_total and out is not None else None
+        done = _finished_summary(out, n_total) if ck.step >= n_total and out is not None and not elsewhere else None
         if done is not None:
             series = Series(columns, {c: ck.arrays["col_" + c] for c in columns})
             edges = np.arange(HIST_NBINS + 1) / HIST_BINS_PER_TC
@@ -231,12 +255,16 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                           already_finished=True)
     nthreads = set_threads(threads if threads is not None else case.neighbor.threads)
     files: list[AppendFile] = []
-    log = _Log(out, fresh=resume is None)
+    if elsewhere and (Path(resume) / "run.log").is_file():  # the run's log goes on in the new folder
+        write_atomic(Path(out) / "run.log", _head(Path(resume) / "run.log", (Path(resume) / "run.log").stat().st_size),
+                     label="run.log.copied")
+    log = _Log(out, fresh=resume is None or (elsewhere and not (Path(resume) / "run.log").is_file()))
     try:
         if out is not None:
             ckpt.remove_temporary(out)
             # what a finished run leaves is stale now (summary.json is written again, last)
-            stale = ["summary.json", "contact_durations.csv", *adds.files_names()] + ([] if ck is not None else [ckpt.CURRENT, ckpt.PREVIOUS])
+            stale = (["summary.json", "contact_durations.csv", *adds.files_names()]
+                     + ([] if ck is not None and not elsewhere else [ckpt.CURRENT, ckpt.PREVIOUS]))
             for name in stale:
                 _remove(out / name)
             toml = case.to_toml()
@@ -265,10 +293,10 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
             last_sample = state.step
         series_file = traj_file = None
         if out is not None:
-            series_file = _open_series(out, series, ck)
+            series_file = _open_series(out, series, ck, elsewhere)
             files.append(series_file)
             if Tr:
-                traj_file = _open_trajectory(out, case, ck, log)
+                traj_file = _open_trajectory(out, case, ck, log, Path(resume) if elsewhere else None)
                 files.append(traj_file)
         log(f"sskt DEM builtin{adds.describe()}: N = {state.n}, dt = {dt:.6g} s (t_c/{case.run.dt_per_contact:g}), "
             f"{n_total} steps, sample every {S}, threads = {nthreads}, "
