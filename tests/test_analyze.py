@@ -480,6 +480,19 @@ def test_cli_writes_series_summary_and_comparison(tmp_path, capsys):
     assert main(["analyze", str(p), "--out", str(p), "--material", "k=1e3,e=0.9,mu=0,rho=2500"]) == 2
 
 
+def test_cli_prints_no_nan_for_a_window_too_short_for_an_error_bar(tmp_path, capsys):
+    L = 0.01
+    rng = np.random.default_rng(3)
+    frames = [_S(_pair(2e-6, L), rng.normal(0, 0.05, (3, 3)), [L] * 3, t=k * 1e-4) for k in range(8)]
+    p = _dump(tmp_path / "a.xyz", frames, fmt="xyz")
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--material", "k=1e3,e=0.9,mu=0,rho=2500",
+                 "--t-to", "0", "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    head = out.splitlines()[1]
+    assert "T_k = " in head and "nan" not in head
+    assert "no error bar" in err
+
+
 # ------------------------------------------------------------------------------------------ shear rate, given
 def _sheared_gas(path, rate, times, L=0.01, n=200, seed=5):
     """Frames of a gas streaming as v_x = γ̇ (y − L/2) in a cell whose tilt is the Lees–Edwards offset γ̇ L t mod L."""

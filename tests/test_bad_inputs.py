@@ -280,6 +280,9 @@ SWEEP_ROWS = [
     ("too long without --yes", {"grid": {"run.duration": [1e-3, 1e3]}}, ["[grid] point", "--yes", "steps"]),
     ("folder under a file", {"sweep": {"folder": "/etc/hostname/sw"}}, ["[sweep] folder", "/etc/hostname"]),
     ("folder /dev/null", {"sweep": {"folder": "/dev/null"}}, ["[sweep] folder", "/dev/null"]),
+    ("base case not a string", {"base": {"case": 5}}, ["[base] case = 5", "string"]),
+    ("grid not a table", {"grid": 5}, ["grid = 5", "table"]),
+    ("base not a table", {"base": 5}, ["base = 5", "table"]),
 ]
 
 
@@ -388,7 +391,8 @@ OPTION_ROWS = (
         "--d": NON_FINITE + ["0", "-1", "1e31", "1e-31"], "--rho": NON_FINITE + ["0", "1e31"],
         "--k": NON_FINITE + ["0", "1e300"], "--e": NON_FINITE + ["0", "1.5"], "--mu": NON_FINITE + ["-1", "1e31"],
         "--phi": NON_FINITE + ["0", "-0.1", "0.7", "1"], "--T-k": NON_FINITE + ["-1", "1e31", "1e300"],
-        "--shear-rate": NON_FINITE + ["-1", "1e300"], "--phi-c": NON_FINITE + ["0.2"]})
+        "--shear-rate": NON_FINITE + ["-1", "1e300"], "--phi-c": NON_FINITE + ["0.2", "0.3", "0.49"],
+        "--models": ["", ",", "sskt,nope"]})
     + _option_rows("cooling", COOLING, {
         "--d": NON_FINITE + ["0", "1e300"], "--rho": ["nan", "0"], "--k": ["inf", "-1", "1e300"], "--e": ["nan", "2"],
         "--phi": NON_FINITE + ["0", "0.9"], "--T-k0": NON_FINITE + ["0", "-1"],
@@ -581,6 +585,21 @@ def test_python_run_beyond_the_step_limit_needs_confirm():
 
     with pytest.raises(ParameterError, match="confirm=True"):
         run(case_from_dict(_set(BASE, "run.duration", 1e3)), progress=False)
+
+
+def test_a_gas_too_dilute_for_the_initial_packing_is_refused_naming_phi(tmp_path, capsys):
+    """The packing's cell grid grows as n_particles/phi: at phi = 1e-7, 300 particles would need 61 GiB."""
+    case = write_case(tmp_path / "case.toml", _set(_set(BASE, "system.phi", 1e-7), "system.n_particles", 300))
+    rc, out, err = run_main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, ["memory", "GiB", "cell grid", "[system] phi = 1e-07"])
+
+
+def test_a_regime_map_beyond_memory_is_refused_and_a_contour_off_the_grid_is_said(tmp_path, capsys):
+    rc, out, err = run_main(["regime-map", "--n-k-star", "100000", "--n-phi", "100000", "--mu", "0.5", "--out",
+                             str(tmp_path / "r")], capsys)
+    assert_one_line(rc, err, 2, ["n_k_star = 100000", "n_phi = 100000", "GiB"])
+    rc, out, err = run_main([*REGIME, "--levels", "1e30", "--out", str(tmp_path / "r2")], capsys)
+    assert rc == 0 and "nan" not in out and "n/a" in out and "no point of the grid" in err
 
 
 def test_a_run_beyond_memory_is_refused_with_the_estimate(tmp_path, capsys, monkeypatch):

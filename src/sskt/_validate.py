@@ -244,3 +244,17 @@ def os_error_line(exc: OSError) -> str:
         where = str(exc.filename) + (f" -> {exc.filename2}" if exc.filename2 is not None else "")
         return f"{where}: {reason}"
     return reason
+
+
+def available_memory() -> int | None:
+    """Memory available to a new process [bytes] (MemAvailable of /proc/meminfo, or free pages), or None."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None

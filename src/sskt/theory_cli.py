@@ -11,7 +11,7 @@ import numpy as np
 from . import _validate as v
 from .theory.material import Material
 from .theory.models import MODELS, TABLE1, model
-from .theory.rdf import RDFS
+from .theory.rdf import PHI_FREEZE, RDFS
 
 #: (key in KineticModel.summary, label, unit) in table order.
 QUANTITIES = [
@@ -64,12 +64,24 @@ def model_options(f=None, *, rdf: str = "torquato"):
     return f
 
 
+def model_names(text: str) -> list[str]:
+    """The model names of a comma-separated option, each registered (:data:`MODELS`), at least one."""
+    items = [s.strip() for s in str(text).split(",") if s.strip()]
+    bad = [s for s in items if s not in MODELS]
+    if bad or not items:
+        raise v.ParameterError(f"models = {text!r}: unknown {', '.join(bad) or '(none given)'}; choose from {', '.join(MODELS)}")
+    return items
+
+
 def build_models(material: Material, names, rdf: str, phi_c: float | None, J: str):
     """Construct the named models with one g0 (and φ_c) for all."""
     params = {}
     if phi_c is not None:
         if "phi_c" not in RDFS[rdf].parameters:
             raise click.BadParameter(f"rdf {rdf!r} takes no phi_c", param_hint="--phi-c")
+        if rdf == "torquato" and not (PHI_FREEZE < phi_c < 1.0):  # its form switches at phi_f below phi_c
+            raise click.BadParameter(f"{phi_c!r} is out of range for rdf torquato: must be in ({PHI_FREEZE}, 1), above "
+                                     "the freezing point phi_f where its form switches", param_hint="--phi-c")
         params["phi_c"] = phi_c
     return {n: model(n, material, rdf=rdf, rdf_params=params, J=J) for n in names}
 
@@ -104,8 +116,7 @@ def predict(d, rho, k, e, mu, phi, T_k, shear_rate, rdf, phi_c, J, models, as_js
     material = Material(d=d, rho=rho, k=k, e=e, mu=mu)
     T_k = float(v.at_most("T_k", T_k, v.SI_MAX, "[m^2/s^2]"))
     shear_rate = float(v.at_most("shear_rate", shear_rate, v.SI_MAX, "[1/s]"))
-    names = [n.strip() for n in models.split(",") if n.strip()]
-    built = build_models(material, names, rdf, phi_c, J)
+    built = build_models(material, model_names(models), rdf, phi_c, J)
     if out is not None:
         v.writable_folder(out)
     results = {n: m.summary(phi, T_k, shear_rate) for n, m in built.items()}

@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from .._validate import FLOAT, ParameterError, writable_folder
+from ..reproduce.core import pm
 
 _MATERIAL_KEYS = ("d", "rho", "k", "e", "mu")
 
@@ -85,8 +86,12 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
     w = s["window"]
     click.echo(f"wrote {out}: {s['input']['frames']} frames of {s['input']['n_particles']} particles; window "
                f"{w['t_from']:.6g} s <= t <= {w['t_to']:.6g} s ({w['n_samples']} frames, {w['chosen']})")
-    click.echo("  " + ", ".join(f"{c} = {m[c]:.4g} ± {e[c]:.2g}" for c in ("phi", "T_k", "T_e", "contacts_per_particle")
-                                if c in m))
+    shown = [c for c in ("phi", "T_k", "T_e", "contacts_per_particle") if c in m]
+    click.echo("  " + ", ".join(f"{c} = {pm(m[c], e.get(c), 4)}" for c in shown))
+    if any(m[c] is not None and math.isfinite(m[c]) and not (e.get(c) is not None and math.isfinite(e[c]))
+           for c in shown):
+        click.echo("sskt: note: no error bar: the window holds too few frames for one; widen it (--t-from, --t-to) "
+                   "or give more frames", err=True)
     for note in (w.get("note"), s.get("log_thermo", {}).get("note")):
         if note:
             click.echo(f"sskt: note: {note}", err=True)

@@ -19,7 +19,7 @@ import numpy as np
 from .. import _validate as v
 from ..theory.material import Material
 from ..theory.models import MODELS
-from ..theory_cli import build_models, material_options, model_options
+from ..theory_cli import build_models, material_options, model_options, model_names as names
 from . import plotting
 from .cooling import homogeneous_cooling, rescaled_time_rate
 from .regime import LEVELS, phi_c_default
@@ -120,14 +120,6 @@ def floats(name: str, text) -> list[float]:
     if bad:
         raise v.ParameterError(f"{name} = {text!r}: every value must be a finite number, got {bad[0]!r}")
     return vals
-
-
-def names(text: str) -> list[str]:
-    items = [s.strip() for s in str(text).split(",") if s.strip()]
-    bad = [s for s in items if s not in MODELS]
-    if bad or not items:
-        raise v.ParameterError(f"models = {text!r}: unknown {', '.join(bad) or '(none given)'}; choose from {', '.join(MODELS)}")
-    return items
 
 
 def _table(head: list[str], rows: list[list[str]]) -> str:
@@ -316,6 +308,12 @@ def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_
     if not k_star_min < k_star_max:
         raise v.ParameterError(f"k_star_min = {k_star_min:g} must be below k_star_max = {k_star_max:g}")
     ks = np.logspace(np.log10(k_star_min), np.log10(k_star_max), n_k_star)
+    # the grids of every panel (T*, g0, T_e/T_k, contours, and the grid CSV's columns): about 12 float64 per point
+    need = 12 * 8 * n_k_star * n_phi * len(mus)
+    have = v.available_memory()
+    if have is not None and need > have:
+        raise v.ParameterError(f"n_k_star = {n_k_star} and n_phi = {n_phi} over {len(mus)} panel(s) need about "
+                               f"{need / 2**30:.3g} GiB, more than the {have / 2**30:.3g} GiB available: use coarser grids")
     v.writable_folder(out)
     maps = []
     for mu, pc in zip(mus, pcs):
@@ -343,6 +341,7 @@ def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_
     paths = plotting.write_figure(Path(out), "regime_map", fig, cols, params)
     plotting.write_csv(Path(out) / "regime_map_grid.csv", plotting.regime_grid_columns(maps))
     rows = []
+    off = []  # contours that miss the grid
     for m in maps:
         for level, cl in m.contours.items():
             ok = np.isfinite(cl["k_star_grid"])
@@ -355,11 +354,16 @@ def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_
                     f"{cl['k_star_closed'][i5]:.4g}",
                     f"{m.phi[i5]:.3f}",
                     f"{int(ok.sum())}/{ok.size}",
-                    f"{np.nanmax(np.abs(cl['rel_diff'])) if ok.any() else float('nan'):.2e}",
+                    f"{np.nanmax(np.abs(cl['rel_diff'])):.2e}" if ok.any() else "n/a",
                 ]
             )
+            if not ok.any():
+                off.append(f"T_e/T_k = {level:g} (mu = {m.mu:g})")
     click.echo(f"regime map: e = {e:g}, H = {H} ({maps[0].H:.6f}), g0 = Chialvo-Sundaresan")
     click.echo(_table(["mu", "phi_c", "T_e/T_k", "k* at phi", "phi", "phi on grid", "max |grid/closed-1|"], rows))
+    if off:
+        click.echo(f"sskt: note: no point of the grid (k* in [{k_star_min:g}, {k_star_max:g}]) lies on the contour "
+                   f"{', '.join(off)}: its k* at phi is the closed form's alone", err=True)
     click.echo("wrote " + ", ".join(str(p) for p in paths + [Path(out) / "regime_map_grid.csv"]))
 
 

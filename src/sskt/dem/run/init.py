@@ -225,6 +225,15 @@ def _rsa(x, placed, grid, L, candidates):
 PHI_RSA = 0.3
 
 
+def packing_grid_bytes(n: int, phi: float) -> int:
+    """Bytes of the cell grid that :func:`random_packing` allocates for n spheres at solid fraction φ
+    (random sequential addition, dilute gases: one cell of edge ≤ d/√3 per centre, ∝ n/φ), else 0."""
+    L = (n * math.pi / (6.0 * phi)) ** (1.0 / 3.0)
+    if not (phi <= PHI_RSA and L > 3.0):
+        return 0
+    return 8 * (int(L * math.sqrt(3.0)) + 1) ** 3
+
+
 def random_packing(n: int, phi: float, seed: int = 0, d: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Disordered non-overlapping positions of n spheres of diameter d at solid fraction φ.
 

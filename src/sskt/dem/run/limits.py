@@ -21,10 +21,8 @@ last three depend on the case alone and are part of its validation (:mod:`sskt.d
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 
-from ..._validate import ParameterError
+from ..._validate import ParameterError, available_memory
 from ..engine.guard import (
     MANY_CONTACTS,
     check_overlaps,
@@ -215,20 +213,6 @@ def memory_estimate(case) -> int:
     return int(1.3 * n * per_particle + 16.0 * 40 * n_samples)
 
 
-def available_memory() -> int | None:
-    """Memory available to a new process [bytes] (MemAvailable of /proc/meminfo, or free pages), or None."""
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 def _gib(b: float) -> str:
     return f"{b / 2**30:.3g} GiB" if b >= 2**27 else f"{b / 2**20:.3g} MiB"
 
@@ -247,13 +231,18 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
             f"{STEP_LIMIT:,} a run takes without confirmation: pass --yes (confirm=True in Python) if this is meant, "
             "or shorten [run] duration (strain) or lower [run] dt_per_contact")
     if backend == "builtin":
-        need = memory_estimate(case)
+        from .init import packing_grid_bytes
+
+        grid = packing_grid_bytes(case.system.n_particles, case.system.phi) if state is None else 0
+        need = memory_estimate(case) + grid
         have = available_memory()
         if have is not None and need > have:
+            packing = (f"; the initial packing's cell grid alone {_gib(grid)}, ∝ n_particles/phi at [system] phi = "
+                       f"{case.system.phi:g}" if grid > 0.5 * need else "")
             raise ParameterError(
                 f"the run needs about {_gib(need)} of memory ([system] n_particles = {case.system.n_particles}, "
-                f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples) but {_gib(have)} are available: "
-                "use fewer particles or sample less often")
+                f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples{packing}) but {_gib(have)} are "
+                "available: use fewer particles, a denser gas or sample less often")
     if state is not None:
         shear_rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
         check_state(state, case.k, case.dt, shear_rate=shear_rate or 0.0, what="given state")

@@ -106,9 +106,16 @@ def sweep_from_dict(data: dict, source: str = "sweep", root: Path | None = None)
         settings = SweepSection.model_validate(data.get("sweep", {}))
     except ValidationError as err:
         raise ParameterError(f"{source}: [sweep] " + "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in err.errors())) from None
+    for name in ("sweep", "base", "grid"):
+        if name in data and not isinstance(data[name], dict):
+            raise ParameterError(f"{source}: {name} = {data[name]!r} must be a table [{name}], not a "
+                                 f"{type(data[name]).__name__}")
     base_in = dict(data.get("base", {}))
     base: dict = {}
     if "case" in base_in:
+        if not isinstance(base_in["case"], str):
+            raise ParameterError(f"{source}: [base] case = {base_in['case']!r} must be a string (the path of a case "
+                                 "file)")
         path = Path(base_in.pop("case"))
         path = path if path.is_absolute() else root / path
         base = read_toml(path, f"{source}: [base] case file")
