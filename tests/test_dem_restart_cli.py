@@ -92,6 +92,22 @@ def test_a_folder_a_live_run_writes_to_is_named_busy_not_interrupted(tmp_path, c
         lock.release()
 
 
+def test_a_series_changed_before_the_checkpoint_is_rebuilt_on_resume(tmp_path):
+    """A row of series.csv before the checkpoint changed on disk: the resumed run's series.csv is the
+    uninterrupted run's again (rebuilt from the checkpoint's samples), and the resume says so."""
+    case = case_from_dict({**BASE, "output": {"checkpoint_every": 0.001}})
+    full = run(case, out=tmp_path / "full", progress=False)
+    run(case, out=tmp_path / "part", progress=False, stop_after_steps=1560)
+    path = tmp_path / "part" / "series.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    lines[4] = "9" + lines[4][1:]
+    path.write_text("".join(lines))
+    with pytest.warns(UserWarning, match="differs from the samples of the checkpoint"):
+        run(None, resume=tmp_path / "part", progress=False)
+    assert path.read_text() == (tmp_path / "full" / "series.csv").read_text()
+    assert len(full.series) > 4
+
+
 def test_resumed_run_prunes_its_list_as_the_uninterrupted_one(tmp_path):
     """Stiff frictional particles, lists that last long enough to be pruned: the checkpoint keeps the
     pruning's state, so the resumed run prunes when the uninterrupted one does (the same counts in the

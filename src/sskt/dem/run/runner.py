@@ -68,16 +68,6 @@ class _Log:
             self.file.close()
 
 
-def _ends_with(path: Path, size: int, text: str) -> bool:
-    """Whether the first ``size`` bytes of ``path`` end with ``text``."""
-    tail = text.encode()
-    if size < len(tail):
-        return False
-    with open(path, "rb") as fh:
-        fh.seek(size - len(tail))
-        return fh.read(len(tail)) == tail
-
-
 def _open_series(out: Path, series: Series, ck, elsewhere: bool = False) -> AppendFile:
     """``series.csv`` ready for appending: new, or cut back to the checkpoint it resumes from (rebuilt from
     the checkpoint when the run resumes into another folder than its own, ``elsewhere``)."""
@@ -85,11 +75,15 @@ def _open_series(out: Path, series: Series, ck, elsewhere: bool = False) -> Appe
     if ck is None:
         return AppendFile(path, label="series", fresh=True, header=series.header_text())
     size = int(ck.meta["series_bytes"])
-    last = series.row_text(len(series) - 1) if len(series) else series.header_text()
-    if not elsewhere and path.is_file() and path.stat().st_size >= size and _ends_with(path, size, last):
+    text = series.csv_text().encode()  # what the file held at the checkpoint, from the checkpoint's samples
+    if (not elsewhere and len(text) == size and path.is_file() and path.stat().st_size >= size
+            and _head(path, size) == text):
         truncate(path, size, "series")
-    else:  # missing, shorter than at the checkpoint, or another file: rebuilt from the checkpoint
-        write_atomic(path, series.csv_text(), label="series.rebuilt")
+    else:  # missing, shorter than at the checkpoint, changed, or another file: rebuilt from the checkpoint
+        if not elsewhere and path.is_file() and path.stat().st_size >= size:  # (shorter: not yet on disk at a crash)
+            warnings.warn(f"{path} differs from the samples of the checkpoint it resumes from: rebuilt from the "
+                          "checkpoint", stacklevel=3)
+        write_atomic(path, text, label="series.rebuilt")
     return AppendFile(path, label="series", fresh=False)
 
 
