@@ -315,3 +315,25 @@ def test_a_sheared_lammps_run_in_pieces_is_the_run_in_one_piece(tmp_path, pieces
     many = lammps_run(case, state=st, out=tmp_path / "many", via="module", **kw)
     for q in ("T_k", "p", "tau_xy"):
         np.testing.assert_allclose(many.series[q], one.series[q], rtol=1e-9, err_msg=q)
+
+
+def test_overlap_check_of_a_sheared_state_uses_the_sliding_images():
+    from sskt._validate import ParameterError
+    from sskt.dem.engine.guard import check_overlaps, coincident_pairs
+
+    case = make_case(system__n_particles=8, system__phi=0.01)
+    st = lattice_state(case)
+    L, d = st.box[0], case.material.d
+    st.x = np.array([[0.2 * L, 0.1 * d, 0.5 * L], [0.5 * L, L - 0.1 * d, 0.5 * L], [0.8 * L, 0.5 * L, 0.5 * L]])
+    st.v, st.radius, st.mass = np.zeros((3, 3)), st.radius[:3], st.mass[:3]
+    st.ids = np.arange(3)
+    # particle 1's image one box down sits at x − δ: on top of particle 0 for δ = 0.3 L, not for δ = 0
+    st.t = 0.3 * L / (10.0 * L)
+    assert coincident_pairs(st).size == 0
+    assert coincident_pairs(st, offset=0.3 * L).tolist() == [[0, 1]]
+    with pytest.raises(ParameterError, match="particles 0 and 1 are 0.0002 m apart"):
+        check_overlaps(st, shear_rate=10.0)
+    st.x[1, 0] = 0.2 * L  # on top of 0 across the plain periodic boundary: apart under the sliding one
+    check_overlaps(st, shear_rate=10.0)
+    with pytest.raises(ParameterError):
+        check_overlaps(st)

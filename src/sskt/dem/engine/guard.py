@@ -215,34 +215,72 @@ def check_state(state, k: float, dt: float, *, shear_rate: float = 0.0, what: st
             f"lower the velocities ([initial] T_k) or raise {speed_fix(k, m_min, r_min, dt)}")
 
 
-def coincident_pairs(state, fraction: float = 0.5) -> np.ndarray:
+def _separations(state, pairs: np.ndarray, offset: float) -> np.ndarray:
+    """Minimum-image separations x_i − x_j [m] of ``pairs``: Lees–Edwards with image offset ``offset``
+    [m] (the image one box up is shifted by +offset in x), the plain periodic cube when it is 0."""
+    box = np.asarray(state.box, dtype=np.float64)
+    d = state.x[pairs[:, 0]] - state.x[pairs[:, 1]]
+    ny = np.rint(d[:, 1] / box[1])
+    d[:, 1] -= box[1] * ny
+    d[:, 0] -= ny * offset
+    d -= box * np.rint(d / box) * np.array([1.0, 0.0, 1.0])
+    return d
+
+
+def coincident_pairs(state, fraction: float = 0.5, offset: float = 0.0) -> np.ndarray:
     """Pairs (i, j) (indices into the state) whose centres are closer than ``fraction`` (r_i + r_j).
 
     A k-d tree over the periodic box (O(N log N)); for states given by a user, where two particles at
     one position (no contact normal) or nearly so (an overlap no LSD contact represents) are mistakes.
+    ``offset`` [m] is the Lees–Edwards image offset δ of a sheared state
+    (:func:`sskt.dem.engine.lees_edwards.image_offset`): the box above is shifted by δ in x, so the
+    tree holds the rows of particles near y = 0 and y = L_y copied, shifted, across that boundary.
     """
     from scipy.spatial import cKDTree
 
     box = np.asarray(state.box, dtype=np.float64)
-    tree = cKDTree(state.x, boxsize=box)
+    x = np.asarray(state.x, dtype=np.float64)
+    n = len(x)
     r_max = float(state.radius.max())
-    pairs = tree.query_pairs(2.0 * r_max * fraction, output_type="ndarray")
+    reach = 2.0 * r_max * fraction
+    if offset and reach < box[1]:
+        lo = np.nonzero(x[:, 1] < reach)[0]
+        hi = np.nonzero(x[:, 1] >= box[1] - reach)[0]
+        shift = np.array([offset, box[1], 0.0])
+        pts = np.concatenate([x, x[lo] + shift, x[hi] - shift])
+        pts[:, 0] = np.mod(pts[:, 0], box[0])
+        pts[pts[:, 0] >= box[0], 0] = 0.0
+        pts[:, 1] += box[1]  # rows −1, 0, +1 in [0, 3 L_y): no wrap in y within reach
+        index = np.concatenate([np.arange(n), lo, hi])
+        tree = cKDTree(pts, boxsize=np.array([box[0], 3.0 * box[1], box[2]]))
+        raw = tree.query_pairs(reach, output_type="ndarray").reshape(-1, 2)
+        pairs = np.sort(index[raw], axis=1)
+        pairs = np.unique(pairs[pairs[:, 0] != pairs[:, 1]], axis=0)
+    else:
+        tree = cKDTree(x, boxsize=box)
+        pairs = tree.query_pairs(reach, output_type="ndarray")
     if pairs.size == 0:
         return pairs.reshape(0, 2)
-    d = state.x[pairs[:, 0]] - state.x[pairs[:, 1]]
-    d -= box * np.rint(d / box)
+    d = _separations(state, pairs, offset)
     dist = np.sqrt(np.einsum("ij,ij->i", d, d))
     close = dist < fraction * (state.radius[pairs[:, 0]] + state.radius[pairs[:, 1]])
     return pairs[close]
 
 
-def check_overlaps(state, what: str = "given state") -> None:
-    """Refuse a state with two particles (nearly) at one position; raises ParameterError."""
-    pairs = coincident_pairs(state)
+def check_overlaps(state, what: str = "given state", shear_rate: float = 0.0) -> None:
+    """Refuse a state with two particles (nearly) at one position; raises ParameterError.
+
+    Under shear (``shear_rate`` [1/s] > 0) distances are Lees–Edwards minimum images with the image
+    offset of the state's time t."""
+    offset = 0.0
+    if shear_rate:
+        from .lees_edwards import image_offset
+
+        offset = image_offset(shear_rate, np.asarray(state.box, dtype=float), float(getattr(state, "t", 0.0) or 0.0))
+    pairs = coincident_pairs(state, offset=offset)
     if pairs.size:
         i, j = (int(p) for p in pairs[0])
-        d = state.x[i] - state.x[j]
-        d -= state.box * np.rint(d / state.box)
+        d = _separations(state, pairs[:1], offset)[0]
         dist = float(np.sqrt(d @ d))
         kind = "at the same position" if dist == 0.0 else f"{dist:.4g} m apart"
         raise ParameterError(

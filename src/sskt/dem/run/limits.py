@@ -257,4 +257,4 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
     if state is not None:
         shear_rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
         check_state(state, case.k, case.dt, shear_rate=shear_rate or 0.0, what="given state")
-        check_overlaps(state, what="given state")
+        check_overlaps(state, what="given state", shear_rate=shear_rate or 0.0)
