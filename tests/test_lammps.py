@@ -317,6 +317,49 @@ def test_a_sheared_lammps_run_in_pieces_is_the_run_in_one_piece(tmp_path, pieces
         np.testing.assert_allclose(many.series[q], one.series[q], rtol=1e-9, err_msg=q)
 
 
+# ----------------------------------------------------------------------------- refusals and run bookkeeping
+def _sheared_case(tmp_path, **over):
+    d = {"material__k": 1.0, "material__e": 0.9, "system__n_particles": 300, "system__phi": 0.3,
+         "system__seed": 5, "initial__T_k": 1e-4, "flow__kind": "shear", "flow__shear_rate": 10.0,
+         "run__duration": None, "run__strain": 0.5, "run__sample_every": 0.01,
+         "output__folder": str(tmp_path / "case_folder")}
+    d.update(over)
+    return make_case(**d)
+
+
+@pytest.mark.parametrize("what", ["mass", "radius"])
+def test_unequal_spheres_are_refused_before_any_file(tmp_path, what):
+    from sskt._validate import ParameterError
+
+    case = make_case(system__n_particles=8, system__phi=0.01)
+    st = lattice_state(case)
+    if what == "mass":
+        st.mass = st.mass.copy()
+        st.mass[0] *= 3.0
+    else:
+        st.radius = st.radius.copy()
+        st.radius[1] *= 1.4
+    with pytest.raises(ParameterError, match=f"{what} .*identical spheres"):
+        write_deck(tmp_path / "deck", case, st)
+    assert not (tmp_path / "deck").exists()
+
+
+def test_a_sheared_state_at_t_gets_the_box_tilt_of_its_image_offset(tmp_path):
+    from sskt.dem.engine.lees_edwards import image_offset
+
+    case = make_case(system__n_particles=8, system__phi=0.01, flow__kind="shear", flow__shear_rate=10.0)
+    st = lattice_state(case)
+    L = st.box[0]
+    for t, want in ((0.0, 0.0), (0.2 * L / (10.0 * L), 0.2 * L), (0.7 * L / (10.0 * L), -0.3 * L)):
+        st.t = t
+        write_data(tmp_path / "d.lammps", case, st)
+        line = next(x for x in (tmp_path / "d.lammps").read_text().split("\n") if x.endswith("xy xz yz"))
+        xy = float(line.split()[0])
+        assert xy == pytest.approx(want, abs=1e-12 * L)
+        assert (xy - image_offset(10.0, st.box, t)) / L == pytest.approx(round((xy - image_offset(10.0, st.box, t)) / L))
+        assert -0.5 * L <= xy <= 0.5 * L
+
+
 def test_overlap_check_of_a_sheared_state_uses_the_sliding_images():
     from sskt._validate import ParameterError
     from sskt.dem.engine.guard import check_overlaps, coincident_pairs
@@ -337,3 +380,150 @@ def test_overlap_check_of_a_sheared_state_uses_the_sliding_images():
     check_overlaps(st, shear_rate=10.0)
     with pytest.raises(ParameterError):
         check_overlaps(st)
+
+
+def test_collect_refuses_an_unfinished_run(tmp_path):
+    from sskt._validate import RunError
+    from sskt.cli import main
+    from sskt.dem.lammps import collect, prepare
+
+    case = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e-3, run__sample_every_steps=10)
+    folder = prepare(case, tmp_path / "job", state=lattice_state(case))
+    rows = "\n".join(" ".join([str(s)] + ["1.0"] * 16) for s in (0, 10, 20))
+    (folder / "lammps_series.txt").write_text("# fix series\n" + rows + "\n")
+    (folder / "log.lammps").write_text("LAMMPS (22 Jul 2025 - Update 4)\nStep Time\n0 0\n")
+    with pytest.raises(RunError, match="not finished.*Loop time.*final.data.*step 20, not"):
+        collect(folder)
+    assert main(["dem", "collect", str(folder)]) == 1
+    assert not (folder / "summary.json").exists()
+
+
+def test_a_missing_lammps_or_too_many_ranks_is_refused_before_the_folder(tmp_path, monkeypatch):
+    import importlib
+
+    lrun = importlib.import_module("sskt.dem.lammps.run")  # the module (the package's `run` is its function)
+    from sskt._validate import ParameterError
+    from sskt.cli import main
+    from sskt.dem.lammps import env
+
+    case = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e-3, output__folder=str(tmp_path / "o"))
+    (tmp_path / "case.toml").write_text(case.to_toml())
+    cpus = len(os.sched_getaffinity(0))
+    assert main(["dem", "run", str(tmp_path / "case.toml"), "--backend", "lammps", "--np", str(cpus + 1)]) == 2
+    with pytest.raises(ParameterError, match=f"--np = {cpus + 1} needs {cpus + 1} CPUs but {cpus} are available"):
+        lrun.check_available(cpus + 1)
+    assert main(["dem", "run", str(tmp_path / "case.toml"), "--backend", "lammps", "--threads", "2"]) == 2
+    missing = env.LammpsInfo(module_reason="the 'lammps' Python module is not installed",
+                             executable_reason="no lmp executable found")
+    monkeypatch.setattr(lrun, "find_lammps", lambda: missing)
+    with pytest.raises(ParameterError, match="LAMMPS backend is not available.*not installed"):
+        lrun.run_case(case, out=tmp_path / "o")
+    assert main(["dem", "run", str(tmp_path / "case.toml"), "--backend", "lammps"]) == 2
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_lammps_error_is_a_run_error_with_the_log(tmp_path):
+    from sskt._validate import RunError
+    from sskt.dem.lammps.run import _lammps_commands
+
+    (tmp_path / "log.lammps").write_text("LAMMPS (22 Jul 2025)\nERROR: Unknown command: bogus (src/input.cpp:314)\n")
+
+    def fails(text):
+        raise Exception("ERROR: Unknown command: bogus")
+
+    with pytest.raises(RunError, match="LAMMPS failed.*bogus(.|\n)*Unknown command"):
+        _lammps_commands(fails, "bogus", tmp_path)
+
+
+def test_xyz_trajectory_refusal_leaves_no_folder(tmp_path):
+    from sskt.cli import main
+
+    case = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e-3, output__trajectory_every=1e-4,
+                     output__trajectory_format="xyz", output__folder=str(tmp_path / "o"))
+    (tmp_path / "case.toml").write_text(case.to_toml())
+    assert main(["dem", "run", str(tmp_path / "case.toml"), "--backend", "lammps"]) == 2
+    assert main(["dem", "deck", str(tmp_path / "case.toml"), "--out", str(tmp_path / "d")]) == 2
+    assert not (tmp_path / "o").exists() and not (tmp_path / "d").exists()
+
+
+@pytest.mark.lammps
+def test_sheared_lammps_run_averages_over_the_built_in_window_and_samples_the_last_step(tmp_path):
+    """[flow] steady_after_strain starts the window as in the built-in engine; n_steps not a multiple of
+    the sampling interval still ends the series at n_steps, with the built-in engine's rows."""
+    need_lammps()
+    import sskt.dem as dem
+
+    case = _sheared_case(tmp_path, flow__steady_after_strain=0.2, run__strain=0.5, run__sample_every_steps=None,
+                         run__sample_every=0.0037)
+    assert case.n_steps % case.sample_every_steps
+    lam = dem.run(case, backend="lammps", progress=False, out=tmp_path / "lam")
+    ref = dem.run(case, progress=False)
+    assert lam.summary["window"] == ref.summary["window"]
+    assert lam.summary["window"]["t_from"] == pytest.approx(0.2 / 10.0)
+    assert len(lam.series) == len(ref.series) and lam.series["t"][-1] == pytest.approx(ref.series["t"][-1], rel=1e-12)
+    assert lam.series["T_k"][-1] == pytest.approx(lam.state and np.mean(
+        np.sum((lam.state.v - np.column_stack([10.0 * (lam.state.x[:, 1] - lam.state.box[1] / 2), 0 * lam.state.x[:, :2]]))
+               ** 2, axis=1)) / 3, rel=1e-9)
+
+
+@pytest.mark.lammps
+def test_collected_sheared_run_has_the_window_last_sample_and_provenance(tmp_path):
+    need_lammps()
+    from sskt.dem.lammps import collect, prepare
+    from sskt.dem.lammps.run import _run_executable
+
+    case = _sheared_case(tmp_path, flow__steady_after_strain=0.2, run__strain=0.3, run__sample_every_steps=None,
+                         run__sample_every=0.0037)
+    folder = prepare(case, tmp_path / "job", state=lattice_state(case))
+    _run_executable(folder, 1)
+    res = collect(folder)
+    assert res.summary["window"]["t_from"] == pytest.approx(0.02)
+    assert res.series["t"][-1] == pytest.approx(case.n_steps * case.dt, rel=1e-12)
+    assert len(res.series) == case.n_steps // case.sample_every_steps + 2
+    run = res.summary["run"]
+    assert run["np"] == 1 and run["lammps_version"] and "None" not in res.log[0]
+
+
+@pytest.mark.lammps
+def test_a_sheared_built_in_state_continues_on_lammps_where_it_was(tmp_path):
+    """A built-in run sheared to strain 1.3 (image offset ≠ 0), then LAMMPS from its final state: the
+    first LAMMPS sample is the built-in engine's at that state."""
+    need_lammps()
+    import sskt.dem as dem
+
+    first = dem.run(_sheared_case(tmp_path, run__strain=1.3), progress=False)
+    st = first.state
+    assert 0.05 * st.box[0] < (10.0 * st.box[1] * st.t) % st.box[0] < 0.95 * st.box[0]
+    later = _sheared_case(tmp_path, run__strain=0.05)
+    lam = dem.run(later, state=st, backend="lammps", progress=False)
+    ref = dem.run(later, state=st, progress=False)
+    assert lam.series["n_contacts"][0] == ref.series["n_contacts"][0] > 0
+    for c in ("E_el", "p", "p_col", "tau_xy", "T_k"):
+        assert lam.series[c][0] == pytest.approx(ref.series[c][0], rel=1e-9), c
+
+
+@pytest.mark.lammps
+def test_python_run_on_lammps_without_out_writes_no_files(tmp_path, monkeypatch):
+    need_lammps()
+    import sskt.dem as dem
+
+    monkeypatch.chdir(tmp_path)
+    case = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e-3, output__folder=str(tmp_path / "o"))
+    res = dem.run(case, backend="lammps", progress=False)
+    assert len(res.series) > 1 and not (tmp_path / "o").exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.lammps
+def test_resuming_a_lammps_folder_says_lammps_runs_cannot_be_resumed(tmp_path):
+    need_lammps()
+    from sskt.cli import main
+
+    case = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e-3, output__folder=str(tmp_path / "o"))
+    (tmp_path / "case.toml").write_text(case.to_toml())
+    assert main(["dem", "run", str(tmp_path / "case.toml"), "--backend", "lammps", "--quiet"]) == 0
+    from sskt._validate import ParameterError
+    from sskt.dem.run.runner import run
+
+    with pytest.raises(ParameterError, match="LAMMPS runs cannot be resumed"):
+        run(None, resume=tmp_path / "o")
+    assert main(["dem", "run", "--resume", str(tmp_path / "o")]) == 2

@@ -58,6 +58,13 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
         opts = {"np": np_ranks, "track_contacts": track_contacts} if backend == "lammps" else None
         if backend != "lammps" and (np_ranks != 1 or track_contacts):
             raise ParameterError("--np and --track-contacts need --backend lammps")
+        if backend == "lammps":  # refused before the folder is made
+            from .lammps.run import preflight
+
+            if threads is not None:
+                raise ParameterError(f"--threads {threads} sets the built-in engine's Numba threads: a LAMMPS run "
+                                     "uses MPI ranks instead (--np)")
+            preflight(case, np=np_ranks, track_contacts=track_contacts)
         label = "--out" if out is not None else f"{case_file}: [output] folder"
         writable_folder(folder, label)
         if not overwrite:

@@ -56,6 +56,9 @@ FINAL_DATA_FILE = "final.data"
 INPUTS_LOCAL_SINCE = 20220602
 #: file written by ``fix ave/time`` in the deck, parsed by :mod:`sskt.dem.lammps.parse`
 SERIES_FILE = "lammps_series.txt"
+#: the sample at the last step when it is not a multiple of the sampling interval (``fix ave/time``
+#: writes at multiples of its interval only): one more ``fix ave/time`` and ``run 0`` after the run
+FINAL_SERIES_FILE = "lammps_series_last.txt"
 #: the trajectory a deck writes where ``[output] trajectory_every`` > 0 (``dump custom``, LAMMPS text), named
 #: as the built-in engine's
 TRAJECTORY_FILE = trajectory_name("lammps")
@@ -136,6 +139,55 @@ def contact_parameters(case: Case) -> ContactParameters:
     )
 
 
+def check_state(case: Case, state) -> None:
+    """Refuse a state whose spheres are not all the case's (diameter d, mass ρπd³/6); raises ParameterError.
+
+    The deck maps one k and η_n onto LAMMPS' per-unit-mass coefficients (γ_n = η_n/m_eff with
+    m_eff = m/2) and derives Σξ² from the contact distances with one diameter: both hold for
+    identical spheres only, so other spheres would run with the wrong restitution and elastic energy.
+    """
+    mat = case.material_obj()
+    n = len(np.asarray(state.x))
+    radius = np.broadcast_to(np.asarray(state.radius, dtype=float), (n,))
+    mass = np.broadcast_to(np.asarray(state.mass, dtype=float), (n,))
+    for name, values, want, unit in (("radius", radius, 0.5 * mat.d, "m"), ("mass", mass, mat.mass, "kg")):
+        bad = np.abs(values - want) > 1e-9 * want
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ParameterError(
+                f"given state: particle {i} has {name} {values[i]:.6g} {unit}, not the case's {want:.6g} {unit} "
+                f"(range of {name}s {values.min():.6g} to {values.max():.6g} {unit}): the LAMMPS backend runs "
+                "identical spheres only (the deck maps one k and eta_n to LAMMPS' per-unit-mass coefficients "
+                "gamma_n = eta_n/m_eff with m_eff = m/2, and Sum xi^2 assumes one diameter); run such a state "
+                "on the built-in engine")
+
+
+def check_trajectory_format(case: Case) -> None:
+    """Refuse a trajectory format other than LAMMPS' own dump; raises ParameterError."""
+    if case.trajectory_every_steps and case.output.trajectory_format != "lammps":
+        raise ParameterError(
+            f"[output] trajectory_format = {case.output.trajectory_format!r} is written by the built-in engine only: "
+            "a LAMMPS run writes its trajectory as a LAMMPS dump (trajectory_format = 'lammps')")
+
+
+def tilt(case: Case, state) -> float:
+    """The box tilt xy [m] of a sheared state at its time t: sskt's image offset δ = γ̇ L_y t mod L_x
+    (:func:`sskt.dem.engine.lees_edwards.image_offset`) in LAMMPS' range [−L_x/2, L_x/2].
+
+    The image of a particle one box up is at x + (δ, L_y, 0) in sskt and at x + (xy, L_y, 0) in
+    LAMMPS' triclinic box, so xy ≡ δ (mod L_x) gives the same lattice of images; positions in
+    [0, L)³ are then the same points, which LAMMPS' read_data remaps into its tilted box.
+    """
+    from ..engine.lees_edwards import image_offset
+
+    box = _box(case, state)
+    t = float(getattr(state, "t", 0.0) or 0.0)
+    xy = image_offset(case.flow.shear_rate, box, t)
+    if xy > 0.5 * box[0]:
+        xy -= box[0]
+    return xy
+
+
 def _box(case: Case, state) -> np.ndarray:
     box = np.asarray(getattr(state, "box", None) if state is not None else None, dtype=float)
     if box.ndim == 0:
@@ -177,7 +229,7 @@ def write_data(path: str | Path, case: Case, state) -> Path:
         for lo_hi, length in zip(("xlo xhi", "ylo yhi", "zlo zhi"), box):
             fh.write(f"0.0 {length:.17g} {lo_hi}\n")
         if shear:
-            fh.write("0.0 0.0 0.0 xy xz yz\n")
+            fh.write(f"{tilt(case, state):.17g} 0.0 0.0 xy xz yz\n")
         fh.write("\nAtoms # sphere\n\n")
         atoms = np.column_stack([ids, np.ones(n), diameter, density, x])
         np.savetxt(fh, atoms, fmt=["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
@@ -219,10 +271,9 @@ def write_deck(
 
     Returns the path of the input deck.
     """
-    if case.trajectory_every_steps and case.output.trajectory_format != "lammps":  # before any file is written
-        raise ParameterError(
-            f"[output] trajectory_format = {case.output.trajectory_format!r} is written by the built-in engine only: "
-            "a LAMMPS run writes its trajectory as a LAMMPS dump (trajectory_format = 'lammps')")
+    check_trajectory_format(case)  # before any file is written
+    if state is not None:
+        check_state(case, state)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if write_data_file:
@@ -237,6 +288,7 @@ def write_deck(
     n = len(np.asarray(state.x))
     g = _num
     inputs_local = " inputs local" if (lammps_version is None or lammps_version >= INPUTS_LOCAL_SINCE) else ""
+    values = "c_Tp c_pkin[*] c_pcol[*] c_rsum c_r2sum c_rmean"
 
     lines = [
         "# LAMMPS input deck written by sskt from a resolved case (see sskt.dem.lammps.deck).",
@@ -304,7 +356,7 @@ def write_deck(
             f"compute rsum all reduce sum c_contacts{inputs_local}",
             f"compute r2sum all reduce sumsq c_contacts{inputs_local}",
             f"compute rmean all reduce ave c_contacts{inputs_local}",
-            f"fix series all ave/time {every} 1 {every} c_Tp c_pkin[*] c_pcol[*] c_rsum c_r2sum c_rmean file {series_file} format ' %.17g'",
+            f"fix series all ave/time {every} 1 {every} {values} file {series_file} format ' %.17g'",
         ]
     if case.trajectory_every_steps:
         lines += [
@@ -322,7 +374,12 @@ def write_deck(
         f"thermo {thermo}",
     ]
     if run:
-        lines += [f"run {n_steps}", "", "# the final state, read back by sskt", f"write_data {FINAL_DATA_FILE} nocoeff"]
+        lines.append(f"run {n_steps}")
+        if measure and n_steps % every:
+            lines += ["", f"# the sample at the last step ({n_steps}, not a multiple of {every})", "unfix series",
+                      f"fix series_last all ave/time 1 1 1 {values} file {FINAL_SERIES_FILE} format ' %.17g'",
+                      f"run 0 start 0 stop {n_steps} post no"]
+        lines += ["", "# the final state, read back by sskt", f"write_data {FINAL_DATA_FILE} nocoeff"]
     path = folder / DECK_FILE
     path.write_text("\n".join(lines) + "\n")
     return path

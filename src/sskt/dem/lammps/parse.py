@@ -28,7 +28,8 @@ import numpy as np
 
 from ..run.columns import EVENT_COLUMNS, EXTRA_COLUMNS, SERIES_COLUMNS
 
-__all__ = ["BASE_COLUMNS", "EVENT_COLUMNS", "read_ave_time", "series_from_lammps", "loop_time"]
+__all__ = ["BASE_COLUMNS", "EVENT_COLUMNS", "read_ave_time", "series_from_lammps", "loop_time", "log_version",
+           "log_ranks"]
 
 #: columns every LAMMPS run gives (the built-in engine's contract minus the contact-event columns)
 BASE_COLUMNS = tuple(c for c in SERIES_COLUMNS if c not in EVENT_COLUMNS) + EXTRA_COLUMNS
@@ -88,3 +89,22 @@ _LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps w
 def loop_time(log_text: str) -> list[tuple[float, int, int, int]]:
     """(seconds, ranks, steps, atoms) of every ``run`` in a LAMMPS log (its own timer, setup excluded)."""
     return [(float(a), int(b), int(c), int(d)) for a, b, c, d in _LOOP.findall(log_text)]
+
+
+_VERSION = re.compile(r"^LAMMPS \((.+)\)\s*$", re.M)
+_TASKS = re.compile(r"with (\d+) MPI tasks")
+
+
+def log_version(log_text: str) -> str | None:
+    """The version banner of a LAMMPS log's first line ("22 Jul 2025 - Update 4"), or None."""
+    m = _VERSION.search(log_text)
+    return m.group(1).strip() if m else None
+
+
+def log_ranks(log_text: str) -> int | None:
+    """The MPI ranks a LAMMPS log reports ("... with N MPI tasks ..." or its loop time line), or None."""
+    loops = loop_time(log_text)
+    if loops:
+        return loops[-1][1]
+    m = _TASKS.findall(log_text)
+    return int(m[-1]) if m else None

@@ -30,13 +30,15 @@ from pathlib import Path
 import numpy
 import numpy as np
 
+from ..._validate import ParameterError, RunError
 from ..run.case import Case
 from . import deck as _deck
 from ..run.columns import units_line
 from . import parse as _parse
 from .env import find_lammps, load_module, subprocess_env
 
-__all__ = ["LammpsRun", "collect", "prepare", "run", "run_case", "write_series_csv", "summarize"]
+__all__ = ["LammpsRun", "check_available", "collect", "prepare", "run", "run_case", "window_start",
+           "write_series_csv", "summarize"]
 
 
 @dataclass
@@ -50,6 +52,61 @@ class LammpsRun:
     loop_s: float | None = None
     events: np.ndarray | None = None  # per-sample [begun, ended, ended binary, Σ dur, Σ binary dur] (steps)
     facts: dict = field(default_factory=dict)
+
+
+def available_cpus() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def check_available(np_ranks: int = 1, *, workers: int = 1, what: str = "--np"):
+    """The LAMMPS found (:func:`sskt.dem.lammps.env.find_lammps`) if it can run ``np_ranks`` ranks
+    (``workers`` such runs at once) on the CPUs available; raises ParameterError otherwise."""
+    cpus = available_cpus()
+    if np_ranks * workers > cpus:
+        runs = f" × {workers} workers" if workers > 1 else ""
+        raise ParameterError(f"{what} = {np_ranks}{runs} needs {np_ranks * workers} CPUs but {cpus} are available: "
+                             f"use at most {cpus // workers if workers > 1 else cpus} rank(s)"
+                             + (" per worker, or fewer workers" if workers > 1 else ""))
+    info = find_lammps()
+    ok, why = info.can_run(np_ranks)
+    if not ok:
+        if np_ranks > 1 and info.available and info.mpirun is None:
+            why = "running on more than one rank needs mpirun (none found); use --np 1"
+        raise ParameterError(f"the LAMMPS backend is not available for {what} = {np_ranks}: {why}")
+    return info
+
+
+def preflight(case: Case, state=None, *, np: int = 1, track_contacts: bool = False, via: str = "auto"):
+    """Every refusal of a LAMMPS run that needs no file: LAMMPS available for ``np`` ranks on the CPUs
+    there are, contact tracking on one rank through the module, the trajectory format, a given state of
+    identical spheres. Raises ParameterError; returns the LAMMPS found."""
+    info = check_available(np)
+    if via == "auto":
+        via = "module" if (np == 1 and info.module) else "executable"
+    if track_contacts and (via != "module" or np != 1):
+        raise ParameterError("track_contacts needs a one-rank run (--np 1) through the LAMMPS Python module")
+    _deck.check_trajectory_format(case)
+    if state is not None:
+        _deck.check_state(case, state)
+    return info
+
+
+def window_start(case: Case) -> float:
+    """Start of the averaging window [s]: the built-in engine's rule, ``[run] average_after`` or, under
+    shear, ``max(average_after, [flow] steady_after_strain / γ̇)``."""
+    t_from = case.run.average_after
+    if case.flow.kind == "shear" and (case.flow.shear_rate or 0.0) > 0:
+        t_from = max(t_from, case.flow.steady_after_strain / case.flow.shear_rate)
+    return t_from
+
+
+def _log_tail(folder: Path, extra: str = "", lines: int = 15) -> str:
+    log = (folder / "log.lammps").read_text(errors="replace") if (folder / "log.lammps").exists() else ""
+    return "\n".join((log or extra).strip().splitlines()[-lines:])
 
 
 @contextlib.contextmanager
@@ -136,7 +193,7 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
                 track: bool, progress: bool) -> tuple[float, dict[str, list]]:
     lammps = load_module()
     lines = deck_text.rstrip().split("\n")
-    at = max(i for i, line in enumerate(lines) if line.startswith("run "))
+    at = min(i for i, line in enumerate(lines) if line.startswith("run "))  # the run (a "run 0" may follow)
     setup, post = "\n".join(lines[:at]), "\n".join(lines[at + 1 :])
     events: dict[str, list] = {"collision_rate": [], "binary_fraction": [], "mean_contact_duration": [], "rows": []}
     bar = None
@@ -147,7 +204,7 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
     with _cwd(folder):
         lmp = lammps.lammps(cmdargs=["-log", "log.lammps", "-screen", "none", "-nocite"])
         try:
-            lmp.commands_string(setup)
+            _lammps_commands(lmp.commands_string, setup, folder)
             # the run goes in pieces (per step when contacts are tracked, else for the progress bar) with
             # "pre no", which does not set fix deform up again: each piece must name the whole run's first
             # and last step, or the box tilt would restart from its value at the first piece in each
@@ -170,9 +227,10 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
                 for step in range(1, n_steps + 1):
                     lmp.command("run 1 pre no post no" + span)
                     tracker.update(pairs(), step)
-                    if step % every == 0:
+                    if step % every == 0 or step == n_steps:
                         began, dur, binary = tracker.flush()
-                        events["collision_rate"].append(began / (n * every * dt))
+                        span_steps = step - every * ((step - 1) // every)
+                        events["collision_rate"].append(began / (n * span_steps * dt))
                         events["binary_fraction"].append(binary.mean() if len(binary) else math.nan)
                         events["mean_contact_duration"].append(dur.mean() * dt if len(dur) else math.nan)
                         # the built-in engine's event row: begun, ended, ended binary, Σ durations, Σ binary durations [steps]
@@ -190,7 +248,7 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
                         bar.update(m)
             wall = time.perf_counter() - t0
             if post.strip():
-                lmp.commands_string(post)
+                _lammps_commands(lmp.commands_string, post, folder)
         finally:
             lmp.close()
             if bar is not None:
@@ -198,24 +256,44 @@ def _run_module(deck_text: str, folder: Path, n_steps: int, every: int, n: int, 
     return wall, events
 
 
+def _lammps_commands(run_commands, text: str, folder: Path) -> None:
+    """Run deck lines through the LAMMPS module; a LAMMPS error becomes a RunError with the log's tail."""
+    try:
+        run_commands(text)
+    except Exception as exc:  # the module raises its own exception class (or plain Exception)
+        raise RunError(f"LAMMPS failed in {folder}: {' '.join(str(exc).split())}; log.lammps ends:\n"
+                       f"{_log_tail(folder)}") from None
+
+
 def _run_executable(folder: Path, np_ranks: int, timeout: float | None = None) -> float:
     info = find_lammps()
     if info.executable is None:
-        raise RuntimeError(f"no LAMMPS executable: {info.executable_reason}")
+        raise ParameterError(f"the LAMMPS backend is not available: no LAMMPS executable: {info.executable_reason}")
     cmd = [info.executable, "-in", _deck.DECK_FILE, "-log", "log.lammps", "-screen", "none", "-nocite"]
     if np_ranks > 1:
         if info.mpirun is None:
-            raise RuntimeError("running on more than one rank needs mpirun (none found)")
+            raise ParameterError(f"--np = {np_ranks}: running on more than one rank needs mpirun (none found); "
+                                 "use --np 1")
         cmd = [info.mpirun, "-np", str(np_ranks)] + cmd
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=folder, env=subprocess_env(), capture_output=True, text=True,
                           timeout=timeout, stdin=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
-        log = (folder / "log.lammps").read_text() if (folder / "log.lammps").exists() else ""
-        tail = "\n".join((log or proc.stdout + proc.stderr).strip().splitlines()[-15:])
-        raise RuntimeError(f"LAMMPS failed (exit {proc.returncode}):\n{tail}")
+        raise RunError(f"LAMMPS failed in {folder} (exit {proc.returncode}); log.lammps ends:\n"
+                       f"{_log_tail(folder, proc.stdout + proc.stderr)}")
     return wall
+
+
+def _read_series(folder: Path) -> np.ndarray:
+    """The deck's ave/time rows, with the last step's sample where it was written separately."""
+    raw = _parse.read_ave_time(folder / _deck.SERIES_FILE)
+    last = folder / _deck.FINAL_SERIES_FILE
+    if last.exists():
+        extra = _parse.read_ave_time(last)
+        if len(extra) and (not len(raw) or extra[-1, 0] > raw[-1, 0]):
+            raw = np.vstack([raw, extra[-1:]]) if len(raw) else extra[-1:]
+    return raw
 
 
 def write_series_csv(path: str | Path, series: dict[str, np.ndarray]) -> Path:
@@ -232,10 +310,7 @@ def write_series_csv(path: str | Path, series: dict[str, np.ndarray]) -> Path:
 def summarize(series: dict[str, np.ndarray], case: Case, *, extra: dict | None = None) -> dict:
     """Means (and standard errors from 10 blocks) of every column over the averaging window."""
     t = series["t"]
-    t_start = case.run.average_after
-    if case.flow.kind == "shear" and case.flow.steady_after_strain > 0:
-        t_start = max(t_start, case.flow.steady_after_strain / case.flow.shear_rate)
-    sel = t >= t_start
+    sel = t >= window_start(case)
     out: dict = {"backend": "lammps", "n_samples": int(sel.sum()),
                  "window": [float(t[sel][0]) if sel.any() else None, float(t[-1]) if len(t) else None]}
     for name, col in series.items():
@@ -273,18 +348,13 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     via : "module", "executable" or "auto" (module when np == 1 and it loads)
     write : write sskt's series.csv, summary.json (this module's format) and case.toml
     """
-    info = find_lammps()
-    ok, why = info.can_run(np)
-    if not ok:
-        raise RuntimeError(f"the LAMMPS backend is not available: {why}")
+    info = preflight(case, state, np=np, track_contacts=track_contacts, via=via)
+    if via == "auto":
+        via = "module" if (np == 1 and info.module) else "executable"
     if state is None:
         state = _default_state(case)
     folder = Path(out if out is not None else case.output.folder)
     folder.mkdir(parents=True, exist_ok=True)
-    if via == "auto":
-        via = "module" if (np == 1 and info.module) else "executable"
-    if track_contacts and (via != "module" or np != 1):
-        raise ValueError("track_contacts needs a one-rank run through the LAMMPS Python module")
     n_steps, every = case.n_steps, case.sample_every_steps
     version = info.module_version if via == "module" else info.executable_version
     deck_path = _deck.write_deck(folder, case, state, n_steps=n_steps, sample_every_steps=every,
@@ -292,7 +362,8 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     if write:
         (folder / "case.toml").write_text(case.to_toml())
     series_file = folder / _deck.SERIES_FILE
-    series_file.unlink(missing_ok=True)
+    for stale in (series_file, folder / _deck.FINAL_SERIES_FILE, folder / _deck.FINAL_DATA_FILE):
+        stale.unlink(missing_ok=True)
     n = len(_asarray(state.x))
     events: dict[str, list] = {}
     if via == "module":
@@ -301,7 +372,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
         wall = _run_executable(folder, np, timeout=timeout)
     log = (folder / "log.lammps").read_text() if (folder / "log.lammps").exists() else ""
     loops = _parse.loop_time(log)
-    raw = _parse.read_ave_time(series_file)
+    raw = _read_series(folder)
     mass = _asarray(numpy.broadcast_to(_asarray(state.mass), (n,)))
     box = _asarray(getattr(state, "box", numpy.full(3, case.box_length)))
     series = _parse.series_from_lammps(
@@ -342,7 +413,7 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
 
     cols = [c for c in SERIES_COLUMNS + EXTRA_COLUMNS if c in r.series]
     series = Series(cols, {c: r.series[c] for c in cols})
-    summary = builtin_summarize(case, series, r.events)
+    summary = builtin_summarize(case, series, r.events, t_from=window_start(case))
     if not track_contacts:
         summary["events"] = {k: None for k in summary["events"]}
         summary["events"]["note"] = "LAMMPS run without track_contacts: contact events not measured"
@@ -429,18 +500,25 @@ def collect(folder: str | Path):
     case = load_case(folder / "case.resolved.toml")
     if not (folder / _deck.SERIES_FILE).exists():
         raise FileNotFoundError(f"{folder}: no {_deck.SERIES_FILE}: has LAMMPS run in this folder?")
+    log = (folder / "log.lammps").read_text(errors="replace") if (folder / "log.lammps").exists() else ""
+    loops = _parse.loop_time(log)
+    raw = _read_series(folder)
+    last = int(raw[-1, 0]) if len(raw) else None
+    missing = [what for what, gone in (
+        ("no 'Loop time' line in log.lammps", not loops),
+        (f"no {_deck.FINAL_DATA_FILE}", not (folder / _deck.FINAL_DATA_FILE).exists()),
+        (f"its last sample is at step {last}, not {case.n_steps}", last != case.n_steps)) if gone]
+    if missing:
+        raise RunError(f"{folder}: the LAMMPS run there is not finished ({'; '.join(missing)}): run it to its end "
+                       f"(mpirun -np N lmp -in {_deck.DECK_FILE} in that folder), then collect it")
     init = _deck.read_data(folder / _deck.DATA_FILE, case)
     n = len(init["x"])
-    raw = _parse.read_ave_time(folder / _deck.SERIES_FILE)
     series = _parse.series_from_lammps(raw, dt=case.dt, t0=0.0, step0=0, volume=float(numpy.prod(init["box"])),
                                        total_mass=float(init["mass"].sum()), n_particles=n,
                                        d=case.material.d, k=case.k)
-    log = (folder / "log.lammps").read_text() if (folder / "log.lammps").exists() else ""
-    loops = _parse.loop_time(log)
-    loop_s = sum(x[0] for x in loops) if loops else None
-    ranks = loops[-1][1] if loops else None
-    facts = {"np": ranks, "via": "collect", "wall_s": None, "loop_s": loop_s, "n_steps": case.n_steps,
-             "n_particles": n, "lammps_version": None, "contact_events": False,
+    loop_s = sum(x[0] for x in loops)
+    facts = {"np": _parse.log_ranks(log), "via": "collect", "wall_s": None, "loop_s": loop_s, "n_steps": case.n_steps,
+             "n_particles": n, "lammps_version": _parse.log_version(log), "contact_events": False,
              "pps": n * case.n_steps / loop_s if loop_s else None}
     r = LammpsRun(series=series, summary={}, folder=folder, loop_s=loop_s,
                   events=numpy.zeros((len(series["t"]), 5)), facts=facts)

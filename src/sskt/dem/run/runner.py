@@ -170,6 +170,9 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
     """
     if resume is not None:
         resume = Path(resume)
+        if (resume / "in.lammps").is_file() and not (resume / ckpt.CURRENT).is_file():
+            raise ParameterError(f"resume {resume}: that folder holds a LAMMPS run, and LAMMPS runs cannot be resumed "
+                                 "(they write no checkpoint): run the case again")
         recorded = load_case(resume / "case.resolved.toml")
         if case is not None:
             given = case if isinstance(case, Case) else load_case(case)
@@ -185,10 +188,20 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
     if backend not in ("builtin", "lammps"):
         raise ValueError(f"backend = {backend!r} is not known: use 'builtin' or 'lammps'")
     if backend == "lammps" and resume is not None:
-        raise ValueError("the LAMMPS backend cannot resume a run (LAMMPS runs restart from the case)")
+        raise ParameterError("the LAMMPS backend cannot resume a run (LAMMPS runs restart from the case)")
+    if backend == "lammps" and threads is not None:
+        raise ParameterError(f"threads = {threads} (--threads) sets the built-in engine's Numba threads: a LAMMPS "
+                             "run uses MPI ranks instead (--np)")
+    if backend == "lammps":  # refused before the folder is made
+        from ..lammps.run import preflight
+
+        preflight(case, state, **{k: v for k, v in (backend_options or {}).items()
+                                  if k in ("np", "track_contacts", "via")})
     folder = Path(out) if out is not None else resume
-    if backend == "lammps" and folder is None:
-        folder = Path(case.output.folder)
+    if backend == "lammps" and folder is None:  # no files, as the built-in engine's run without out
+        from .. import lammps
+
+        return lammps.run(case, state=state, out=None, progress=progress, **(backend_options or {}))
     if folder is None:
         return _run(case, state, None, None, threads, progress, stop_after_steps)
     try:

@@ -299,9 +299,19 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
             check_run(p.case, confirm=confirm, backend=spec.settings.backend)
         except ParameterError as exc:
             raise ParameterError(f"{spec.source} [grid] point {p.case_id}: {exc}") from None
+    workers = workers or spec.settings.workers
+    if spec.settings.backend == "lammps":  # once, before any folder is made
+        from ..lammps.deck import check_trajectory_format
+        from ..lammps.run import check_available
+
+        try:
+            check_available(spec.settings.np, workers=workers, what="[sweep] np")
+            for p in points:
+                check_trajectory_format(p.case)
+        except ParameterError as exc:
+            raise ParameterError(f"{spec.source}: {exc}") from None
     writable_folder(spec.folder, f"{spec.source}: [sweep] folder")
     table = spec.folder / "summary.csv"
-    workers = workers or spec.settings.workers
     runner = runner or run_point
     status: dict[str, dict] = {}
     todo = []
