@@ -126,3 +126,16 @@ def test_interrupted_sweep_continues(sweep_file, monkeypatch):
     res = run_sweep(spec, workers=2, runner=fake_runner)
     assert [r["status"] for r in res].count("done") == 5
     assert len((spec.folder / "calls.txt").read_text().split()) == n_first + (5 - n_first) + 0  # each success once
+
+
+def test_lammps_sweep_refuses_more_ranks_than_cpus_before_any_folder(tmp_path):
+    import os
+    import tomllib
+
+    cpus = len(os.sched_getaffinity(0))
+    data = tomllib.loads(SWEEP)
+    data["sweep"].update(folder=str(tmp_path / "out"), backend="lammps", np=1, workers=cpus + 1)
+    spec = sweep_from_dict(data, source="s.toml")
+    with pytest.raises(ParameterError, match=rf"\[sweep\] np = 1 × {cpus + 1} workers needs {cpus + 1} CPUs"):
+        run_sweep(spec, runner=fake_runner)
+    assert not (tmp_path / "out").exists()
