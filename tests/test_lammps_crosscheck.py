@@ -97,7 +97,9 @@ def test_head_on_collision_same_on_both_engines(tmp_path, e, clip):
 
     Measured e_meas/e (built-in, LAMMPS): e = 1: 0.99999, 0.99999 (identical bits); e = 0.9: 0.99979,
     0.99973; e = 0.7: 0.9992, 1.0106 -- LAMMPS' velocity Verlet puts the half-step velocity in the
-    dashpot, an O(Δt) error the built-in engine avoids; steps in contact 50, 50 (49 for LAMMPS at 0.7).
+    dashpot, an O(Δt) error the built-in engine avoids, whose sign and size depend on the phase of the
+    step at which the contact starts: 0.9958 to 1.0107 over five phases at Δt = t_c/50; steps in
+    contact 50, 50 (49 for LAMMPS at 0.7 from this state).
     With the attractive dashpot force clipped (``pair_style granular ... limit_damping`` on LAMMPS):
     e = 0.7: 1.0320, 1.0316; e = 0.9: 1.00057, 1.00072."""
     need_lammps()
