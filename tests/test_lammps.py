@@ -527,3 +527,30 @@ def test_resuming_a_lammps_folder_says_lammps_runs_cannot_be_resumed(tmp_path):
     with pytest.raises(ParameterError, match="LAMMPS runs cannot be resumed"):
         run(None, resume=tmp_path / "o")
     assert main(["dem", "run", "--resume", str(tmp_path / "o")]) == 2
+
+
+@pytest.mark.lammps
+def test_sheared_frictional_lammps_run_has_the_shear_columns_that_follow_from_its_measurements(tmp_path):
+    """Continuing a built-in sheared frictional state (spins ≠ 0): LAMMPS' first row has the built-in
+    engine's strain, T*, coordination, E_rot, T_r and ω_z; p*, τ*, τ/p follow from p, τ; and the
+    summary has the shear block."""
+    need_lammps()
+    import sskt.dem as dem
+    from sskt.dem.run.columns import SHEAR_COLUMNS
+
+    first = dem.run(_sheared_case(tmp_path, material__mu=0.5, run__strain=0.4), progress=False)
+    later = _sheared_case(tmp_path, material__mu=0.5, run__strain=0.05)
+    lam = dem.run(later, state=first.state, backend="lammps", progress=False)
+    ref = dem.run(later, state=first.state, progress=False)
+    assert ref.series["E_rot"][0] > 0
+    for c in ("strain", "T_star", "coordination", "E_rot", "T_r", "omega_z"):
+        assert lam.series[c][0] == pytest.approx(ref.series[c][0], rel=1e-9, abs=1e-300), c
+    s, scale = lam.series, 2500.0 * 1e-6 * 100.0
+    assert np.allclose(s["p_star"], s["p"] / scale, rtol=1e-12) and np.allclose(s["tau_star"], s["tau_xy"] / scale, rtol=1e-12)
+    assert np.allclose(s["tau_over_p"], s["tau_xy"] / s["p"], rtol=1e-12)
+    missing = [c for c in SHEAR_COLUMNS if c not in lam.series.columns]
+    assert missing == ["P_xy_antisym", "sliding_fraction", "E_el_t", "tDEM_over_tc", "dissipation_normal",
+                       "dissipation_tangential", "dissipation_sliding"]
+    sh = lam.summary["shear"]
+    assert sh["steady_after_strain"] == ref.summary["shear"]["steady_after_strain"] and sh["mu"] == 0.5
+    assert sh["k_star"] == pytest.approx(ref.summary["shear"]["k_star"])

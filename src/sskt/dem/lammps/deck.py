@@ -31,7 +31,8 @@ Physics mapping (also written into every generated deck as comments):
   tensor Σ m c c / V (``compute pressure T ke``), the contact (pair virial) tensor Σ r F / V
   (``compute pressure NULL pair``), and from ``compute pair/local dist cutoff radius`` (the pairs in
   contact) the sums Σ r, Σ r² and the mean r, from which sskt gets the number of contacts and
-  Σ ξ² = N_c d² − 2 d Σ r + Σ r² (monodisperse).
+  Σ ξ² = N_c d² − 2 d Σ r + Σ r² (monodisperse); the rotational energy ½ Σ I ω²
+  (``compute erotate/sphere``) and the mean spin (``compute reduce ave`` of ω).
 """
 
 from __future__ import annotations
@@ -288,7 +289,7 @@ def write_deck(
     n = len(np.asarray(state.x))
     g = _num
     inputs_local = " inputs local" if (lammps_version is None or lammps_version >= INPUTS_LOCAL_SINCE) else ""
-    values = "c_Tp c_pkin[*] c_pcol[*] c_rsum c_r2sum c_rmean"
+    values = "c_Tp c_pkin[*] c_pcol[*] c_rsum c_r2sum c_rmean c_erot c_spin[*]"
 
     lines = [
         "# LAMMPS input deck written by sskt from a resolved case (see sskt.dem.lammps.deck).",
@@ -356,6 +357,10 @@ def write_deck(
             f"compute rsum all reduce sum c_contacts{inputs_local}",
             f"compute r2sum all reduce sumsq c_contacts{inputs_local}",
             f"compute rmean all reduce ave c_contacts{inputs_local}",
+            "# rotational kinetic energy sum(I w^2)/2 and the mean spin (identical spheres: the I-weighted mean)",
+            "compute erot all erotate/sphere",
+            "compute omega all property/atom omegax omegay omegaz",
+            "compute spin all reduce ave c_omega[1] c_omega[2] c_omega[3]",
             f"fix series all ave/time {every} 1 {every} {values} file {series_file} format ' %.17g'",
         ]
     if case.trajectory_every_steps:

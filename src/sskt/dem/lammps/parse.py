@@ -12,7 +12,10 @@ M = Σ m, V the box volume and (monodisperse) d the diameter:
     E_{el} = \\tfrac12 k Σξ^2, \\quad T_e = 2E_{el}/M, \\quad T_g = T_k + T_e/3,
 
 p_kin = tr P^kin/3, p_col = tr P^col/3, p = p_kin + p_col and τ_xy = −(P^kin_xy + P^col_xy)
-(the shear stress, positive when it resists u_x = γ̇ y with γ̇ > 0).
+(the shear stress, positive when it resists u_x = γ̇ y with γ̇ > 0). Sheared or frictional runs also
+get strain γ̇t, coordination 2N_c/N, τ_xy/p, E_rot = ½ΣIω² (columns 17–20: E_rot and the mean spin
+ω̄), T_r = (2E_rot − I_tot|ω̄|²)/(3M), ω̄_z and, under shear, T* = T_k/(dγ̇)², p* = p/(ρd²γ̇²),
+τ* = τ_xy/(ρd²γ̇²).
 
 LAMMPS cannot tell when a contact began or ended without per-step pair lists, so the columns
 ``collision_rate``, ``binary_fraction`` and ``mean_contact_duration`` are only present when the run
@@ -49,8 +52,13 @@ def read_ave_time(path: str | Path) -> np.ndarray:
 
 
 def series_from_lammps(raw: np.ndarray, *, dt: float, t0: float, step0: int, volume: float,
-                       total_mass: float, n_particles: int, d: float, k: float) -> dict[str, np.ndarray]:
-    """The series columns (SI) from the deck's ave/time rows (module docstring)."""
+                       total_mass: float, n_particles: int, d: float, k: float, rho: float | None = None,
+                       shear_rate: float = 0.0, extended: bool = False) -> dict[str, np.ndarray]:
+    """The series columns (SI) from the deck's ave/time rows (module docstring).
+
+    ``extended`` (a sheared or frictional case) adds the shear columns that follow from these rows:
+    strain, coordination, tau_over_p, E_rot, T_r, omega_z (decks that measure spins) and, under shear
+    (``shear_rate`` > 0, ``rho`` given), T_star, p_star, tau_star."""
     step = raw[:, 0]
     pk = raw[:, 2:8]
     pc = raw[:, 8:14]
@@ -79,6 +87,22 @@ def series_from_lammps(raw: np.ndarray, *, dt: float, t0: float, step0: int, vol
     }
     for i, name in enumerate(("P_xx", "P_yy", "P_zz", "P_xy", "P_xz", "P_yz")):
         s[name] = P[:, i]
+    if extended:
+        s["strain"] = shear_rate * s["t"]
+        s["coordination"] = 2.0 * n_c / n_particles
+        with np.errstate(invalid="ignore", divide="ignore"):
+            s["tau_over_p"] = np.where(s["p"] != 0, s["tau_xy"] / np.where(s["p"] != 0, s["p"], 1.0), np.nan)
+        if raw.shape[1] >= 21:  # E_rot and the mean spin (identical spheres, I = m d²/10 each)
+            e_rot, spin = raw[:, 17], raw[:, 18:21]
+            inertia = 0.1 * total_mass * d * d
+            s["E_rot"] = e_rot
+            s["T_r"] = (2.0 * e_rot - inertia * np.einsum("ij,ij->i", spin, spin)) / (3.0 * total_mass)
+            s["omega_z"] = spin[:, 2]
+        if shear_rate > 0 and rho is not None:
+            scale = rho * d * d * shear_rate**2
+            s["T_star"] = s["T_k"] / (d * shear_rate) ** 2
+            s["p_star"] = s["p"] / scale
+            s["tau_star"] = s["tau_xy"] / scale
     s["step"] = step.astype(np.int64)
     return s
 

@@ -285,6 +285,14 @@ def _run_executable(folder: Path, np_ranks: int, timeout: float | None = None) -
     return wall
 
 
+def _shear_args(case: Case) -> dict:
+    """What :func:`sskt.dem.lammps.parse.series_from_lammps` needs for the shear columns."""
+    from ..run.stepper import extended
+
+    rate = float(case.flow.shear_rate or 0.0) if case.flow.kind == "shear" else 0.0
+    return {"rho": case.material.rho, "shear_rate": rate, "extended": bool(extended(case))}
+
+
 def _read_series(folder: Path) -> np.ndarray:
     """The deck's ave/time rows, with the last step's sample where it was written separately."""
     raw = _parse.read_ave_time(folder / _deck.SERIES_FILE)
@@ -377,7 +385,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     box = _asarray(getattr(state, "box", numpy.full(3, case.box_length)))
     series = _parse.series_from_lammps(
         raw, dt=case.dt, t0=float(getattr(state, "t", 0.0) or 0.0), step0=0, volume=float(numpy.prod(box)),
-        total_mass=float(mass.sum()), n_particles=n, d=case.material.d, k=case.k,
+        total_mass=float(mass.sum()), n_particles=n, d=case.material.d, k=case.k, **_shear_args(case),
     )
     rows = numpy.zeros((len(series["t"]), 5))
     if events.get("collision_rate"):
@@ -409,14 +417,32 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
     from ..engine.state import State
     from ..run.common import Result, finish_summary
     from ..run.common import summarize as builtin_summarize
+    from ..run.columns import SHEAR_COLUMNS
     from ..run.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 
-    cols = [c for c in SERIES_COLUMNS + EXTRA_COLUMNS if c in r.series]
+    cols = [c for c in SERIES_COLUMNS + EXTRA_COLUMNS + SHEAR_COLUMNS if c in r.series]
     series = Series(cols, {c: r.series[c] for c in cols})
-    summary = builtin_summarize(case, series, r.events, t_from=window_start(case))
+    t_from = window_start(case)
+    summary = builtin_summarize(case, series, r.events, t_from=t_from)
     if not track_contacts:
         summary["events"] = {k: None for k in summary["events"]}
         summary["events"]["note"] = "LAMMPS run without track_contacts: contact events not measured"
+    if "strain" in cols:  # the built-in engine's shear block, less what LAMMPS does not measure
+        from ...theory.scales import reduced_stiffness
+
+        mat = case.material_obj()
+        rate = _shear_args(case)["shear_rate"]
+        t_end = t0 + case.n_steps * case.dt
+        mean_dur = summary["events"].get("mean_contact_duration")
+        summary["shear"] = {
+            "shear_rate": rate, "strain": rate * t_end, "steady_after_strain": rate * t_from, "mu": mat.mu,
+            "k_star": reduced_stiffness(mat.k, mat.rho, mat.d, rate) if rate > 0 else math.nan,
+            "tDEM_over_tc": mean_dur / mat.contact_time if mean_dur is not None else None,
+            "net_crossings_up": None,
+            "stress_convention": "P_ab = (sum m c_a c_b + sum_{i<j} r_a F_b)/V from LAMMPS' compute pressure "
+                                 "(ke, pair); tau = -P_xy; c = v - gdot (y - L/2) x",
+            "not_measured": "LAMMPS run: no velocity profile, no crossing count",
+        }
     summary["run"] = {**r.facts, "backend": "lammps", "steps": r.facts["n_steps"],
                       "particle_steps_per_s": r.facts["pps"]}
     finish_summary(summary, case, cols, backend="lammps", backend_version=r.facts["lammps_version"])
@@ -515,7 +541,7 @@ def collect(folder: str | Path):
     n = len(init["x"])
     series = _parse.series_from_lammps(raw, dt=case.dt, t0=0.0, step0=0, volume=float(numpy.prod(init["box"])),
                                        total_mass=float(init["mass"].sum()), n_particles=n,
-                                       d=case.material.d, k=case.k)
+                                       d=case.material.d, k=case.k, **_shear_args(case))
     loop_s = sum(x[0] for x in loops)
     facts = {"np": _parse.log_ranks(log), "via": "collect", "wall_s": None, "loop_s": loop_s, "n_steps": case.n_steps,
              "n_particles": n, "lammps_version": _parse.log_version(log), "contact_events": False,
