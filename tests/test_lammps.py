@@ -554,3 +554,22 @@ def test_sheared_frictional_lammps_run_has_the_shear_columns_that_follow_from_it
     sh = lam.summary["shear"]
     assert sh["steady_after_strain"] == ref.summary["shear"]["steady_after_strain"] and sh["mu"] == 0.5
     assert sh["k_star"] == pytest.approx(ref.summary["shear"]["k_star"])
+
+
+@pytest.mark.lammps
+def test_sheared_lammps_dump_has_the_built_in_engines_lab_frame(tmp_path):
+    """The dump's velocities are sskt's lab frame u_x = γ̇ (y − L_y/2) (zero mean momentum), as the
+    built-in engine's dump and final state; the last frame's are the final state's."""
+    need_lammps()
+    import sskt.dem as dem
+    from sskt.analyze import read_frames
+
+    case = _sheared_case(tmp_path, run__strain=0.2, output__trajectory_every=0.01)
+    res = dem.run(case, backend="lammps", progress=False, out=tmp_path / "lam")
+    frames = list(read_frames(tmp_path / "lam" / "trajectory.dump"))
+    last = frames[-1]
+    v = np.column_stack([last.columns["vx"], last.columns["vy"], last.columns["vz"]])
+    scale = case.flow.shear_rate * res.state.box[1]
+    assert abs(v[:, 0].mean()) < 0.02 * scale
+    order = np.argsort(res.state.ids)
+    np.testing.assert_allclose(v, res.state.v[order], rtol=0, atol=1e-12 * scale)

@@ -55,6 +55,8 @@ DECK_FILE = "in.lammps"
 FINAL_DATA_FILE = "final.data"
 #: first LAMMPS version (yyyymmdd) whose ``compute reduce`` needs ``inputs local`` for local vectors
 INPUTS_LOCAL_SINCE = 20220602
+#: first LAMMPS version (yyyymmdd) with ``dump_modify colname`` (the dump's x velocity in sskt's frame)
+COLNAME_SINCE = 20220915
 #: file written by ``fix ave/time`` in the deck, parsed by :mod:`sskt.dem.lammps.parse`
 SERIES_FILE = "lammps_series.txt"
 #: the sample at the last step when it is not a multiple of the sampling interval (``fix ave/time``
@@ -364,13 +366,20 @@ def write_deck(
             f"fix series all ave/time {every} 1 {every} {values} file {series_file} format ' %.17g'",
         ]
     if case.trajectory_every_steps:
+        vx, rename = "vx", []
+        if shear and (lammps_version is None or lammps_version >= COLNAME_SINCE):
+            # sskt's lab frame u_x = gdot (y - L_y/2), as the built-in engine's dump (LAMMPS' is u_x = gdot y)
+            lines += ["", f"variable sskt_vx atom vx-{g(0.5 * case.flow.shear_rate * _box(case, state)[1])}"]
+            vx, rename = "v_sskt_vx", ["colname v_sskt_vx vx"]
+        frame = ("sskt's lab-frame velocities, u_x = gdot (y - L_y/2) under shear" if vx != "vx" or not shear
+                 else "LAMMPS' lab-frame velocities, u_x = gdot y")
         lines += [
             "",
-            "# the trajectory, named as the built-in engine's (lab-frame velocities; under shear the box tilt is the",
+            f"# the trajectory, named as the built-in engine's ({frame}; under shear the box tilt is the",
             "# Lees-Edwards offset), for sskt analyze, OVITO or VMD",
-            f"dump traj all custom {case.trajectory_every_steps} {TRAJECTORY_FILE} id type radius mass x y z vx vy vz "
+            f"dump traj all custom {case.trajectory_every_steps} {TRAJECTORY_FILE} id type radius mass x y z {vx} vy vz "
             "omegax omegay omegaz",
-            "dump_modify traj sort id time yes format float %.17g",
+            " ".join(["dump_modify traj sort id time yes format float %.17g"] + rename),
         ]
     lines += [
         "",
