@@ -530,10 +530,15 @@ def collect(folder: str | Path):
     loops = _parse.loop_time(log)
     raw = _read_series(folder)
     last = int(raw[-1, 0]) if len(raw) else None
+    deck_text = (folder / _deck.DECK_FILE).read_text() if (folder / _deck.DECK_FILE).exists() else ""
+    # a deck written before the last step was sampled separately ends at the last multiple of the interval
+    every = case.sample_every_steps
+    want = case.n_steps if (_deck.FINAL_SERIES_FILE in deck_text or case.n_steps % every == 0) else \
+        every * (case.n_steps // every)
     missing = [what for what, gone in (
         ("no 'Loop time' line in log.lammps", not loops),
         (f"no {_deck.FINAL_DATA_FILE}", not (folder / _deck.FINAL_DATA_FILE).exists()),
-        (f"its last sample is at step {last}, not {case.n_steps}", last != case.n_steps)) if gone]
+        (f"its last sample is at step {last}, not {want}", last != want)) if gone]
     if missing:
         raise RunError(f"{folder}: the LAMMPS run there is not finished ({'; '.join(missing)}): run it to its end "
                        f"(mpirun -np N lmp -in {_deck.DECK_FILE} in that folder), then collect it")
