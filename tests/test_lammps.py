@@ -573,3 +573,19 @@ def test_sheared_lammps_dump_has_the_built_in_engines_lab_frame(tmp_path):
     assert abs(v[:, 0].mean()) < 0.02 * scale
     order = np.argsort(res.state.ids)
     np.testing.assert_allclose(v, res.state.v[order], rtol=0, atol=1e-12 * scale)
+
+
+@pytest.mark.parametrize("walltime, ok", [("24:00:00", True), ("90", True), ("30:00", True), ("2-00:00:00", True),
+                                          ("1-12", True), ("1:2:3:4", False), ("abc", False), ("", False),
+                                          ("-1:00:00", False), ("0:00:00", False)])
+def test_the_slurm_time_limit_is_checked_before_anything_is_written(tmp_path, capsys, walltime, ok):
+    from sskt.cli import main
+
+    case = make_case()
+    f = tmp_path / "c.toml"
+    f.write_text(case.to_toml())
+    rc = main(["dem", "deck", str(f), "--out", str(tmp_path / "d"), "--walltime", walltime])
+    if ok:
+        assert rc == 0 and f"#SBATCH --time={walltime}" in (tmp_path / "d" / "run.slurm").read_text()
+    else:
+        assert rc == 2 and "Slurm time limit" in capsys.readouterr().err and not (tmp_path / "d").exists()

@@ -19,8 +19,9 @@ def deck(case_file: Path, out: Path, np_ranks: int, walltime: str) -> None:
     from ..run.case import load_case
     from .run import prepare
 
-    from .deck import check_trajectory_format
+    from .deck import check_trajectory_format, check_walltime
 
+    check_walltime(walltime)
     case = load_case(case_file)
     check_trajectory_format(case)  # before the folder is made
     writable_folder(out)

@@ -38,6 +38,7 @@ Physics mapping (also written into every generated deck as comments):
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -435,9 +436,23 @@ def read_data(path: str | Path, case: Case):
     }
 
 
+#: Slurm's --time formats: minutes, minutes:seconds, hours:minutes:seconds, days-hours, days-hours:minutes,
+#: days-hours:minutes:seconds (the fields after the first of two digits at most)
+SLURM_TIME = re.compile(r"(\d+|\d+:\d{1,2}|\d+:\d{1,2}:\d{1,2}|\d+-\d{1,2}|\d+-\d{1,2}:\d{1,2}|\d+-\d{1,2}:\d{1,2}:\d{1,2})")
+
+
+def check_walltime(walltime: str) -> str:
+    """``walltime`` if it is a Slurm time limit (:data:`SLURM_TIME`, not zero), else a ParameterError."""
+    if not SLURM_TIME.fullmatch(str(walltime)) or not any(c not in "0:-" for c in str(walltime)):
+        raise ParameterError(f"walltime = {walltime!r} is not a Slurm time limit: give minutes, MM:SS, HH:MM:SS or "
+                             "D-HH[:MM[:SS]], above zero (e.g. 24:00:00, 2-00:00:00)")
+    return str(walltime)
+
+
 def write_slurm(folder: str | Path, *, np: int = 1, walltime: str = "24:00:00", job_name: str = "sskt-lammps",
                 exe: str = "lmp") -> Path:
     """A Slurm batch script that runs the deck in ``folder`` on ``np`` MPI ranks (edit to taste)."""
+    walltime = check_walltime(walltime)
     folder = Path(folder)
     text = f"""#!/bin/bash
 #SBATCH --job-name={job_name}
