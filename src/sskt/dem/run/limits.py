@@ -217,9 +217,11 @@ def _gib(b: float) -> str:
     return f"{b / 2**30:.3g} GiB" if b >= 2**27 else f"{b / 2**20:.3g} MiB"
 
 
-def check_run(case, *, confirm: bool = False, state=None, backend: str = "builtin") -> None:
+def check_run(case, *, confirm: bool = False, state=None, backend: str = "builtin", packing_bytes: int = 0) -> None:
     """Refuse a run that is too long (unless ``confirm``), too large for memory, or starts from a
-    given ``state`` with particles (nearly) at one position; raises ParameterError."""
+    given ``state`` with particles (nearly) at one position; raises ParameterError. ``packing_bytes``: what
+    making the initial state takes beside the run (:func:`sskt.dem.run.init.packing_grid_bytes`; 0 for a
+    given state)."""
     steps = case.n_steps
     if steps > MAX_STEPS:
         raise ParameterError(
@@ -231,9 +233,7 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
             f"{STEP_LIMIT:,} a run takes without confirmation: pass --yes (confirm=True in Python) if this is meant, "
             "or shorten [run] duration (strain) or lower [run] dt_per_contact")
     if backend == "builtin":
-        from .init import packing_grid_bytes
-
-        grid = packing_grid_bytes(case.system.n_particles, case.system.phi) if state is None else 0
+        grid = packing_bytes
         need = memory_estimate(case) + grid
         have = available_memory()
         if have is not None and need > have:

@@ -43,7 +43,7 @@ from .case import Case, load_case
 from .columns import columns_for
 from .common import Result, drive, finish_summary, frame_text, summarize
 from .files import AppendFile, FolderLock, os_error, truncate, write_atomic
-from .init import initial_state
+from .init import initial_state, packing_grid_bytes
 from .io import Series, write_json
 from .limits import check_run
 from .sheared import PeriodicAdditions, ShearAdditions
@@ -200,7 +200,8 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
         case = recorded
     elif not isinstance(case, Case):
         case = load_case(case)
-    check_run(case, confirm=confirm, state=state, backend=backend)  # length, memory, a given state
+    packing = packing_grid_bytes(case.system.n_particles, case.system.phi) if state is None and resume is None else 0
+    check_run(case, confirm=confirm, state=state, backend=backend, packing_bytes=packing)  # length, memory, a state
     if backend not in ("builtin", "lammps"):
         raise ValueError(f"backend = {backend!r} is not known: use 'builtin' or 'lammps'")
     if backend == "lammps" and resume is not None:

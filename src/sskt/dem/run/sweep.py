@@ -45,6 +45,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..._validate import ParameterError, read_toml, writable_folder
 from .case import Case, case_from_dict
+from .init import packing_grid_bytes
 from .limits import check_run
 from .workers import run_in_workers, threads_per_worker
 
@@ -303,7 +304,8 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
     points = expand(spec)
     for p in points:
         try:
-            check_run(p.case, confirm=confirm, backend=spec.settings.backend)
+            check_run(p.case, confirm=confirm, backend=spec.settings.backend,
+                      packing_bytes=packing_grid_bytes(p.case.system.n_particles, p.case.system.phi))
         except ParameterError as exc:
             raise ParameterError(f"{spec.source} [grid] point {p.case_id}: {exc}") from None
     workers = workers or spec.settings.workers
