@@ -14,6 +14,7 @@ import warnings
 
 import click
 
+from ._signals import exit_code
 from ._validate import ParameterError, RunError, os_error_line
 
 
@@ -61,17 +62,21 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``sskt`` console script; returns the exit code."""
-    _register()
+    """Run ``sskt`` with ``argv`` (default: the command line); returns the exit code. The console
+    script's entry point, :func:`sskt._entry.main`, calls it (and makes SIGTERM an interruption)."""
     shown = warnings.showwarning
     warnings.showwarning = _show_warning
     try:
+        _register()
         rc = cli.main(args=argv, prog_name="sskt", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return exc.exit_code
-    except click.Abort as exc:  # click's form of Ctrl-C (and of end of input at a prompt)
-        interrupted = isinstance(exc.__cause__, KeyboardInterrupt)
-        click.echo("sskt: interrupted" if interrupted else "sskt: aborted", err=True)
+    except click.Abort as exc:  # click's form of Ctrl-C or SIGTERM (and of end of input at a prompt)
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            message, code = exit_code(exc.__cause__)
+            click.echo(message, err=True)
+            return code
+        click.echo("sskt: aborted", err=True)
         return 130
     except click.ClickException as exc:
         click.echo(f"sskt: error: {exc.format_message()}", err=True)
@@ -88,9 +93,10 @@ def main(argv: list[str] | None = None) -> int:
     except RunError as exc:  # the input was valid but the run cannot go on (the message says why)
         click.echo(f"sskt: error: {exc}", err=True)
         return 1
-    except KeyboardInterrupt:
-        click.echo("sskt: interrupted", err=True)
-        return 130
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (sskt._signals.Terminated)
+        message, code = exit_code(exc)
+        click.echo(message, err=True)
+        return code
     except Exception as exc:  # a bug: one line for the user, the traceback with SSKT_TRACEBACK=1
         if os.environ.get("SSKT_TRACEBACK"):
             raise
