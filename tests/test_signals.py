@@ -119,7 +119,7 @@ def test_an_interruption_during_the_imports_is_one_line(module, sig, line, code)
 
 
 def test_sigterm_during_a_dem_run_ends_it_cleanly_and_it_resumes(tmp_path):
-    (tmp_path / "c.toml").write_text(CASE.format(duration=3.0))
+    (tmp_path / "c.toml").write_text(CASE.format(duration=0.3))
     out = tmp_path / "o"
     proc = _sskt("dem", "run", "c.toml", "--out", str(out), "--threads", "1", cwd=tmp_path)
     try:
@@ -142,7 +142,7 @@ def test_sigterm_during_a_dem_run_ends_it_cleanly_and_it_resumes(tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_a_sweep_whose_parent_ends_leaves_no_worker_and_runs_again(tmp_path, sig):
-    (tmp_path / "base.toml").write_text(CASE.format(duration=1.5))
+    (tmp_path / "base.toml").write_text(CASE.format(duration=0.2))
     runs = tmp_path / "runs"
     (tmp_path / "sw.toml").write_text(SWEEP.format(folder=str(runs)))
     proc = _sskt("dem", "sweep", "sw.toml", cwd=tmp_path)
