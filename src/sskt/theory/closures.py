@@ -227,9 +227,14 @@ def J_garzo_dufty(e, G):
     >>> round(float(J_garzo_dufty(0.7, 1e9)), 6)
     0.969406
     """
+    return 0.5 * (1.0 + e) + _garzo_dufty_kinetic(e, G) / (G * G)
+
+
+def _garzo_dufty_kinetic(e, G):
+    """G² times the kinetic part of :func:`J_garzo_dufty`:
+    (π/32)[5 + 2(1+e)(3e−1)G][5 + 4(1+e)G]/[24 − 6(1−e)² − 5(1−e²)] [-]."""
     num = (5.0 + 2.0 * (1.0 + e) * (3.0 * e - 1.0) * G) * (5.0 + 4.0 * (1.0 + e) * G)
-    den = (24.0 - 6.0 * (1.0 - e) ** 2 - 5.0 * (1.0 - e * e)) * G * G
-    return 0.5 * (1.0 + e) + (np.pi / 32.0) * num / den
+    return (np.pi / 32.0) * num / (24.0 - 6.0 * (1.0 - e) ** 2 - 5.0 * (1.0 - e * e))
 
 
 def shear_stress_garzo_dufty(d, rho, phi, g0, e, T_k, shear_rate):
@@ -256,10 +261,8 @@ def shear_stress_garzo_dufty(d, rho, phi, g0, e, T_k, shear_rate):
     -------
     float or array [Pa]
     """
-    G = phi * g0
-    num = (5.0 + 2.0 * (1.0 + e) * (3.0 * e - 1.0) * G) * (5.0 + 4.0 * (1.0 + e) * G)
-    den = (24.0 - 6.0 * (1.0 - e) ** 2 - 5.0 * (1.0 - e * e)) * g0
-    return 1.6 * rho * d * (0.5 * (1.0 + e) * phi**2 * g0 + (np.pi / 32.0) * num / den) * np.sqrt(T_k / np.pi) * shear_rate
+    kinetic = _garzo_dufty_kinetic(e, phi * g0) / g0  # φ² g0 × the kinetic part of J, as φ² g0 / G² = 1/g0
+    return 1.6 * rho * d * (0.5 * (1.0 + e) * phi**2 * g0 + kinetic) * np.sqrt(T_k / np.pi) * shear_rate
 
 
 def binary_fraction(tc_tf):
