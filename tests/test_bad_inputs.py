@@ -652,6 +652,9 @@ STATE_ROWS = [
     ("coincident", lambda s: s.x.__setitem__(9, s.x[8]), ["particles", "same position"]),
     ("nearly coincident", lambda s: s.x.__setitem__(9, s.x[8] + 1e-5), ["particles", "apart"]),
     ("too fast", lambda s: s.v.__setitem__((4, 0), 1e4), ["particle 4", "m/s", "resolve"]),
+    ("NaN time", lambda s: setattr(s, "t", math.nan), ["time t = nan", "finite and >= 0"]),
+    ("negative step", lambda s: setattr(s, "step", -3), ["step = -3", "finite and >= 0"]),
+    ("step past counting", lambda s: setattr(s, "step", 2**53), ["step 9007199254740992", "counted exactly"]),
 ]
 
 

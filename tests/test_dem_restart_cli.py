@@ -47,6 +47,36 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
     assert st.n == 600 and st.contacts_hist.shape[1] >= 2
 
 
+def test_a_given_state_runs_the_case_from_its_step_and_is_resumed_to_the_same_end(tmp_path):
+    """A run from an earlier run's final state makes the case's n_steps steps from the state's step
+    (as the LAMMPS backend does), averages over t > t_0 + average_after, and an interrupted such run
+    resumes to the same end, bit for bit."""
+    first = run(case_from_dict(BASE), progress=False)
+    st = first.state
+    s0, t0 = st.step, st.t
+    assert s0 > 0
+    later = case_from_dict({**BASE, "run": {"duration": 0.0025, "sample_every_steps": 40, "average_after": 0.001},
+                            "output": {"checkpoint_every": 0.0005}})
+    full = run(later, state=st, out=tmp_path / "full", progress=False)
+    assert full.state.step == s0 + later.n_steps
+    assert full.series["t"][0] == t0 and full.series["t"][-1] == pytest.approx(t0 + later.n_steps * later.dt)
+    assert full.summary["window"]["t_from"] == pytest.approx(t0 + 0.001)
+    assert full.summary["run"]["start_step"] == s0 and full.summary["run"]["start_t"] == t0
+    inside = full.series["t"] > t0 + 0.001
+    assert full.summary["window"]["n_samples"] == inside.sum() > 0
+    assert full.summary["mean"]["T_k"] == pytest.approx(full.series["T_k"][inside].mean())
+    # interrupted after a checkpoint, then resumed: the same series and end
+    part = run(later, state=st, out=tmp_path / "part", progress=False, stop_after_steps=s0 + 1000)
+    assert part.summary["run"]["stopped_early"] and part.state.step < full.state.step
+    resumed = run(None, resume=tmp_path / "part", progress=False)
+    assert resumed.state.step == full.state.step
+    for c in full.series.columns:
+        assert np.array_equal(full.series[c], resumed.series[c], equal_nan=True), c
+    assert resumed.summary["window"] == full.summary["window"]
+    again = run(None, resume=tmp_path / "part", progress=False)
+    assert again.already_finished
+
+
 def test_a_run_resumed_into_another_folder_replaces_nothing_there_and_takes_its_own_files(tmp_path, capsys):
     """--resume A --out B: B holding another run's results is refused without --overwrite (nothing of B
     changes); with it, or into an empty B, B ends with the files of the uninterrupted run (series,

@@ -500,6 +500,35 @@ def test_a_sheared_built_in_state_continues_on_lammps_where_it_was(tmp_path):
     assert lam.series["n_contacts"][0] == ref.series["n_contacts"][0] > 0
     for c in ("E_el", "p", "p_col", "tau_xy", "T_k"):
         assert lam.series[c][0] == pytest.approx(ref.series[c][0], rel=1e-9), c
+    # both run the case's steps from the state's step, and average over the same window
+    assert ref.state.step == lam.state.step == st.step + later.n_steps
+    assert np.array_equal(lam.series["t"], ref.series["t"])
+    assert lam.summary["window"] == ref.summary["window"]
+    assert lam.summary["window"]["t_from"] == pytest.approx(st.t + later.window_after)
+    for key in ("strain", "steady_after_strain"):
+        assert lam.summary["shear"][key] == pytest.approx(ref.summary["shear"][key]), key
+    assert lam.summary["run"]["start_step"] == ref.summary["run"]["start_step"] == st.step
+
+
+@pytest.mark.lammps
+def test_a_prepared_folder_from_a_later_state_is_collected_at_that_state_s_time(tmp_path):
+    """`prepare` from a state at t_0 > 0, run, `collect`: the series starts at t_0 and the window at
+    t_0 + average_after, as the built-in engine's run from that state."""
+    need_lammps()
+    import sskt.dem as dem
+    from sskt.dem.lammps import collect, prepare
+    from sskt.dem.lammps.run import _run_executable
+
+    case = make_case(system__n_particles=64, system__phi=0.05, run__duration=2e-3, run__average_after=1e-3)
+    st = dem.run(case, progress=False).state
+    folder = prepare(case, tmp_path / "job", state=st)
+    _run_executable(folder, 1)
+    res = collect(folder)
+    ref = dem.run(case, state=st, progress=False)
+    assert res.series["t"][0] == st.t > 0
+    assert np.allclose(res.series["t"], ref.series["t"], rtol=1e-12, atol=0)
+    assert res.summary["window"] == ref.summary["window"]
+    assert res.state.step == ref.state.step == st.step + case.n_steps
 
 
 @pytest.mark.lammps
@@ -540,7 +569,8 @@ def test_sheared_frictional_lammps_run_has_the_shear_columns_that_follow_from_it
 
     first = dem.run(_sheared_case(tmp_path, material__mu=0.5, run__strain=0.4), progress=False)
     later = _sheared_case(tmp_path, material__mu=0.5, run__strain=0.05)
-    lam = dem.run(later, state=first.state, backend="lammps", progress=False)
+    with pytest.warns(UserWarning, match="tangential spring"):
+        lam = dem.run(later, state=first.state, backend="lammps", progress=False)
     ref = dem.run(later, state=first.state, progress=False)
     assert ref.series["E_rot"][0] > 0
     for c in ("strain", "T_star", "coordination", "E_rot", "T_r", "omega_z"):
@@ -589,3 +619,24 @@ def test_the_slurm_time_limit_is_checked_before_anything_is_written(tmp_path, ca
         assert rc == 0 and f"#SBATCH --time={walltime}" in (tmp_path / "d" / "run.slurm").read_text()
     else:
         assert rc == 2 and "Slurm time limit" in capsys.readouterr().err and not (tmp_path / "d").exists()
+
+
+@pytest.mark.lammps
+def test_a_frictional_state_continued_on_lammps_says_its_springs_are_left_behind(tmp_path):
+    need_lammps()
+    import sskt.dem as dem
+
+    case = make_case(system__n_particles=200, system__phi=0.45, material__mu=0.5, run__duration=1e-3)
+    st = dem.run(case, progress=False).state
+    live = int(np.count_nonzero(np.any(st.contacts_hist[:, 2:] != 0.0, axis=1)))
+    assert live > 0
+    with pytest.warns(UserWarning, match=f"{live} contacts with a tangential spring"):
+        res = dem.run(case, state=st, backend="lammps", progress=False)
+    assert any("tangential spring" in line for line in res.log)
+    frictionless = make_case(system__n_particles=200, system__phi=0.45, run__duration=1e-3)
+    st0 = dem.run(frictionless, progress=False).state
+    import warnings as _w
+
+    with _w.catch_warnings():
+        _w.simplefilter("error")
+        dem.run(frictionless, state=st0, backend="lammps", progress=False)

@@ -184,6 +184,8 @@ def check_state(state, k: float, dt: float, *, shear_rate: float = 0.0, what: st
     what : str
         How the message names the state.
     """
+    if not (np.isfinite(state.t) and state.t >= 0.0) or state.step < 0:
+        raise ParameterError(f"{what}: its time t = {state.t!r} s and step = {state.step!r} must be finite and >= 0")
     box = state.box
     if not np.all(np.isfinite(box)) or np.any(box <= 0):
         raise ParameterError(f"{what}: box edges must be finite and > 0 m, got {box.tolist()}")

@@ -228,7 +228,9 @@ def write_data(path: str | Path, case: Case, state) -> Path:
         v[:, 0] += 0.5 * case.flow.shear_rate * box[1]
     ids = np.asarray(getattr(state, "ids", None) if getattr(state, "ids", None) is not None else np.arange(n)) + 1
     with open(path, "w") as fh:
-        fh.write("LAMMPS data file written by sskt (atom_style sphere, SI units)\n\n")
+        # the title line (LAMMPS skips it) keeps where the run starts, for collect's times and window
+        fh.write(f"LAMMPS data file written by sskt (atom_style sphere, SI units; t = {_start(state)[0]:.17g} s, "
+                 f"step {_start(state)[1]})\n\n")
         fh.write(f"{n} atoms\n1 atom types\n\n")
         for lo_hi, length in zip(("xlo xhi", "ylo yhi", "zlo zhi"), box):
             fh.write(f"0.0 {length:.17g} {lo_hi}\n")
@@ -404,7 +406,8 @@ def read_data(path: str | Path, case: Case):
     """Read a LAMMPS data file (``write_data``, atom_style sphere) back as arrays sorted by atom ID.
 
     Returns ``ids`` (atom ID − 1), ``x`` (wrapped into the box), ``v`` (under shear in sskt's frame
-    u_x = γ̇ (y − L_y/2), the inverse of :func:`write_data`), ``omega``, ``radius``, ``mass``, ``box``.
+    u_x = γ̇ (y − L_y/2), the inverse of :func:`write_data`), ``omega``, ``radius``, ``mass``, ``box``,
+    and the ``t`` [s] and ``step`` the state was at (from :func:`write_data`'s title line; 0 otherwise).
     """
     text = Path(path).read_text().split("\n")
     box = np.zeros(3)
@@ -430,10 +433,21 @@ def read_data(path: str | Path, case: Case):
     v = vel[:, 1:4].copy()
     if case.flow.kind == "shear":
         v[:, 0] -= 0.5 * case.flow.shear_rate * box[1]
+    start = _START.search(text[0]) if text else None
     return {
         "ids": atoms[:, 0].astype(np.int64) - 1, "x": x, "v": v, "omega": vel[:, 4:7],
         "radius": diameter / 2, "mass": density * math.pi / 6 * diameter**3, "box": box,
+        "t": float(start.group(1)) if start else 0.0, "step": int(start.group(2)) if start else 0,
     }
+
+
+#: the state's time and step in the title line of a data file written by :func:`write_data`
+_START = re.compile(r"; t = (\S+) s, step (\d+)\)")
+
+
+def _start(state) -> tuple[float, int]:
+    """The time [s] and step a state is at (0, 0 for a state without them)."""
+    return float(getattr(state, "t", 0.0) or 0.0), int(getattr(state, "step", 0) or 0)
 
 
 #: Slurm's --time formats: minutes, minutes:seconds, hours:minutes:seconds, days-hours, days-hours:minutes,

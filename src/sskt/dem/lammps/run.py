@@ -24,6 +24,7 @@ import math
 import os
 import subprocess
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -95,13 +96,11 @@ def preflight(case: Case, state=None, *, np: int = 1, track_contacts: bool = Fal
     return info
 
 
-def window_start(case: Case) -> float:
-    """Start of the averaging window [s]: the built-in engine's rule, ``[run] average_after`` or, under
-    shear, ``max(average_after, [flow] steady_after_strain / γ̇)``."""
-    t_from = case.run.average_after
-    if case.flow.kind == "shear" and (case.flow.shear_rate or 0.0) > 0:
-        t_from = max(t_from, case.flow.steady_after_strain / case.flow.shear_rate)
-    return t_from
+def window_start(case: Case, t0: float = 0.0) -> float:
+    """Start of the averaging window [s] of a run that starts at ``t0`` [s]: the built-in engine's rule,
+    t0 + ``[run] average_after`` or, under shear, t0 + max(average_after, ``[flow] steady_after_strain``/γ̇)
+    (:attr:`Case.window_after <sskt.dem.run.case.Case.window_after>`)."""
+    return t0 + case.window_after
 
 
 def _log_tail(folder: Path, extra: str = "", lines: int = 15) -> str:
@@ -315,10 +314,11 @@ def write_series_csv(path: str | Path, series: dict[str, np.ndarray]) -> Path:
     return Path(path)
 
 
-def summarize(series: dict[str, np.ndarray], case: Case, *, extra: dict | None = None) -> dict:
-    """Means (and standard errors from 10 blocks) of every column over the averaging window."""
+def summarize(series: dict[str, np.ndarray], case: Case, *, extra: dict | None = None, t0: float = 0.0) -> dict:
+    """Means (and standard errors from 10 blocks) of every column over the averaging window of a run
+    that starts at ``t0`` [s]."""
     t = series["t"]
-    sel = t >= window_start(case)
+    sel = t >= window_start(case, t0)
     out: dict = {"backend": "lammps", "n_samples": int(sel.sum()),
                  "window": [float(t[sel][0]) if sel.any() else None, float(t[-1]) if len(t) else None]}
     for name, col in series.items():
@@ -383,8 +383,9 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     raw = _read_series(folder)
     mass = _asarray(numpy.broadcast_to(_asarray(state.mass), (n,)))
     box = _asarray(getattr(state, "box", numpy.full(3, case.box_length)))
+    t0 = float(getattr(state, "t", 0.0) or 0.0)
     series = _parse.series_from_lammps(
-        raw, dt=case.dt, t0=float(getattr(state, "t", 0.0) or 0.0), step0=0, volume=float(numpy.prod(box)),
+        raw, dt=case.dt, t0=t0, step0=0, volume=float(numpy.prod(box)),
         total_mass=float(mass.sum()), n_particles=n, d=case.material.d, k=case.k, **_shear_args(case),
     )
     rows = numpy.zeros((len(series["t"]), 5))
@@ -401,7 +402,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     facts = {"np": np, "via": via, "wall_s": wall, "loop_s": loop_s, "n_steps": n_steps, "n_particles": n,
              "lammps_version": version or info.version, "contact_events": bool(track_contacts),
              "pps": n * n_steps / loop_s if loop_s else None}
-    summary = summarize(series, case, extra=facts)
+    summary = summarize(series, case, extra=facts, t0=t0)
     if write:
         write_series_csv(folder / "series.csv", series)
         (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -411,8 +412,21 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
 
 
 
+def _springs_left_behind(case: Case, state) -> list[str]:
+    """A note when a frictional ``state`` has tangential springs in its contacts, which a LAMMPS data
+    file cannot carry (the run starts them at zero)."""
+    hist = getattr(state, "contacts_hist", None)
+    if case.material.mu <= 0 or hist is None or numpy.ndim(hist) != 2 or numpy.shape(hist)[1] <= 2:
+        return []
+    live = int(numpy.count_nonzero(numpy.any(numpy.asarray(hist)[:, 2:] != 0.0, axis=1)))
+    if not live:
+        return []
+    return [f"note: the given state has {live} contacts with a tangential spring; LAMMPS starts them without it "
+            "(a data file cannot carry the spring history), so their first tangential forces start at zero"]
+
+
 def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, track_contacts: bool,
-            write: bool):
+            write: bool, notes=()):
     """The built-in engine's Result (and files) from a parsed LAMMPS run."""
     from ..engine.state import State
     from ..run.common import Result, finish_summary
@@ -422,7 +436,7 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
 
     cols = [c for c in SERIES_COLUMNS + EXTRA_COLUMNS + SHEAR_COLUMNS if c in r.series]
     series = Series(cols, {c: r.series[c] for c in cols})
-    t_from = window_start(case)
+    t_from = window_start(case, t0)
     summary = builtin_summarize(case, series, r.events, t_from=t_from)
     if not track_contacts:
         summary["events"] = {k: None for k in summary["events"]}
@@ -435,7 +449,7 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
         t_end = t0 + case.n_steps * case.dt
         mean_dur = summary["events"].get("mean_contact_duration")
         summary["shear"] = {
-            "shear_rate": rate, "strain": rate * t_end, "steady_after_strain": rate * t_from, "mu": mat.mu,
+            "shear_rate": rate, "strain": rate * t_end, "steady_after_strain": rate * (t_from - t0), "mu": mat.mu,
             "k_star": reduced_stiffness(mat.k, mat.rho, mat.d, rate) if rate > 0 else math.nan,
             "tDEM_over_tc": mean_dur / mat.contact_time if mean_dur is not None else None,
             "net_crossings_up": None,
@@ -443,7 +457,8 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
                                  "(ke, pair); tau = -P_xy; c = v - gdot (y - L/2) x",
             "not_measured": "LAMMPS run: no velocity profile, no crossing count",
         }
-    summary["run"] = {**r.facts, "backend": "lammps", "steps": r.facts["n_steps"],
+    summary["run"] = {**r.facts, "backend": "lammps", "start_step": step0, "start_t": t0,
+                      "steps": step0 + r.facts["n_steps"],
                       "particle_steps_per_s": r.facts["pps"]}
     finish_summary(summary, case, cols, backend="lammps", backend_version=r.facts["lammps_version"])
     final_state = None
@@ -455,7 +470,7 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
         if case.material.mu > 0 and hasattr(final_state, "omega"):
             final_state.omega = final["omega"]
     log = [f"LAMMPS {r.facts['lammps_version']} via {r.facts['via']} on {r.facts['np']} rank(s): "
-           f"{case.n_steps} steps in {r.facts['loop_s']} s loop time"]
+           f"{case.n_steps} steps in {r.facts['loop_s']} s loop time", *notes]
     unused = [(k, what) for k, what, on in (
         ("checkpoint_every", "no checkpoint", case.output.checkpoint_every > 0),
         ("contact_histogram", "no contact-duration histogram", case.output.contact_histogram)) if on]
@@ -492,10 +507,14 @@ def run(case: Case, *, state=None, out: str | Path | None = None, progress: bool
     try:
         if state is None:
             state = _default_state(case)
+        notes = _springs_left_behind(case, state)
+        for note in notes:
+            warnings.warn(note, stacklevel=3)
         r = run_case(case, state, out=folder, np=np, progress=progress, track_contacts=track_contacts,
                      via=via, timeout=timeout, write=False)
         return _result(case, folder, r, t0=float(getattr(state, "t", 0.0) or 0.0),
-                       step0=int(getattr(state, "step", 0) or 0), track_contacts=track_contacts, write=out is not None)
+                       step0=int(getattr(state, "step", 0) or 0), track_contacts=track_contacts, write=out is not None,
+                       notes=notes)
     finally:
         if tmp is not None:
             tmp.cleanup()
@@ -511,6 +530,8 @@ def prepare(case: Case, out: str | Path, *, state=None, np: int = 1, slurm: bool
     folder = Path(out)
     if state is None:
         state = _default_state(case)
+    for note in _springs_left_behind(case, state):
+        warnings.warn(note, stacklevel=2)
     _deck.write_deck(folder, case, state, lammps_version=lammps_version)
     (folder / "case.resolved.toml").write_text(case.to_toml())
     if slurm:
@@ -544,7 +565,7 @@ def collect(folder: str | Path):
                        f"(mpirun -np N lmp -in {_deck.DECK_FILE} in that folder), then collect it")
     init = _deck.read_data(folder / _deck.DATA_FILE, case)
     n = len(init["x"])
-    series = _parse.series_from_lammps(raw, dt=case.dt, t0=0.0, step0=0, volume=float(numpy.prod(init["box"])),
+    series = _parse.series_from_lammps(raw, dt=case.dt, t0=init["t"], step0=0, volume=float(numpy.prod(init["box"])),
                                        total_mass=float(init["mass"].sum()), n_particles=n,
                                        d=case.material.d, k=case.k, **_shear_args(case))
     loop_s = sum(x[0] for x in loops)
@@ -553,4 +574,4 @@ def collect(folder: str | Path):
              "pps": n * case.n_steps / loop_s if loop_s else None}
     r = LammpsRun(series=series, summary={}, folder=folder, loop_s=loop_s,
                   events=numpy.zeros((len(series["t"]), 5)), facts=facts)
-    return _result(case, folder, r, t0=0.0, step0=0, track_contacts=False, write=True)
+    return _result(case, folder, r, t0=init["t"], step0=init["step"], track_contacts=False, write=True)

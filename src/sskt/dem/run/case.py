@@ -195,9 +195,8 @@ class Case(_Section):
                                  f"{MAX_STEPS:.4g} steps ({MAX_STEPS * dt:.4g} s)")
         # the averaging window must hold samples: it starts before the end of the run
         t_end = self.n_steps * dt
-        t_from, why = self.run.average_after, f"[run] average_after = {self.run.average_after:g} s"
-        if self.flow.kind == "shear" and self.flow.steady_after_strain / self.flow.shear_rate > t_from:
-            t_from = self.flow.steady_after_strain / self.flow.shear_rate
+        t_from, why = self.window_after, f"[run] average_after = {self.run.average_after:g} s"
+        if t_from > self.run.average_after:
             why = (f"[flow] steady_after_strain = {self.flow.steady_after_strain:g} "
                    f"(t = {t_from:.4g} s at {self.flow.shear_rate:g} 1/s)")
         if t_from >= t_end:
@@ -235,6 +234,16 @@ class Case(_Section):
     def n_steps(self) -> int:
         """Number of time steps, ⌈duration/Δt⌉."""
         return max(1, int(math.ceil(self.duration / self.dt - 1e-9)))
+
+    @property
+    def window_after(self) -> float:
+        """Time from the start of the run to the start of its averaging window [s]: ``[run] average_after``
+        or, under shear, max(``average_after``, ``[flow] steady_after_strain``/γ̇). A run from a given state
+        at time t_0 averages over t > t_0 + ``window_after``."""
+        t_from = self.run.average_after
+        if self.flow.kind == "shear" and (self.flow.shear_rate or 0.0) > 0:
+            t_from = max(t_from, self.flow.steady_after_strain / self.flow.shear_rate)
+        return t_from
 
     @property
     def sample_every_steps(self) -> int:

@@ -108,40 +108,41 @@ def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | No
 
 
 def drive(engine, n_total: int, S: int, *, Tr: int = 0, C: int = 0, sample, dump=None, checkpoint=None,
-          log, progress: bool = True, stop_after_steps: int | None = None, postfix=lambda: ""):
+          log, progress: bool = True, stop_after_steps: int | None = None, postfix=lambda: "", origin: int = 0):
     """Advance ``engine`` (a :class:`~sskt.dem.run.stepper.Stepper`) to step ``n_total``, calling ``sample()``
-    every S steps (and at the end), ``dump()`` every Tr steps and ``checkpoint()`` every C steps, with a
-    progress bar. Returns
+    every S steps (and at the end), ``dump()`` every Tr steps and ``checkpoint()`` every C steps, counted
+    from step ``origin`` (where the run started: 0, or a given state's step), with a progress bar. Returns
     ``(start_step, wall_s, particle_steps_per_s, stopped_early)``.
     """
 
     n = engine.n
     start_step = engine.step
     builds0 = engine.facts()["list_builds"]
-    bar = tqdm(total=n_total, initial=start_step, unit="step", disable=not progress, dynamic_ncols=True,
+    bar = tqdm(total=n_total - origin, initial=start_step - origin, unit="step", disable=not progress, dynamic_ncols=True,
                bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}] {postfix}")
     wall0 = time.perf_counter()
     stopped = False
     try:
         while engine.step < n_total:
-            s = engine.step
-            nxt = min((s // S + 1) * S, n_total)
+            s = engine.step - origin
+            nxt = min((s // S + 1) * S, n_total - origin)
             if Tr:
                 nxt = min(nxt, (s // Tr + 1) * Tr)
             engine.advance(nxt - s)
-            s = engine.step
-            if s % S == 0 or s == n_total:
+            s = engine.step - origin
+            if s % S == 0 or s == n_total - origin:
                 sample()
             if dump is not None and Tr and s % Tr == 0:
                 dump()
-            if C and checkpoint is not None and s % C == 0 and s < n_total:
+            s = engine.step
+            if C and checkpoint is not None and (s - origin) % C == 0 and s < n_total:
                 checkpoint()
                 log(f"checkpoint at step {s}")
             wall = time.perf_counter() - wall0
-            bar.update(s - bar.n)
+            bar.update(s - origin - bar.n)
             if wall > 0:
                 bar.set_postfix_str(f"{postfix()}, {n * (s - start_step) / wall:.3g} particle-steps/s", refresh=False)
-            if stop_after_steps is not None and s >= stop_after_steps and s % S == 0 and s < n_total:
+            if stop_after_steps is not None and s >= stop_after_steps and (s - origin) % S == 0 and s < n_total:
                 stopped = True
                 log(f"stopped at step {s} (stop_after_steps)")
                 break

@@ -244,6 +244,9 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
                 f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples{packing}) but {_gib(have)} are "
                 "available: use fewer particles, a denser gas or sample less often")
     if state is not None:
+        if int(state.step) + steps > MAX_STEPS:
+            raise ParameterError(f"given state: its step {int(state.step)} plus the case's {steps} steps is more "
+                                 f"than the {MAX_STEPS:.4g} steps that can be counted exactly")
         shear_rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
         check_state(state, case.k, case.dt, shear_rate=shear_rate or 0.0, what="given state")
         check_overlaps(state, what="given state", shear_rate=shear_rate or 0.0)

@@ -163,7 +163,10 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
     ----------
     case : Case or path to a TOML case file (None with ``resume``)
     state : State, optional
-        Initial state (default :func:`sskt.dem.run.init.initial_state`).
+        Initial state (default :func:`sskt.dem.run.init.initial_state`). The run starts at the state's
+        step and time t_0 (``Result.state`` of an earlier run continues it) and makes the case's
+        ``n_steps`` steps from there, ``[run] duration`` (or ``strain``) long; its averaging window is
+        t > t_0 + :attr:`Case.window_after <sskt.dem.run.case.Case.window_after>`. The same on both backends.
     out : folder, optional
         Write the output files there (none if omitted); the folder is locked while the run writes.
     progress : bool
@@ -241,7 +244,6 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     columns = columns_for(ext)
     dt = case.dt
     S = case.sample_every_steps
-    n_total = case.n_steps
     C = 0
     if case.output.checkpoint_every > 0:
         C = max(1, int(math.ceil(round(case.output.checkpoint_every / dt) / S))) * S
@@ -251,8 +253,14 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     ck = None
     # resumed into another folder than the run's own: nothing of what that folder holds is the run's
     elsewhere = resume is not None and out is not None and Path(out).resolve() != Path(resume).resolve()
+    # the run makes the case's n_steps steps from where it starts: step 0 at t = 0, or a given state's
+    # step and time (kept in the checkpoints, so that a resume ends where the run would have)
+    start_step, start_t = (0, 0.0) if state is None else (int(state.step), float(state.t))
     if resume is not None:
         ck = ckpt.load(resume, case_hash, check=_check_run_data(columns, tuple(adds.save())))
+        start_step, start_t = int(ck.meta.get("start_step", 0)), float(ck.meta.get("start_t", 0.0))
+    n_total = start_step + case.n_steps
+    if resume is not None:
         done = _finished_summary(out, n_total) if ck.step >= n_total and out is not None and not elsewhere else None
         if done is not None:
             series = Series(columns, {c: ck.arrays["col_" + c] for c in columns})
@@ -307,7 +315,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 traj_file = _open_trajectory(out, case, ck, log, Path(resume) if elsewhere else None)
                 files.append(traj_file)
         log(f"sskt DEM builtin{adds.describe()}: N = {state.n}, dt = {dt:.6g} s (t_c/{case.run.dt_per_contact:g}), "
-            f"{n_total} steps, sample every {S}, threads = {nthreads}, "
+            f"{case.n_steps} steps" + (f" from step {start_step} (t = {start_t:.6g} s)" if start_step else "")
+            + f", sample every {S}, threads = {nthreads}, "
             f"python {platform.python_version()}, numba {numba.__version__}")
         if case.contact.clip_attractive:
             e_clip, dur = clipped_binary_collision(case.material.e)
@@ -347,7 +356,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 traj_file.sync()
             arrays = {"events": np.array(events).reshape(-1, 5), "last_sample": np.int64(last_sample),
                       **stp.save(), **adds.save(), **{"col_" + c: series[c] for c in columns}}
-            meta = {"case_hash": case_hash, "n_samples": len(series), "series_bytes": series_file.size,
+            meta = {"case_hash": case_hash, "start_step": start_step, "start_t": start_t,
+                    "n_samples": len(series), "series_bytes": series_file.size,
                     "trajectory_bytes": traj_file.size if traj_file is not None else None}
             ckpt.save(out, stp.state(), arrays, meta)
 
@@ -356,17 +366,19 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
             if traj_file is not None:
                 dump()
 
-        start_step, wall, pps, stopped = drive(
+        _, wall, pps, stopped = drive(
             stp, n_total, S, Tr=Tr, C=C, sample=sample, dump=dump if traj_file is not None else None,
             checkpoint=checkpoint if out is not None else None, log=log, progress=progress,
-            stop_after_steps=stop_after_steps, postfix=lambda: adds.postfix(stp))
+            stop_after_steps=stop_after_steps, postfix=lambda: adds.postfix(stp), origin=start_step)
         if out is not None and not stopped and (ck is None or stp.step > ck.step):
             checkpoint()  # the final state (before the summary, which counts its list build)
 
-        summary = summarize(case, series, np.array(events).reshape(-1, 5), t_from=adds.t_from(), n_particles=n)
-        adds.summarize(summary, stp, series, log)
+        summary = summarize(case, series, np.array(events).reshape(-1, 5), t_from=adds.t_from(start_t),
+                            n_particles=n)
+        adds.summarize(summary, stp, series, log, t_start=start_t)
         facts = stp.facts()
-        summary["run"] = {"n_particles": n, "steps": stp.step, "wall_s": wall, "particle_steps_per_s": pps,
+        summary["run"] = {"n_particles": n, "start_step": start_step, "start_t": start_t, "steps": stp.step,
+                          "wall_s": wall, "particle_steps_per_s": pps,
                           "threads": nthreads, "list_builds": facts["list_builds"],
                           "list_prunes": facts["list_prunes"], "overflows": facts["overflows"],
                           "stopped_early": stopped, "backend": "builtin", "kernel": adds.kernel}

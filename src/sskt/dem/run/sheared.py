@@ -123,22 +123,19 @@ class ShearAdditions:
         self.diss = list(arrays["diss"])
         self.profiles = list(arrays["profiles"])
 
-    def t_from(self) -> float:
-        """Start of the steady window [s]."""
-        t_from = self.case.run.average_after
-        if self.shear_rate > 0:
-            t_from = max(t_from, self.case.flow.steady_after_strain / self.shear_rate)
-        return t_from
+    def t_from(self, t_start: float = 0.0) -> float:
+        """Start of the steady window [s] of a run that starts at ``t_start`` [s]."""
+        return t_start + self.case.window_after
 
-    def summarize(self, summary: dict, stepper, series, log) -> None:
-        """Add the ``shear`` block (and the profile test) to ``summary``."""
+    def summarize(self, summary: dict, stepper, series, log, t_start: float = 0.0) -> None:
+        """Add the ``shear`` block (and the profile test) to ``summary`` (``t_start``: the run's first time [s])."""
         mat = self.case.material_obj()
         d, rho, rate = mat.d, mat.rho, self.shear_rate
-        t_from = self.t_from()
+        t_from = self.t_from(t_start)
         sel = (series["t"] > t_from) & (np.arange(len(series)) > 0)
         summary["shear"] = {
             "shear_rate": rate, "strain": rate * stepper.t,
-            "steady_after_strain": rate * t_from, "mu": self.mu,
+            "steady_after_strain": rate * (t_from - t_start), "mu": self.mu,
             "k_star": reduced_stiffness(mat.k, rho, d, rate) if rate > 0 else math.nan,
             "tDEM_over_tc": summary["events"]["mean_contact_duration"] / self.t_c,
             "net_crossings_up": stepper.net_crossings,
@@ -193,10 +190,10 @@ class PeriodicAdditions:
     def restore(self, arrays: dict) -> None:
         pass
 
-    def t_from(self) -> float:
-        return self.case.run.average_after
+    def t_from(self, t_start: float = 0.0) -> float:
+        return t_start + self.case.window_after
 
-    def summarize(self, summary: dict, stepper, series, log) -> None:
+    def summarize(self, summary: dict, stepper, series, log, t_start: float = 0.0) -> None:
         pass
 
     def files_names(self) -> tuple[str, ...]:
