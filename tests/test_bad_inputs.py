@@ -655,6 +655,9 @@ STATE_ROWS = [
     ("NaN time", lambda s: setattr(s, "t", math.nan), ["time t = nan", "finite and >= 0"]),
     ("negative step", lambda s: setattr(s, "step", -3), ["step = -3", "finite and >= 0"]),
     ("step past counting", lambda s: setattr(s, "step", 2**53), ["step 9007199254740992", "counted exactly"]),
+    # one sphere of radius 2 mm: the list's cutoff 2 r_max + skin = 4.1 mm is more than half the 8 mm box
+    ("radius too large for the box", lambda s: setattr(s, "radius", np.where(np.arange(s.n) == 10, 2e-3, s.radius)),
+     ["largest radius 0.002 m", "[neighbor] skin", "0.0041 m", "must exceed twice", "below 0.00195 m"]),
 ]
 
 

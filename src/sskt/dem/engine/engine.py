@@ -127,8 +127,9 @@ class Engine:
         self.touch = np.zeros((2, n), dtype=np.int32)
         self.touch[self.step % 2] = state.n_touching
         self.rcut = 2.0 * float(self.radius.max()) + self.skin
-        if self.rcut >= 0.5 * float(self.box.min()):
-            raise ValueError(f"box edge {self.box.min():.4g} m must exceed twice the list cutoff {self.rcut:.4g} m")
+        problem = guard.list_problem(self.box, float(self.radius.max()), self.skin)
+        if problem:
+            raise ParameterError(problem)
         self.ncell, self.use_cells, self.cell_of, self.cell_start, self.order = cell_buffers(self.box, self.rcut, n)
         self.inv_order = np.zeros(n, dtype=np.int64)
         self.tmp3 = np.zeros((n, 3))

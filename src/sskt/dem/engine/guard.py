@@ -291,6 +291,34 @@ def check_overlaps(state, what: str = "given state", shear_rate: float = 0.0) ->
             "contact distance apart")
 
 
+def list_problem(box: np.ndarray, radius_max: float, skin: float, what: str = "state") -> str | None:
+    """What keeps the neighbour list from holding a state's pairs, or None.
+
+    The list's cutoff is r_cut = 2 r_max + skin (the largest contact distance plus the skin), and a pair
+    must meet one image of its partner only: every box edge must exceed 2 r_cut.
+
+    Parameters
+    ----------
+    box : (3,) float [m]
+        Box edges.
+    radius_max : float [m]
+        Largest particle radius.
+    skin : float [m]
+        Verlet skin.
+    what : str
+        How the message names the state.
+    """
+    rcut = 2.0 * float(radius_max) + float(skin)
+    edge = float(np.min(box))
+    if rcut < 0.5 * edge:
+        return None
+    largest = 0.5 * (0.5 * edge - float(skin))
+    fits = f"below {largest:.4g} m" if largest > 0 else "of no size: the skin alone is too large for the box"
+    return (f"{what}: its largest radius {radius_max:.4g} m and the skin {skin:.4g} m ([neighbor] skin) make a "
+            f"neighbour-list cutoff 2 r_max + skin = {rcut:.4g} m, and the smallest box edge {edge:.4g} m must "
+            f"exceed twice that: radii must be {fits} in this box (or the box larger)")
+
+
 def too_fast(step: int, k: float, dt: float, radius: np.ndarray, mass: np.ndarray, vmax: float) -> str | None:
     """The message that stops a run whose fastest particle (peculiar speed ``vmax`` [m/s] after step
     ``step``) moves faster than the step resolves, or None. The engine raises it as its EngineError."""

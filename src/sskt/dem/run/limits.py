@@ -27,6 +27,7 @@ from ..engine.guard import (
     MANY_CONTACTS,
     check_overlaps,
     check_state,
+    list_problem,
     normal_rates,
     resolves,
     speed_fix,
@@ -219,7 +220,8 @@ def _gib(b: float) -> str:
 
 def check_run(case, *, confirm: bool = False, state=None, backend: str = "builtin", packing_bytes: int = 0) -> None:
     """Refuse a run that is too long (unless ``confirm``), too large for memory, or starts from a
-    given ``state`` with particles (nearly) at one position; raises ParameterError. ``packing_bytes``: what
+    given ``state`` with particles (nearly) at one position or radii too large for its box's neighbour list;
+    raises ParameterError. ``packing_bytes``: what
     making the initial state takes beside the run (:func:`sskt.dem.run.init.packing_grid_bytes`; 0 for a
     given state)."""
     steps = case.n_steps
@@ -250,3 +252,7 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
         shear_rate = case.flow.shear_rate if case.flow.kind == "shear" else 0.0
         check_state(state, case.k, case.dt, shear_rate=shear_rate or 0.0, what="given state")
         check_overlaps(state, what="given state", shear_rate=shear_rate or 0.0)
+        problem = list_problem(state.box, float(state.radius.max()), case.neighbor.skin * case.material.d,
+                               what="given state")
+        if problem:
+            raise ParameterError(problem)
