@@ -183,3 +183,37 @@ def test_the_engine_refuses_a_step_that_cannot_integrate_a_dense_contact():
     with pytest.raises(ParameterError, match="normal contact.*not integrate it stably"):
         Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 50, skin=0.1 * mat.d)
     Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 100, skin=0.1 * mat.d)
+
+
+@pytest.mark.parametrize("ratio", [2.0, 3.0])
+def test_unequal_spheres_follow_the_closed_form_with_their_own_reduced_mass(ratio):
+    """Spheres of radii r and r/ratio (one density) collide head-on: the LSD of conventions §1 with the pair's
+    m_eff = m_i m_j/(m_i + m_j) and the material's one η_n. Its damping ratio β = η_n/(2√(k m_eff)) grows as
+    m_eff falls, so the pair restitutes less than the material's e (e = 0.9: 0.799 at ratio 2, 0.672 at
+    ratio 3) and the contact lasts t_c = π (k/m_eff − η_n²/(4 m_eff²))^(−1/2); both within 0.5 % at 100
+    steps of it (the contact's end falls between steps, an error of first order in Δt that grows with β),
+    and the momentum is kept to rounding."""
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
+    ri, rj = 0.5 * mat.d, 0.5 * mat.d / ratio
+    mi, mj = mat.rho * 4.0 / 3.0 * math.pi * ri**3, mat.rho * 4.0 / 3.0 * math.pi * rj**3
+    m_eff = mi * mj / (mi + mj)
+    t_c = math.pi / math.sqrt(mat.k / m_eff - mat.eta_n**2 / (4.0 * m_eff**2))
+    beta = mat.eta_n / (2.0 * math.sqrt(mat.k * m_eff))
+    e_pair = math.exp(-math.pi * beta / math.sqrt(1.0 - beta**2))
+    L, V = 12 * mat.d, 0.5
+    gap = 1.05 * (ri + rj)
+    x = np.array([[0.5 * L - gap, 0.5 * L, 0.5 * L], [0.5 * L, 0.5 * L, 0.5 * L]])
+    v = np.array([[V * mj / (mi + mj), 0.0, 0.0], [-V * mi / (mi + mj), 0.0, 0.0]])  # zero total momentum
+    st = State(x=x, v=v, radius=[ri, rj], mass=[mi, mj], box=np.full(3, L))
+    dt = t_c / 100.0
+    eng = Engine(st, ContactParams.from_material(mat), dt=dt, skin=0.1 * mat.d, steps_per_contact=t_c / dt)
+    eng.advance(int((0.05 * (ri + rj) / V + 3.0 * t_c) / dt))
+    ev = eng.take_events()
+    assert ev[0] == 1 and ev[1] == 1
+    assert ev[3] * dt == pytest.approx(t_c, rel=5e-3)
+    order = np.argsort(eng.ids)
+    vel = eng.velocities()[order]
+    assert (vel[1, 0] - vel[0, 0]) / V == pytest.approx(e_pair, rel=5e-3)
+    assert e_pair == pytest.approx({2.0: 0.799, 3.0: 0.672}[ratio], abs=1e-3)
+    p = eng.mass[order] @ vel
+    assert np.all(np.abs(p) <= 1e-15 * mi * V)
