@@ -185,35 +185,55 @@ def test_the_engine_refuses_a_step_that_cannot_integrate_a_dense_contact():
     Engine(st, ContactParams.from_material(mat), dt=mat.contact_time / 100, skin=0.1 * mat.d)
 
 
-@pytest.mark.parametrize("ratio", [2.0, 3.0])
-def test_unequal_spheres_follow_the_closed_form_with_their_own_reduced_mass(ratio):
-    """Spheres of radii r and r/ratio (one density) collide head-on: the LSD of conventions §1 with the pair's
-    m_eff = m_i m_j/(m_i + m_j) and the material's one η_n. Its damping ratio β = η_n/(2√(k m_eff)) grows as
-    m_eff falls, so the pair restitutes less than the material's e (e = 0.9: 0.799 at ratio 2, 0.672 at
-    ratio 3) and the contact lasts t_c = π (k/m_eff − η_n²/(4 m_eff²))^(−1/2); both within 0.5 % at 100
-    steps of it (the contact's end falls between steps, an error of first order in Δt that grows with β),
-    and the momentum is kept to rounding."""
-    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
+@pytest.mark.parametrize("ratio,e", [(2.0, 0.9), (3.0, 0.9), (5.0, 0.7), (3.0, 0.3)])
+def test_unequal_spheres_restitute_e_in_their_own_contact_time(ratio, e):
+    """Spheres of radii r and r/ratio (one density) collide head-on: every pair's dashpot is the material
+    pair's scaled to its own reduced mass m_eff = m_i m_j/(m_i + m_j) (η = η_n √(m_eff/(m/2)), the same
+    damping ratio β), so the pair restitutes the material's e and its contact lasts
+    t_c √(m_eff/(m/2)) = √(m_eff (π² + ln² e)/k), both within 0.5 % at 100 steps of it (the contact's end
+    falls between steps, an error of first order in Δt), with the momentum kept to rounding. With one η_n
+    for every pair the lighter pair's β would be larger: e = 0.9 would give 0.799 at ratio 2 and e = 0.7
+    0.0018 at ratio 5."""
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=e)
     ri, rj = 0.5 * mat.d, 0.5 * mat.d / ratio
     mi, mj = mat.rho * 4.0 / 3.0 * math.pi * ri**3, mat.rho * 4.0 / 3.0 * math.pi * rj**3
     m_eff = mi * mj / (mi + mj)
-    t_c = math.pi / math.sqrt(mat.k / m_eff - mat.eta_n**2 / (4.0 * m_eff**2))
-    beta = mat.eta_n / (2.0 * math.sqrt(mat.k * m_eff))
-    e_pair = math.exp(-math.pi * beta / math.sqrt(1.0 - beta**2))
+    t_c = math.sqrt(m_eff * (math.pi**2 + math.log(e) ** 2) / mat.k)
+    assert t_c == pytest.approx(mat.contact_time * math.sqrt(m_eff / mat.m_eff), rel=1e-12)
     L, V = 12 * mat.d, 0.5
     gap = 1.05 * (ri + rj)
     x = np.array([[0.5 * L - gap, 0.5 * L, 0.5 * L], [0.5 * L, 0.5 * L, 0.5 * L]])
     v = np.array([[V * mj / (mi + mj), 0.0, 0.0], [-V * mi / (mi + mj), 0.0, 0.0]])  # zero total momentum
     st = State(x=x, v=v, radius=[ri, rj], mass=[mi, mj], box=np.full(3, L))
     dt = t_c / 100.0
-    eng = Engine(st, ContactParams.from_material(mat), dt=dt, skin=0.1 * mat.d, steps_per_contact=t_c / dt)
+    # the Lees–Edwards kernels at γ̇ = 0 (the periodic result bit for bit) tally the dissipation
+    eng = Engine(st, ContactParams.from_material(mat), dt=dt, skin=0.1 * mat.d, steps_per_contact=t_c / dt,
+                 lees_edwards=True)
     eng.advance(int((0.05 * (ri + rj) / V + 3.0 * t_c) / dt))
     ev = eng.take_events()
     assert ev[0] == 1 and ev[1] == 1
     assert ev[3] * dt == pytest.approx(t_c, rel=5e-3)
     order = np.argsort(eng.ids)
     vel = eng.velocities()[order]
-    assert (vel[1, 0] - vel[0, 0]) / V == pytest.approx(e_pair, rel=5e-3)
-    assert e_pair == pytest.approx({2.0: 0.799, 3.0: 0.672}[ratio], abs=1e-3)
+    assert (vel[1, 0] - vel[0, 0]) / V == pytest.approx(e, rel=5e-3)
     p = eng.mass[order] @ vel
     assert np.all(np.abs(p) <= 1e-15 * mi * V)
+    # the dissipation tally is the energy the pair lost
+    lost = 0.5 * m_eff * V**2 * (1.0 - ((vel[1, 0] - vel[0, 0]) / V) ** 2)
+    assert eng.take_dissipation()[0] == pytest.approx(lost, rel=2e-3)
+
+
+def test_particles_of_one_mass_other_than_the_material_s_restitute_e():
+    """A state of identical spheres lighter than the material's (another density): their pair's dashpot is
+    scaled to their reduced mass, so they restitute e and not the 0.5 that the material's η_n would give."""
+    mat = Material(d=1e-3, rho=2500.0, k=1e3, e=0.8)
+    r = 0.5 * mat.d
+    m = 0.25 * mat.mass
+    L, V = 12 * mat.d, 0.5
+    x = np.array([[0.5 * L - 2.1 * r, 0.5 * L, 0.5 * L], [0.5 * L, 0.5 * L, 0.5 * L]])
+    st = State(x=x, v=np.array([[0.5 * V, 0, 0], [-0.5 * V, 0, 0]]), radius=[r, r], mass=[m, m], box=np.full(3, L))
+    t_c = mat.contact_time * 0.5
+    eng = Engine(st, ContactParams.from_material(mat), dt=t_c / 100, skin=0.1 * mat.d, steps_per_contact=100.0)
+    eng.advance(int((0.1 * r / V + 3.0 * t_c) / (t_c / 100)))
+    vel = eng.velocities()[np.argsort(eng.ids)]
+    assert (vel[1, 0] - vel[0, 0]) / V == pytest.approx(0.8, rel=5e-3)

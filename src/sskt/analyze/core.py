@@ -405,7 +405,7 @@ class _Loop:
         mat = self.material
         row, pairs = measure(p, k=mat.k, eta_n=mat.eta_n, shear_rate=rate,
                              frictional=mat.mu > 0, d=mat.d, rho=mat.rho,
-                             clip_attractive=bool(self.law.get("clip_attractive", False)))
+                             clip_attractive=bool(self.law.get("clip_attractive", False)), m_eff=mat.m_eff)
         row["t"] = t
         if abs(rate) > 0:
             row["strain"] = rate * t

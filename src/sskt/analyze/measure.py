@@ -28,6 +28,7 @@ import numpy as np
 
 from ..dem.engine import quantity as qs
 from ..dem.engine import specialize
+from ..dem.engine.contact import ContactParams, pair_damping
 from ..dem.engine.partition import build_half_list, build_list_brute, cell_buffers, cell_sort
 from ..dem.engine.state import State
 from .reader import Frame, TrajectoryError
@@ -265,10 +266,12 @@ def contact_list(p: Particles) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
 
 
 def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, frictional: bool, d: float, rho: float,
-            clip_attractive: bool = False) -> tuple[dict, np.ndarray]:
+            clip_attractive: bool = False, m_eff: float | None = None) -> tuple[dict, np.ndarray]:
     """Instantaneous quantities of one frame (module docstring) and its contact pairs (indices, i < j).
 
-    k [N/m], η_n [kg/s]: the LSD normal law; γ̇ [1/s]: the streaming profile's rate; d [m], ρ [kg/m^3]
+    k [N/m], η_n [kg/s]: the LSD normal law, η_n for a pair of reduced mass ``m_eff`` [kg] and scaled
+    to each pair's own as the engine does (:func:`sskt.dem.engine.contact.pair_damping`; None: η_n for
+    every pair); γ̇ [1/s]: the streaming profile's rate; d [m], ρ [kg/m^3]
     for the reduced columns. Columns the frame cannot give are left out.
     """
     n = p.n
@@ -282,7 +285,8 @@ def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, friction
     kin = qs.kinetic_sums(xs, vs, zeros, 1.0 / ms, ms, 0.0, shear_rate, p.box[1], chunk_lo).sum(axis=0)
     ws = zeros if p.omega is None else np.ascontiguousarray(p.omega[order])
     hist = np.zeros((2, 1))  # no spring history in a frame: the frictionless law
-    law = (float(k), float(eta_n), bool(clip_attractive), 0.0, 0.0, 0.0)
+    scale, g = pair_damping(ContactParams(float(k), float(eta_n), bool(clip_attractive), m_eff), 1.0 / ms)
+    law = (float(k), float(eta_n) * scale, bool(clip_attractive), 0.0, 0.0, 0.0, g, 1.0 / ms)
     con = specialize.call(qs.contact_sums, True, False, xs, vs, ws, rs, p.box, shear_rate, p.offset, nbj, off,
                           hist, law, chunk_lo).sum(axis=0)
     spin = None

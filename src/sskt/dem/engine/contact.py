@@ -6,7 +6,8 @@ kernel (force loop, measurements, tests) evaluates contacts through :func:`lsd_n
 
 .. math:: F_n = k\\,\\xi + \\eta_n\\,\\dot\\xi , \\qquad E_{el} = \\tfrac12 k \\xi^2
 
-with η_n from (k, e) as in :attr:`sskt.Material.eta_n`. By default F_n is *not* clipped, so a
+with η_n from (k, e) as in :attr:`sskt.Material.eta_n` for the material's pair of identical spheres and,
+for a pair of other reduced mass, scaled to it (:func:`pair_damping`, conventions §1). By default F_n is *not* clipped, so a
 binary contact lasts exactly t_c and restitutes exactly e. With ``clip_attractive`` the force is
 set to max(F_n, 0): the force ends where it reaches 0, before the overlap does, and the contact
 restitutes more than e, by a margin that grows as e falls (:func:`clipped_binary_collision`: 0.718 at
@@ -18,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from numba import njit
 
 from ...theory.material import Material
@@ -32,19 +34,48 @@ class ContactParams:
     k : float [N/m]
         Normal spring stiffness.
     eta_n : float [kg/s]
-        Normal dashpot coefficient.
+        Normal dashpot coefficient of a pair of reduced mass ``m_eff``.
     clip_attractive : bool
         Clip the (attractive) negative normal force to zero.
+    m_eff : float or None [kg]
+        The reduced mass ``eta_n`` is given for. A pair of other reduced mass m gets
+        η_n √(m/m_eff): the same damping ratio β = η/(2√(k m)), so every pair restitutes the same e
+        (:func:`pair_damping_scale`). None: ``eta_n`` for every pair.
     """
 
     k: float
     eta_n: float
     clip_attractive: bool = False
+    m_eff: float | None = None
 
     @classmethod
     def from_material(cls, material: Material, clip_attractive: bool = False) -> "ContactParams":
-        """LSD parameters of identical spheres of ``material`` (η_n from k and e, Eq. 3.4)."""
-        return cls(k=material.k, eta_n=material.eta_n, clip_attractive=bool(clip_attractive))
+        """LSD parameters of ``material`` (η_n from k and e for its pair of identical spheres, Eq. 3.4;
+        other pairs with the same damping ratio)."""
+        return cls(k=material.k, eta_n=material.eta_n, clip_attractive=bool(clip_attractive), m_eff=material.m_eff)
+
+
+def pair_damping(params: ContactParams, inv_mass) -> tuple[float, float]:
+    """How the kernels scale the dashpots (η_n, and η_t with it) of a run whose particles have the inverse
+    masses ``inv_mass`` [1/kg]: (scale, g). With ``g`` = 0 every pair's dashpots are ``scale`` times the
+    given ones (particles of one mass; scale 1 for the mass ``params.m_eff`` is given for); with g > 0 a
+    pair's scale is :func:`pair_damping_scale` (g, 1/m_i, 1/m_j), so that every pair has the damping
+    ratio, restitution and contact duration (in units of its own √(m/k)) of the material's pair."""
+    inv_mass = np.asarray(inv_mass, dtype=float)
+    if params.m_eff is None or inv_mass.size == 0:
+        return 1.0, 0.0
+    lo, hi = float(inv_mass.min()), float(inv_mass.max())
+    if lo == hi:
+        m_pair = 0.5 / lo
+        return (1.0 if m_pair == params.m_eff else math.sqrt(m_pair / params.m_eff)), 0.0
+    return 1.0, 1.0 / params.m_eff
+
+
+@njit(inline="always", cache=True)
+def pair_damping_scale(g: float, inv_mi: float, inv_mj: float) -> float:
+    """√(m/m_eff) for a pair of reduced mass m = 1/(1/m_i + 1/m_j), with g = 1/m_eff [1/kg]: the factor on
+    the material pair's η_n (and η_t) that keeps the pair's damping ratio β = η/(2√(k m))."""
+    return math.sqrt(g / (inv_mi + inv_mj))
 
 
 @njit(inline="always", cache=True)

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..._validate import ParameterError, RunError
 from . import guard, quantity, simulate, specialize
-from .contact import ContactParams
+from .contact import ContactParams, pair_damping
 from .friction import FrictionParams, sphere_inertia
 from .lees_edwards import offset_at
 from .partition import (ACTIVE_ABOVE, HIST_FIELDS, HIST_FIELDS_FRICTION, HIST_SPRING, INACTIVE, cell_buffers,
@@ -103,6 +103,8 @@ class Engine:
         self.radius = state.radius.copy()
         self.mass = state.mass.copy()
         self.inv_mass = 1.0 / self.mass
+        #: (scale, g) of the dashpots (:func:`sskt.dem.engine.contact.pair_damping`)
+        self.damping = pair_damping(params, self.inv_mass)
         self.ids = state.ids.copy()
         self.v = state.v.copy() if state.v_half is None else state.v_half.copy()
         self.f = np.zeros((n, 3)) if state.force is None else state.force.copy()
@@ -251,10 +253,14 @@ class Engine:
         return int(sum(a.nbytes for a in vars(self).values() if isinstance(a, np.ndarray)))
 
     def _law(self) -> tuple:
-        """(k, η_n, clip, μ, k_t, η_t) as the kernels take it."""
+        """(k, η_n, clip, μ, k_t, η_t, g, 1/m) as the kernels take it: the dashpots of the particles' pair
+        when they all have one mass, or g > 0 and each pair's scaled in the kernels
+        (:func:`sskt.dem.engine.contact.pair_damping`)."""
         p, fr = self.params, self.friction
         mu, k_t, eta_t = (fr.mu, fr.k_t, fr.eta_t) if fr is not None else (0.0, 0.0, 0.0)
-        return (float(p.k), float(p.eta_n), bool(p.clip_attractive), float(mu), float(k_t), float(eta_t))
+        scale, g = self.damping
+        return (float(p.k), float(p.eta_n) * scale, bool(p.clip_attractive), float(mu), float(k_t),
+                float(eta_t) * scale, float(g), self.inv_mass)
 
     @property
     def _track(self) -> bool:

@@ -139,16 +139,19 @@ def contact_problem(params, friction, mass_min: float, dt: float) -> str | None:
     for name, val in values.items():
         if not (math.isfinite(val) and val >= 0.0):
             return f"contact parameter {name} = {val!r} must be finite and >= 0"
-    w, d = normal_rates(params.k, params.eta_n, mass_min, dt)
+    # the lightest pair's dashpots: scaled with its reduced mass (sskt.dem.engine.contact.pair_damping)
+    m_ref = getattr(params, "m_eff", None)
+    scale = 1.0 if m_ref is None else math.sqrt(0.5 * mass_min / m_ref)
+    w, d = normal_rates(params.k, params.eta_n * scale, mass_min, dt)
     if not resolves(w, d):
-        return (f"the normal contact k = {params.k:.4g} N/m, eta_n = {params.eta_n:.4g} kg/s turns {w:.3g} rad and its "
+        return (f"the normal contact k = {params.k:.4g} N/m, eta_n = {params.eta_n * scale:.4g} kg/s turns {w:.3g} rad and its "
                 f"dashpot damps {d:.3g} of a pair's relative velocity per step of {dt:.4g} s: the step does not integrate "
                 f"it stably {MANY_CONTACTS}; lower the time step")
     if friction is not None and friction.mu > 0:
-        w_t, w_d = tangential_rates(friction.k_t, friction.eta_t, mass_min, dt)
+        w_t, w_d = tangential_rates(friction.k_t, friction.eta_t * scale, mass_min, dt)
         if not resolves(w_t, w_d):
             return (f"the tangential spring k_t = {friction.k_t:.4g} N/m turns {w_t:.3g} rad and its dashpot "
-                    f"eta_t = {friction.eta_t:.4g} kg/s damps {w_d:.3g} per step of {dt:.4g} s: the step does not "
+                    f"eta_t = {friction.eta_t * scale:.4g} kg/s damps {w_d:.3g} per step of {dt:.4g} s: the step does not "
                     f"integrate them stably {MANY_CONTACTS}; lower k_t or eta_t or the time step")
     return None
 

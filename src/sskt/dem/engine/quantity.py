@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit, prange
 
 from ...theory.scales import reduced_pressure, reduced_shear_stress, reduced_temperature
-from .contact import lsd_normal
+from .contact import lsd_normal, pair_damping_scale
 from .lees_edwards import pair_separation
 from .partition import HIST_SLIDING, HIST_SPRING
 from .simulate import contact_point_velocity
@@ -118,7 +118,7 @@ spin_sums_serial = serial_twin(spin_sums)
 def _contact_chunk(c, le, fric, x, vp, wp, radius, nbj, off, hist, law, box, offset, jump, ilx, ily, ilz, chunk_lo,
                    out):
     """Row c of :func:`contact_sums`: the sums over the contacts of chunk c's rows."""
-    k, eta_n, clip, mu, k_t, eta_t = law
+    k, eta_n, clip, mu, k_t, eta_t, g, inv_m = law
     s = np.zeros(CONTACT_SUM_FIELDS)
     for i in range(chunk_lo[c], chunk_lo[c + 1]):
         for kk in range(off[i], off[i + 1]):
@@ -135,16 +135,22 @@ def _contact_chunk(c, le, fric, x, vp, wp, radius, nbj, off, hist, law, box, off
                 w1 = vp[i, 1] - vp[j, 1]
                 w2 = vp[i, 2] - vp[j, 2]
                 xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
-                fn, en = lsd_normal(sig - r, xi_dot, k, eta_n, clip)
+                eta_p = eta_n
+                eta_tp = eta_t
+                if g > 0.0:  # unequal masses (sskt.dem.engine.contact.pair_damping)
+                    sc = pair_damping_scale(g, inv_m[i], inv_m[j])
+                    eta_p = eta_n * sc
+                    eta_tp = eta_t * sc
+                fn, en = lsd_normal(sig - r, xi_dot, k, eta_p, clip)
                 F0, F1, F2 = fn * n0, fn * n1, fn * n2
                 if fric is not None:
                     vt0, vt1, vt2 = contact_point_velocity(wp, radius[i], radius[j], i, j, n0, n1, n2, w0, w1, w2)
                     q0 = hist[HIST_SPRING, kk]
                     q1 = hist[HIST_SPRING + 1, kk]
                     q2 = hist[HIST_SPRING + 2, kk]
-                    F0 += -k_t * q0 - eta_t * vt0
-                    F1 += -k_t * q1 - eta_t * vt1
-                    F2 += -k_t * q2 - eta_t * vt2
+                    F0 += -k_t * q0 - eta_tp * vt0
+                    F1 += -k_t * q1 - eta_tp * vt1
+                    F2 += -k_t * q2 - eta_tp * vt2
                     s[11] += 0.5 * k_t * (q0 * q0 + q1 * q1 + q2 * q2)
                     s[12] += hist[HIST_SLIDING, kk]
                 s[0] += 1.0
@@ -165,7 +171,8 @@ def _contact_chunk(c, le, fric, x, vp, wp, radius, nbj, off, hist, law, box, off
 def contact_sums(le, fric, x, vp, wp, radius, box, shear_rate, offset, nbj, off, hist, law, chunk_lo):
     """Per-chunk sums over the pairs in contact (columns :data:`CONTACT_SUM_FIELDS`), same laws as the forces.
 
-    ``nbj``/``off``/``hist`` is the engine's half list (each pair once); ``law`` = (k, η_n, clip, μ, k_t, η_t).
+    ``nbj``/``off``/``hist`` is the engine's half list (each pair once); ``law`` = (k, η_n, clip, μ, k_t,
+    η_t, g, 1/m) as for :func:`sskt.dem.engine.simulate.force_step`.
     The tangential force is −k_t ξ_t − η_t v_t from the stored (post-step) spring, which equals the
     force used, at or below the Coulomb limit.
     """

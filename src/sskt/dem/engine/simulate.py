@@ -73,7 +73,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .contact import lsd_normal
+from .contact import lsd_normal, pair_damping_scale
 from .friction import tangential_force
 from .lees_edwards import le_wrap_particle, offset_at, pair_separation
 from .prefetch import prefetch_read, prefetch_write, prefetch_write1
@@ -331,7 +331,8 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
     nbj[e])); events into ``acc_c``, ``dur_c``, dissipated energy (sheared or frictional runs) into ``diss_c``.
     ``sel`` is the pruned list (:func:`select_entries`): every entry that can touch before the next prune.
 
-    ``law`` = (k, η_n, clip, μ, k_t, η_t). The force on i (normal, plus the tangential force F_t
+    ``law`` = (k, η_n, clip, μ, k_t, η_t, g, 1/m): with g > 0 each pair's η_n and η_t are scaled by
+    :func:`sskt.dem.engine.contact.pair_damping_scale` (particles of unequal masses). The force on i (normal, plus the tangential force F_t
     when ``fric``) is added to i and subtracted from j; the torques (−r_i n) × F_t on i and
     (−r_j n) × F_t on j are written once here too. The spring in the entry's history is that of the
     (row, partner) order (:func:`sskt.dem.engine.partition.transfer_history_csr` keeps it so).
@@ -349,7 +350,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
     1 thread: the pair pass alone, on a fresh state, 6.7 ns per particle against 15.8 ns for the row
     loop; whole runs of the benchmark case, 19.6 against 27.9 ns per particle-step.
     """
-    k, eta_n, clip, mu, k_t, eta_t = law
+    k, eta_n, clip, mu, k_t, eta_t, g, inv_m = law
     nb = dur_c.shape[0]
     ilx, ily, ilz = 1.0 / box[0], 1.0 / box[1], 1.0 / box[2]
     jump = shear_rate * box[1]
@@ -400,13 +401,19 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
                 w2 = vp[i, 2] - vp[j, 2]
                 xi = sig - r
                 xi_dot = -(w0 * n0 + w1 * n1 + w2 * n2)
-                fn, _ = lsd_normal(xi, xi_dot, k, eta_n, clip)
+                eta_p = eta_n
+                eta_tp = eta_t
+                if g > 0.0:  # unequal masses: every pair with the material pair's damping ratio
+                    sc = pair_damping_scale(g, inv_m[i], inv_m[j])
+                    eta_p = eta_n * sc
+                    eta_tp = eta_t * sc
+                fn, _ = lsd_normal(xi, xi_dot, k, eta_p, clip)
                 g0 = fn * n0
                 g1 = fn * n1
                 g2 = fn * n2
                 afn = abs(fn)
                 if le is not None or fric is not None:  # sheared or frictional runs
-                    diss_c[DISS_NORMAL] += eta_n * xi_dot * xi_dot * dt
+                    diss_c[DISS_NORMAL] += eta_p * xi_dot * xi_dot * dt
                 if fric is not None:
                     ri = radius[i]
                     rj = radius[j]
@@ -420,7 +427,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
                                                            v[i, 2] - v[j, 2])
                     s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
                         hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], ut0, ut1, ut2,
-                        vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, dt)
+                        vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_tp, mu, dt)
                     hist[HIST_SPRING, kk] = s0
                     hist[HIST_SPRING + 1, kk] = s1
                     hist[HIST_SPRING + 2, kk] = s2
