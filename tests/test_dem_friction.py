@@ -374,3 +374,20 @@ def test_frictional_shear_energy_balance(poly):
         assert np.ptp(eng.radius) > 0.1 * D and np.ptp(eng.inertia) > 0
         assert np.allclose(eng.inertia, sphere_inertia(eng.mass, eng.radius), rtol=1e-15, atol=0)
         assert eng.measure()["E_rot"] > 0
+
+
+def test_cli_prints_no_steady_shear_line_for_a_periodic_frictional_run(tmp_path, capsys):
+    """A frictional gas is not sheared: `sskt dem run` prints its window means, not "steady shear: n/a"."""
+    from sskt.cli import main
+
+    case = case_from_dict({
+        "material": {"d": D, "rho": RHO, "k": 1e3, "e": 0.9, "mu": 0.3},
+        "system": {"n_particles": 200, "phi": 0.3, "seed": 3},
+        "initial": {"T_k": 1e-2},
+        "run": {"duration": 1e-3},
+    })
+    (tmp_path / "case.toml").write_text(case.to_toml())
+    rc = main(["dem", "run", str(tmp_path / "case.toml"), "--out", str(tmp_path / "o"), "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert "window means T_k" in out and "steady shear" not in out, out

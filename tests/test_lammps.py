@@ -640,3 +640,18 @@ def test_a_frictional_state_continued_on_lammps_says_its_springs_are_left_behind
     with _w.catch_warnings():
         _w.simplefilter("error")
         dem.run(frictionless, state=st0, backend="lammps", progress=False)
+
+
+@pytest.mark.lammps
+def test_cli_prints_the_steady_shear_means_of_a_sheared_lammps_run(tmp_path, capsys):
+    """A sheared LAMMPS run has no tDEM_over_tc column: `sskt dem run` prints the means it has."""
+    need_lammps()
+    from sskt.cli import main
+
+    case = _sheared_case(tmp_path, system__n_particles=200, run__strain=0.3, flow__steady_after_strain=0.1)
+    (tmp_path / "case.toml").write_text(case.to_toml())
+    rc = main(["dem", "run", str(tmp_path / "case.toml"), "--backend", "lammps", "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    line = next(ln for ln in out.splitlines() if ln.startswith("steady shear:"))
+    assert "T_star = " in line and "tDEM_over_tc" not in line, line

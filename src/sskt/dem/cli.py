@@ -80,9 +80,10 @@ def run_cmd(case_file: Path | None, out: Path | None, resume: Path | None, threa
     click.echo(f"wrote {out or resume}: {len(res.series)} samples; "
                f"{s['run']['particle_steps_per_s']:.3g} particle-steps/s; window means T_k = {m['T_k']:.4g} m^2/s^2, "
                f"T_e = {m['T_e']:.4g} m^2/s^2, p = {m['p']:.4g} Pa")
-    if m.get("T_star") is not None and "shear" in s:  # sheared run: steady reduced means ± standard errors
+    if (s.get("shear") or {}).get("shear_rate"):  # sheared run: steady reduced means ± standard errors
         e = s["stderr"]
-        names = ("T_star", "p_star", "tau_star", "tau_over_p", "tDEM_over_tc")
+        # a LAMMPS run has no tDEM_over_tc; a periodic frictional run has a shear block at rate 0
+        names = [c for c in ("T_star", "p_star", "tau_star", "tau_over_p", "tDEM_over_tc") if c in m]
         click.echo("steady shear: " + ", ".join(f"{c} = {pm(m[c], e.get(c), 4)}" for c in names)
                    + ("" if s["shear"].get("profile", {}).get("linear", True) else "; WARNING: velocity profile not linear"))
         if any(_finite(m[c]) and not _finite(e.get(c)) for c in names):
