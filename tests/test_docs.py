@@ -103,3 +103,16 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     assert (html / "conventions.html").is_file() and (html / "api" / "theory.html").is_file()
     cases = (html / "guide" / "cases.html").read_text(encoding="utf-8")
     assert "dt_per_contact" in cases and "kg/m^3" in cases  # the generated table is on the page
+
+
+def test_dem_guide_lists_every_series_column():
+    """The DEM guide's `series.csv` item names every column a built-in run writes (the pressure-tensor
+    components as "the pressure tensor")."""
+    from sskt.dem.run.columns import SERIES_COLUMNS, SHEAR_COLUMNS
+
+    text = (DOCS / "guide" / "dem.md").read_text(encoding="utf-8")
+    item = text[text.index("- `series.csv`"):text.index("- `summary.json`")]
+    words = set(re.findall(r"\w+", item))
+    missing = [c for c in SERIES_COLUMNS + SHEAR_COLUMNS if c not in words]
+    assert not missing, f"docs/guide/dem.md does not list the series columns {missing}"
+    assert "pressure tensor" in item
