@@ -112,7 +112,7 @@ def format_table(results: dict[str, dict]) -> str:
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object keyed by model and quantity")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="also write CSV/JSON and a plot here")
 def predict(d, rho, k, e, mu, phi, T_k, shear_rate, rdf, phi_c, J, models, as_json, out):
-    """Evaluate the closures of every model at one state (phi, T_k[, shear rate])."""
+    """Evaluate the closures of the models (--models) at one state (phi, T_k[, shear rate])."""
     material = Material(d=d, rho=rho, k=k, e=e, mu=mu)
     T_k = float(v.at_most("T_k", T_k, v.SI_MAX, "[m^2/s^2]"))
     shear_rate = float(v.at_most("shear_rate", shear_rate, v.SI_MAX, "[1/s]"))
