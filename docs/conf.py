@@ -13,6 +13,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "_ext"))
 
 import sskt  # noqa: E402
+import sskt.cli  # noqa: E402
+
+# the commands join the group when `sskt` starts (sskt.cli.main); the command-line page needs them all
+sskt.cli._register()
 
 project = "sskt"
 author = "sskt developers"

@@ -103,6 +103,13 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     assert (html / "conventions.html").is_file() and (html / "api" / "theory.html").is_file()
     cases = (html / "guide" / "cases.html").read_text(encoding="utf-8")
     assert "dt_per_contact" in cases and "kg/m^3" in cases  # the generated table is on the page
+    cli = (html / "cli.html").read_text(encoding="utf-8")
+    from sskt.cli import _COMMANDS
+
+    commands = ["predict"] + [c.replace("_cmd", "").replace("_", "-") for _, names in _COMMANDS for c in names]
+    commands += ["dem " + c for c in ("run", "compile", "deck", "collect", "sweep")]
+    missing = [c for c in commands if f'id="sskt-{c.replace(" ", "-")}"' not in cli]
+    assert not missing, f"the command-line page lacks the commands {missing}"
 
 
 def test_dem_guide_lists_every_series_column():
