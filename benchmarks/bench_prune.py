@@ -3,7 +3,8 @@
 The engine prunes its neighbour list to the entries that can touch before the next prune wherever
 lists last 40 steps or more (stiff particles), aiming at a prune every ``Engine.prune_steps`` steps
 (0: never). This script builds one engine per value of ``--prune-steps`` from the checkpoint of a
-finished or interrupted run (its folder holds ``case.toml`` and ``checkpoint.npz``), runs them in
+finished or interrupted run (its folder holds ``checkpoint.npz`` and ``case.resolved.toml``, as
+``sskt dem run`` writes it, or ``case.toml``, as in the reproduction's ``_dem`` cache), runs them in
 turn in bursts of ``--steps`` steps, round after round, and prints per value: ns per particle-step
 (min and median of the bursts), the median of the per-round ratios to the first value, steps per
 list build and per prune, the list entries and the kept entries per particle, and a hash of the
@@ -24,7 +25,7 @@ import numpy as np
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("run", type=Path, help="a run folder with case.toml and checkpoint.npz")
+    ap.add_argument("run", type=Path, help="a run folder with checkpoint.npz and case.resolved.toml (or case.toml)")
     ap.add_argument("--prune-steps", default="0,10", help="comma-separated values; the first is the baseline")
     ap.add_argument("--steps", type=int, default=5000, help="steps per burst (default 5000)")
     ap.add_argument("--rounds", type=int, default=8, help="bursts per value (default 8)")
@@ -42,13 +43,14 @@ def main(argv=None) -> int:
     from sskt.dem.run.case import load_case
     from sskt.dem.run.stepper import Stepper
 
-    if not (args.run / "case.toml").is_file():
-        ap.error(f"{args.run} holds no case.toml")
+    case_file = next((args.run / f for f in ("case.resolved.toml", "case.toml") if (args.run / f).is_file()), None)
+    if case_file is None:
+        ap.error(f"{args.run} holds no case.resolved.toml or case.toml: not a run folder")
     try:
         ck = checkpoint.load(args.run, None)
     except checkpoint.CheckpointError as exc:
         ap.error(str(exc))
-    case = load_case(args.run / "case.toml")
+    case = load_case(case_file)
     set_threads(args.threads)
     engines = []
     for v in values:
