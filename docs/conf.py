@@ -34,6 +34,8 @@ extensions = [
 ]
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
+# curly quotes and ellipses, but "--" stays two hyphens: option names in docstrings and --help texts
+smartquotes_action = "qe"
 root_doc = "index"
 exclude_patterns = ["_build", "README.md"]
 

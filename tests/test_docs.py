@@ -110,6 +110,7 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     commands += ["dem " + c for c in ("run", "compile", "deck", "collect", "sweep")]
     missing = [c for c in commands if f'id="sskt-{c.replace(" ", "-")}"' not in cli]
     assert not missing, f"the command-line page lacks the commands {missing}"
+    assert "instead of --material" in cli and "\u2013material" not in cli  # an option name stays as typed
 
 
 def test_dem_guide_lists_every_series_column():
