@@ -124,3 +124,12 @@ def test_dem_guide_lists_every_series_column():
     missing = [c for c in SERIES_COLUMNS + SHEAR_COLUMNS if c not in words]
     assert not missing, f"docs/guide/dem.md does not list the series columns {missing}"
     assert "pressure tensor" in item
+
+
+def test_the_skin_notes_of_a_run_point_to_a_section_the_docs_have():
+    from sskt.dem.run.common import skin_hint
+
+    dem = (DOCS / "guide" / "dem.md").read_text(encoding="utf-8")
+    for hint in (skin_hint(1000, 200, 0.1), skin_hint(10000, 10, 0.5)):
+        m = re.search(r"see '([^']+)' in the DEM guide, docs/guide/dem\.md", hint)
+        assert m and f"\n## {m.group(1)}\n" in dem, hint

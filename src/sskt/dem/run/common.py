@@ -172,10 +172,11 @@ def skin_hint(steps: int, builds: int, skin_d: float) -> str | None:
     if per_build < 12:
         return (f"note: the neighbour list was rebuilt every {per_build:.1f} steps (skin {skin_d:g} d): the "
                 "particles move far per step, and a larger [neighbor] skin is likely faster (about 0.5 d in dilute "
-                "gases; see 'Choosing the skin' in the README)")
+                "gases; see 'Choosing the skin' in the DEM guide, docs/guide/dem.md)")
     if per_build > 300 and skin_d > 0.15:
         return (f"note: the neighbour list was rebuilt only every {per_build:.0f} steps (skin {skin_d:g} d): a "
-                "smaller [neighbor] skin (0.1-0.2 d) is likely faster (see 'Choosing the skin' in the README)")
+                "smaller [neighbor] skin (0.1-0.2 d) is likely faster (see 'Choosing the skin' in the DEM guide, "
+                "docs/guide/dem.md)")
     return None
 
 
