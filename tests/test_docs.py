@@ -103,3 +103,33 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     assert (html / "conventions.html").is_file() and (html / "api" / "theory.html").is_file()
     cases = (html / "guide" / "cases.html").read_text(encoding="utf-8")
     assert "dt_per_contact" in cases and "kg/m^3" in cases  # the generated table is on the page
+    cli = (html / "cli.html").read_text(encoding="utf-8")
+    from sskt.cli import _COMMANDS
+
+    commands = ["predict"] + [c.replace("_cmd", "").replace("_", "-") for _, names in _COMMANDS for c in names]
+    commands += ["dem " + c for c in ("run", "compile", "deck", "collect", "sweep")]
+    missing = [c for c in commands if f'id="sskt-{c.replace(" ", "-")}"' not in cli]
+    assert not missing, f"the command-line page lacks the commands {missing}"
+    assert "instead of --material" in cli and "\u2013material" not in cli  # an option name stays as typed
+
+
+def test_dem_guide_lists_every_series_column():
+    """The DEM guide's `series.csv` item names every column a built-in run writes (the pressure-tensor
+    components as "the pressure tensor")."""
+    from sskt.dem.run.columns import SERIES_COLUMNS, SHEAR_COLUMNS
+
+    text = (DOCS / "guide" / "dem.md").read_text(encoding="utf-8")
+    item = text[text.index("- `series.csv`"):text.index("- `summary.json`")]
+    words = set(re.findall(r"\w+", item))
+    missing = [c for c in SERIES_COLUMNS + SHEAR_COLUMNS if c not in words]
+    assert not missing, f"docs/guide/dem.md does not list the series columns {missing}"
+    assert "pressure tensor" in item
+
+
+def test_the_skin_notes_of_a_run_point_to_a_section_the_docs_have():
+    from sskt.dem.run.common import skin_hint
+
+    dem = (DOCS / "guide" / "dem.md").read_text(encoding="utf-8")
+    for hint in (skin_hint(1000, 200, 0.1), skin_hint(10000, 10, 0.5)):
+        m = re.search(r"see '([^']+)' in the DEM guide, docs/guide/dem\.md", hint)
+        assert m and f"\n## {m.group(1)}\n" in dem, hint
