@@ -472,6 +472,7 @@ def test_cli_writes_series_summary_and_comparison(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["provenance"]["sskt"] and s["input"]["frames"] == 8
     assert "too few to detect a steady state" in s["window"]["note"] and s["window"]["n_samples"] == 8
+    assert s["window"]["chosen"] == "not detected (MSER on T_k)"
     rows = json.loads((out / "comparison.json").read_text())["rows"]
     assert {r["model"] for r in rows} >= {"classical", "sskt", "sskt-corrected", "berzi-jenkins"}
     r = next(r for r in rows if r["model"] == "classical" and r["quantity"] == "p_kin")

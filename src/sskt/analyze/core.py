@@ -507,7 +507,8 @@ class _Loop:
         rate = float(np.mean(np.asarray(self.rates)[sel]))
         summary: dict = {
             "window": {"t_from": t_from, "t_to": t_to, "n_samples": int(sel.sum()),
-                       "chosen": "detected (MSER on T_k)" if detected else "given",
+                       "chosen": ("given" if not detected else "detected (MSER on T_k)" if steady
+                                  else "not detected (MSER on T_k)"),
                        **({"steady": steady} if detected else {})},
             "mean": mean, "stderr": stderr,
             "events": self.events.summary(),
