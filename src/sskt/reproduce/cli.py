@@ -37,6 +37,8 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
             click.echo("\nusage: sskt reproduce RECIPE|all [--quick|--full] [--out DIR]")
         return
     assert size in SIZES
+    if recipe != "all" and recipe not in ids:  # refused before the output folder is made
+        raise click.BadParameter(f"{recipe!r} is unknown: choose one of {', '.join(ids)} or 'all'", param_hint="RECIPE")
     from .._validate import writable_folder
 
     writable_folder(out)
@@ -49,8 +51,6 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
         if failed:  # a claim that does not hold is a result; a recipe that crashed is a failure
             raise click.ClickException(f"recipes failed: {', '.join(failed)} (see {out}/<recipe>/result.json)")
         return
-    if recipe not in ids:
-        raise click.BadParameter(f"{recipe!r} is unknown: choose one of {', '.join(ids)} or 'all'", param_hint="RECIPE")
     res = run_recipe(recipe, out, size, force=force, progress=progress, log=log, options=options, jobs=jobs)
     if recipe == "fig9":
         from .cooling import fig9_table
@@ -72,3 +72,5 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
         click.echo(f"missing: {m}")
     figs = ", ".join(f"{out}/{recipe}/{f}" for f in res.get("figures", []))
     click.echo(f"\nwrote {figs or 'no figure'} and {out}/{recipe}/result.json")
+    if res.get("status") == "error":  # as for 'all': a recipe that crashed is a failure
+        raise click.ClickException(f"recipe {recipe} failed (see {out}/{recipe}/result.json)")

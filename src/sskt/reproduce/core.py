@@ -271,7 +271,7 @@ class Context:
         case = case_from_dict(case_dict, source=tag)
         (self.out / "cases").mkdir(exist_ok=True)
         (self.out / "cases" / f"{tag}.toml").write_text(case.to_toml())
-        if not _is_cached(folder):
+        if not _is_cached(folder, self.log):
             meta = run_into_cache(case_dict, tag, folder, backend, engine=self.engine, progress=self.progress)
             self.log(_run_line(meta))
             self.dem_seconds += meta["wall_s"]
@@ -304,8 +304,49 @@ def _resolve(case_dict: dict, backend: str, cache: Path) -> tuple[str, Path, dic
     return key, folder, case_dict
 
 
-def _is_cached(folder: Path) -> bool:
-    return (folder / "series.npz").exists() and (folder / "meta.json").exists()
+#: keys of a cache entry's meta.json (:func:`run_into_cache`)
+META_KEYS = ("wall_s", "n_particles", "n_steps", "tag", "backend", "case_hash", "sskt")
+
+
+def cache_problem(folder: Path) -> str | None:
+    """What is wrong with the cache entry ``folder`` (None: it holds a finished run): ``meta.json``
+    unreadable or lacking a key, ``series.npz`` unreadable, truncated or without the time column, or
+    its columns of unequal length. (The folder's name is the key of its case, backend and engine.)"""
+    meta_path, series_path = folder / "meta.json", folder / "series.npz"
+    if not meta_path.is_file():
+        return "no meta.json"
+    if not series_path.is_file():
+        return "no series.npz"
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, ValueError) as exc:
+        return f"meta.json is unreadable ({type(exc).__name__}: {exc})"
+    if not isinstance(meta, dict) or any(k not in meta for k in META_KEYS):
+        return "meta.json lacks " + ", ".join(k for k in META_KEYS if not isinstance(meta, dict) or k not in meta)
+    try:
+        with np.load(series_path) as npz:
+            lengths = {name: npz[name].shape for name in npz.files}
+    except Exception as exc:  # noqa: BLE001  (a torn zip, a bad member: the entry is run again)
+        return f"series.npz is unreadable ({type(exc).__name__}: {exc})"
+    if "t" not in lengths:
+        return "series.npz lacks the time column t"
+    if len({shape for shape in lengths.values()}) != 1 or len(lengths["t"]) != 1:
+        return "series.npz holds columns of unequal lengths"
+    return None
+
+
+def _is_cached(folder: Path, log: Callable[[str], None] | None = None) -> bool:
+    """Whether ``folder`` holds a finished run; a damaged entry is logged and its meta.json removed, so
+    that the run is made again."""
+    if not (folder / "meta.json").exists() and not (folder / "series.npz").exists():
+        return False
+    problem = cache_problem(folder)
+    if problem is None:
+        return True
+    if log is not None:
+        log(f"    DEM cache {folder}: {problem}: run again")
+    (folder / "meta.json").unlink(missing_ok=True)
+    return False
 
 
 def _run_line(meta: dict) -> str:
@@ -390,7 +431,7 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
     todo: dict[str, tuple[dict, str, Path]] = {}
     for case_dict, tag in runs:
         key, folder, resolved = _resolve(case_dict, "builtin", cache)
-        if key not in todo and not _is_cached(folder):
+        if key not in todo and not _is_cached(folder, log):
             todo[key] = (resolved, tag, folder)
     if len(todo) <= 1:
         return 0.0

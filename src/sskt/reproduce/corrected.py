@@ -20,9 +20,13 @@ SOURCES = ("fig2b", "fig4", "fig5", "fig9", "h-exact")
 
 
 def _load(ctx: Context, rid: str) -> dict | None:
-    """The result of recipe ``rid`` (the runner has run it first if it was missing), or None."""
+    """The result of recipe ``rid`` at this size (the runner has run it first if it was missing), or None."""
     path = ctx.out.parent / rid / "result.json"
-    return json.loads(path.read_text()) if path.exists() else None
+    try:
+        res = json.loads(path.read_text()) if path.exists() else None
+    except (OSError, ValueError):
+        return None
+    return res if isinstance(res, dict) and res.get("size") == ctx.size else None  # never another size's result
 
 
 @recipe("corrected", "Every model's error against the DEM (figs 2b, 4, 5, 9, h-exact), with sskt-corrected",

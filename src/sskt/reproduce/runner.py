@@ -49,8 +49,12 @@ def _finished(out: Path, rid: str, size: str, options: dict) -> dict | None:
     path = result_path(out, rid)
     if not path.exists():
         return None
-    old = json.loads(path.read_text())
-    if old.get("size") == size and old.get("status") != "error" and old.get("options", {}) == options:
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):  # torn or foreign: the recipe runs again and replaces it
+        return None
+    if (isinstance(old, dict) and old.get("size") == size and old.get("status") != "error"
+            and old.get("options", {}) == options):
         return old
     return None
 
@@ -79,8 +83,8 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
         log(f"{rid}: done already ({path}), skipped")
         return old
     rec = RECIPES[rid]
-    for need in rec.needs:  # the recipes whose result.json this one reads, run first where missing
-        if not result_path(out, need).exists():
+    for need in rec.needs:  # the recipes whose result.json this one reads, run first unless finished at this size
+        if _finished(out, need, size, options) is None:
             run_recipe(need, out, size, log=log, engine=engine, options=options, jobs=jobs)
     ctx = Context(out=out / rid, size=size, cache=out / "_dem", progress=progress, log=log, engine=engine, options=options)
     log(f"{rid}: {rec.title} [{size}]")
