@@ -68,3 +68,62 @@ def test_ctrl_c_stops_the_workers_and_leaves_no_semaphore(tmp_path):
     assert proc.returncode == 130, err
     assert "unfinished [0, 1]" in out
     assert "leaked" not in err, err
+
+
+SLOW_IMPORT = '''
+import os
+import time
+from pathlib import Path
+
+# a worker importing this (as it unpickles the task) waits here, in its start-up, until told to go on
+HERE = Path(__file__).parent
+if os.environ.get("SSKT_TEST_WORKER"):
+    (HERE / f"importing.{os.getpid()}").touch()
+    while not (HERE / "go").exists():
+        time.sleep(0.05)
+
+
+def task(i):
+    return i * 10
+'''
+
+SLOW_MAIN = '''
+import os
+import sys
+
+sys.path.insert(0, {folder!r})
+from slow_import import task
+
+from sskt.dem.run.workers import run_in_workers
+
+if __name__ == "__main__":
+    os.environ["SSKT_TEST_WORKER"] = "1"  # the spawned workers inherit it; this process has imported already
+    results = {{}}
+    run_in_workers(task, [(i,) for i in range(2)], 1, lambda i, result, error: results.update({{i: (result, error)}}))
+    print("results", sorted(results.items()))
+'''
+
+
+def test_ctrl_c_reaching_a_worker_while_it_starts_does_not_end_it(tmp_path):
+    """Ctrl-C goes to the whole process group; a worker still importing when it comes ignores it."""
+    (tmp_path / "slow_import.py").write_text(SLOW_IMPORT)
+    script = tmp_path / "main.py"
+    script.write_text(SLOW_MAIN.format(folder=str(tmp_path)))
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, preexec_fn=_default_sigint)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob("importing.*")):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the worker did not start"
+            time.sleep(0.05)
+        worker = int(next(tmp_path.glob("importing.*")).suffix[1:])
+        os.kill(worker, signal.SIGINT)  # the worker's share of a Ctrl-C, while it is starting
+        (tmp_path / "go").touch()
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert proc.returncode == 0, err
+    assert "results [(0, (0, None)), (1, (10, None))]" in out

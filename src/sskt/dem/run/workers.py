@@ -18,6 +18,7 @@ leave a corrupt cache behind.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import ctypes
 import ctypes.util
 import multiprocessing
@@ -111,6 +112,25 @@ def _init_worker(parent_pid: int | None = None) -> None:
         _die_with_parent(parent_pid)
 
 
+@contextlib.contextmanager
+def _ctrl_c_held():
+    """Hold Ctrl-C back (block SIGINT in this thread) meanwhile; a Ctrl-C that came is handled after.
+
+    The pool starts its workers while a task is submitted. A spawned process inherits the blocked
+    signal, so a Ctrl-C sent to the whole process group while a worker is still importing (before
+    :func:`_init_worker` has it ignore SIGINT) does not end it with a traceback: the parent alone
+    handles it.
+    """
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
                    on_done: Callable[[int, Any, BaseException | None], None],
                    on_interrupt: Callable[[list[int]], None] | None = None) -> None:
@@ -133,7 +153,8 @@ def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
     futures: dict[cf.Future, int] = {}
     try:
         for i, args in enumerate(tasks):
-            futures[pool.submit(_run_task, fn, args)] = i
+            with _ctrl_c_held():  # a worker started here ignores Ctrl-C from its first instruction
+                futures[pool.submit(_run_task, fn, args)] = i
         for fut in cf.as_completed(futures):
             i = futures[fut]
             try:
