@@ -21,8 +21,11 @@ A sweep file (TOML)::
 Every grid point is validated before anything runs. A case is *finished* when its folder holds a
 ``summary.json`` and a ``case.resolved.toml`` equal to the resolved case; finished cases are skipped, so an
 interrupted sweep (Ctrl-C, a killed job) is continued by running the same command again: cases
-that were running restart from their beginning. A failing case is recorded (status ``failed``
-and its error) and does not stop the others. ``summary.csv`` is rewritten after every case: one
+that were running resume from their newest checkpoint (``[output] checkpoint_every``), or restart
+from their beginning where they wrote none. A failing case is recorded (status ``failed`` and its
+error) and does not stop the others. One sweep at a time writes a folder (it holds the folder's
+``.sskt.lock``), and a case folder holding the finished run of another case (after an edit of
+``[base]``, say) is refused before anything runs rather than overwritten. ``summary.csv`` is rewritten after every case: one
 row per grid point with its id, status, grid values and every summary value.
 """
 
@@ -45,6 +48,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..._validate import ParameterError, read_toml, writable_folder
 from .case import Case, case_from_dict
+from .files import FolderBusy, FolderLock
 from .init import packing_grid_bytes
 from .limits import check_run
 from .workers import run_in_workers, threads_per_worker
@@ -205,8 +209,31 @@ def _physics(case: Case) -> dict:
     return d
 
 
+def _other_finished_case(point: SweepPoint) -> str | None:
+    """What differs between this point's case and the finished run of another case its folder holds
+    (None: the folder holds no finished run, or one of this case)."""
+    summ, case_file = point.folder / "summary.json", point.folder / "case.resolved.toml"
+    if not (summ.is_file() and case_file.is_file()):
+        return None
+    try:
+        json.loads(summ.read_text())
+        recorded = case_from_dict(tomllib.loads(case_file.read_text()))
+    except Exception:  # noqa: BLE001  (not a readable finished run: nothing to keep)
+        return None
+    from .checkpoint import case_difference
+
+    diff = case_difference(point.case, recorded)
+    return "; ".join(diff[:3]) + (f" and {len(diff) - 3} more" if len(diff) > 3 else "") if diff else None
+
+
 def run_point(case_toml: str, folder: str, backend: str, np: int) -> dict:
-    """Run one case in a worker process; returns its summary (default runner)."""
+    """Run one case in a worker process; returns its summary (default runner).
+
+    A built-in run interrupted before (its folder holds a checkpoint of this case) resumes from its
+    newest good checkpoint, ending with the files of the uninterrupted run; without a usable one
+    the case runs from its beginning.
+    """
+    from .checkpoint import CURRENT, PREVIOUS, CheckpointError
     from .runner import run as dem_run  # the engine entry point, imported in the worker
 
     case = case_from_dict(tomllib.loads(case_toml))
@@ -215,6 +242,14 @@ def run_point(case_toml: str, folder: str, backend: str, np: int) -> dict:
     if backend != "builtin":
         kwargs["backend"] = backend
         kwargs["backend_options"] = {"np": np}
+    out = Path(folder)
+    if backend == "builtin" and (out / "case.resolved.toml").is_file() and \
+            ((out / CURRENT).is_file() or (out / PREVIOUS).is_file()):
+        try:
+            result = dem_run(case, resume=out, threads=case.neighbor.threads or None, **kwargs)
+            return dict(result.summary)
+        except (CheckpointError, ParameterError):  # no good checkpoint of this case: from the beginning
+            pass
     result = dem_run(case, **kwargs)
     return dict(result.summary)
 
@@ -320,6 +355,26 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
         except ParameterError as exc:
             raise ParameterError(f"{spec.source}: {exc}") from None
     writable_folder(spec.folder, f"{spec.source}: [sweep] folder")
+    try:  # two sweeps writing one folder would run the same cases and overwrite each other's table
+        lock = FolderLock(spec.folder)
+    except FolderBusy as exc:
+        holder = re.search(r"\(pid (\d+)\)", str(exc))
+        raise FolderBusy(f"{spec.source}: [sweep] folder {spec.folder} is in use by another sweep"
+                         f"{f' (pid {holder.group(1)})' if holder else ''}: wait for it to end, or set another "
+                         "[sweep] folder") from None
+    try:
+        return _run_locked(spec, points, workers, runner, echo)
+    finally:
+        lock.release()
+
+
+def _run_locked(spec: SweepSpec, points: list[SweepPoint], workers: int, runner: Callable[..., dict] | None,
+                echo: Callable[[str], None]) -> list[dict]:
+    for p in points:  # a finished run of another case (an edited [base], another sweep) is not overwritten
+        diff = _other_finished_case(p)
+        if diff is not None:
+            raise ParameterError(f"{spec.source} [grid] point {p.case_id}: {p.folder} holds the finished run of "
+                                 f"another case (this sweep vs that run: {diff}): move it away, or set another [sweep] folder")
     table = spec.folder / "summary.csv"
     runner = runner or run_point
     status: dict[str, dict] = {}
