@@ -123,3 +123,20 @@ def test_cli_an_unknown_recipe_makes_no_folder(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "fig99" in err and "fig1" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_cli_a_second_reproduction_into_a_busy_out_is_refused(tmp_path, capsys):
+    from sskt.cli import main
+    from sskt.dem.run.files import FolderLock
+
+    out = tmp_path / "o"
+    out.mkdir()
+    lock = FolderLock(out)  # a reproduction running there
+    try:
+        rc = main(["reproduce", "fig1", "--tiny", "--out", str(out)])
+        err = capsys.readouterr().err
+    finally:
+        lock.release()
+    assert rc == 1, err
+    assert len(err.strip().splitlines()) == 1 and "--out" in err and "another sskt reproduce" in err, err
+    assert not (out / "fig1").exists()

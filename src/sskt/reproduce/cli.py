@@ -26,8 +26,7 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
     """Run a recipe (fig1 ... fig9, table2, h-exact, corrected) or 'all', writing figures, CSVs, cases,
     result.json, and for 'all' the report (report.html, report.md) with one row per claim of the paper."""
     from .core import RECIPES
-    from .report import claims_text
-    from .runner import recipe_ids, run_all, run_recipe
+    from .runner import recipe_ids
 
     ids = recipe_ids()
     if list_ or recipe is None:
@@ -42,6 +41,25 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
     from .._validate import writable_folder
 
     writable_folder(out)
+    from ..dem.run.files import FolderBusy, FolderLock
+
+    try:  # two reproductions in one OUT would make the same DEM runs and write the same result.json
+        lock = FolderLock(out)
+    except FolderBusy as exc:
+        holder = exc.args[0].partition("(pid ")[2].partition(")")[0]
+        raise FolderBusy(f"--out {out} is in use by another sskt reproduce{f' (pid {holder})' if holder else ''}: "
+                         "wait for it to end, or choose another --out") from None
+    try:
+        _run(recipe, ids, size, out, force, progress, g0, jobs)
+    finally:
+        lock.release()
+
+
+def _run(recipe, ids, size, out, force, progress, g0, jobs):
+    """The recipe (or all of them) into ``out``, which this process holds."""
+    from .report import claims_text
+    from .runner import run_all, run_recipe
+
     log = lambda msg: click.echo(msg, err=True)  # noqa: E731  (progress on stderr, tables on stdout)
     options = {"g0": g0} if g0 else {}
     if recipe == "all":
