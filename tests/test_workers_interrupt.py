@@ -127,3 +127,43 @@ def test_ctrl_c_reaching_a_worker_while_it_starts_does_not_end_it(tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert proc.returncode == 0, err
     assert "results [(0, (0, None)), (1, (10, None))]" in out
+
+
+DYING_TASK = '''
+import os
+import signal
+import time
+
+
+def task(i):
+    if i == 1:
+        os.kill(os.getpid(), signal.SIGKILL)  # as the kernel's out-of-memory killer does
+    time.sleep(0.2)
+    return i * 10
+'''
+
+DYING_MAIN = '''
+import sys
+
+sys.path.insert(0, {folder!r})
+from dying_task import task
+
+from sskt.dem.run.workers import run_in_workers
+
+if __name__ == "__main__":
+    results = {{}}
+    run_in_workers(task, [(i,) for i in range(5)], 2, lambda i, result, error: results.update({{i: (result, error)}}))
+    for i, (result, error) in sorted(results.items()):
+        print(i, result, type(error).__name__ if error else None, error or "")
+'''
+
+
+def test_a_worker_that_dies_fails_its_own_task_alone(tmp_path):
+    (tmp_path / "dying_task.py").write_text(DYING_TASK)
+    script = tmp_path / "main.py"
+    script.write_text(DYING_MAIN.format(folder=str(tmp_path)))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0] == "0 0 None " and lines[2:] == ["2 20 None ", "3 30 None ", "4 40 None "], proc.stdout
+    assert lines[1].startswith("1 None WorkerDied") and "SIGKILL" in lines[1], proc.stdout

@@ -3,7 +3,10 @@
 The workers are spawned, not forked (no Numba thread pool or MPI state copied into them), ignore
 Ctrl-C (the parent handles it, and SIGTERM alike: it notes what was unfinished, stops its own workers
 and re-raises; they hold no named semaphore then, so none is left behind),
-and each task's outcome reaches the parent as it ends, in the order the tasks end.
+and each task's outcome reaches the parent as it ends, in the order the tasks end. Each worker is a
+process of its own running one task at a time (an executor of one, fed by a dispatching thread), so
+a worker that dies (the out-of-memory killer, a crash) fails its own task alone and is replaced; the
+other tasks go on.
 
 A worker is stopped with SIGTERM, by the parent or, when the parent dies (even by SIGKILL), by the
 kernel (Linux's ``PR_SET_PDEATHSIG``; elsewhere a thread that watches the parent's pid). A task it
@@ -18,9 +21,9 @@ leave a corrupt cache behind.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
 import ctypes
 import ctypes.util
+import functools
 import multiprocessing
 import os
 import signal
@@ -112,23 +115,56 @@ def _init_worker(parent_pid: int | None = None) -> None:
         _die_with_parent(parent_pid)
 
 
-@contextlib.contextmanager
-def _ctrl_c_held():
-    """Hold Ctrl-C back (block SIGINT in this thread) meanwhile; a Ctrl-C that came is handled after.
+class WorkerDied(RuntimeError):
+    """The worker process running a task ended without a result (killed, out of memory, a crash)."""
 
-    The pool starts its workers while a task is submitted. A spawned process inherits the blocked
-    signal, so a Ctrl-C sent to the whole process group while a worker is still importing (before
-    :func:`_init_worker` has it ignore SIGINT) does not end it with a traceback: the parent alone
-    handles it.
-    """
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+def _how_it_ended(proc) -> str:
+    """How a dead worker process ended, in words."""
+    code = None
+    if proc is not None:
+        proc.join(timeout=STOP_GRACE_S)
+        code = proc.exitcode
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"killed by {name}" + (", out of memory?" if code == -signal.SIGKILL else "")
+    return f"exit code {code}" if code is not None else "ended"
+
+
+class _Slot:
+    """One worker process (an executor of one) running one task at a time; a new one after it dies."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.pool: cf.ProcessPoolExecutor | None = None
+        self.proc = None  # its process, once started
+        self.task: int | None = None  # the task it runs (None: free)
+        self.dead: list = []  # executors whose process died, shut down at the end
+
+    def start(self) -> None:
+        """Start its process, from the main thread, with Ctrl-C blocked meanwhile: a spawned process
+        inherits the main thread's blocked signals (not another thread's), so a Ctrl-C sent to the
+        process group while the worker still imports, before :func:`_init_worker` has it ignore
+        SIGINT, does not end it with a traceback. The parent alone handles it."""
+        pool = cf.ProcessPoolExecutor(max_workers=1, mp_context=self.ctx, initializer=_init_worker,
+                                      initargs=(os.getpid(),))
+        blocked = hasattr(signal, "pthread_sigmask")
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if blocked else None
+        try:
+            pool.submit(int)  # the pool starts its process now; the tasks then go to that one
+            self.proc = next(iter((getattr(pool, "_processes", None) or {}).values()), None)
+            self.pool = pool
+        finally:
+            if blocked:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+    def submit(self, fn: Callable[..., Any], args: tuple, i: int) -> cf.Future:
+        fut = self.pool.submit(_run_task, fn, args)
+        self.task = i
+        return fut
 
 
 def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
@@ -137,44 +173,133 @@ def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
     """Call ``fn(*task)`` for every task of ``tasks`` in ``workers`` spawned processes, started in the
     order given; ``i`` below is a task's place in that order.
 
-    ``tasks`` may be a generator: each task is handed to the workers as soon as it is drawn, so work
-    done between two tasks (compiling the kernels the next ones need, say) overlaps the runs already
-    handed out. ``fn`` must be picklable (a module-level function). ``on_done(i, result, None)`` or
-    ``on_done(i, None, error)`` is called in this process as each task ends (a task that raised, or
-    whose worker died, does not stop the others). On Ctrl-C (or SIGTERM made an interruption:
-    :class:`sskt._signals.Terminated`), ``on_interrupt`` gets the places of the tasks that had not
-    ended; on an interruption, or an error raised while drawing tasks, the workers are stopped (their
-    tasks interrupted as by Ctrl-C, within :data:`STOP_GRACE_S` s, else killed) and the exception
-    raised again. The workers end too when this process dies.
+    ``tasks`` may be a generator: each task is queued as soon as it is drawn and handed to the
+    first free worker, so work done between two tasks (compiling the kernels the next ones need, say)
+    overlaps the runs already handed out. ``fn`` must be picklable (a module-level function).
+    ``on_done(i, result, None)`` or ``on_done(i, None, error)`` is called in this process as each task
+    ends (a task that raised does not stop the others). Each worker process runs one task at a time:
+    one that dies (killed, out of memory, a crash) fails its own task alone, with
+    :class:`WorkerDied` saying how it ended, and a new one takes its place. On Ctrl-C (or SIGTERM
+    made an interruption: :class:`sskt._signals.Terminated`), ``on_interrupt`` gets the places of the
+    tasks drawn that had not ended; on an interruption, or an error raised while drawing tasks, the
+    workers are stopped (their tasks interrupted as by Ctrl-C, within :data:`STOP_GRACE_S` s, else
+    killed) and the exception raised again. The workers end too when this process dies.
     """
     ctx = multiprocessing.get_context("spawn")
-    pool = cf.ProcessPoolExecutor(max_workers=max(1, workers), mp_context=ctx, initializer=_init_worker,
-                                  initargs=(os.getpid(),))
-    futures: dict[cf.Future, int] = {}
-    try:
-        for i, args in enumerate(tasks):
-            with _ctrl_c_held():  # a worker started here ignores Ctrl-C from its first instruction
-                futures[pool.submit(_run_task, fn, args)] = i
-        for fut in cf.as_completed(futures):
-            i = futures[fut]
-            try:
-                result = fut.result()
-            except Exception as exc:  # noqa: BLE001  (reported to the caller, the others go on)
+    slots = [_Slot(ctx) for _ in range(max(1, workers))]
+    cond = threading.Condition()
+    queued: list[tuple[int, tuple]] = []
+    finished: list[tuple[_Slot, int, cf.Future, Any]] = []  # (slot, task, future, its process)
+    state = {"stop": False, "error": None, "restart": False}
+
+    def ended(slot: _Slot, i: int, proc, fut: cf.Future) -> None:  # in an executor's thread
+        with cond:
+            if isinstance(fut.exception(), cf.process.BrokenProcessPool):
+                slot.dead.append(slot.pool)  # its process is gone: the next task starts a new one
+                slot.pool = None
+            slot.task = None
+            finished.append((slot, i, fut, proc))
+            cond.notify_all()
+
+    def dispatch() -> None:  # hands queued tasks to free workers, while this process draws or waits
+        try:
+            with cond:
+                while not state["stop"]:
+                    for slot in slots:
+                        if queued and slot.task is None and slot.pool is not None:
+                            i, args = queued.pop(0)
+                            try:
+                                fut = slot.submit(fn, args, i)
+                            except cf.process.BrokenProcessPool:  # it died before its first task
+                                queued.insert(0, (i, args))
+                                slot.dead.append(slot.pool)
+                                slot.pool, slot.task = None, None
+                                state["restart"] = True
+                                continue
+                            fut.add_done_callback(functools.partial(ended, slot, i, slot.proc))
+                    if state["restart"]:
+                        cond.notify_all()  # the main thread starts a new process
+                    cond.wait()
+        except BaseException as exc:  # noqa: BLE001  (raised again in the caller's thread)
+            state["error"] = exc
+            with cond:
+                cond.notify_all()
+
+    dispatcher = threading.Thread(target=dispatch, name="sskt-dispatch", daemon=True)
+    drawn, n_ended, done_set = 0, 0, set()
+
+    def report(block: bool) -> None:
+        nonlocal n_ended
+        with cond:
+            if block and not finished and state["error"] is None and not state["restart"]:
+                cond.wait(timeout=0.5)
+            state["restart"] = False
+            if state["error"] is not None:
+                raise state["error"]
+            items, finished[:] = list(finished), []
+        for slot, i, fut, proc in items:
+            n_ended += 1
+            done_set.add(i)
+            exc = fut.exception()
+            if isinstance(exc, cf.process.BrokenProcessPool):
+                on_done(i, None, WorkerDied(f"its worker process ended without a result ({_how_it_ended(proc)})"))
+            elif exc is not None:
                 on_done(i, None, exc)
             else:
-                on_done(i, result, None)
+                on_done(i, fut.result(), None)
+        staff()
+
+    def staff() -> None:
+        """As many worker processes as there are tasks not ended, up to ``workers``: started lazily,
+        and a new one for each that died, here in the main thread (see :meth:`_Slot.start`)."""
+        with cond:
+            idle = [slot for slot in slots if slot.pool is None]
+            wanted = min(len(slots), drawn - n_ended) - (len(slots) - len(idle))
+        for slot in idle[:max(0, wanted)]:
+            slot.start()
+        if wanted > 0:
+            with cond:
+                cond.notify_all()
+
+    dispatcher.start()
+    try:
+        for i, args in enumerate(tasks):
+            with cond:
+                queued.append((i, args))
+                drawn = i + 1
+            staff()
+            with cond:
+                cond.notify_all()
+            report(block=False)
+        while n_ended < drawn:
+            report(block=True)
     except BaseException as exc:
+        with cond:
+            state["stop"] = True
+            cond.notify_all()
+        dispatcher.join(timeout=STOP_GRACE_S)
         if isinstance(exc, KeyboardInterrupt) and on_interrupt is not None:
-            on_interrupt([i for fut, i in futures.items() if not fut.done()])
-        procs = list((getattr(pool, "_processes", None) or {}).values())
+            on_interrupt([i for i in range(drawn) if i not in done_set])
+        procs = [slot.proc for slot in slots if slot.proc is not None]
         for proc in procs:  # our own workers only: stop the tasks they were running
-            proc.terminate()
+            if proc.is_alive():
+                proc.terminate()
         deadline = time.monotonic() + STOP_GRACE_S
         for proc in procs:
             proc.join(timeout=max(0.0, deadline - time.monotonic()))
             if proc.is_alive():
                 proc.kill()
                 proc.join(timeout=STOP_GRACE_S)
-        pool.shutdown(wait=True)  # the pool is broken now; this only tidies up (no cancel: CPython 3.11 bug)
+        for slot in slots:  # the pools are broken now; this only tidies up (no cancel: CPython 3.11 bug)
+            for pool in [slot.pool, *slot.dead]:
+                if pool is not None:
+                    pool.shutdown(wait=True)
         raise
-    pool.shutdown(wait=True)
+    with cond:
+        state["stop"] = True
+        cond.notify_all()
+    dispatcher.join()
+    for slot in slots:
+        for pool in [slot.pool, *slot.dead]:
+            if pool is not None:
+                pool.shutdown(wait=True)
