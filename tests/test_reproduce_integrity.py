@@ -140,3 +140,20 @@ def test_cli_a_second_reproduction_into_a_busy_out_is_refused(tmp_path, capsys):
     assert rc == 1, err
     assert len(err.strip().splitlines()) == 1 and "--out" in err and "another sskt reproduce" in err, err
     assert not (out / "fig1").exists()
+
+
+def test_a_result_made_by_other_code_is_made_again(tmp_path, monkeypatch):
+    import sskt.reproduce.runner as runner
+
+    engine, calls = _counting()
+    run_recipe("fig1", tmp_path, "tiny", engine=engine, log=lambda m: None)
+    logs = []
+    run_recipe("fig1", tmp_path, "tiny", engine=engine, log=logs.append)
+    assert any("done already" in line for line in logs)  # same code: skipped
+    n = len(calls)
+    monkeypatch.setattr(runner, "code_version", lambda: "0123456789ab")  # sskt edited or upgraded
+    logs.clear()
+    res = run_recipe("fig1", tmp_path, "tiny", engine=engine, log=logs.append)
+    assert not any("done already" in line for line in logs), logs
+    assert res["code"] == "0123456789ab" and res["status"] == "ok"
+    assert len(calls) == n  # the DEM runs of an unchanged engine still come from the cache

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 import traceback
@@ -44,8 +45,18 @@ def check_options(options: dict | None) -> dict:
     return options
 
 
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """First 12 hex digits of the digest of sskt's source (every module: the engine, the models, the
+    recipes), recorded in each result.json: a result made by other code is made again."""
+    from ..dem._numba_cache import source_digest
+
+    return source_digest(Path(__file__).resolve().parents[1])[:12]
+
+
 def _finished(out: Path, rid: str, size: str, options: dict) -> dict | None:
-    """The recipe's result.json if it holds a finished run of this size and these options."""
+    """The recipe's result.json if it holds a finished run of this size and these options, made by
+    this code (:func:`code_version`)."""
     path = result_path(out, rid)
     if not path.exists():
         return None
@@ -54,7 +65,7 @@ def _finished(out: Path, rid: str, size: str, options: dict) -> dict | None:
     except (OSError, ValueError):  # torn or foreign: the recipe runs again and replaces it
         return None
     if (isinstance(old, dict) and old.get("size") == size and old.get("status") != "error"
-            and old.get("options", {}) == options):
+            and old.get("options", {}) == options and old.get("code") == code_version()):
         return old
     return None
 
@@ -104,7 +115,7 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
     res.setdefault("title", rec.title)
     opts = "".join(f" --{k.replace('_', '-')} {v}" for k, v in options.items())
     res.update({"recipe": rid, "size": size, "options": options, "command": f"sskt reproduce {rid} --{size}{opts} --out {out}",
-                "status": status, "runtime_s": time.perf_counter() - t0, "dem_runs": ctx.dem_runs,
+                "status": status, "code": code_version(), "runtime_s": time.perf_counter() - t0, "dem_runs": ctx.dem_runs,
                 "dem_seconds": ctx.dem_seconds, provenance.KEY: provenance.provenance(backend="builtin")})
     for key in RESULT_KEYS:
         res.setdefault(key, [] if key in ("claims", "figures", "missing") else {})
