@@ -84,3 +84,22 @@ def test_a_case_killed_after_a_checkpoint_resumes_from_it(tmp_path, monkeypatch)
     assert (point.folder / "series.csv").read_bytes() == (ref_folder / "series.csv").read_bytes()
     a, b = (json.loads((d / "summary.json").read_text()) for d in (point.folder, ref_folder))
     assert a["mean"] == b["mean"] and a["stderr"] == b["stderr"]
+
+
+def nan_runner(case_toml: str, folder: str, backend: str, np: int) -> dict:
+    """A run whose window was too short for an error: NaN in the summary (null in summary.json)."""
+    from sskt.dem.run.io import write_json
+
+    summary = {"mean": {"T_k": 1.0}, "stderr": {"T_k": float("nan")}, "run": {"backend": backend}}
+    (Path(folder) / "case.resolved.toml").write_text(case_toml)
+    write_json(Path(folder) / "summary.json", summary)
+    return summary
+
+
+def test_the_table_reads_the_same_whether_its_cases_ran_now_or_before(tmp_path):
+    f = _sweep(tmp_path)
+    run_sweep(load_sweep(f), runner=nan_runner)
+    first = (tmp_path / "sw" / "summary.csv").read_text()
+    run_sweep(load_sweep(f), runner=nan_runner)  # every case finished: read back from summary.json
+    assert (tmp_path / "sw" / "summary.csv").read_text() == first
+    assert "nan" not in first.lower()

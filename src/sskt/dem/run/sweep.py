@@ -46,6 +46,7 @@ from typing import Any, Callable, Literal
 import click
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from ..._jsonable import jsonable
 from ..._validate import ParameterError, read_toml, writable_folder
 from .case import Case, case_from_dict
 from .files import FolderBusy, FolderLock
@@ -403,8 +404,8 @@ def _run_locked(spec: SweepSpec, points: list[SweepPoint], workers: int, runner:
 
     def done(i: int, summary, exc) -> None:
         p = todo[i]
-        if exc is None:
-            status[p.case_id] = {"status": "done", "summary": summary}
+        if exc is None:  # as summary.json holds it (NaN as null): the table reads the same when read back
+            status[p.case_id] = {"status": "done", "summary": jsonable(summary)}
             echo(f"  done   {p.case_id}")
         else:  # one failing case must not stop the sweep
             status[p.case_id] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
