@@ -103,3 +103,16 @@ def test_the_table_reads_the_same_whether_its_cases_ran_now_or_before(tmp_path):
     run_sweep(load_sweep(f), runner=nan_runner)  # every case finished: read back from summary.json
     assert (tmp_path / "sw" / "summary.csv").read_text() == first
     assert "nan" not in first.lower()
+
+
+def test_rewriting_the_table_does_not_hash_every_case_again(tmp_path, monkeypatch):
+    """summary.csv and summary.json are rewritten after every case: on a grid of thousands of points
+    hashing every case each time made the gathering quadratic."""
+    import sskt.provenance as provenance
+
+    calls = []
+    real = provenance.case_hash
+    monkeypatch.setattr(provenance, "case_hash", lambda case: calls.append(1) or real(case))
+    f = _sweep(tmp_path, grid={"system.phi": [0.1, 0.15, 0.2, 0.25]})
+    run_sweep(load_sweep(f), runner=fake_runner)
+    assert len(calls) == 4  # once per point, not once per point per rewrite

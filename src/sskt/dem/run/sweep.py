@@ -74,6 +74,16 @@ class SweepPoint:
     case: Case
     folder: Path
     backend: str = "builtin"
+    _hash: str | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def case_hash(self) -> str:
+        """The provenance hash of its case (worked out once: the table is rewritten after every case)."""
+        if self._hash is None:
+            from ...provenance import case_hash
+
+            self._hash = case_hash(self.case)
+        return self._hash
 
 
 @dataclass
@@ -306,7 +316,7 @@ def _case_unit(key: str) -> str | None:
 def _write_meta(path: Path, points: list[SweepPoint], status: dict[str, dict], cols: list[str]) -> None:
     """``summary.json`` beside ``summary.csv``: the provenance of the sweep, the unit of every column of
     the table, and each case's status and case hash."""
-    from ...provenance import case_hash, provenance
+    from ...provenance import provenance
     from .columns import unit_of_key
     from .io import write_json
 
@@ -315,7 +325,7 @@ def _write_meta(path: Path, points: list[SweepPoint], status: dict[str, dict], c
         u = unit_of_key(c) or _case_unit(c)
         if u is not None:
             units[c] = u
-    cases = {p.case_id: {"status": status.get(p.case_id, {}).get("status", "pending"), "case_hash": case_hash(p.case)}
+    cases = {p.case_id: {"status": status.get(p.case_id, {}).get("status", "pending"), "case_hash": p.case_hash}
              for p in points}
     write_json(path, {"provenance": provenance(backend=points[0].backend if points else "builtin"),
                       "units": units, "cases": cases})
