@@ -272,6 +272,9 @@ SWEEP_ROWS = [
     ("grid value not a list", {"grid": {"system.phi": 0.1}}, ["[grid]", "list"]),
     ("grid empty list", {"grid": {"system.phi": []}}, ["[grid]", "list"]),
     ("grid unknown key", {"grid": {"system.radius": [1.0]}}, ["[grid] point", "[system] radius"]),
+    ("grid unknown section", {"grid": {"sweep.workers": [1, 2]}}, ["[grid] key 'sweep.workers'", "[sweep] is not a section",
+                                                                   "material", "neighbor"]),
+    ("grid over output.folder", {"grid": {"output.folder": ["a", "b"]}}, ["[grid] key 'output.folder'", "cannot vary"]),
     ("folder empty", {"sweep": {"folder": ""}}, ["[sweep] folder", "at least 1 character"]),
     # one case twice would run twice, into one folder (or two folders of the same case)
     ("grid value twice", {"grid": {"system.phi": [0.1, 0.2, 0.1]}}, ["[grid]", "'system.phi'", "0.1", "more than once"]),

@@ -142,6 +142,13 @@ def sweep_from_dict(data: dict, source: str = "sweep", root: Path | None = None)
     for key, vals in grid.items():
         if key.count(".") != 1:
             raise ParameterError(f"{source}: [grid] key {key!r} must be 'section.key' (e.g. 'system.phi')")
+        sec = key.split(".")[0]
+        if sec not in Case.model_fields:
+            raise ParameterError(f"{source}: [grid] key {key!r}: [{sec}] is not a section of a case (choose one of "
+                                 f"{', '.join(Case.model_fields)})")
+        if key == "output.folder":
+            raise ParameterError(f"{source}: [grid] key 'output.folder' cannot vary: each case runs in "
+                                 "<[sweep] folder>/<case id>")
         if not isinstance(vals, list) or not vals:
             raise ParameterError(f"{source}: [grid] {key!r} must be a non-empty list of values")
         seen = set()
