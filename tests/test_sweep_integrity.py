@@ -116,3 +116,25 @@ def test_rewriting_the_table_does_not_hash_every_case_again(tmp_path, monkeypatc
     f = _sweep(tmp_path, grid={"system.phi": [0.1, 0.15, 0.2, 0.25]})
     run_sweep(load_sweep(f), runner=fake_runner)
     assert len(calls) == 4  # once per point, not once per point per rewrite
+
+
+def test_a_moved_sweep_folder_keeps_its_finished_cases(tmp_path):
+    f = _sweep(tmp_path)
+    run_sweep(load_sweep(f), runner=fake_runner)
+    (tmp_path / "sw").rename(tmp_path / "moved")
+    f.write_text(f.read_text().replace('folder = "sw"', 'folder = "moved"'))
+    calls = []
+    res = run_sweep(load_sweep(f), runner=fake_runner, echo=calls.append)
+    assert [r["status"] for r in res] == ["done", "done"]
+    assert "2 already finished, 0 to run" in calls[0], calls
+
+
+def test_a_finished_run_of_another_backend_is_not_taken_for_this_one(tmp_path):
+    f = _sweep(tmp_path)
+    run_sweep(load_sweep(f), runner=fake_runner)
+    for summ in (tmp_path / "sw").glob("*/summary.json"):  # as a LAMMPS sweep of the same cases leaves them
+        data = json.loads(summ.read_text())
+        data["run"]["backend"] = "lammps"
+        summ.write_text(json.dumps(data))
+    with pytest.raises(ParameterError, match=r"holds the finished run of another case .*backend \(builtin vs lammps\)"):
+        run_sweep(load_sweep(f), runner=fake_runner)

@@ -213,17 +213,25 @@ def is_finished(point: SweepPoint) -> bool:
     if not (summ.is_file() and case_file.is_file()):
         return False
     try:
-        json.loads(summ.read_text())
+        summary = json.loads(summ.read_text())
         recorded = case_from_dict(tomllib.loads(case_file.read_text()))
     except Exception:  # a half-written or foreign file: run again
         return False
-    return _physics(recorded) == _physics(point.case)
+    return _physics(recorded) == _physics(point.case) and _backend_of(summary) in (None, point.backend)
+
+
+def _backend_of(summary) -> str | None:
+    """The backend that made a summary (None where it does not say)."""
+    run = summary.get("run") if isinstance(summary, dict) else None
+    return run.get("backend") if isinstance(run, dict) else None
 
 
 def _physics(case: Case) -> dict:
-    """The resolved case without settings that do not change results (thread count)."""
+    """The resolved case without settings that do not change results (thread count, and the folder
+    it ran in: a sweep folder moved elsewhere still holds its finished cases)."""
     d = case.model_dump()
     d["neighbor"].pop("threads", None)
+    d["output"].pop("folder", None)
     return d
 
 
@@ -234,13 +242,16 @@ def _other_finished_case(point: SweepPoint) -> str | None:
     if not (summ.is_file() and case_file.is_file()):
         return None
     try:
-        json.loads(summ.read_text())
+        summary = json.loads(summ.read_text())
         recorded = case_from_dict(tomllib.loads(case_file.read_text()))
     except Exception:  # noqa: BLE001  (not a readable finished run: nothing to keep)
         return None
     from .checkpoint import case_difference
 
     diff = case_difference(point.case, recorded)
+    backend = _backend_of(summary)
+    if backend is not None and backend != point.backend:
+        diff.append(f"backend ({point.backend} vs {backend})")
     return "; ".join(diff[:3]) + (f" and {len(diff) - 3} more" if len(diff) > 3 else "") if diff else None
 
 
