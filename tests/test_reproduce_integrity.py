@@ -157,3 +157,13 @@ def test_a_result_made_by_other_code_is_made_again(tmp_path, monkeypatch):
     assert not any("done already" in line for line in logs), logs
     assert res["code"] == "0123456789ab" and res["status"] == "ok"
     assert len(calls) == n  # the DEM runs of an unchanged engine still come from the cache
+
+
+def test_cli_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):
+    from sskt.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    rc = main(["reproduce", "fig1", "--tiny", "--out", ""])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--out ''" in err and "empty" in err, err
+    assert list(tmp_path.iterdir()) == []  # nothing written into the current folder

@@ -218,6 +218,8 @@ def writable_folder(path, option: str = "--out") -> Path:
     system, a path under a file, ``/dev/null``, missing permission) is refused before any work with
     one line naming the path; returns the path.
     """
+    if isinstance(path, str) and not path.strip():  # Path("") is the current folder: not what was meant
+        raise ParameterError(f"{option or 'output folder'} {path!r}: the path is empty: give a folder")
     path = Path(path)
     label = f"{option} {path}" if option else str(path)
     if path.exists() and not path.is_dir():
