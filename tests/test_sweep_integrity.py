@@ -138,3 +138,11 @@ def test_a_finished_run_of_another_backend_is_not_taken_for_this_one(tmp_path):
         summ.write_text(json.dumps(data))
     with pytest.raises(ParameterError, match=r"holds the finished run of another case .*backend \(builtin vs lammps\)"):
         run_sweep(load_sweep(f), runner=fake_runner)
+
+
+def test_each_case_that_ends_says_how_many_have(tmp_path):
+    lines = []
+    run_sweep(load_sweep(_sweep(tmp_path, grid={"system.phi": [0.1, 0.15, 0.2]})), runner=fake_runner,
+              echo=lines.append)
+    ends = [ln for ln in lines if ln.lstrip().startswith("done")]
+    assert len(ends) == 3 and sorted(ln.split("[")[1].split(",")[0] for ln in ends) == ["1/3", "2/3", "3/3"], lines

@@ -38,6 +38,7 @@ import itertools
 import json
 import os
 import re
+import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -430,14 +431,18 @@ def _run_locked(spec: SweepSpec, points: list[SweepPoint], workers: int, runner:
         tasks.append((case.to_toml(), str(p.folder), spec.settings.backend, spec.settings.np))
         status[p.case_id] = {"status": "queued"}
 
+    t0, ended = time.perf_counter(), [0]
+
     def done(i: int, summary, exc) -> None:
         p = todo[i]
+        ended[0] += 1
+        where = f"[{ended[0]}/{len(todo)}, {time.perf_counter() - t0:.0f} s]"  # progress: cases ended, wall time
         if exc is None:  # as summary.json holds it (NaN as null): the table reads the same when read back
             status[p.case_id] = {"status": "done", "summary": jsonable(summary)}
-            echo(f"  done   {p.case_id}")
+            echo(f"  done   {p.case_id}  {where}")
         else:  # one failing case must not stop the sweep
             status[p.case_id] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-            echo(f"  FAILED {p.case_id}: {exc}")
+            echo(f"  FAILED {p.case_id}: {exc}  {where}")
         _write_table(table, points, status)
 
     def interrupted(unfinished: list[int]) -> None:
