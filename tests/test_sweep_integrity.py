@@ -146,3 +146,14 @@ def test_each_case_that_ends_says_how_many_have(tmp_path):
               echo=lines.append)
     ends = [ln for ln in lines if ln.lstrip().startswith("done")]
     assert len(ends) == 3 and sorted(ln.split("[")[1].split(",")[0] for ln in ends) == ["1/3", "2/3", "3/3"], lines
+
+
+def test_a_dry_run_shows_the_folders_a_run_would_refuse(tmp_path, capsys):
+    from sskt.cli import main
+
+    run_sweep(load_sweep(_sweep(tmp_path)), runner=fake_runner)
+    edited = {**BASE, "material": {**BASE["material"], "e": 0.8}}
+    f = _sweep(tmp_path, base=edited)
+    assert main(["dem", "sweep", str(f), "--dry-run"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 2 and all(ln.startswith("held") and "[material] e (0.8 vs 0.9)" in ln for ln in out), out

@@ -465,6 +465,10 @@ def sweep(sweep_file: str, workers: int | None, dry_run: bool, yes: bool) -> Non
     spec = load_sweep(sweep_file)
     if dry_run:
         for p in expand(spec):
+            other = None if is_finished(p) else _other_finished_case(p)
+            if other is not None:  # what the run would refuse
+                click.echo(f"held   {p.case_id}  (its folder holds the finished run of another case: {other})")
+                continue
             click.echo(f"{'done ' if is_finished(p) else 'to do'}  {p.case_id}  ({p.case.n_steps} steps)")
         return
     res = run_sweep(spec, workers=workers, echo=click.echo, confirm=yes)
