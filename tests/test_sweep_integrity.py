@@ -157,3 +157,16 @@ def test_a_dry_run_shows_the_folders_a_run_would_refuse(tmp_path, capsys):
     assert main(["dem", "sweep", str(f), "--dry-run"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert len(out) == 2 and all(ln.startswith("held") and "[material] e (0.8 vs 0.9)" in ln for ln in out), out
+
+
+def test_a_run_stopped_before_its_end_is_not_finished(tmp_path):
+    f = _sweep(tmp_path)
+    run_sweep(load_sweep(f), runner=fake_runner)
+    (point, _) = expand(load_sweep(f))
+    summ = point.folder / "summary.json"
+    data = json.loads(summ.read_text())
+    data["run"]["stopped_early"] = True  # as `sskt dem run --stop-after` leaves it
+    summ.write_text(json.dumps(data))
+    res = run_sweep(load_sweep(f), runner=fake_runner)
+    assert [r["status"] for r in res] == ["done", "done"]
+    assert "stopped_early" not in json.loads(summ.read_text())["run"]  # run again

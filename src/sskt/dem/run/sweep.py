@@ -218,6 +218,9 @@ def is_finished(point: SweepPoint) -> bool:
         recorded = case_from_dict(tomllib.loads(case_file.read_text()))
     except Exception:  # a half-written or foreign file: run again
         return False
+    run = summary.get("run") if isinstance(summary, dict) else None
+    if isinstance(run, dict) and run.get("stopped_early"):  # a run stopped before its end (--stop-after)
+        return False
     return _physics(recorded) == _physics(point.case) and _backend_of(summary) in (None, point.backend)
 
 
