@@ -162,6 +162,8 @@ def test_a_sweep_whose_parent_ends_leaves_no_worker_and_runs_again(tmp_path, sig
     if sig == signal.SIGTERM:
         assert proc.returncode == 143, err
         assert err.endswith("sskt: terminated\n") and "Traceback" not in err
+    # killed or not, nothing is left for Python's resource tracker to warn of after the command ended
+    assert "leaked" not in err and "resource_tracker" not in err, err
     assert not list(runs.glob("*/.sskt.lock"))  # the interrupted case released its folder
     again = subprocess.run([sys.executable, "-m", "sskt", "dem", "sweep", "sw.toml"], cwd=tmp_path,
                            capture_output=True, text=True, timeout=300)

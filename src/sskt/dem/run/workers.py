@@ -115,6 +115,22 @@ def _init_worker(parent_pid: int | None = None) -> None:
         _die_with_parent(parent_pid)
 
 
+#: The warning filter handed to Python's resource tracker (see :func:`_quiet_resource_tracker`).
+TRACKER_FILTER = "ignore:resource_tracker:UserWarning"
+
+
+def _quiet_resource_tracker() -> None:
+    """Have the resource tracker, when it starts, not warn of "leaked semaphore objects".
+
+    The executors' queues hold named semaphores that the tracker removes if this process dies
+    without removing them itself (SIGKILL): it does the cleaning either way, but says so with a
+    two-line warning on the terminal after the command has ended. The tracker is a new interpreter
+    started with this one's ``-W`` options, so a filter added to them before it starts reaches it.
+    """
+    if TRACKER_FILTER not in sys.warnoptions:
+        sys.warnoptions.append(TRACKER_FILTER)
+
+
 class WorkerDied(RuntimeError):
     """The worker process running a task ended without a result (killed, out of memory, a crash)."""
 
@@ -185,6 +201,7 @@ def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
     workers are stopped (their tasks interrupted as by Ctrl-C, within :data:`STOP_GRACE_S` s, else
     killed) and the exception raised again. The workers end too when this process dies.
     """
+    _quiet_resource_tracker()
     ctx = multiprocessing.get_context("spawn")
     slots = [_Slot(ctx) for _ in range(max(1, workers))]
     cond = threading.Condition()
