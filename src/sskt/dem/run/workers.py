@@ -227,10 +227,12 @@ def run_in_workers(fn: Callable[..., Any], tasks: Iterable[tuple], workers: int,
                             i, args = queued.pop(0)
                             try:
                                 fut = slot.submit(fn, args, i)
-                            except cf.process.BrokenProcessPool:  # it died before its first task
-                                queued.insert(0, (i, args))
+                            except cf.process.BrokenProcessPool as exc:  # it died before this task began:
+                                fut = cf.Future()  # the task fails (once: no loop over a worker that cannot start)
+                                fut.set_exception(exc)
                                 slot.dead.append(slot.pool)
                                 slot.pool, slot.task = None, None
+                                finished.append((slot, i, fut, slot.proc))
                                 state["restart"] = True
                                 continue
                             fut.add_done_callback(functools.partial(ended, slot, i, slot.proc))
