@@ -26,8 +26,7 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
     """Run a recipe (fig1 ... fig9, table2, h-exact, corrected) or 'all', writing figures, CSVs, cases,
     result.json, and for 'all' the report (report.html, report.md) with one row per claim of the paper."""
     from .core import RECIPES
-    from .report import claims_text
-    from .runner import recipe_ids, run_all, run_recipe
+    from .runner import recipe_ids
 
     ids = recipe_ids()
     if list_ or recipe is None:
@@ -37,9 +36,30 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
             click.echo("\nusage: sskt reproduce RECIPE|all [--quick|--full] [--out DIR]")
         return
     assert size in SIZES
+    if recipe != "all" and recipe not in ids:  # refused before the output folder is made
+        raise click.BadParameter(f"{recipe!r} is unknown: choose one of {', '.join(ids)} or 'all'", param_hint="RECIPE")
     from .._validate import writable_folder
 
     writable_folder(out)
+    from ..dem.run.files import FolderBusy, FolderLock
+
+    try:  # two reproductions in one OUT would make the same DEM runs and write the same result.json
+        lock = FolderLock(out)
+    except FolderBusy as exc:
+        holder = exc.args[0].partition("(pid ")[2].partition(")")[0]
+        raise FolderBusy(f"--out {out} is in use by another sskt reproduce{f' (pid {holder})' if holder else ''}: "
+                         "wait for it to end, or choose another --out") from None
+    try:
+        _run(recipe, ids, size, out, force, progress, g0, jobs)
+    finally:
+        lock.release()
+
+
+def _run(recipe, ids, size, out, force, progress, g0, jobs):
+    """The recipe (or all of them) into ``out``, which this process holds."""
+    from .report import claims_text
+    from .runner import run_all, run_recipe
+
     log = lambda msg: click.echo(msg, err=True)  # noqa: E731  (progress on stderr, tables on stdout)
     options = {"g0": g0} if g0 else {}
     if recipe == "all":
@@ -49,8 +69,6 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
         if failed:  # a claim that does not hold is a result; a recipe that crashed is a failure
             raise click.ClickException(f"recipes failed: {', '.join(failed)} (see {out}/<recipe>/result.json)")
         return
-    if recipe not in ids:
-        raise click.BadParameter(f"{recipe!r} is unknown: choose one of {', '.join(ids)} or 'all'", param_hint="RECIPE")
     res = run_recipe(recipe, out, size, force=force, progress=progress, log=log, options=options, jobs=jobs)
     if recipe == "fig9":
         from .cooling import fig9_table
@@ -72,3 +90,5 @@ def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
         click.echo(f"missing: {m}")
     figs = ", ".join(f"{out}/{recipe}/{f}" for f in res.get("figures", []))
     click.echo(f"\nwrote {figs or 'no figure'} and {out}/{recipe}/result.json")
+    if res.get("status") == "error":  # as for 'all': a recipe that crashed is a failure
+        raise click.ClickException(f"recipe {recipe} failed (see {out}/{recipe}/result.json)")

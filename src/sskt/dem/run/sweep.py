@@ -21,8 +21,11 @@ A sweep file (TOML)::
 Every grid point is validated before anything runs. A case is *finished* when its folder holds a
 ``summary.json`` and a ``case.resolved.toml`` equal to the resolved case; finished cases are skipped, so an
 interrupted sweep (Ctrl-C, a killed job) is continued by running the same command again: cases
-that were running restart from their beginning. A failing case is recorded (status ``failed``
-and its error) and does not stop the others. ``summary.csv`` is rewritten after every case: one
+that were running resume from their newest checkpoint (``[output] checkpoint_every``), or restart
+from their beginning where they wrote none. A failing case is recorded (status ``failed`` and its
+error) and does not stop the others. One sweep at a time writes a folder (it holds the folder's
+``.sskt.lock``), and a case folder holding the finished run of another case (after an edit of
+``[base]``, say) is refused before anything runs rather than overwritten. ``summary.csv`` is rewritten after every case: one
 row per grid point with its id, status, grid values and every summary value.
 """
 
@@ -35,6 +38,7 @@ import itertools
 import json
 import os
 import re
+import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,8 +47,10 @@ from typing import Any, Callable, Literal
 import click
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from ..._jsonable import jsonable
 from ..._validate import ParameterError, read_toml, writable_folder
 from .case import Case, case_from_dict
+from .files import FolderBusy, FolderLock
 from .init import packing_grid_bytes
 from .limits import check_run
 from .workers import run_in_workers, threads_per_worker
@@ -69,6 +75,16 @@ class SweepPoint:
     case: Case
     folder: Path
     backend: str = "builtin"
+    _hash: str | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def case_hash(self) -> str:
+        """The provenance hash of its case (worked out once: the table is rewritten after every case)."""
+        if self._hash is None:
+            from ...provenance import case_hash
+
+            self._hash = case_hash(self.case)
+        return self._hash
 
 
 @dataclass
@@ -127,6 +143,13 @@ def sweep_from_dict(data: dict, source: str = "sweep", root: Path | None = None)
     for key, vals in grid.items():
         if key.count(".") != 1:
             raise ParameterError(f"{source}: [grid] key {key!r} must be 'section.key' (e.g. 'system.phi')")
+        sec = key.split(".")[0]
+        if sec not in Case.model_fields:
+            raise ParameterError(f"{source}: [grid] key {key!r}: [{sec}] is not a section of a case (choose one of "
+                                 f"{', '.join(Case.model_fields)})")
+        if key == "output.folder":
+            raise ParameterError(f"{source}: [grid] key 'output.folder' cannot vary: each case runs in "
+                                 "<[sweep] folder>/<case id>")
         if not isinstance(vals, list) or not vals:
             raise ParameterError(f"{source}: [grid] {key!r} must be a non-empty list of values")
         seen = set()
@@ -191,22 +214,59 @@ def is_finished(point: SweepPoint) -> bool:
     if not (summ.is_file() and case_file.is_file()):
         return False
     try:
-        json.loads(summ.read_text())
+        summary = json.loads(summ.read_text())
         recorded = case_from_dict(tomllib.loads(case_file.read_text()))
     except Exception:  # a half-written or foreign file: run again
         return False
-    return _physics(recorded) == _physics(point.case)
+    run = summary.get("run") if isinstance(summary, dict) else None
+    if isinstance(run, dict) and run.get("stopped_early"):  # a run stopped before its end (--stop-after)
+        return False
+    return _physics(recorded) == _physics(point.case) and _backend_of(summary) in (None, point.backend)
+
+
+def _backend_of(summary) -> str | None:
+    """The backend that made a summary (None where it does not say)."""
+    run = summary.get("run") if isinstance(summary, dict) else None
+    return run.get("backend") if isinstance(run, dict) else None
 
 
 def _physics(case: Case) -> dict:
-    """The resolved case without settings that do not change results (thread count)."""
+    """The resolved case without settings that do not change results (thread count, and the folder
+    it ran in: a sweep folder moved elsewhere still holds its finished cases)."""
     d = case.model_dump()
     d["neighbor"].pop("threads", None)
+    d["output"].pop("folder", None)
     return d
 
 
+def _other_finished_case(point: SweepPoint) -> str | None:
+    """What differs between this point's case and the finished run of another case its folder holds
+    (None: the folder holds no finished run, or one of this case)."""
+    summ, case_file = point.folder / "summary.json", point.folder / "case.resolved.toml"
+    if not (summ.is_file() and case_file.is_file()):
+        return None
+    try:
+        summary = json.loads(summ.read_text())
+        recorded = case_from_dict(tomllib.loads(case_file.read_text()))
+    except Exception:  # noqa: BLE001  (not a readable finished run: nothing to keep)
+        return None
+    from .checkpoint import case_difference
+
+    diff = case_difference(point.case, recorded)
+    backend = _backend_of(summary)
+    if backend is not None and backend != point.backend:
+        diff.append(f"backend ({point.backend} vs {backend})")
+    return "; ".join(diff[:3]) + (f" and {len(diff) - 3} more" if len(diff) > 3 else "") if diff else None
+
+
 def run_point(case_toml: str, folder: str, backend: str, np: int) -> dict:
-    """Run one case in a worker process; returns its summary (default runner)."""
+    """Run one case in a worker process; returns its summary (default runner).
+
+    A built-in run interrupted before (its folder holds a checkpoint of this case) resumes from its
+    newest good checkpoint, ending with the files of the uninterrupted run; without a usable one
+    the case runs from its beginning.
+    """
+    from .checkpoint import CURRENT, PREVIOUS, CheckpointError
     from .runner import run as dem_run  # the engine entry point, imported in the worker
 
     case = case_from_dict(tomllib.loads(case_toml))
@@ -215,6 +275,14 @@ def run_point(case_toml: str, folder: str, backend: str, np: int) -> dict:
     if backend != "builtin":
         kwargs["backend"] = backend
         kwargs["backend_options"] = {"np": np}
+    out = Path(folder)
+    if backend == "builtin" and (out / "case.resolved.toml").is_file() and \
+            ((out / CURRENT).is_file() or (out / PREVIOUS).is_file()):
+        try:
+            result = dem_run(case, resume=out, threads=case.neighbor.threads or None, **kwargs)
+            return dict(result.summary)
+        except (CheckpointError, ParameterError):  # no good checkpoint of this case: from the beginning
+            pass
     result = dem_run(case, **kwargs)
     return dict(result.summary)
 
@@ -270,7 +338,7 @@ def _case_unit(key: str) -> str | None:
 def _write_meta(path: Path, points: list[SweepPoint], status: dict[str, dict], cols: list[str]) -> None:
     """``summary.json`` beside ``summary.csv``: the provenance of the sweep, the unit of every column of
     the table, and each case's status and case hash."""
-    from ...provenance import case_hash, provenance
+    from ...provenance import provenance
     from .columns import unit_of_key
     from .io import write_json
 
@@ -279,7 +347,7 @@ def _write_meta(path: Path, points: list[SweepPoint], status: dict[str, dict], c
         u = unit_of_key(c) or _case_unit(c)
         if u is not None:
             units[c] = u
-    cases = {p.case_id: {"status": status.get(p.case_id, {}).get("status", "pending"), "case_hash": case_hash(p.case)}
+    cases = {p.case_id: {"status": status.get(p.case_id, {}).get("status", "pending"), "case_hash": p.case_hash}
              for p in points}
     write_json(path, {"provenance": provenance(backend=points[0].backend if points else "builtin"),
                       "units": units, "cases": cases})
@@ -320,6 +388,26 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
         except ParameterError as exc:
             raise ParameterError(f"{spec.source}: {exc}") from None
     writable_folder(spec.folder, f"{spec.source}: [sweep] folder")
+    try:  # two sweeps writing one folder would run the same cases and overwrite each other's table
+        lock = FolderLock(spec.folder)
+    except FolderBusy as exc:
+        holder = re.search(r"\(pid (\d+)\)", str(exc))
+        raise FolderBusy(f"{spec.source}: [sweep] folder {spec.folder} is in use by another sweep"
+                         f"{f' (pid {holder.group(1)})' if holder else ''}: wait for it to end, or set another "
+                         "[sweep] folder") from None
+    try:
+        return _run_locked(spec, points, workers, runner, echo)
+    finally:
+        lock.release()
+
+
+def _run_locked(spec: SweepSpec, points: list[SweepPoint], workers: int, runner: Callable[..., dict] | None,
+                echo: Callable[[str], None]) -> list[dict]:
+    for p in points:  # a finished run of another case (an edited [base], another sweep) is not overwritten
+        diff = _other_finished_case(p)
+        if diff is not None:
+            raise ParameterError(f"{spec.source} [grid] point {p.case_id}: {p.folder} holds the finished run of "
+                                 f"another case (this sweep vs that run: {diff}): move it away, or set another [sweep] folder")
     table = spec.folder / "summary.csv"
     runner = runner or run_point
     status: dict[str, dict] = {}
@@ -346,14 +434,18 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
         tasks.append((case.to_toml(), str(p.folder), spec.settings.backend, spec.settings.np))
         status[p.case_id] = {"status": "queued"}
 
+    t0, ended = time.perf_counter(), [0]
+
     def done(i: int, summary, exc) -> None:
         p = todo[i]
-        if exc is None:
-            status[p.case_id] = {"status": "done", "summary": summary}
-            echo(f"  done   {p.case_id}")
+        ended[0] += 1
+        where = f"[{ended[0]}/{len(todo)}, {time.perf_counter() - t0:.0f} s]"  # progress: cases ended, wall time
+        if exc is None:  # as summary.json holds it (NaN as null): the table reads the same when read back
+            status[p.case_id] = {"status": "done", "summary": jsonable(summary)}
+            echo(f"  done   {p.case_id}  {where}")
         else:  # one failing case must not stop the sweep
             status[p.case_id] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-            echo(f"  FAILED {p.case_id}: {exc}")
+            echo(f"  FAILED {p.case_id}: {exc}  {where}")
         _write_table(table, points, status)
 
     def interrupted(unfinished: list[int]) -> None:
@@ -376,6 +468,10 @@ def sweep(sweep_file: str, workers: int | None, dry_run: bool, yes: bool) -> Non
     spec = load_sweep(sweep_file)
     if dry_run:
         for p in expand(spec):
+            other = None if is_finished(p) else _other_finished_case(p)
+            if other is not None:  # what the run would refuse
+                click.echo(f"held   {p.case_id}  (its folder holds the finished run of another case: {other})")
+                continue
             click.echo(f"{'done ' if is_finished(p) else 'to do'}  {p.case_id}  ({p.case.n_steps} steps)")
         return
     res = run_sweep(spec, workers=workers, echo=click.echo, confirm=yes)
