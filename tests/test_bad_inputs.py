@@ -351,6 +351,7 @@ MISSING_ROWS = [
     ("dem run --backend x", ["dem", "run", "{tmp}/case.toml", "--backend", "x"], ["--backend"]),
     ("dem sweep --workers 0", ["dem", "sweep", "{tmp}/case.toml", "--workers", "0"], ["--workers"]),
     ("reproduce: unknown recipe", ["reproduce", "fig99", "--out", "{tmp}/r"], ["fig99"]),
+    ("reproduce: two sizes", ["reproduce", "fig1", "--full", "--quick", "--out", "{tmp}/r"], ["--quick and --full"]),
     ("analyze: no file", ["analyze", "{tmp}/nope.xyz", "--material", "k=1,e=0.9,mu=0", "--out", "{tmp}/a"], ["nope.xyz"]),
     ("analyze: binary trajectory", ["analyze", "{tmp}/bin.xyz", "--material", "k=1,e=0.9,mu=0,d=1e-3,rho=2500",
                                     "--out", "{tmp}/a", "--quiet"], ["bin.xyz", "neither"]),

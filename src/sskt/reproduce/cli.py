@@ -9,9 +9,9 @@ from .core import SIZES
 
 @click.command("reproduce", context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("recipe", required=False, default=None)
-@click.option("--quick", "size", flag_value="quick", default=True, help="CI size (default): small N, short runs.")
-@click.option("--full", "size", flag_value="full", help="Paper size (long).")
-@click.option("--tiny", "size", flag_value="tiny", hidden=True, help="Test size (smaller than quick).")
+@click.option("--quick", "quick", is_flag=True, help="CI size (default): small N, short runs.")
+@click.option("--full", "full", is_flag=True, help="Paper size (long).")
+@click.option("--tiny", "tiny", is_flag=True, hidden=True, help="Test size (smaller than quick).")
 @click.option("--out", "out", default="out/reproduce", show_default=True, type=click.Path(file_okay=False),
               help="Output folder: one sub-folder per recipe, the shared DEM cache _dem/, and the report.")
 @click.option("--force", is_flag=True, help="Re-run recipes whose result.json exists (DEM runs stay cached).")
@@ -22,11 +22,16 @@ from .core import SIZES
                    "[default: torquato].")
 @click.option("--jobs", type=click.IntRange(min=1), default=None,
               help="DEM runs side by side, in worker processes of CPUs/jobs threads each [default: one per CPU].")
-def reproduce(recipe, size, out, force, list_, progress, g0, jobs):
+def reproduce(recipe, quick, full, tiny, out, force, list_, progress, g0, jobs):
     """Run a recipe (fig1 ... fig9, table2, h-exact, corrected) or 'all', writing figures, CSVs, cases,
     result.json, and for 'all' the report (report.html, report.md) with one row per claim of the paper."""
     from .core import RECIPES
     from .runner import recipe_ids
+
+    sizes = [name for name, on in (("quick", quick), ("full", full), ("tiny", tiny)) if on]
+    if len(sizes) > 1:  # one size per invocation: the last flag must not silently win
+        raise click.UsageError(f"--{' and --'.join(sizes)} are one size each: give one of --quick, --full")
+    size = sizes[0] if sizes else "quick"
 
     ids = recipe_ids()
     if list_ or recipe is None:
