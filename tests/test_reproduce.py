@@ -9,14 +9,13 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from _fake_dem import fake_engine as _fake_engine
 from sskt.reproduce import RECIPE_IDS, RESULT_KEYS, recipe_ids, run_all, run_recipe
 from sskt.reproduce.core import Context, block_mean, seed_mean
-
 
 
 def _finite_numbers(x):
@@ -43,19 +42,6 @@ def test_block_mean_and_seed_mean():
     assert abs(m - 2.0) < 4 * se and 0.2 / math.sqrt(8000) < se < 5 / math.sqrt(8000)
     mean, err = seed_mean([[1.0, 2.0], [3.0, 2.0]])
     assert list(mean) == [2.0, 2.0] and err[1] == 0.0 and err[0] == pytest.approx(1.0)
-
-
-def _fake_engine(case, out=None, progress=False):
-    """Hand-computable series: T_k = T0 e^{-t/t1}, T_e = 0.1 T_k, 10 % of particles in contact."""
-    t = np.linspace(0, case.duration, 40)
-    n = case.system.n_particles
-    Tk = case.initial.T_k * np.exp(-t / (case.duration * 3))
-    ser = {"t": t, "T_k": Tk, "T_e": 0.1 * Tk, "T_g": Tk * (1 + 0.1 / 3), "E_kin": Tk, "E_el": Tk,
-           "n_contacts": np.full_like(t, 0.1 * n), "contacts_per_particle": np.full_like(t, 0.2),
-           "collision_rate": np.full_like(t, 100.0), "binary_fraction": np.full_like(t, 0.5),
-           "mean_contact_duration": np.full_like(t, case.material_obj().contact_time),
-           "p_kin": Tk, "p_col": Tk, "p": 2 * Tk, "tau_xy": 0 * t}
-    return SimpleNamespace(series=ser)
 
 
 def test_fake_engine_plumbing_and_cache(tmp_path):

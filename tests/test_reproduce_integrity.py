@@ -6,24 +6,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from _fake_dem import fake_engine as _fake_engine
 from sskt.reproduce import run_recipe
-
-
-def _fake_engine(case, out=None, progress=False):
-    t = np.linspace(0, case.duration, 40)
-    n = case.system.n_particles
-    Tk = case.initial.T_k * np.exp(-t / (case.duration * 3))
-    ser = {"t": t, "T_k": Tk, "T_e": 0.1 * Tk, "T_g": Tk * (1 + 0.1 / 3), "E_kin": Tk, "E_el": Tk,
-           "n_contacts": np.full_like(t, 0.1 * n), "contacts_per_particle": np.full_like(t, 0.2),
-           "collision_rate": np.full_like(t, 100.0), "binary_fraction": np.full_like(t, 0.5),
-           "mean_contact_duration": np.full_like(t, case.material_obj().contact_time),
-           "p_kin": Tk, "p_col": Tk, "p": 2 * Tk, "tau_xy": 0 * t}
-    return SimpleNamespace(series=ser)
 
 
 def _counting():
