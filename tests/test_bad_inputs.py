@@ -962,3 +962,21 @@ def test_a_sheared_run_too_short_for_error_bars_prints_no_nan(tmp_path, capsys):
     line = next(ln for ln in out.splitlines() if ln.startswith("steady shear:"))
     assert "nan" not in line.lower() and "T_star = " in line, line
     assert "no error bar" in err and "sample_every" in err, err
+
+
+def test_a_given_state_whose_lightest_pair_the_step_resolves_coarsely_is_warned_of(tmp_path):
+    """Spheres of a third of the material's radius (one density) have contacts √27 times shorter than
+    t_c: at t_c/50 their pair gets 9.6 steps; the run says so and names the dt_per_contact for 20."""
+    import warnings as _w
+
+    from sskt.dem import State, case_from_dict, run
+
+    case = case_from_dict(_set(_set(BASE, "system.n_particles", 64), "system.phi", 0.13))
+    st = _state()
+    r = np.where(np.arange(st.n) % 2 == 0, 5e-4, 5e-4 / 3)
+    poly = State(x=st.x, v=st.v, radius=r, mass=2500.0 * 4.0 / 3.0 * math.pi * r**3, box=st.box)
+    with pytest.warns(UserWarning, match=r"lightest pair .* 9\.62 time steps only.*dt_per_contact = 104"):
+        run(case, state=poly, progress=False)
+    with _w.catch_warnings():
+        _w.simplefilter("error")
+        run(case, state=_state(), progress=False)

@@ -21,6 +21,9 @@ last three depend on the case alone and are part of its validation (:mod:`sskt.d
 from __future__ import annotations
 
 import math
+import warnings
+
+import numpy as np
 
 from ..._validate import ParameterError, available_memory
 from ..engine.guard import (
@@ -218,6 +221,21 @@ def _gib(b: float) -> str:
     return f"{b / 2**30:.3g} GiB" if b >= 2**27 else f"{b / 2**20:.3g} MiB"
 
 
+def _warn_light_pairs(case, state) -> None:
+    """Warn when the lightest pair of a given state has fewer than 20 steps per contact: its contact lasts
+    t_c √(m_eff/(m/2)) (conventions §1), shorter than the material's t_c that sets Δt."""
+    mass = np.asarray(state.mass, dtype=float)
+    if mass.size == 0 or not np.isfinite(mass).all() or mass.min() <= 0:
+        return
+    mat = case.material_obj()
+    steps = case.run.dt_per_contact * math.sqrt(0.5 * float(mass.min()) / mat.m_eff)
+    if steps < 20.0:
+        need = case.run.dt_per_contact * 20.0 / steps
+        warnings.warn(f"given state: its lightest pair (m_eff = {0.5 * float(mass.min()):.4g} kg, the material's "
+                      f"{mat.m_eff:.4g} kg) is in contact for {steps:.3g} time steps only, which resolves it "
+                      f"coarsely; [run] dt_per_contact = {need:.3g} or more gives it 20", stacklevel=4)
+
+
 def check_run(case, *, confirm: bool = False, state=None, backend: str = "builtin", packing_bytes: int = 0) -> None:
     """Refuse a run that is too long (unless ``confirm``), too large for memory, or starts from a
     given ``state`` with particles (nearly) at one position or radii too large for its box's neighbour list;
@@ -246,6 +264,7 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
                 f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples{packing}) but {_gib(have)} are "
                 "available: use fewer particles, a denser gas or sample less often")
     if state is not None:
+        _warn_light_pairs(case, state)
         if int(state.step) + steps > MAX_STEPS:
             raise ParameterError(f"given state: its step {int(state.step)} plus the case's {steps} steps is more "
                                  f"than the {MAX_STEPS:.4g} steps that can be counted exactly")
