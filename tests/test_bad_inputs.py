@@ -980,3 +980,21 @@ def test_a_given_state_whose_lightest_pair_the_step_resolves_coarsely_is_warned_
     with _w.catch_warnings():
         _w.simplefilter("error")
         run(case, state=_state(), progress=False)
+
+
+def test_a_given_state_whose_lightest_pair_the_step_cannot_integrate_is_refused_before_any_file(tmp_path):
+    """Spheres of a tenth of the material's radius (one density): their pair's contact is 1000^½ times
+    faster than the material's, beyond what t_c/50 integrates; refused before the folder is made, with the
+    dt_per_contact the lightest pair needs."""
+    from sskt._validate import ParameterError
+    from sskt.dem import State, case_from_dict, run
+
+    case = case_from_dict(_set(_set(BASE, "system.n_particles", 64), "system.phi", 0.13))
+    st = _state()
+    r = np.where(np.arange(st.n) % 2 == 0, 5e-4, 5e-5)
+    poly = State(x=st.x, v=0.0 * st.v, radius=r, mass=2500.0 * 4.0 / 3.0 * math.pi * r**3, box=st.box)
+    with pytest.warns(UserWarning, match="lightest pair"), pytest.raises(ParameterError) as info:
+        run(case, state=poly, out=tmp_path / "o", progress=False)
+    msg = str(info.value)
+    assert "lightest pair" in msg and "dt_per_contact = 50 must be at least" in msg and "\n" not in msg
+    assert not (tmp_path / "o").exists()

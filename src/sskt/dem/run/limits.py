@@ -30,6 +30,7 @@ from ..engine.guard import (
     MANY_CONTACTS,
     check_overlaps,
     check_state,
+    contact_problem,
     list_problem,
     normal_rates,
     resolves,
@@ -275,3 +276,19 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
                                what="given state")
         if problem:
             raise ParameterError(problem)
+        if backend == "builtin":  # the engine's own check, for the state's lightest pair, before any file
+            from ..engine.contact import ContactParams
+            from ..engine.friction import FrictionParams
+
+            mat = case.material_obj()
+            friction = (FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
+                        if mat.mu > 0 else None)
+            params = ContactParams.from_material(mat, case.contact.clip_attractive)
+            m_min = float(np.min(state.mass))
+            problem = contact_problem(params, friction, m_min, case.dt)
+            if problem:
+                n_min = _smallest_steps(lambda y: contact_problem(params, friction, m_min, case.dt * y) is None,
+                                        case.run.dt_per_contact)
+                raise ParameterError(f"given state: its lightest pair (m_eff = {0.5 * m_min:.4g} kg, the material's "
+                                     f"{mat.m_eff:.4g} kg): {problem} ([run] dt_per_contact = "
+                                     f"{case.run.dt_per_contact:g} must be at least {n_min:.4g} for it)")
