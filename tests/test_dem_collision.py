@@ -237,3 +237,18 @@ def test_particles_of_one_mass_other_than_the_material_s_restitute_e():
     eng.advance(int((0.1 * r / V + 3.0 * t_c) / (t_c / 100)))
     vel = eng.velocities()[np.argsort(eng.ids)]
     assert (vel[1, 0] - vel[0, 0]) / V == pytest.approx(0.8, rel=5e-3)
+
+
+def test_the_material_s_own_spheres_keep_its_dashpot_exactly():
+    """Particles of the material's mass get scale 1.0 exactly (the former one-η_n result bit for bit);
+    one other mass one scale; unequal masses the per-pair scaling with g = 1/m_eff."""
+    from sskt.dem.engine.contact import pair_damping
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        mat = Material(d=10 ** rng.uniform(-5, -1), rho=10 ** rng.uniform(2, 4), k=1e3, e=0.7)
+        p = ContactParams.from_material(mat)
+        assert pair_damping(p, np.full(5, mat.mass)) == (1.0, 0.0)
+        scale, g = pair_damping(p, np.full(5, 4.0 * mat.mass))
+        assert g == 0.0 and scale == pytest.approx(2.0, rel=1e-15)
+        assert pair_damping(p, np.array([mat.mass, 2.0 * mat.mass])) == (1.0, 1.0 / mat.m_eff)

@@ -285,7 +285,7 @@ def measure(p: Particles, *, k: float, eta_n: float, shear_rate: float, friction
     kin = qs.kinetic_sums(xs, vs, zeros, 1.0 / ms, ms, 0.0, shear_rate, p.box[1], chunk_lo).sum(axis=0)
     ws = zeros if p.omega is None else np.ascontiguousarray(p.omega[order])
     hist = np.zeros((2, 1))  # no spring history in a frame: the frictionless law
-    scale, g = pair_damping(ContactParams(float(k), float(eta_n), bool(clip_attractive), m_eff), 1.0 / ms)
+    scale, g = pair_damping(ContactParams(float(k), float(eta_n), bool(clip_attractive), m_eff), ms)
     law = (float(k), float(eta_n) * scale, bool(clip_attractive), 0.0, 0.0, 0.0, g, 1.0 / ms)
     con = specialize.call(qs.contact_sums, True, False, xs, vs, ws, rs, p.box, shear_rate, p.offset, nbj, off,
                           hist, law, chunk_lo).sum(axis=0)

@@ -55,18 +55,18 @@ class ContactParams:
         return cls(k=material.k, eta_n=material.eta_n, clip_attractive=bool(clip_attractive), m_eff=material.m_eff)
 
 
-def pair_damping(params: ContactParams, inv_mass) -> tuple[float, float]:
-    """How the kernels scale the dashpots (η_n, and η_t with it) of a run whose particles have the inverse
-    masses ``inv_mass`` [1/kg]: (scale, g). With ``g`` = 0 every pair's dashpots are ``scale`` times the
-    given ones (particles of one mass; scale 1 for the mass ``params.m_eff`` is given for); with g > 0 a
+def pair_damping(params: ContactParams, mass) -> tuple[float, float]:
+    """How the kernels scale the dashpots (η_n, and η_t with it) of a run whose particles have the masses
+    ``mass`` [kg]: (scale, g). With ``g`` = 0 every pair's dashpots are ``scale`` times the given ones
+    (particles of one mass; scale exactly 1 for the mass ``params.m_eff`` is given for); with g > 0 a
     pair's scale is :func:`pair_damping_scale` (g, 1/m_i, 1/m_j), so that every pair has the damping
     ratio, restitution and contact duration (in units of its own √(m/k)) of the material's pair."""
-    inv_mass = np.asarray(inv_mass, dtype=float)
-    if params.m_eff is None or inv_mass.size == 0:
+    mass = np.asarray(mass, dtype=float)
+    if params.m_eff is None or mass.size == 0:
         return 1.0, 0.0
-    lo, hi = float(inv_mass.min()), float(inv_mass.max())
+    lo, hi = float(mass.min()), float(mass.max())
     if lo == hi:
-        m_pair = 0.5 / lo
+        m_pair = 0.5 * lo
         return (1.0 if m_pair == params.m_eff else math.sqrt(m_pair / params.m_eff)), 0.0
     return 1.0, 1.0 / params.m_eff
 

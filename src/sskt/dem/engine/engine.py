@@ -104,7 +104,7 @@ class Engine:
         self.mass = state.mass.copy()
         self.inv_mass = 1.0 / self.mass
         #: (scale, g) of the dashpots (:func:`sskt.dem.engine.contact.pair_damping`)
-        self.damping = pair_damping(params, self.inv_mass)
+        self.damping = pair_damping(params, self.mass)
         self.ids = state.ids.copy()
         self.v = state.v.copy() if state.v_half is None else state.v_half.copy()
         self.f = np.zeros((n, 3)) if state.force is None else state.force.copy()
