@@ -96,7 +96,7 @@ class SystemSection(_Section):
 
 
 class InitialSection(_Section):
-    T_k: float = Field(gt=0, le=SI_MAX, description="initial kinetic granular temperature [m^2/s^2]")
+    T_k: float = Field(ge=SI_MIN, le=SI_MAX, description="initial kinetic granular temperature [m^2/s^2]")
 
 
 class RunSection(_Section):
@@ -153,6 +153,9 @@ class Case(_Section):
             raise ValueError("[flow] kind = 'shear' needs shear_rate [1/s]")
         if not shear and self.flow.shear_rate is not None:
             raise ValueError("[flow] shear_rate is only used with kind = 'shear'")
+        if not shear and self.flow.steady_after_strain > 0:
+            raise ValueError(f"[flow] steady_after_strain = {self.flow.steady_after_strain:g} is only used with "
+                             "kind = 'shear'; a periodic run starts its window at [run] average_after [s]")
         if self.material.k_star is not None and not shear:
             raise ValueError("[material] k_star needs [flow] kind = 'shear' with a shear_rate; give k [N/m]")
         if self.run.strain is not None and not shear:
@@ -363,7 +366,8 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
     """Validate a nested dict (as read from TOML) into a :class:`Case`.
 
     Raises :class:`ParameterError` with every problem named by section and key.
-    Warns when Δt is coarse (fewer than 20 steps per contact).
+    Warns when Δt is coarse (fewer than 20 steps per contact), and when a sheared case dissipates nothing
+    (e = 1 without friction: the work of the shear heats it without bound, so it has no steady state).
     """
     try:
         case = Case.model_validate(data)
@@ -373,6 +377,13 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
         warnings.warn(
             f"{source}: [run] dt_per_contact = {case.run.dt_per_contact:g} < 20 resolves a contact coarsely;"
             " the restitution and contact time will be off",
+            stacklevel=2,
+        )
+    if case.flow.kind == "shear" and case.material.e == 1.0 and case.material.mu == 0.0:
+        warnings.warn(
+            f"{source}: [material] e = 1 with mu = 0 under shear dissipates nothing: the work of the shear heats the "
+            "flow without bound (it has no steady state, and its window means are of a transient) until its "
+            "particles move too fast for the contact model and the run stops; use e < 1 or mu > 0",
             stacklevel=2,
         )
     return case
