@@ -74,3 +74,52 @@ def test_a_shear_that_dissipates_nothing_is_warned_of():
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             case_from_dict(data)
+
+
+def _two_particles_in(L: float, case):
+    from sskt.dem.engine.state import State
+
+    x = np.array([[0.1 * L, 0.1 * L, 0.1 * L], [0.1 * L + 0.00101, 0.1 * L, 0.1 * L]])
+    v = np.array([[0.05, 0.0, 0.0], [-0.05, 0.0, 0.0]])
+    m = case.material_obj().mass
+    return State(x=x, v=v, radius=np.full(2, 5e-4), mass=np.full(2, m), box=np.full(3, L))
+
+
+def test_a_given_state_in_a_box_far_wider_than_its_particles_runs():
+    # a cell of edge d (1 + skin) per (1.1 d)^3 of a 2e4 d wide box is 6e12 cells: the grid is capped
+    import sskt.dem
+
+    case = case_from_dict(_with(BASE, system__n_particles=2, system__phi=0.001, run__duration=3e-4))
+    res = sskt.dem.run(case, state=_two_particles_in(20.0, case), progress=False)
+    assert res.summary["run"]["steps"] == case.n_steps
+    assert np.asarray(res.series["n_contacts"]).max() == 1  # the pair collides
+    assert np.isfinite(np.asarray(res.series["T_k"])).all()
+
+
+def test_the_capped_cell_grid_keeps_edges_at_least_the_cutoff():
+    from sskt.dem.engine import partition
+
+    for box, n in ((np.full(3, 1e4), 2), (np.full(3, 300.0), 1000), (np.array([2000.0, 2000.0, 3.5]), 10)):
+        ncell, use, *_ = partition.cell_buffers(box, 1.1, n)
+        assert np.all(box / ncell >= 1.1)
+        if use:
+            assert np.prod(ncell) <= max(partition.CELLS_PER_PARTICLE * n, partition.MIN_CELL_CAP)
+    ncell, use, *_ = partition.cell_buffers(np.array([2000.0, 2000.0, 3.5]), 1.1, 10)
+    assert use and ncell[2] == 3  # a thin box keeps its 3 layers of cells (no fall back to brute force)
+
+
+@pytest.mark.parametrize("shear", [False, True])
+def test_a_dilute_gas_on_the_capped_grid_collides_as_on_the_full_grid(monkeypatch, shear):
+    import sskt.dem
+    from sskt.dem.engine import partition
+
+    data = (_with(SHEAR, system__phi=0.004, system__n_particles=400, initial__T_k=1e-2, run__strain=0.02)
+            if shear else _with(BASE, system__phi=0.004, system__n_particles=400, initial__T_k=0.05, run__duration=0.02))
+    case = case_from_dict(data)
+    capped = sskt.dem.run(case, progress=False, threads=1)
+    monkeypatch.setattr(partition, "CELLS_PER_PARTICLE", 10**9)
+    full = sskt.dem.run(case, progress=False, threads=1)
+    events = capped.summary["events"]
+    assert events == full.summary["events"]
+    np.testing.assert_allclose(capped.series["T_k"], full.series["T_k"], rtol=1e-9)
+    np.testing.assert_array_equal(capped.series["n_contacts"], full.series["n_contacts"])

@@ -62,14 +62,33 @@ def cell_grid(box: np.ndarray, cutoff: float) -> np.ndarray:
     return np.maximum(1, np.floor(np.asarray(box, dtype=np.float64) / cutoff).astype(np.int64))
 
 
+#: The cell grid holds at most this many cells per particle (or :data:`MIN_CELL_CAP` cells): a dilute
+#: gas's grid of cells of edge ``cutoff`` has ∝ L³ cells, far more than particles (its memory and the
+#: counting sort's time would grow as 1/φ); larger cells only add empty candidates to the stencil.
+CELLS_PER_PARTICLE = 64
+#: The fewest cells the cap of :data:`CELLS_PER_PARTICLE` leaves a grid (16³).
+MIN_CELL_CAP = 4096
+
+
 def cell_buffers(box: np.ndarray, cutoff: float, n: int):
     """The cell grid for list cutoff ``cutoff`` [m] and the arrays :func:`cell_sort` fills for ``n``
     particles: (ncell, use_cells, cell_of, cell_start, order).
 
-    Cells are used when every dimension has at least 3 (the stencil must not see a cell twice);
-    otherwise ``ncell`` is (1, 1, 1) and the lists are built by brute force.
+    Cells have edges ≥ ``cutoff``, and there are at most max(:data:`CELLS_PER_PARTICLE` n,
+    :data:`MIN_CELL_CAP`) of them, or 3 per side of a side that has more (a dilute gas gets cells larger
+    than the cutoff). Cells are used
+    when every dimension has at least 3 (the stencil must not see a cell twice); otherwise ``ncell``
+    is (1, 1, 1) and the lists are built by brute force.
     """
     ncell = cell_grid(box, cutoff)
+    cap = max(CELLS_PER_PARTICLE * int(n), MIN_CELL_CAP)
+    for _ in range(3):  # fewer, larger cells (every edge stays ≥ cutoff); a side of 3 or fewer is kept
+        total = float(np.prod(ncell.astype(np.float64)))
+        wide = ncell > 3
+        if total <= cap or not wide.any():
+            break
+        scale = (cap / total) ** (1.0 / int(wide.sum()))
+        ncell = np.where(wide, np.maximum(3, np.floor(ncell * scale)), ncell).astype(np.int64)
     use_cells = bool(np.all(ncell >= 3))
     if not use_cells:
         ncell = np.ones(3, dtype=np.int64)
