@@ -109,6 +109,7 @@ def test_the_capped_cell_grid_keeps_edges_at_least_the_cutoff():
 
 
 @pytest.mark.parametrize("shear", [False, True])
+@pytest.mark.filterwarnings("ignore:velocity profile is not linear")  # a short dilute shear, still starting up
 def test_a_dilute_gas_on_the_capped_grid_collides_as_on_the_full_grid(monkeypatch, shear):
     import sskt.dem
     from sskt.dem.engine import partition
