@@ -3,6 +3,8 @@
 The engines integrate linear spring–dashpot contacts with a fixed time step Δt. They can represent a
 state only if
 
+* its arrays fit together (:func:`check_arrays`): one row per particle in each, distinct particle ids, and a
+  contact history of distinct pairs of distinct particles with finite values;
 * every position lies in the box [0, L) and every position, velocity and carried force is finite;
 * the fastest particle (peculiar speed v_max, streaming part removed under shear) is resolved:
 
@@ -172,6 +174,58 @@ def _peculiar_speeds(x: np.ndarray, v: np.ndarray, shear_rate: float, box: np.nd
     return np.sqrt(np.einsum("ij,ij->i", c, c))
 
 
+def check_arrays(state, what: str = "initial state") -> None:
+    """Refuse a state whose arrays do not fit together (module docstring); raises ParameterError.
+
+    Every per-particle array has one row per particle, the ids are distinct, and the contact history
+    names distinct pairs (i, j) of particles 0 <= i, j < N, i != j, each with finite values in at least
+    the frictionless fields (:data:`sskt.dem.engine.partition.HIST_FIELDS`).
+    """
+    from .partition import HIST_FIELDS
+
+    n = state.n
+    for name in ("v_half", "force", "omega", "omega_half", "torque"):
+        arr = getattr(state, name, None)
+        if arr is not None and np.shape(arr) != (n, 3):
+            raise ParameterError(f"{what}: {name} has shape {np.shape(arr)}, not ({n}, 3) (one row per particle)")
+    for name in ("ids", "n_touching"):
+        arr = getattr(state, name)
+        if np.shape(arr) != (n,):
+            raise ParameterError(f"{what}: {name} has shape {np.shape(arr)}, not ({n},) (one entry per particle)")
+    if np.any(state.n_touching < 0):
+        raise ParameterError(f"{what}: n_touching holds a negative contact count ({int(state.n_touching.min())})")
+    ids = np.sort(state.ids)
+    same = ids[1:] == ids[:-1]
+    if same.any():
+        raise ParameterError(f"{what}: particle id {int(ids[1:][same][0])} is given to more than one particle "
+                             "(ids must be distinct)")
+    ij, hist = state.contacts_ij, state.contacts_hist
+    m = ij.shape[0]
+    if hist.shape[0] != m or hist.shape[1] < HIST_FIELDS:
+        raise ParameterError(f"{what}: contacts_hist has shape {hist.shape}, not ({m}, >= {HIST_FIELDS}) "
+                             f"(one row per pair of contacts_ij)")
+    if not m:
+        return
+    bad = (ij < 0) | (ij >= n)
+    if bad.any():
+        r = int(np.argmax(bad.any(axis=1)))
+        raise ParameterError(f"{what}: contacts_ij row {r} names particle {ij[r].tolist()} outside 0..{n - 1}")
+    if np.any(ij[:, 0] == ij[:, 1]):
+        r = int(np.argmax(ij[:, 0] == ij[:, 1]))
+        raise ParameterError(f"{what}: contacts_ij row {r} pairs particle {int(ij[r, 0])} with itself")
+    pairs = np.sort(ij, axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    dup = np.all(pairs[order][1:] == pairs[order][:-1], axis=1)
+    if dup.any():
+        r = int(order[1:][dup][0])
+        raise ParameterError(f"{what}: contacts_ij names the pair {ij[r].tolist()} more than once")
+    finite = np.isfinite(hist).all(axis=1)
+    if not finite.all():
+        r = int(np.argmin(finite))
+        raise ParameterError(f"{what}: contacts_hist row {r} (pair {ij[r].tolist()}) is not finite "
+                             f"({hist[r].tolist()})")
+
+
 def check_state(state, k: float, dt: float, *, shear_rate: float = 0.0, what: str = "initial state") -> None:
     """Refuse a state the engine cannot integrate (module docstring); raises ParameterError.
 
@@ -187,6 +241,7 @@ def check_state(state, k: float, dt: float, *, shear_rate: float = 0.0, what: st
     what : str
         How the message names the state.
     """
+    check_arrays(state, what)
     if not (np.isfinite(state.t) and state.t >= 0.0) or state.step < 0:
         raise ParameterError(f"{what}: its time t = {state.t!r} s and step = {state.step!r} must be finite and >= 0")
     box = state.box

@@ -10,8 +10,10 @@ is written, the folder holds a complete one at every moment (between the two ren
 
 :func:`load` checks what it reads: a file that is not a complete checkpoint (torn, corrupt, another
 format), one that belongs to another case, or one whose parts disagree (N, step, sample counts) is
-refused with a message naming the file and the reason; the previous checkpoint is then used if it
-is good, and the refusal is reported as a warning.
+refused with a message naming the file and the reason, and so is one that the caller's ``check``
+refuses (the runner's: a state the engine would refuse, a start or time that disagrees with its step
+and series); the previous checkpoint is then used if it is good, and the refusal is reported as a
+warning.
 """
 
 from __future__ import annotations

@@ -37,6 +37,7 @@ import numpy as np
 from ..._validate import ParameterError
 from ..engine.contact import clipped_binary_collision
 from ..engine.engine import HIST_BINS_PER_TC, HIST_NBINS, set_threads
+from ..engine.guard import check_state
 from ..engine.state import State
 from . import checkpoint as ckpt
 from .case import Case, load_case
@@ -120,8 +121,12 @@ def _head(path: Path, size: int) -> bytes:
         raise os_error(path, exc) from None
 
 
-def _check_run_data(columns, extra_keys):
-    """The check of a checkpoint's run data against its header (for :func:`sskt.dem.run.checkpoint.load`)."""
+def _check_run_data(case: Case, columns, extra_keys):
+    """The check of a checkpoint's state and run data against its header and its case (for
+    :func:`sskt.dem.run.checkpoint.load`): a state the engine would refuse, a start after the
+    checkpoint's step, or a time that disagrees with its step and its series."""
+    shear_rate = float(case.flow.shear_rate) if case.flow.kind == "shear" else 0.0
+
     def check(ck) -> None:
         a, m = ck.arrays, ck.meta
         missing = [k for k in ("events", "last_sample", "dur_hist", "n_rebuilds", "n_overflows", *extra_keys,
@@ -133,6 +138,22 @@ def _check_run_data(columns, extra_keys):
         if lengths != {n} or int(a["last_sample"]) != ck.step:
             raise ckpt.CheckpointError(f"{ck.path}: its parts disagree (samples {sorted(lengths)} vs {n}, last "
                                        f"sample at step {int(a['last_sample'])} vs step {ck.step})")
+        try:
+            check_state(ck.state, case.k, case.dt, shear_rate=shear_rate, what=str(ck.path))
+        except ParameterError as exc:
+            raise ckpt.CheckpointError(str(exc)) from None
+        start_step, start_t = m.get("start_step", 0), m.get("start_t", 0.0)
+        ok = (isinstance(start_step, int) and isinstance(start_t, (int, float)) and 0 <= start_step <= ck.step
+              and math.isfinite(start_t) and start_t >= 0.0)
+        t_end = float(start_t) - start_step * case.dt + ck.step * case.dt if ok else math.nan  # as the engine counts
+        t = a["col_t"]
+        close = (lambda x, y: abs(x - y) <= 1e-9 * max(abs(x), abs(y), case.dt))
+        if not (ok and n > 0 and close(float(t[0]), float(start_t)) and close(float(t[-1]), ck.state.t)
+                and close(ck.state.t, t_end)):
+            raise ckpt.CheckpointError(
+                f"{ck.path}: its start (step {start_step}, t = {start_t!r} s), its step {ck.step} at t = "
+                f"{ck.state.t!r} s and its series (t = {float(t[0]) if n else math.nan!r} to "
+                f"{float(t[-1]) if n else math.nan!r} s) disagree at dt = {case.dt!r} s")
     return check
 
 
@@ -257,7 +278,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     # step and time (kept in the checkpoints, so that a resume ends where the run would have)
     start_step, start_t = (0, 0.0) if state is None else (int(state.step), float(state.t))
     if resume is not None:
-        ck = ckpt.load(resume, case_hash, check=_check_run_data(columns, tuple(adds.save())))
+        ck = ckpt.load(resume, case_hash, check=_check_run_data(case, columns, tuple(adds.save())))
         start_step, start_t = int(ck.meta.get("start_step", 0)), float(ck.meta.get("start_t", 0.0))
     n_total = start_step + case.n_steps
     if resume is not None:

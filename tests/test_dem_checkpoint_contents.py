@@ -1,0 +1,120 @@
+"""Checkpoints and states that are readable but wrong: refused with one line naming the file and the
+fault (a resume falls back to the previous checkpoint), never run on silently or ended in a traceback."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from sskt import ParameterError
+from sskt.cli import main
+from sskt.dem import case_from_dict, run
+
+BASE = {
+    "material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9},
+    "system": {"n_particles": 200, "phi": 0.3, "seed": 3},
+    "initial": {"T_k": 0.05},
+    "run": {"duration": 0.002, "sample_every_steps": 40},
+    "output": {"checkpoint_every": 0.0005, "trajectory_every": 0.0005},
+}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """An uninterrupted run and the same run stopped after its second checkpoint."""
+    root = tmp_path_factory.mktemp("ckpt")
+    case = case_from_dict(BASE)
+    run(case, out=root / "full", progress=False)
+    part = run(case, out=root / "part", progress=False, stop_after_steps=700)
+    assert part.summary["run"]["stopped_early"]
+    return root
+
+
+def edit(path, change=None, header=None):
+    """Rewrite the checkpoint ``path`` with its members changed by ``change(d)`` and its header by ``header(meta)``."""
+    with np.load(path) as z:
+        d = {k: z[k] for k in z.files}
+    meta = json.loads(bytes(d["meta"]).decode())
+    if change is not None:
+        change(d)
+    if header is not None:
+        header(meta)
+    d["meta"] = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
+    np.savez(path, **d)
+
+
+def _set(name, index, value):
+    return lambda d: d[name].__setitem__(index, value)
+
+
+def _duplicate_pair(d):
+    d["state.contacts_ij"] = np.vstack([d["state.contacts_ij"], d["state.contacts_ij"][:1]])
+    d["state.contacts_hist"] = np.vstack([d["state.contacts_hist"], d["state.contacts_hist"][:1]])
+
+
+def _same_id(d):
+    d["state.ids"][0] = d["state.ids"][1]
+
+
+def _self_pair(d):
+    d["state.contacts_ij"][0, 1] = d["state.contacts_ij"][0, 0]
+
+
+FAULTS = {
+    "x not finite": (_set("state.x", (5, 0), np.nan), None, "x of particle"),
+    "x outside the box": (_set("state.x", (5, 0), 1.0), None, "outside the box"),
+    "pair out of range": (_set("state.contacts_ij", (0, 1), 10**6), None, "outside 0..199"),
+    "negative pair index": (_set("state.contacts_ij", (0, 1), -1), None, "outside 0..199"),
+    "pair with itself": (_self_pair, None, "with itself"),
+    "pair twice": (_duplicate_pair, None, "more than once"),
+    "history not finite": (_set("state.contacts_hist", (0, 0), np.nan), None, "contacts_hist row 0"),
+    "ids repeated": (_same_id, None, "more than one particle"),
+    "n_touching short": (lambda d: d.__setitem__("state.n_touching", d["state.n_touching"][:-1]), None,
+                         "n_touching has shape"),
+    "force short": (lambda d: d.__setitem__("state.force", d["state.force"][:-1]), None, "force has shape"),
+    "start after the step": (None, lambda m: m.__setitem__("start_step", 5000), "disagree"),
+    "time not of its step": (lambda d: d.__setitem__("state.t", np.float64(0.5)), None, "disagree"),
+}
+
+
+@pytest.mark.parametrize("fault", sorted(FAULTS))
+def test_a_wrong_checkpoint_is_refused_and_the_previous_one_resumes_the_run(runs, tmp_path, capsys, fault):
+    change, header, words = FAULTS[fault]
+    folder = tmp_path / "run"
+    shutil.copytree(runs / "part", folder)
+    edit(folder / "checkpoint.npz", change, header)
+    assert main(["dem", "run", "--resume", str(folder), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert f"{folder / 'checkpoint.npz'}" in err and words in err and "resuming from the previous checkpoint" in err
+    assert "Traceback" not in err
+    for name in ("series.csv", "trajectory.dump"):
+        assert (folder / name).read_bytes() == (runs / "full" / name).read_bytes(), name
+
+
+def test_two_wrong_checkpoints_are_one_line_and_exit_1(runs, tmp_path, capsys):
+    folder = tmp_path / "run"
+    shutil.copytree(runs / "part", folder)
+    edit(folder / "checkpoint.npz", _same_id)
+    edit(folder / "checkpoint.prev.npz", _set("state.contacts_hist", (0, 0), np.inf))
+    before = (folder / "series.csv").read_bytes()
+    assert main(["dem", "run", "--resume", str(folder), "--quiet"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "no usable checkpoint" in err
+    assert "checkpoint.npz: particle id" in err and "checkpoint.prev.npz: contacts_hist row 0" in err
+    assert (folder / "series.csv").read_bytes() == before
+
+
+@pytest.mark.parametrize("fault", ["pair out of range", "pair twice", "ids repeated", "history not finite"])
+def test_a_given_state_whose_arrays_do_not_fit_is_refused_before_any_file(runs, tmp_path, fault):
+    from sskt.dem.engine.state import State
+
+    change, _, words = FAULTS[fault]
+    path = tmp_path / "state.npz"
+    shutil.copy(runs / "full" / "checkpoint.npz", path)
+    edit(path, change)
+    state = State.load(path)
+    with pytest.raises(ParameterError, match=words):
+        run(case_from_dict(BASE), state=state, out=tmp_path / "out", progress=False)
+    assert not (tmp_path / "out" / "series.csv").exists()
+
