@@ -118,3 +118,19 @@ def test_a_given_state_whose_arrays_do_not_fit_is_refused_before_any_file(runs, 
         run(case_from_dict(BASE), state=state, out=tmp_path / "out", progress=False)
     assert not (tmp_path / "out" / "series.csv").exists()
 
+
+def test_a_run_from_a_state_whose_time_is_not_a_whole_number_of_steps_resumes_bit_for_bit(runs, tmp_path):
+    """t = t0 + step dt: the resumed run takes the t0 of the run it continues, not one recomputed from the
+    checkpoint's rounded t."""
+    from sskt.dem.engine.state import State
+
+    state = State.load(runs / "full" / "checkpoint.npz")
+    state.t = 0.00492  # here (t0 + 1884 dt) − 1884 dt is not t0 in floating point
+    case = case_from_dict(BASE)
+    full = run(case, state=state, out=tmp_path / "full", progress=False)
+    run(case, state=state, out=tmp_path / "part", progress=False, stop_after_steps=state.step + 700)
+    resumed = run(None, resume=tmp_path / "part", progress=False)
+    for c in full.series.columns:
+        assert np.array_equal(full.series[c], resumed.series[c], equal_nan=True), c
+    for name in ("series.csv", "trajectory.dump"):
+        assert (tmp_path / "part" / name).read_bytes() == (tmp_path / "full" / name).read_bytes(), name

@@ -74,11 +74,15 @@ class Engine:
     lees_edwards : bool, optional
         Run the Lees–Edwards kernels (default: when γ̇ > 0). With γ̇ = 0 they give the periodic
         result bit for bit; forcing them on is for tests of that invariant.
+    t0 : float, optional
+        The time [s] of step 0, t = t0 + step Δt (default: state.t − state.step Δt). A resumed run gives
+        the t0 of the run it continues: recomputed from its state's t, it may differ in the last bit.
     """
 
     def __init__(self, state: State, params: ContactParams, dt: float, skin: float, steps_per_contact: float = 50.0,
                  log: Callable[[str], None] | None = None, *, shear_rate: float = 0.0,
-                 friction: FrictionParams | None = None, lees_edwards: bool | None = None):
+                 friction: FrictionParams | None = None, lees_edwards: bool | None = None,
+                 t0: float | None = None):
         self.params = params
         self.friction = friction
         self.frictional = friction is not None
@@ -98,7 +102,8 @@ class Engine:
         self.n = n
         self.box = state.box.copy()
         self.step = int(state.step)
-        self.t0 = float(state.t) - self.step * self.dt  # t = t0 + step dt (t0 = 0 for a fresh run)
+        # t = t0 + step dt (t0 = 0 for a fresh run)
+        self.t0 = float(state.t) - self.step * self.dt if t0 is None else float(t0)
         self.x = state.x.copy()
         self.radius = state.radius.copy()
         self.mass = state.mass.copy()

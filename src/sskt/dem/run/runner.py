@@ -345,7 +345,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 f"{case.material.e:.4g}) and lasts {dur:.4g} t_c")
 
         t_build = time.perf_counter()
-        stp = Stepper(case, state, log)
+        # the time of step 0 as the run being continued has it (from its start, not the state's rounded t)
+        stp = Stepper(case, state, log, t0=start_t - start_step * dt if ck is not None else None)
         if ck is not None:
             stp.restore(ck.arrays)
         log(f"engine ready in {time.perf_counter() - t_build:.2f} s (list capacity {stp.facts()['capacity']})")

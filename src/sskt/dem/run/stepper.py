@@ -31,9 +31,12 @@ class Stepper:
         The initial state, or a checkpoint's (which continues bit for bit).
     log : callable
         Receives the engine's one-line messages.
+    t0 : float, optional
+        The time [s] of step 0 (default from the state; a resumed run gives its run's, see
+        :class:`sskt.dem.engine.engine.Engine`).
     """
 
-    def __init__(self, case, state: State, log):
+    def __init__(self, case, state: State, log, t0: float | None = None):
         mat = case.material_obj()
         params = ContactParams.from_material(mat, case.contact.clip_attractive)
         skin = case.neighbor.skin * mat.d
@@ -45,9 +48,9 @@ class Stepper:
             if mat.mu > 0:
                 friction = FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
             self.engine = Engine(state, params, case.dt, skin, case.run.dt_per_contact, log=log,
-                                 shear_rate=self.shear_rate, friction=friction)
+                                 shear_rate=self.shear_rate, friction=friction, t0=t0)
         else:
-            self.engine = Engine(state, params, case.dt, skin, case.run.dt_per_contact, log=log)
+            self.engine = Engine(state, params, case.dt, skin, case.run.dt_per_contact, log=log, t0=t0)
 
     # ------------------------------------------------------------------ stepping
     @property
