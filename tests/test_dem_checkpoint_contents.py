@@ -134,3 +134,34 @@ def test_a_run_from_a_state_whose_time_is_not_a_whole_number_of_steps_resumes_bi
         assert np.array_equal(full.series[c], resumed.series[c], equal_nan=True), c
     for name in ("series.csv", "trajectory.dump"):
         assert (tmp_path / "part" / name).read_bytes() == (tmp_path / "full" / name).read_bytes(), name
+
+
+def test_a_trajectory_cut_within_a_frame_before_a_resume_is_cut_back_to_its_last_whole_frame(runs, tmp_path, capsys):
+    """A trajectory shorter than at the checkpoint goes on from its last whole frame: no part of a frame
+    is left inside the file for a reader to stop at."""
+    from sskt.dem.run.trajectory import frame_lines
+
+    folder = tmp_path / "run"
+    shutil.copytree(runs / "part", folder)
+    path = folder / "trajectory.dump"
+    cut = len((runs / "full" / "trajectory.dump").read_bytes()) // 3
+    with open(path, "r+b") as fh:
+        fh.truncate(cut)
+    assert main(["dem", "run", "--resume", str(folder), "--quiet"]) == 0
+    assert "a part of a frame at its end is dropped" in capsys.readouterr().err
+    lines = path.read_text().splitlines()
+    per = frame_lines("lammps", 200)
+    assert len(lines) % per == 0
+    assert all(lines[i] == "ITEM: TIME" and lines[i + 10].startswith("ITEM: ATOMS") for i in range(0, len(lines), per))
+    full = (runs / "full" / "trajectory.dump").read_text()
+    assert full.startswith("\n".join(lines[:per]) + "\n") and full.endswith("\n".join(lines[-per:]) + "\n")
+
+
+def test_whole_frames_of_an_xyz_trajectory():
+    from sskt.dem.run.trajectory import whole_frames
+
+    frame = "2\ncomment\nX 1 0.1\nX 2 0.2\n"
+    data = (frame * 3).encode()
+    assert whole_frames(data, "xyz", 2) == data
+    assert whole_frames(data[:-1], "xyz", 2) == (frame * 2).encode()
+    assert whole_frames(data[:5], "xyz", 2) == b""

@@ -49,7 +49,7 @@ from .io import Series, write_json
 from .limits import check_run
 from .sheared import PeriodicAdditions, ShearAdditions
 from .stepper import Stepper, extended
-from .trajectory import trajectory_name
+from .trajectory import trajectory_name, whole_frames
 
 
 class _Log:
@@ -104,12 +104,16 @@ def _open_trajectory(out: Path, case: Case, ck, log, source: Path | None = None)
             write_atomic(path, _head(origin, int(size)), label="trajectory.copied")
         return AppendFile(path, label="trajectory", fresh=False)
     msg = f"{origin} is shorter than at the checkpoint: frames up to step {ck.step} are missing from {path}"
+    if origin.is_file():  # what it holds, cut back to its last whole frame (a part of one would end it for readers)
+        whole = whole_frames(_head(origin, origin.stat().st_size), case.output.trajectory_format, ck.state.n)
+        if len(whole) < origin.stat().st_size:
+            msg += " (a part of a frame at its end is dropped)"
+        if source is not None or len(whole) < origin.stat().st_size:
+            write_atomic(path, whole, label="trajectory.copied")
     warnings.warn(msg, stacklevel=3)
     log("WARNING " + msg)
-    if source is not None and origin.is_file():
-        write_atomic(path, origin.read_bytes(), label="trajectory.copied")
-        return AppendFile(path, label="trajectory", fresh=False)
-    return AppendFile(path, label="trajectory", fresh=not path.is_file() or source is not None)
+    fresh = not path.is_file() or (source is not None and not origin.is_file())
+    return AppendFile(path, label="trajectory", fresh=fresh)
 
 
 def _head(path: Path, size: int) -> bytes:

@@ -22,12 +22,27 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["trajectory_name", "write_frame", "write_lammps_dump", "write_xyz"]
+__all__ = ["frame_lines", "trajectory_name", "whole_frames", "write_frame", "write_lammps_dump", "write_xyz"]
 
 
 def trajectory_name(fmt: str) -> str:
     """File name of a run's trajectory in format ``fmt`` ("lammps" or "xyz")."""
     return "trajectory.dump" if fmt == "lammps" else "trajectory.xyz"
+
+
+def frame_lines(fmt: str, n: int) -> int:
+    """Lines of one frame of ``n`` particles in ``fmt``: the header (LAMMPS dump: TIME, TIMESTEP, NUMBER OF
+    ATOMS, BOX BOUNDS and ATOMS items, 11 lines; XYZ: count and comment, 2 lines) and one line per particle."""
+    return (11 if fmt == "lammps" else 2) + int(n)
+
+
+def whole_frames(data: bytes, fmt: str, n: int) -> bytes:
+    """The longest start of a trajectory's ``data`` that ends at the end of a frame (a file cut within a
+    frame loses that frame's part)."""
+    per = frame_lines(fmt, n)
+    ends = np.flatnonzero(np.frombuffer(data, dtype=np.uint8) == ord("\n"))
+    k = ends.size // per
+    return data[:int(ends[k * per - 1]) + 1] if k else b""
 
 
 def _columns(state, shear_rate: float, offset: float):
