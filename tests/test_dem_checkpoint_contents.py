@@ -165,3 +165,16 @@ def test_whole_frames_of_an_xyz_trajectory():
     assert whole_frames(data, "xyz", 2) == data
     assert whole_frames(data[:-1], "xyz", 2) == (frame * 2).encode()
     assert whole_frames(data[:5], "xyz", 2) == b""
+
+
+def test_a_case_resolved_toml_edited_before_a_resume_is_refused_naming_the_keys_that_changed(runs, tmp_path, capsys):
+    folder = tmp_path / "run"
+    shutil.copytree(runs / "part", folder)
+    before = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+    toml = folder / "case.resolved.toml"
+    toml.write_text(toml.read_text().replace("\ne = 0.9\n", "\ne = 0.8\n"))
+    assert main(["dem", "run", "--resume", str(folder), "--quiet"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "belongs to another case: [material] e (0.9 vs 0.8)" in err
+    for name in ("series.csv", "trajectory.dump", "checkpoint.npz", "checkpoint.prev.npz"):
+        assert (folder / name).read_bytes() == before[name], name

@@ -2,8 +2,9 @@
 
 A checkpoint is one ``.npz`` file (``checkpoint.npz``) holding the engine state (``state.*``), the
 run's accumulated data (``run.*``: the series, event counts, ...) and a JSON header (``meta``):
-format and version, the case hash (:func:`identity_hash`), N, the step, the number of samples and
-the byte lengths of ``series.csv`` and of the trajectory at that step. It is written to a temporary
+format and version, the case hash (:func:`identity_hash`) and the case itself (:func:`identity`), N,
+the step, the number of samples and the byte lengths of ``series.csv`` and of the trajectory at that
+step. It is written to a temporary
 file, which is fsynced with its folder before it takes the place of the previous one (kept as
 ``checkpoint.prev.npz``); the folder is fsynced again after the renames. Once the first checkpoint
 is written, the folder holds a complete one at every moment (between the two renames, the previous).
@@ -60,7 +61,10 @@ def identity_hash(case) -> str:
 
 def case_difference(a, b) -> list[str]:
     """Dotted keys whose values differ between the identities of two cases."""
-    da, db = identity(a), identity(b)
+    return _difference(identity(a), identity(b))
+
+
+def _difference(da: dict, db: dict) -> list[str]:
     out = []
     for sec in sorted(set(da) | set(db)):
         sa, sb = da.get(sec, {}), db.get(sec, {})
@@ -117,8 +121,9 @@ def save(folder: Path, state: State, arrays: dict, meta: dict) -> None:
         raise os_error(path, exc) from None
 
 
-def _read(path: Path, expect_hash: str | None) -> Checkpoint:
-    """Read and check one checkpoint file; raises CheckpointError with the reason."""
+def _read(path: Path, expect_hash: str | None, expect_case: dict | None = None) -> Checkpoint:
+    """Read and check one checkpoint file; raises CheckpointError with the reason (for another case, the
+    keys that differ from ``expect_case``, the :func:`identity` expected, where the header has its own)."""
     try:
         with np.load(path, allow_pickle=False) as z:
             names = set(z.files)
@@ -139,6 +144,12 @@ def _read(path: Path, expect_hash: str | None) -> Checkpoint:
         raise CheckpointError(f"{path} is not an sskt checkpoint of version {VERSION} "
                               f"(format {meta.get('format')!r}, version {meta.get('version')!r})")
     if expect_hash is not None and meta.get("case_hash") != expect_hash:
+        diff = (_difference(meta["case"], json.loads(json.dumps(expect_case)))  # as the header holds it
+                if isinstance(meta.get("case"), dict) and expect_case is not None else [])
+        if diff:
+            more = f" and {len(diff) - 4} more" if len(diff) > 4 else ""
+            raise CheckpointError(f"{path} belongs to another case: {'; '.join(diff[:4])}{more} (the checkpoint's "
+                                  "value vs this case's)")
         raise CheckpointError(f"{path} belongs to another case (case hash {str(meta.get('case_hash'))[:12]}…, "
                               f"this case {expect_hash[:12]}…)")
     try:
@@ -152,11 +163,13 @@ def _read(path: Path, expect_hash: str | None) -> Checkpoint:
     return Checkpoint(path=path, meta=meta, state=state, arrays=arrays)
 
 
-def load(folder: Path, expect_hash: str | None, check=None) -> Checkpoint:
+def load(folder: Path, expect_hash: str | None, check=None, expect_case: dict | None = None) -> Checkpoint:
     """The newest good checkpoint in ``folder``: ``checkpoint.npz``, else ``checkpoint.prev.npz``.
 
     ``check(ckpt)`` may raise :class:`CheckpointError` for a checkpoint whose run data are not
-    consistent. Raises :class:`CheckpointError` naming every file and its fault when none is good.
+    consistent; ``expect_case`` (the case's :func:`identity`) lets the refusal of a checkpoint of another
+    case name the keys that differ. Raises :class:`CheckpointError` naming every file and its fault when
+    none is good.
     """
     folder = Path(folder)
     faults: list[str] = []
@@ -167,7 +180,7 @@ def load(folder: Path, expect_hash: str | None, check=None) -> Checkpoint:
                 faults.append(f"{path} does not exist")
             continue
         try:
-            ck = _read(path, expect_hash)
+            ck = _read(path, expect_hash, expect_case)
             if check is not None:
                 check(ck)
         except CheckpointError as exc:

@@ -274,6 +274,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
         C = max(1, int(math.ceil(round(case.output.checkpoint_every / dt) / S))) * S
     Tr = case.trajectory_every_steps
     case_hash = ckpt.identity_hash(case)
+    case_identity = ckpt.identity(case)
 
     ck = None
     # resumed into another folder than the run's own: nothing of what that folder holds is the run's
@@ -282,7 +283,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     # step and time (kept in the checkpoints, so that a resume ends where the run would have)
     start_step, start_t = (0, 0.0) if state is None else (int(state.step), float(state.t))
     if resume is not None:
-        ck = ckpt.load(resume, case_hash, check=_check_run_data(case, columns, tuple(adds.save())))
+        ck = ckpt.load(resume, case_hash, check=_check_run_data(case, columns, tuple(adds.save())),
+                       expect_case=ckpt.identity(case))
         start_step, start_t = int(ck.meta.get("start_step", 0)), float(ck.meta.get("start_t", 0.0))
     n_total = start_step + case.n_steps
     if resume is not None:
@@ -382,7 +384,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 traj_file.sync()
             arrays = {"events": np.array(events).reshape(-1, 5), "last_sample": np.int64(last_sample),
                       **stp.save(), **adds.save(), **{"col_" + c: series[c] for c in columns}}
-            meta = {"case_hash": case_hash, "start_step": start_step, "start_t": start_t,
+            meta = {"case_hash": case_hash, "case": case_identity, "start_step": start_step, "start_t": start_t,
                     "n_samples": len(series), "series_bytes": series_file.size,
                     "trajectory_bytes": traj_file.size if traj_file is not None else None}
             ckpt.save(out, stp.state(), arrays, meta)
