@@ -178,3 +178,21 @@ def test_a_case_resolved_toml_edited_before_a_resume_is_refused_naming_the_keys_
     assert err.count("\n") == 0 and "belongs to another case: [material] e (0.9 vs 0.8)" in err
     for name in ("series.csv", "trajectory.dump", "checkpoint.npz", "checkpoint.prev.npz"):
         assert (folder / name).read_bytes() == before[name], name
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("trajectory_bytes", 1000, "do not fall at the end of a frame"),
+    ("trajectory_bytes", "abc", "not whole numbers"),
+    ("series_bytes", "abc", "not whole numbers"),
+    ("n_samples", -3, "not whole numbers"),
+])
+def test_a_checkpoint_header_with_wrong_counts_is_refused_and_the_previous_one_resumes(runs, tmp_path, capsys,
+                                                                                       key, value, words):
+    folder = tmp_path / "run"
+    shutil.copytree(runs / "part", folder)
+    edit(folder / "checkpoint.npz", header=lambda m: m.__setitem__(key, value))
+    assert main(["dem", "run", "--resume", str(folder), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert words in err and "resuming from the previous checkpoint" in err
+    for name in ("series.csv", "trajectory.dump"):
+        assert (folder / name).read_bytes() == (runs / "full" / name).read_bytes(), name

@@ -137,7 +137,13 @@ def _check_run_data(case: Case, columns, extra_keys):
                                *("col_" + c for c in columns)) if k not in a]
         if missing or "series_bytes" not in m:
             raise ckpt.CheckpointError(f"{ck.path} lacks {', '.join(missing) or 'series_bytes'} (another kind of run?)")
-        n = int(m.get("n_samples", -1))
+        sizes = {k: m.get(k) for k in ("n_samples", "series_bytes", "trajectory_bytes")}
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                   for k, v in sizes.items() if v is not None or k != "trajectory_bytes"):
+            raise ckpt.CheckpointError(f"{ck.path}: its header's counts are not whole numbers >= 0 "
+                                       f"({', '.join(f'{k} = {v!r}' for k, v in sizes.items())})")
+        _check_trajectory_end(ck, case)
+        n = m["n_samples"]
         lengths = {len(a["col_" + c]) for c in columns} | {len(a["events"])} | {len(a[k]) for k in extra_keys}
         if lengths != {n} or int(a["last_sample"]) != ck.step:
             raise ckpt.CheckpointError(f"{ck.path}: its parts disagree (samples {sorted(lengths)} vs {n}, last "
@@ -159,6 +165,26 @@ def _check_run_data(case: Case, columns, extra_keys):
                 f"{ck.state.t!r} s and its series (t = {float(t[0]) if n else math.nan!r} to "
                 f"{float(t[-1]) if n else math.nan!r} s) disagree at dt = {case.dt!r} s")
     return check
+
+
+def _check_trajectory_end(ck, case: Case) -> None:
+    """Refuse a checkpoint whose trajectory_bytes do not fall at the end of a frame of the trajectory beside
+    it (where that is as long): cut back there, the trajectory would lose frames and end in a part of one."""
+    size = ck.meta.get("trajectory_bytes")
+    path = ck.path.parent / trajectory_name(case.output.trajectory_format)
+    if size is None or not path.is_file() or path.stat().st_size < size:
+        return
+    start = b"ITEM: TIME\n" if case.output.trajectory_format == "lammps" else f"{ck.state.n}\n".encode()
+    try:
+        with open(path, "rb") as fh:
+            fh.seek(max(size - 1, 0))
+            around = fh.read(1 + len(start))
+    except OSError as exc:
+        raise os_error(path, exc) from None
+    before, after = (around[:1], around[1:]) if size else (b"\n", around[:len(start)])
+    if before != b"\n" or (after and after != start[:len(after)]):
+        raise ckpt.CheckpointError(f"{ck.path}: its trajectory_bytes = {size} do not fall at the end of a frame "
+                                   f"of {path}")
 
 
 def _remove(path: Path) -> None:
