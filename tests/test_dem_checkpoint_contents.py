@@ -73,6 +73,9 @@ FAULTS = {
     "n_touching short": (lambda d: d.__setitem__("state.n_touching", d["state.n_touching"][:-1]), None,
                          "n_touching has shape"),
     "force short": (lambda d: d.__setitem__("state.force", d["state.force"][:-1]), None, "force has shape"),
+    "x as float32": (lambda d: d.__setitem__("state.x", d["state.x"].astype(np.float32)), None, "x is float32"),
+    "pairs as floats": (lambda d: d.__setitem__("state.contacts_ij", d["state.contacts_ij"] + 0.5), None,
+                        "contacts_ij is float64"),
     "start after the step": (None, lambda m: m.__setitem__("start_step", 5000), "disagree"),
     "time not of its step": (lambda d: d.__setitem__("state.t", np.float64(0.5)), None, "disagree"),
 }

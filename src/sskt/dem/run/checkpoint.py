@@ -10,7 +10,8 @@ file, which is fsynced with its folder before it takes the place of the previous
 is written, the folder holds a complete one at every moment (between the two renames, the previous).
 
 :func:`load` checks what it reads: a file that is not a complete checkpoint (torn, corrupt, another
-format), one that belongs to another case, or one whose parts disagree (N, step, sample counts) is
+format), one that belongs to another case, one whose state arrays are not of the types it saves them
+in, or one whose parts disagree (N, step, sample counts) is
 refused with a message naming the file and the reason, and so is one that the caller's ``check``
 refuses (the runner's: a state the engine would refuse, a start or time that disagrees with its step
 and series); the previous checkpoint is then used if it is good, and the refusal is reported as a
@@ -36,6 +37,8 @@ VERSION = 1
 CURRENT = "checkpoint.npz"
 PREVIOUS = "checkpoint.prev.npz"
 
+#: Types of the saved state's arrays that are not float64 (:meth:`sskt.dem.engine.state.State.arrays`).
+_STATE_DTYPES = {"step": "int64", "ids": "int64", "contacts_ij": "int64", "n_touching": "int32"}
 #: Case keys that do not change what a run computes (a resumed run may change them).
 _FREE_KEYS = (("output", "folder"), ("neighbor", "threads"))
 
@@ -152,8 +155,13 @@ def _read(path: Path, expect_hash: str | None, expect_case: dict | None = None) 
                                   "value vs this case's)")
         raise CheckpointError(f"{path} belongs to another case (case hash {str(meta.get('case_hash'))[:12]}…, "
                               f"this case {expect_hash[:12]}…)")
+    saved = {k[6:]: v for k, v in data.items() if k.startswith("state.")}
+    wrong = [f"{k} is {v.dtype}, not {_STATE_DTYPES.get(k, 'float64')}" for k, v in sorted(saved.items())
+             if v.dtype != np.dtype(_STATE_DTYPES.get(k, "float64"))]
+    if wrong:  # a checkpoint keeps the state's exact bits: converted, the run would not go on as it was
+        raise CheckpointError(f"{path}: the saved state has arrays of other types ({'; '.join(wrong[:3])})")
     try:
-        state = State.from_arrays({k[6:]: v for k, v in data.items() if k.startswith("state.")})
+        state = State.from_arrays(saved)
     except (KeyError, ValueError, TypeError) as exc:
         raise CheckpointError(f"{path}: the saved state is incomplete ({exc})") from None
     arrays = {k[4:]: v for k, v in data.items() if k.startswith("run.")}
