@@ -37,6 +37,7 @@ import numpy as np
 from ..._validate import ParameterError
 from ..engine.contact import clipped_binary_collision
 from ..engine.engine import HIST_BINS_PER_TC, HIST_NBINS, set_threads
+from ..engine.guard import check_state
 from ..engine.state import State
 from . import checkpoint as ckpt
 from .case import Case, load_case
@@ -48,7 +49,7 @@ from .io import Series, write_json
 from .limits import check_run
 from .sheared import PeriodicAdditions, ShearAdditions
 from .stepper import Stepper, extended
-from .trajectory import trajectory_name
+from .trajectory import trajectory_name, whole_frames
 
 
 class _Log:
@@ -103,12 +104,16 @@ def _open_trajectory(out: Path, case: Case, ck, log, source: Path | None = None)
             write_atomic(path, _head(origin, int(size)), label="trajectory.copied")
         return AppendFile(path, label="trajectory", fresh=False)
     msg = f"{origin} is shorter than at the checkpoint: frames up to step {ck.step} are missing from {path}"
+    if origin.is_file():  # what it holds, cut back to its last whole frame (a part of one would end it for readers)
+        whole = whole_frames(_head(origin, origin.stat().st_size), case.output.trajectory_format, ck.state.n)
+        if len(whole) < origin.stat().st_size:
+            msg += " (a part of a frame at its end is dropped)"
+        if source is not None or len(whole) < origin.stat().st_size:
+            write_atomic(path, whole, label="trajectory.copied")
     warnings.warn(msg, stacklevel=3)
     log("WARNING " + msg)
-    if source is not None and origin.is_file():
-        write_atomic(path, origin.read_bytes(), label="trajectory.copied")
-        return AppendFile(path, label="trajectory", fresh=False)
-    return AppendFile(path, label="trajectory", fresh=not path.is_file() or source is not None)
+    fresh = not path.is_file() or (source is not None and not origin.is_file())
+    return AppendFile(path, label="trajectory", fresh=fresh)
 
 
 def _head(path: Path, size: int) -> bytes:
@@ -120,20 +125,66 @@ def _head(path: Path, size: int) -> bytes:
         raise os_error(path, exc) from None
 
 
-def _check_run_data(columns, extra_keys):
-    """The check of a checkpoint's run data against its header (for :func:`sskt.dem.run.checkpoint.load`)."""
+def _check_run_data(case: Case, columns, extra_keys):
+    """The check of a checkpoint's state and run data against its header and its case (for
+    :func:`sskt.dem.run.checkpoint.load`): a state the engine would refuse, a start after the
+    checkpoint's step, or a time that disagrees with its step and its series."""
+    shear_rate = float(case.flow.shear_rate) if case.flow.kind == "shear" else 0.0
+
     def check(ck) -> None:
         a, m = ck.arrays, ck.meta
         missing = [k for k in ("events", "last_sample", "dur_hist", "n_rebuilds", "n_overflows", *extra_keys,
                                *("col_" + c for c in columns)) if k not in a]
         if missing or "series_bytes" not in m:
             raise ckpt.CheckpointError(f"{ck.path} lacks {', '.join(missing) or 'series_bytes'} (another kind of run?)")
-        n = int(m.get("n_samples", -1))
+        sizes = {k: m.get(k) for k in ("n_samples", "series_bytes", "trajectory_bytes")}
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                   for k, v in sizes.items() if v is not None or k != "trajectory_bytes"):
+            raise ckpt.CheckpointError(f"{ck.path}: its header's counts are not whole numbers >= 0 "
+                                       f"({', '.join(f'{k} = {v!r}' for k, v in sizes.items())})")
+        _check_trajectory_end(ck, case)
+        n = m["n_samples"]
         lengths = {len(a["col_" + c]) for c in columns} | {len(a["events"])} | {len(a[k]) for k in extra_keys}
         if lengths != {n} or int(a["last_sample"]) != ck.step:
             raise ckpt.CheckpointError(f"{ck.path}: its parts disagree (samples {sorted(lengths)} vs {n}, last "
                                        f"sample at step {int(a['last_sample'])} vs step {ck.step})")
+        try:
+            check_state(ck.state, case.k, case.dt, shear_rate=shear_rate, what=str(ck.path))
+        except ParameterError as exc:
+            raise ckpt.CheckpointError(str(exc)) from None
+        start_step, start_t = m.get("start_step", 0), m.get("start_t", 0.0)
+        ok = (isinstance(start_step, int) and isinstance(start_t, (int, float)) and 0 <= start_step <= ck.step
+              and math.isfinite(start_t) and start_t >= 0.0)
+        t_end = float(start_t) - start_step * case.dt + ck.step * case.dt if ok else math.nan  # as the engine counts
+        t = a["col_t"]
+        close = (lambda x, y: abs(x - y) <= 1e-9 * max(abs(x), abs(y), case.dt))
+        if not (ok and n > 0 and close(float(t[0]), float(start_t)) and close(float(t[-1]), ck.state.t)
+                and close(ck.state.t, t_end)):
+            raise ckpt.CheckpointError(
+                f"{ck.path}: its start (step {start_step}, t = {start_t!r} s), its step {ck.step} at t = "
+                f"{ck.state.t!r} s and its series (t = {float(t[0]) if n else math.nan!r} to "
+                f"{float(t[-1]) if n else math.nan!r} s) disagree at dt = {case.dt!r} s")
     return check
+
+
+def _check_trajectory_end(ck, case: Case) -> None:
+    """Refuse a checkpoint whose trajectory_bytes do not fall at the end of a frame of the trajectory beside
+    it (where that is as long): cut back there, the trajectory would lose frames and end in a part of one."""
+    size = ck.meta.get("trajectory_bytes")
+    path = ck.path.parent / trajectory_name(case.output.trajectory_format)
+    if size is None or not path.is_file() or path.stat().st_size < size:
+        return
+    start = b"ITEM: TIME\n" if case.output.trajectory_format == "lammps" else f"{ck.state.n}\n".encode()
+    try:
+        with open(path, "rb") as fh:
+            fh.seek(max(size - 1, 0))
+            around = fh.read(1 + len(start))
+    except OSError as exc:
+        raise os_error(path, exc) from None
+    before, after = (around[:1], around[1:]) if size else (b"\n", around[:len(start)])
+    if before != b"\n" or (after and after != start[:len(after)]):
+        raise ckpt.CheckpointError(f"{ck.path}: its trajectory_bytes = {size} do not fall at the end of a frame "
+                                   f"of {path}")
 
 
 def _remove(path: Path) -> None:
@@ -249,6 +300,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
         C = max(1, int(math.ceil(round(case.output.checkpoint_every / dt) / S))) * S
     Tr = case.trajectory_every_steps
     case_hash = ckpt.identity_hash(case)
+    case_identity = ckpt.identity(case)
 
     ck = None
     # resumed into another folder than the run's own: nothing of what that folder holds is the run's
@@ -257,7 +309,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     # step and time (kept in the checkpoints, so that a resume ends where the run would have)
     start_step, start_t = (0, 0.0) if state is None else (int(state.step), float(state.t))
     if resume is not None:
-        ck = ckpt.load(resume, case_hash, check=_check_run_data(columns, tuple(adds.save())))
+        ck = ckpt.load(resume, case_hash, check=_check_run_data(case, columns, tuple(adds.save())),
+                       expect_case=ckpt.identity(case))
         start_step, start_t = int(ck.meta.get("start_step", 0)), float(ck.meta.get("start_t", 0.0))
     n_total = start_step + case.n_steps
     if resume is not None:
@@ -324,7 +377,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 f"{case.material.e:.4g}) and lasts {dur:.4g} t_c")
 
         t_build = time.perf_counter()
-        stp = Stepper(case, state, log)
+        # the time of step 0 as the run being continued has it (from its start, not the state's rounded t)
+        stp = Stepper(case, state, log, t0=start_t - start_step * dt if ck is not None else None)
         if ck is not None:
             stp.restore(ck.arrays)
         log(f"engine ready in {time.perf_counter() - t_build:.2f} s (list capacity {stp.facts()['capacity']})")
@@ -356,7 +410,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 traj_file.sync()
             arrays = {"events": np.array(events).reshape(-1, 5), "last_sample": np.int64(last_sample),
                       **stp.save(), **adds.save(), **{"col_" + c: series[c] for c in columns}}
-            meta = {"case_hash": case_hash, "start_step": start_step, "start_t": start_t,
+            meta = {"case_hash": case_hash, "case": case_identity, "start_step": start_step, "start_t": start_t,
                     "n_samples": len(series), "series_bytes": series_file.size,
                     "trajectory_bytes": traj_file.size if traj_file is not None else None}
             ckpt.save(out, stp.state(), arrays, meta)
