@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from ..._validate import ParameterError
+from .contact import pair_damping
 
 #: Largest overlap of a head-on hit at the fastest speed, as a fraction of d_min (centres meet at 1).
 OVERLAP_LIMIT = 1.0
@@ -141,9 +142,7 @@ def contact_problem(params, friction, mass_min: float, dt: float) -> str | None:
     for name, val in values.items():
         if not (math.isfinite(val) and val >= 0.0):
             return f"contact parameter {name} = {val!r} must be finite and >= 0"
-    # the lightest pair's dashpots: scaled with its reduced mass (sskt.dem.engine.contact.pair_damping)
-    m_ref = getattr(params, "m_eff", None)
-    scale = 1.0 if m_ref is None else math.sqrt(0.5 * mass_min / m_ref)
+    scale, _ = pair_damping(params, [mass_min])  # the lightest pair's dashpots, scaled to its reduced mass
     w, d = normal_rates(params.k, params.eta_n * scale, mass_min, dt)
     if not resolves(w, d):
         return (f"the normal contact k = {params.k:.4g} N/m, eta_n = {params.eta_n * scale:.4g} kg/s turns {w:.3g} rad and its "

@@ -185,7 +185,7 @@ def tilt(case: Case, state) -> float:
     from ..engine.lees_edwards import image_offset
 
     box = _box(case, state)
-    t = float(getattr(state, "t", 0.0) or 0.0)
+    t = start_of(state)[0]
     xy = image_offset(case.flow.shear_rate, box, t)
     if xy > 0.5 * box[0]:
         xy -= box[0]
@@ -229,8 +229,8 @@ def write_data(path: str | Path, case: Case, state) -> Path:
     ids = np.asarray(getattr(state, "ids", None) if getattr(state, "ids", None) is not None else np.arange(n)) + 1
     with open(path, "w") as fh:
         # the title line (LAMMPS skips it) keeps where the run starts, for collect's times and window
-        fh.write(f"LAMMPS data file written by sskt (atom_style sphere, SI units; t = {_start(state)[0]:.17g} s, "
-                 f"step {_start(state)[1]})\n\n")
+        t0, step0 = start_of(state)
+        fh.write(f"LAMMPS data file written by sskt (atom_style sphere, SI units; t = {t0:.17g} s, step {step0})\n\n")
         fh.write(f"{n} atoms\n1 atom types\n\n")
         for lo_hi, length in zip(("xlo xhi", "ylo yhi", "zlo zhi"), box):
             fh.write(f"0.0 {length:.17g} {lo_hi}\n")
@@ -445,7 +445,7 @@ def read_data(path: str | Path, case: Case):
 _START = re.compile(r"; t = (\S+) s, step (\d+)\)")
 
 
-def _start(state) -> tuple[float, int]:
+def start_of(state) -> tuple[float, int]:
     """The time [s] and step a state is at (0, 0 for a state without them)."""
     return float(getattr(state, "t", 0.0) or 0.0), int(getattr(state, "step", 0) or 0)
 

@@ -383,7 +383,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     raw = _read_series(folder)
     mass = _asarray(numpy.broadcast_to(_asarray(state.mass), (n,)))
     box = _asarray(getattr(state, "box", numpy.full(3, case.box_length)))
-    t0 = float(getattr(state, "t", 0.0) or 0.0)
+    t0 = _deck.start_of(state)[0]
     series = _parse.series_from_lammps(
         raw, dt=case.dt, t0=t0, step0=0, volume=float(numpy.prod(box)),
         total_mass=float(mass.sum()), n_particles=n, d=case.material.d, k=case.k, **_shear_args(case),
@@ -512,8 +512,8 @@ def run(case: Case, *, state=None, out: str | Path | None = None, progress: bool
             warnings.warn(note, stacklevel=3)
         r = run_case(case, state, out=folder, np=np, progress=progress, track_contacts=track_contacts,
                      via=via, timeout=timeout, write=False)
-        return _result(case, folder, r, t0=float(getattr(state, "t", 0.0) or 0.0),
-                       step0=int(getattr(state, "step", 0) or 0), track_contacts=track_contacts, write=out is not None,
+        t0, step0 = _deck.start_of(state)
+        return _result(case, folder, r, t0=t0, step0=step0, track_contacts=track_contacts, write=out is not None,
                        notes=notes)
     finally:
         if tmp is not None:

@@ -277,13 +277,10 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
         if problem:
             raise ParameterError(problem)
         if backend == "builtin":  # the engine's own check, for the state's lightest pair, before any file
-            from ..engine.contact import ContactParams
-            from ..engine.friction import FrictionParams
+            from .stepper import contact_laws
 
             mat = case.material_obj()
-            friction = (FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
-                        if mat.mu > 0 else None)
-            params = ContactParams.from_material(mat, case.contact.clip_attractive)
+            params, friction = contact_laws(case)
             m_min = float(np.min(state.mass))
             problem = contact_problem(params, friction, m_min, case.dt)
             if problem:

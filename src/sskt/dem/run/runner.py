@@ -310,7 +310,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     start_step, start_t = (0, 0.0) if state is None else (int(state.step), float(state.t))
     if resume is not None:
         ck = ckpt.load(resume, case_hash, check=_check_run_data(case, columns, tuple(adds.save())),
-                       expect_case=ckpt.identity(case))
+                       expect_case=case_identity)
         start_step, start_t = int(ck.meta.get("start_step", 0)), float(ck.meta.get("start_t", 0.0))
     n_total = start_step + case.n_steps
     if resume is not None:

@@ -21,6 +21,15 @@ def extended(case) -> bool:
     return case.flow.kind == "shear" or case.material.mu > 0
 
 
+def contact_laws(case) -> tuple[ContactParams, FrictionParams | None]:
+    """The normal contact law of ``case`` and its tangential one (None when ``[material] mu`` = 0)."""
+    mat = case.material_obj()
+    params = ContactParams.from_material(mat, case.contact.clip_attractive)
+    friction = (FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
+                if mat.mu > 0 else None)
+    return params, friction
+
+
 class Stepper:
     """The engine of a case, seen through what a run needs.
 
@@ -38,15 +47,12 @@ class Stepper:
 
     def __init__(self, case, state: State, log, t0: float | None = None):
         mat = case.material_obj()
-        params = ContactParams.from_material(mat, case.contact.clip_attractive)
+        params, friction = contact_laws(case)
         skin = case.neighbor.skin * mat.d
         self.extended = extended(case)
         self.shear_rate = float(case.flow.shear_rate) if case.flow.kind == "shear" else 0.0
         self.d, self.rho = mat.d, mat.rho
         if self.extended:
-            friction = None
-            if mat.mu > 0:
-                friction = FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
             self.engine = Engine(state, params, case.dt, skin, case.run.dt_per_contact, log=log,
                                  shear_rate=self.shear_rate, friction=friction, t0=t0)
         else:

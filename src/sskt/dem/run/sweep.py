@@ -208,16 +208,24 @@ def expand(spec: SweepSpec) -> list[SweepPoint]:
     return points
 
 
-def is_finished(point: SweepPoint) -> bool:
-    """Finished: a readable summary.json and the same resolved case (thread count aside) in the folder."""
+def _recorded_run(point: SweepPoint) -> tuple[Any, Case] | None:
+    """The summary.json and resolved case of the run in the point's folder, or None where either is
+    missing or unreadable (half-written or foreign: not a finished run)."""
     summ, case_file = point.folder / "summary.json", point.folder / "case.resolved.toml"
     if not (summ.is_file() and case_file.is_file()):
-        return False
+        return None
     try:
-        summary = json.loads(summ.read_text())
-        recorded = case_from_dict(tomllib.loads(case_file.read_text()))
-    except Exception:  # a half-written or foreign file: run again
+        return json.loads(summ.read_text()), case_from_dict(tomllib.loads(case_file.read_text()))
+    except Exception:  # noqa: BLE001
+        return None
+
+
+def is_finished(point: SweepPoint) -> bool:
+    """Finished: a readable summary.json and the same resolved case (thread count aside) in the folder."""
+    found = _recorded_run(point)
+    if found is None:  # run again
         return False
+    summary, recorded = found
     run = summary.get("run") if isinstance(summary, dict) else None
     if isinstance(run, dict) and run.get("stopped_early"):  # a run stopped before its end (--stop-after)
         return False
@@ -242,14 +250,10 @@ def _physics(case: Case) -> dict:
 def _other_finished_case(point: SweepPoint) -> str | None:
     """What differs between this point's case and the finished run of another case its folder holds
     (None: the folder holds no finished run, or one of this case)."""
-    summ, case_file = point.folder / "summary.json", point.folder / "case.resolved.toml"
-    if not (summ.is_file() and case_file.is_file()):
+    found = _recorded_run(point)
+    if found is None:  # not a readable finished run: nothing to keep
         return None
-    try:
-        summary = json.loads(summ.read_text())
-        recorded = case_from_dict(tomllib.loads(case_file.read_text()))
-    except Exception:  # noqa: BLE001  (not a readable finished run: nothing to keep)
-        return None
+    summary, recorded = found
     from .checkpoint import case_difference
 
     diff = case_difference(point.case, recorded)
