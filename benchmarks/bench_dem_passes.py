@@ -20,8 +20,16 @@ round's): the cell sort, the half-list
 build, the compaction into the entry list, the history transfer, one (N, 3) and one (N,) permutation,
 and the whole rebuild; ns per particle per build.
 
+``--split`` times the whole steps of a run instead, one ``advance(1)`` at a time (50 steps a round per
+combination, interleaved), and sorts them by what they did: fused (kick/drift inside the pair sweep),
+rebuilding the list, or unfused without a rebuild. It prints, per kind, the steps of each kind and their
+mean cost in ns per particle, and what each kind adds to the mean cost of a step: where a combination's
+extra cost over the periodic frictionless one lies, in the steps that rebuild or in the others. The call
+per step adds a few µs (a few per cent at N = 10⁵) to every kind alike.
+
     python benchmarks/bench_dem_passes.py --size 1e5 --threads 1 --rounds 25
     python benchmarks/bench_dem_passes.py --size 1e5 --rebuild --rounds 15
+    python benchmarks/bench_dem_passes.py --size 1e5 --split --rounds 10
 """
 
 from __future__ import annotations
@@ -103,12 +111,45 @@ def rebuild_report(engines: dict, rounds: int, n: int) -> None:
         print(f"{name:20s}  " + "  ".join(f"{min(d[k]) / n * 1e9:18.1f}" for k in keys))
 
 
+SPLIT_STEPS = 50  # steps of a combination per round of --split
+SPLIT_KINDS = ("fused", "rebuild", "unfused")
+
+
+def split_report(engines: dict, rounds: int, n: int, threads: int) -> None:
+    """Whole steps, one at a time, summed by kind (fused, rebuilding, unfused without a rebuild)."""
+    sums = {name: dict.fromkeys(SPLIT_KINDS, 0.0) for name in engines}
+    counts = {name: dict.fromkeys(SPLIT_KINDS, 0) for name in engines}
+    for _ in range(rounds):
+        for name, e in engines.items():
+            for _ in range(SPLIT_STEPS):
+                builds, fused = e.n_rebuilds, e.n_fused
+                t0 = time.perf_counter()
+                e.advance(1)
+                sec = time.perf_counter() - t0
+                kind = "fused" if e.n_fused > fused else "rebuild" if e.n_rebuilds > builds else "unfused"
+                sums[name][kind] += sec
+                counts[name][kind] += 1
+    steps = rounds * SPLIT_STEPS
+    print(f"# N = {n}, {threads} thread(s), {rounds} interleaved rounds of {SPLIT_STEPS} steps per combination; "
+          "per kind of step: steps, mean ns per particle, ns per particle-step it adds to the mean step")
+    for name in engines:
+        parts = []
+        for kind in SPLIT_KINDS:
+            c = counts[name][kind]
+            mean = sums[name][kind] / c / n * 1e9 if c else float("nan")
+            parts.append(f"{kind} {c:4d} × {mean:7.2f} → {sums[name][kind] / steps / n * 1e9:6.2f}")
+        total = sum(sums[name].values()) / steps / n * 1e9
+        print(f"{name:20s}  " + "   ".join(parts) + f"   step {total:6.2f}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", default="1e5", help="N (default 1e5)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=25)
     ap.add_argument("--rebuild", action="store_true", help="time the pieces of a list build (1 thread)")
+    ap.add_argument("--split", action="store_true",
+                    help="time whole steps one at a time, by kind: fused, rebuilding the list, unfused")
     ap.add_argument("--warm-steps", type=int, default=250,
                     help="steps run before timing (default 250, the middle of bench_dem_shear.py's 500-step window)")
     args = ap.parse_args(argv)
@@ -126,6 +167,9 @@ def main(argv=None) -> int:
         engines[name] = e
     if args.rebuild:
         rebuild_report(engines, args.rounds, n)
+        return 0
+    if args.split:
+        split_report(engines, args.rounds, n, threads)
         return 0
     times = {name: np.full((3, args.rounds), np.inf) for name in COMBINATIONS}
     for r in range(args.rounds):

@@ -31,3 +31,16 @@ def test_bench_prune_starts_from_a_dem_run_folder(tmp_path, capsys):
     rc = _script("bench_prune").main([str(folder), "--prune-steps", "0,10", "--steps", "20", "--rounds", "1"])
     out = capsys.readouterr().out
     assert rc == 0 and f"{folder}: N = 200" in out, out
+
+
+def test_bench_dem_passes_split_sorts_every_step_by_its_kind(capsys, monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCH))  # the script imports bench_dem by name, as when run from benchmarks/
+    script = _script("bench_dem_passes")
+    rc = script.main(["--size", "1e3", "--split", "--rounds", "1", "--warm-steps", "5"])
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if not ln.startswith("#")]
+    assert rc == 0 and [ln.split()[0] for ln in lines] == ["periodic", "sheared", "periodic", "sheared"], lines
+    for ln in lines:
+        words = ln.split()
+        steps = [int(words[words.index(kind) + 1]) for kind in script.SPLIT_KINDS]
+        assert sum(steps) == script.SPLIT_STEPS, ln
+        assert float(words[-1]) > 0.0
