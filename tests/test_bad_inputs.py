@@ -615,11 +615,12 @@ def test_a_run_beyond_memory_is_refused_with_the_estimate(tmp_path, capsys, monk
     assert_one_line(rc, err, 2, ["memory", "MiB", "n_particles = 200"])
 
 
-@pytest.mark.parametrize("data", [BASE, SHEAR, _set(SHEAR, "material.mu", 0.0)], ids=["gas", "sheared-frictional",
-                                                                                    "sheared"])
+@pytest.mark.parametrize("data", [BASE, SHEAR, _set(SHEAR, "material.mu", 0.0), _set(BASE, "system.phi", 0.01),
+                                  _set(BASE, "system.phi", 0.001)],
+                         ids=["gas", "sheared-frictional", "sheared", "dilute", "very-dilute"])
 def test_the_memory_estimate_is_about_what_the_engine_holds(data):
     """The estimate is above the engine's own array bytes and within a factor 2.5 of them, for every
-    boundary and contact law."""
+    boundary and contact law, and in a dilute gas, whose largest array is the cell grid."""
     from sskt.dem import case_from_dict, initial_state
     from sskt.dem.engine.contact import ContactParams
     from sskt.dem.engine.engine import Engine

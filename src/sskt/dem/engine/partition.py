@@ -70,9 +70,9 @@ CELLS_PER_PARTICLE = 64
 MIN_CELL_CAP = 4096
 
 
-def cell_buffers(box: np.ndarray, cutoff: float, n: int):
-    """The cell grid for list cutoff ``cutoff`` [m] and the arrays :func:`cell_sort` fills for ``n``
-    particles: (ncell, use_cells, cell_of, cell_start, order).
+def cell_counts(box: np.ndarray, cutoff: float, n: int) -> tuple[np.ndarray, bool]:
+    """Cells per dimension of the grid for list cutoff ``cutoff`` [m] and ``n`` particles, and whether
+    cells are used: (ncell, use_cells).
 
     Cells have edges ≥ ``cutoff``, and there are at most max(:data:`CELLS_PER_PARTICLE` n,
     :data:`MIN_CELL_CAP`) of them, or 3 per side of a side that has more (a dilute gas gets cells larger
@@ -92,6 +92,13 @@ def cell_buffers(box: np.ndarray, cutoff: float, n: int):
     use_cells = bool(np.all(ncell >= 3))
     if not use_cells:
         ncell = np.ones(3, dtype=np.int64)
+    return ncell, use_cells
+
+
+def cell_buffers(box: np.ndarray, cutoff: float, n: int):
+    """The cell grid for list cutoff ``cutoff`` [m] (:func:`cell_counts`) and the arrays :func:`cell_sort`
+    fills for ``n`` particles: (ncell, use_cells, cell_of, cell_start, order)."""
+    ncell, use_cells = cell_counts(box, cutoff, n)
     return (ncell, use_cells, np.zeros(n, dtype=np.int64), np.zeros(int(np.prod(ncell)) + 1, dtype=np.int64),
             np.zeros(n, dtype=np.int64))
 

@@ -38,6 +38,7 @@ from ..engine.guard import (
     speed_limit,
     tangential_rates,
 )
+from ..engine.partition import cell_counts
 
 #: Smallest tangential/normal stiffness ratio. At the Coulomb limit the spring is reset to
 #: ξ_t = −(F_t + η_t v_t)/k_t (:mod:`sskt.dem.engine.friction`), so its length grows as 1/k_t while the
@@ -204,18 +205,24 @@ def memory_estimate(case) -> int:
     rows; friction adds spins, their half-step copy and torques (72 B per particle) and four more
     history fields (64 B per entry over the two buffers); the Lees–Edwards boundary adds nothing.
     Then 30 % for the initial packing and the state copies, plus 16 B per number of the sampled
-    series (about 40 columns per sample).
+    series (about 40 columns per sample), plus the neighbour search's cell grid: 8 B per cell of the
+    grid the engine makes (:func:`sskt.dem.engine.partition.cell_counts`), up to
+    :data:`~sskt.dem.engine.partition.CELLS_PER_PARTICLE` cells per particle, so up to 512 B per
+    particle. A dilute gas (φ ≲ 0.02) gets the most cells the cap allows, and there the grid is the
+    largest array of the run.
     """
     n = case.system.n_particles
     phi = case.system.phi
     cut = 1.0 + case.neighbor.skin  # list cutoff in diameters
+    ncell, _ = cell_counts(np.full(3, case.box_length), cut * case.material.d, n)
+    grid = 8.0 * (float(np.prod(ncell.astype(np.float64))) + 1.0)  # the engine's cell_start
     entries = 8.0 * phi * cut**3 * 0.75
     rows = 8.0 * phi * cut**3 * 1.5 * 1.5 + 6
     per_particle = 220.0 + 44.0 * entries + 4.0 * rows
     if case.material.mu > 0:
         per_particle += 72.0 + 64.0 * entries
     n_samples = case.n_steps // max(1, case.sample_every_steps) + 2
-    return int(1.3 * n * per_particle + 16.0 * 40 * n_samples)
+    return int(1.3 * n * per_particle + 16.0 * 40 * n_samples + grid)
 
 
 def _gib(b: float) -> str:
