@@ -591,6 +591,44 @@ def test_python_run_beyond_the_step_limit_needs_confirm():
         run(case_from_dict(_set(BASE, "run.duration", 1e3)), progress=False)
 
 
+# ---------------------------------------------------------------------------- threads
+def test_more_threads_than_numba_has_run_on_those_it_has_and_say_so(tmp_path, capsys):
+    """--threads and [neighbor] threads above Numba's thread count run on that count, with one warning
+    naming the parameter, the count asked for and the count used; a count Numba has runs silently."""
+    import warnings as _w
+
+    import numba
+
+    from sskt.dem import case_from_dict, run
+
+    have = numba.config.NUMBA_NUM_THREADS
+    case = write_case(tmp_path / "case.toml", BASE)
+    rc, out, err = run_main(["dem", "run", str(case), "--out", str(tmp_path / "o"), "--quiet", "--threads",
+                             str(have + 6)], capsys)
+    assert rc == 0, err
+    said = [ln for ln in err.splitlines() if "asked" in ln]
+    assert said == [f"sskt: warning: threads = {have + 6} (--threads) asked, {have} available to Numba: running on "
+                    f"{have}"], err
+    assert f"threads = {have + 6} (--threads) asked" in (tmp_path / "o" / "run.log").read_text()
+    with pytest.warns(UserWarning, match=rf"^\[neighbor\] threads = {have + 1} asked, {have} available to Numba: "
+                                         rf"running on {have}$"):
+        res = run(case_from_dict(_set(BASE, "neighbor.threads", have + 1)), progress=False)
+    assert res.summary["run"]["threads"] == have
+    with _w.catch_warnings():
+        _w.simplefilter("error")
+        run(case_from_dict(_set(BASE, "neighbor.threads", have)), progress=False)
+
+
+@pytest.mark.parametrize("threads", [-1, 1.5, True])
+def test_python_run_with_a_thread_count_that_is_not_one_is_refused_before_any_file(tmp_path, threads):
+    from sskt._validate import ParameterError
+    from sskt.dem import case_from_dict, run
+
+    with pytest.raises(ParameterError, match=r"threads = .* must be an integer >= 0"):
+        run(case_from_dict(BASE), out=tmp_path / "o", threads=threads, progress=False)
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_gas_too_dilute_for_the_initial_packing_is_refused_naming_phi(tmp_path, capsys):
     """The packing's cell grid grows as n_particles/phi: at phi = 1e-7, 300 particles would need 61 GiB."""
     case = write_case(tmp_path / "case.toml", _set(_set(BASE, "system.phi", 1e-7), "system.n_particles", 300))

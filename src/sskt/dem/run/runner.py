@@ -228,7 +228,8 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
         folder). A finished run is left as it is (``Result.already_finished``).
     backend : "builtin" or "lammps"
     threads : int, optional
-        Numba threads (default ``[neighbor] threads``, 0 = all).
+        Numba threads (default ``[neighbor] threads``, 0 = all); an integer >= 0. More than Numba has
+        (``numba.config.NUMBA_NUM_THREADS``) runs on those it has, with a warning.
     stop_after_steps : int, optional
         Stop at the first sampling step at or after this step (simulates an interruption).
     backend_options : dict, optional
@@ -238,6 +239,8 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
         The run is meant even though it is longer than :data:`sskt.dem.run.limits.STEP_LIMIT` steps
         (``--yes`` on the command line); without it such a run is refused before it starts.
     """
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0):
+        raise ParameterError(f"threads = {threads!r} (--threads): must be an integer >= 0 (0: all available)")
     if resume is not None:
         resume = Path(resume)
         if (resume / "in.lammps").is_file() and not (resume / ckpt.CURRENT).is_file():
@@ -322,13 +325,20 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                           histogram={"counts": ck.arrays["dur_hist"], "edges_over_tc": edges},
                           log=[f"the run in {out} is finished ({ck.step} steps): nothing to resume"],
                           already_finished=True)
-    nthreads = set_threads(threads if threads is not None else case.neighbor.threads)
+    asked = threads if threads is not None else case.neighbor.threads
+    nthreads = set_threads(asked)
     files: list[AppendFile] = []
     if elsewhere and (Path(resume) / "run.log").is_file():  # the run's log goes on in the new folder
         write_atomic(Path(out) / "run.log", _head(Path(resume) / "run.log", (Path(resume) / "run.log").stat().st_size),
                      label="run.log.copied")
     log = _Log(out, fresh=resume is None or (elsewhere and not (Path(resume) / "run.log").is_file()))
     try:
+        if asked > nthreads:
+            name = (f"[neighbor] threads = {asked}" if threads is None or threads == case.neighbor.threads
+                    else f"threads = {asked} (--threads)")
+            msg = f"{name} asked, {nthreads} available to Numba: running on {nthreads}"
+            warnings.warn(msg, stacklevel=3)
+            log("WARNING " + msg)
         if out is not None:
             ckpt.remove_temporary(out)
             # what a finished run leaves is stale now (summary.json is written again, last)
