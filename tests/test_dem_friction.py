@@ -329,6 +329,23 @@ def test_frictional_shear_resumes_bit_identically(tmp_path):
     assert 0 < s["sliding_fraction"] < 1 and s["T_r"] > 0 and s["coordination"] > 0
 
 
+def test_a_frictional_state_given_to_a_frictionless_case_is_warned_of_dropping_its_springs():
+    """A frictionless case runs without the tangential springs and spins of a frictional run's state, and
+    says so; a frictional case takes them in without a word."""
+    import warnings
+
+    st = run(frictional_case(strain=0.5, n=200), progress=False).state
+    assert st.contacts_ij.shape[0] and np.any(st.contacts_hist[:, 2:5] != 0.0)
+    m = int(np.count_nonzero(np.any(st.contacts_hist[:, 2:5] != 0.0, axis=1)))
+    frictionless = frictional_case(mu=0.0, strain=0.1, n=200)
+    with pytest.warns(UserWarning, match=rf"^given state: the tangential springs of its {m} contacts and its spins "
+                                         r"are dropped: \[material\] mu = 0 runs without friction"):
+        run(frictionless, state=st, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run(frictional_case(strain=0.1, n=200), state=st, progress=False)
+
+
 def test_the_softest_tangential_spring_allowed_runs_to_the_end_with_finite_results(tmp_path):
     """At [contact] kt_over_kn = KT_OVER_KN_MIN the spring the Coulomb cap leaves, −(F_t + η_t v_t)/k_t, is 10⁶
     times longer than at k_t = k; the run still ends with every sampled quantity finite (the first sample's

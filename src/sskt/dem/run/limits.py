@@ -38,7 +38,7 @@ from ..engine.guard import (
     speed_limit,
     tangential_rates,
 )
-from ..engine.partition import cell_counts
+from ..engine.partition import HIST_SPRING, cell_counts
 
 #: Smallest tangential/normal stiffness ratio. At the Coulomb limit the spring is reset to
 #: ξ_t = −(F_t + η_t v_t)/k_t (:mod:`sskt.dem.engine.friction`), so its length grows as 1/k_t while the
@@ -244,6 +244,23 @@ def _warn_light_pairs(case, state) -> None:
                       f"coarsely; [run] dt_per_contact = {need:.3g} or more gives it 20", stacklevel=4)
 
 
+def _warn_dropped_friction(case, state) -> None:
+    """Warn when a frictionless case is given a frictional state: the tangential springs of its contacts
+    (and its spins) are not taken in by the frictionless engine."""
+    if case.material.mu > 0:
+        return
+    hist = np.asarray(state.contacts_hist, dtype=float)
+    springs = (int(np.count_nonzero(np.any(hist[:, HIST_SPRING:HIST_SPRING + 3] != 0.0, axis=1)))
+               if hist.ndim == 2 and hist.shape[1] > HIST_SPRING else 0)
+    spins = state.omega is not None and bool(np.any(np.asarray(state.omega) != 0.0))
+    if not springs and not spins:
+        return
+    what = " and ".join(part for part, has in ((f"the tangential springs of its {springs} contacts", springs),
+                                               ("its spins", spins)) if has)
+    warnings.warn(f"given state: {what} are dropped: [material] mu = 0 runs without friction (a frictionless "
+                  "contact has no tangential spring and no torque)", stacklevel=4)
+
+
 def check_run(case, *, confirm: bool = False, state=None, backend: str = "builtin", packing_bytes: int = 0) -> None:
     """Refuse a run that is too long (unless ``confirm``), too large for memory, or starts from a
     given ``state`` with particles (nearly) at one position or radii too large for its box's neighbour list;
@@ -273,6 +290,7 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
                 "available: use fewer particles, a denser gas or sample less often")
     if state is not None:
         _warn_light_pairs(case, state)
+        _warn_dropped_friction(case, state)
         if int(state.step) + steps > MAX_STEPS:
             raise ParameterError(f"given state: its step {int(state.step)} plus the case's {steps} steps is more "
                                  f"than the {MAX_STEPS:.4g} steps that can be counted exactly")
