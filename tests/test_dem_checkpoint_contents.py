@@ -183,6 +183,28 @@ def test_a_case_resolved_toml_edited_before_a_resume_is_refused_naming_the_keys_
         assert (folder / name).read_bytes() == before[name], name
 
 
+def test_a_resume_with_another_particle_count_is_refused_naming_both_counts_before_any_file(runs, tmp_path, capsys):
+    """A case file given beside --resume, or the run's own case.resolved.toml, edited to another
+    [system] n_particles after a checkpoint: refused in one line naming both counts, every file as it was."""
+    import tomli_w
+
+    folder = tmp_path / "run"
+    shutil.copytree(runs / "part", folder)
+    before = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+    edited = tmp_path / "case.toml"
+    edited.write_text(tomli_w.dumps({**BASE, "system": {**BASE["system"], "n_particles": 300}}))
+    assert main(["dem", "run", str(edited), "--resume", str(folder), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "not the case of that run: [system] n_particles (300 vs 200)" in err, err
+    toml = folder / "case.resolved.toml"
+    toml.write_text(toml.read_text().replace("\nn_particles = 200\n", "\nn_particles = 300\n"))
+    before["case.resolved.toml"] = toml.read_bytes()
+    assert main(["dem", "run", "--resume", str(folder), "--quiet"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "belongs to another case: [system] n_particles (200 vs 300)" in err, err
+    assert {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()} == before
+
+
 @pytest.mark.parametrize("key, value, words", [
     ("trajectory_bytes", 1000, "do not fall at the end of a frame"),
     ("trajectory_bytes", "abc", "not whole numbers"),
