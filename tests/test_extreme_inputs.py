@@ -124,3 +124,20 @@ def test_a_dilute_gas_on_the_capped_grid_collides_as_on_the_full_grid(monkeypatc
     assert events == full.summary["events"]
     np.testing.assert_allclose(capped.series["T_k"], full.series["T_k"], rtol=1e-9)
     np.testing.assert_array_equal(capped.series["n_contacts"], full.series["n_contacts"])
+
+
+def test_a_run_shorter_than_one_step_is_warned_of_and_makes_one_step():
+    dt = case_from_dict(BASE).dt
+    with pytest.warns(UserWarning, match=rf"\[run\] duration = {0.3 * dt:.4g} s is shorter than one time step "
+                                         rf"\(Δt = {dt:.4g} s\): the run makes one step"):
+        case = case_from_dict(_with(BASE, run__duration=0.3 * dt))
+    assert case.n_steps == 1
+    rate = SHEAR["flow"]["shear_rate"]
+    dt_shear = case_from_dict(SHEAR).dt
+    with pytest.warns(UserWarning, match=r"\[run\] strain = .* s at shear_rate = 10 1/s\) is shorter than one time "
+                                         rf"step \(Δt = {dt_shear:.4g} s\)"):
+        case_from_dict(_with(SHEAR, run__strain=0.5 * dt_shear * rate))
+    for data in (_with(BASE, run__duration=dt), _with(SHEAR, run__strain=dt_shear * rate), BASE):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            case_from_dict(data)

@@ -366,7 +366,8 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
     """Validate a nested dict (as read from TOML) into a :class:`Case`.
 
     Raises :class:`ParameterError` with every problem named by section and key.
-    Warns when Δt is coarse (fewer than 20 steps per contact), and when a sheared case dissipates nothing
+    Warns when Δt is coarse (fewer than 20 steps per contact), when the run is shorter than one step (it
+    makes one), and when a sheared case dissipates nothing
     (e = 1 without friction: the work of the shear heats it without bound, so it has no steady state).
     """
     try:
@@ -377,6 +378,14 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
         warnings.warn(
             f"{source}: [run] dt_per_contact = {case.run.dt_per_contact:g} < 20 resolves a contact coarsely;"
             " the restitution and contact time will be off",
+            stacklevel=2,
+        )
+    if case.duration / case.dt < 1.0 - 1e-9:
+        length = (f"[run] duration = {case.run.duration:.4g} s" if case.run.duration is not None else
+                  f"[run] strain = {case.run.strain:.4g} ({case.duration:.4g} s at shear_rate = {case.flow.shear_rate:g} 1/s)")
+        warnings.warn(
+            f"{source}: {length} is shorter than one time step (Δt = {case.dt:.4g} s): the run makes one step, "
+            f"{case.dt:.4g} s long",
             stacklevel=2,
         )
     if case.flow.kind == "shear" and case.material.e == 1.0 and case.material.mu == 0.0:
