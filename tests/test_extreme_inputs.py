@@ -141,3 +141,24 @@ def test_a_run_shorter_than_one_step_is_warned_of_and_makes_one_step():
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             case_from_dict(data)
+
+
+def test_a_dilute_gas_sampled_often_has_nan_exactly_for_intervals_no_contact_ended_in(tmp_path):
+    """series.csv: the event columns of an interval with no contact ended are nan (nothing to average),
+    the collision rate is a number in every interval, and the first row closes no interval."""
+    import sskt.dem
+    from sskt.dem.run.io import Series
+
+    case = case_from_dict(_with(BASE, system__phi=0.05, initial__T_k=0.05, run__duration=5e-3,
+                                run__sample_every_steps=10))
+    res = sskt.dem.run(case, out=tmp_path, progress=False)
+    s = Series.read_csv(tmp_path / "series.csv")
+    for c in ("collision_rate", "binary_fraction", "mean_contact_duration"):
+        assert math.isnan(s[c][0]), c
+    rate, dur, frac = s["collision_rate"][1:], s["mean_contact_duration"][1:], s["binary_fraction"][1:]
+    assert np.isfinite(rate).all() and (rate >= 0).all() and (rate == 0).any()
+    assert np.array_equal(np.isnan(dur), np.isnan(frac))
+    assert np.isnan(dur).any() and np.isfinite(dur).any()
+    assert res.summary["events"]["ended"] >= np.isfinite(dur).sum()
+    assert math.isfinite(res.summary["mean"]["mean_contact_duration"])
+    assert math.isfinite(res.summary["events"]["mean_contact_duration"])
