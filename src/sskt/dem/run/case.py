@@ -382,7 +382,8 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
         )
     if case.duration / case.dt < 1.0 - 1e-9:
         length = (f"[run] duration = {case.run.duration:.4g} s" if case.run.duration is not None else
-                  f"[run] strain = {case.run.strain:.4g} ({case.duration:.4g} s at shear_rate = {case.flow.shear_rate:g} 1/s)")
+                  f"[run] strain = {case.run.strain:.4g} ({case.duration:.4g} s at shear_rate = "
+                  f"{case.flow.shear_rate:g} 1/s)")
         warnings.warn(
             f"{source}: {length} is shorter than one time step (Δt = {case.dt:.4g} s): the run makes one step, "
             f"{case.dt:.4g} s long",
