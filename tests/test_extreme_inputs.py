@@ -124,3 +124,41 @@ def test_a_dilute_gas_on_the_capped_grid_collides_as_on_the_full_grid(monkeypatc
     assert events == full.summary["events"]
     np.testing.assert_allclose(capped.series["T_k"], full.series["T_k"], rtol=1e-9)
     np.testing.assert_array_equal(capped.series["n_contacts"], full.series["n_contacts"])
+
+
+def test_a_run_shorter_than_one_step_is_warned_of_and_makes_one_step():
+    dt = case_from_dict(BASE).dt
+    with pytest.warns(UserWarning, match=rf"\[run\] duration = {0.3 * dt:.4g} s is shorter than one time step "
+                                         rf"\(Δt = {dt:.4g} s\): the run makes one step"):
+        case = case_from_dict(_with(BASE, run__duration=0.3 * dt))
+    assert case.n_steps == 1
+    rate = SHEAR["flow"]["shear_rate"]
+    dt_shear = case_from_dict(SHEAR).dt
+    with pytest.warns(UserWarning, match=r"\[run\] strain = .* s at shear_rate = 10 1/s\) is shorter than one time "
+                                         rf"step \(Δt = {dt_shear:.4g} s\)"):
+        case_from_dict(_with(SHEAR, run__strain=0.5 * dt_shear * rate))
+    for data in (_with(BASE, run__duration=dt), _with(SHEAR, run__strain=dt_shear * rate), BASE):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            case_from_dict(data)
+
+
+def test_a_dilute_gas_sampled_often_has_nan_exactly_for_intervals_no_contact_ended_in(tmp_path):
+    """series.csv: the event columns of an interval with no contact ended are nan (nothing to average),
+    the collision rate is a number in every interval, and the first row closes no interval."""
+    import sskt.dem
+    from sskt.dem.run.io import Series
+
+    case = case_from_dict(_with(BASE, system__phi=0.05, initial__T_k=0.05, run__duration=5e-3,
+                                run__sample_every_steps=10))
+    res = sskt.dem.run(case, out=tmp_path, progress=False)
+    s = Series.read_csv(tmp_path / "series.csv")
+    for c in ("collision_rate", "binary_fraction", "mean_contact_duration"):
+        assert math.isnan(s[c][0]), c
+    rate, dur, frac = s["collision_rate"][1:], s["mean_contact_duration"][1:], s["binary_fraction"][1:]
+    assert np.isfinite(rate).all() and (rate >= 0).all() and (rate == 0).any()
+    assert np.array_equal(np.isnan(dur), np.isnan(frac))
+    assert np.isnan(dur).any() and np.isfinite(dur).any()
+    assert res.summary["events"]["ended"] >= np.isfinite(dur).sum()
+    assert math.isfinite(res.summary["mean"]["mean_contact_duration"])
+    assert math.isfinite(res.summary["events"]["mean_contact_duration"])

@@ -38,6 +38,7 @@ from ..engine.guard import (
     speed_limit,
     tangential_rates,
 )
+from ..engine.partition import HIST_SPRING, cell_counts
 
 #: Smallest tangential/normal stiffness ratio. At the Coulomb limit the spring is reset to
 #: ξ_t = −(F_t + η_t v_t)/k_t (:mod:`sskt.dem.engine.friction`), so its length grows as 1/k_t while the
@@ -204,18 +205,24 @@ def memory_estimate(case) -> int:
     rows; friction adds spins, their half-step copy and torques (72 B per particle) and four more
     history fields (64 B per entry over the two buffers); the Lees–Edwards boundary adds nothing.
     Then 30 % for the initial packing and the state copies, plus 16 B per number of the sampled
-    series (about 40 columns per sample).
+    series (about 40 columns per sample), plus the neighbour search's cell grid: 8 B per cell of the
+    grid the engine makes (:func:`sskt.dem.engine.partition.cell_counts`), up to
+    :data:`~sskt.dem.engine.partition.CELLS_PER_PARTICLE` cells per particle, so up to 512 B per
+    particle. A dilute gas (φ ≲ 0.02) gets the most cells the cap allows, and there the grid is the
+    largest array of the run.
     """
     n = case.system.n_particles
     phi = case.system.phi
     cut = 1.0 + case.neighbor.skin  # list cutoff in diameters
+    ncell, _ = cell_counts(np.full(3, case.box_length), cut * case.material.d, n)
+    grid = 8.0 * (float(np.prod(ncell.astype(np.float64))) + 1.0)  # the engine's cell_start
     entries = 8.0 * phi * cut**3 * 0.75
     rows = 8.0 * phi * cut**3 * 1.5 * 1.5 + 6
     per_particle = 220.0 + 44.0 * entries + 4.0 * rows
     if case.material.mu > 0:
         per_particle += 72.0 + 64.0 * entries
     n_samples = case.n_steps // max(1, case.sample_every_steps) + 2
-    return int(1.3 * n * per_particle + 16.0 * 40 * n_samples)
+    return int(1.3 * n * per_particle + 16.0 * 40 * n_samples + grid)
 
 
 def _gib(b: float) -> str:
@@ -235,6 +242,23 @@ def _warn_light_pairs(case, state) -> None:
         warnings.warn(f"given state: its lightest pair (m_eff = {0.5 * float(mass.min()):.4g} kg, the material's "
                       f"{mat.m_eff:.4g} kg) is in contact for {steps:.3g} time steps only, which resolves it "
                       f"coarsely; [run] dt_per_contact = {need:.3g} or more gives it 20", stacklevel=4)
+
+
+def _warn_dropped_friction(case, state) -> None:
+    """Warn when a frictionless case is given a frictional state: the tangential springs of its contacts
+    (and its spins) are not taken in by the frictionless engine."""
+    if case.material.mu > 0:
+        return
+    hist = np.asarray(state.contacts_hist, dtype=float)
+    springs = (int(np.count_nonzero(np.any(hist[:, HIST_SPRING:HIST_SPRING + 3] != 0.0, axis=1)))
+               if hist.ndim == 2 and hist.shape[1] > HIST_SPRING else 0)
+    spins = state.omega is not None and bool(np.any(np.asarray(state.omega) != 0.0))
+    if not springs and not spins:
+        return
+    what = " and ".join(part for part, has in ((f"the tangential springs of its {springs} contacts", springs),
+                                               ("its spins", spins)) if has)
+    warnings.warn(f"given state: {what} are dropped: [material] mu = 0 runs without friction (a frictionless "
+                  "contact has no tangential spring and no torque)", stacklevel=4)
 
 
 def check_run(case, *, confirm: bool = False, state=None, backend: str = "builtin", packing_bytes: int = 0) -> None:
@@ -266,6 +290,7 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
                 "available: use fewer particles, a denser gas or sample less often")
     if state is not None:
         _warn_light_pairs(case, state)
+        _warn_dropped_friction(case, state)
         if int(state.step) + steps > MAX_STEPS:
             raise ParameterError(f"given state: its step {int(state.step)} plus the case's {steps} steps is more "
                                  f"than the {MAX_STEPS:.4g} steps that can be counted exactly")
