@@ -743,6 +743,21 @@ def test_a_leading_blank_line_is_skipped(tmp_path):
     assert [f.step for f in frames] == [0, 10]
 
 
+def test_a_byte_order_mark_before_the_first_line_is_skipped(tmp_path):
+    """Editors on Windows write a UTF-8 byte-order mark before the first line (with CRLF line ends)."""
+    bom = b"\xef\xbb\xbf"
+    for name, text in [("b.dump", _frame(0, 3) + _frame(10, 3)),
+                       ("b.xyz", _xyz_frame(3) + _xyz_frame(3).replace("Time=0.0", "Time=1.0"))]:
+        p = tmp_path / name
+        p.write_bytes(bom + text.replace("\n", "\r\n").encode())
+        assert len(list(read_frames(p))) == 2
+    log = tmp_path / "log.lammps"
+    log.write_bytes(bom + b"units cgs\nStep Temp\n0 1\n10 1\nLoop time of 1\n")
+    p = _write(tmp_path / "c.dump", _frame(0, 3) + _frame(10, 3))
+    with pytest.raises(ParameterError, match="in LAMMPS units 'cgs' but units = 'si' was given"):
+        analyze(p, material=LAW, log=log, dt=1e-6, progress=False)
+
+
 def test_an_xyz_frame_without_time_or_step_says_so_though_dt_is_given(tmp_path):
     comment = 'Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Timestep=5'
     rows = "".join(f"A {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0.01 0.0005\n" for i in range(3))

@@ -108,7 +108,7 @@ def _units(units: str, scales: dict | None, file_units: str | None, where: str) 
 def _log_facts(path: Path) -> dict:
     """``units`` and ``timestep`` commands echoed in a LAMMPS log, and its thermo table."""
     facts: dict = {"thermo": read_log_thermo(path)}
-    with open(path, errors="replace") as fh:
+    with open(path, encoding="utf-8-sig", errors="replace") as fh:
         for line in fh:
             w = line.split()
             if len(w) >= 2 and w[0] == "units":

@@ -115,6 +115,8 @@ class _Lines:
 
     def readline(self) -> bytes:
         line = self.fh.readline()
+        if not self.no and line.startswith(BOM):  # a UTF-8 byte-order mark before the first line
+            line = line[len(BOM):]
         self.no += bool(line)
         return line
 
@@ -128,6 +130,8 @@ class _Lines:
         return self._raw.tell() if self._raw is not None else self.fh.tell()
 
 
+#: the UTF-8 byte-order mark that some editors write before a text file's first line
+BOM = b"\xef\xbb\xbf"
 #: an extended XYZ frame's first line, its atom count (a sign is refused by the reader with a message)
 _XYZ_COUNT = re.compile(rb"\s*[-+]?\d+\s*")
 #: what reading a ``.gz`` that is not (or no longer) gzip data raises
@@ -140,8 +144,8 @@ def detect_format(path: str | Path) -> str:
     try:
         with _open(path) as fh:
             first = b""
-            for line in fh:  # the first line that is not blank
-                first = line.strip()
+            for k, line in enumerate(fh):  # the first line that is not blank
+                first = (line[len(BOM):] if k == 0 and line.startswith(BOM) else line).strip()
                 if first:
                     break
     except _GZIP_ERRORS as exc:
@@ -466,7 +470,7 @@ def read_log_thermo(path: str | Path) -> list[dict[str, np.ndarray]]:
         raise FileNotFoundError(f"log {path} does not exist")
     runs: list[tuple[list[str], list[list[float]]]] = []
     cols: list[str] | None = None
-    with open(path, errors="replace") as fh:
+    with open(path, encoding="utf-8-sig", errors="replace") as fh:
         for line in fh:
             words = line.split()
             if not words or words[0].startswith(("WARNING", "ERROR")):
