@@ -727,6 +727,13 @@ def _xyz_frame(n, lines=None, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Prop
     ("cut.xyz", _xyz_frame(3)[:-6], r"cut\.xyz, frame 0: line 5 \(atom line 3 of 3\) has 5 fields, the header names 7"),
     ("word.dump", _frame(0, 3).replace("0.1 0 0\n3 1", "0.1 0 zero\n3 1"),
      r"word\.dump, frame 0 \(step 0\): line 11 \(atom line 2 of 3\): field 'zero' is not a number"),
+    ("twice.dump", _frame(0, 3, cols="id type radius x y z vx vy vx"),
+     r"twice\.dump, frame 0 \(step 0\): 'ITEM: ATOMS' names the column 'vx' twice \(id type radius x y z vx vy vx\)"),
+    ("twice.xyz", _xyz_frame(2, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" '
+                                        'Properties=species:S:1:pos:R:3:vx:R:1:vx:R:1:vz:R:1 Time=0.0'),
+     r"twice\.xyz, frame 0: Properties=species:S:1:pos:R:3:vx:R:1:vx:R:1:vz:R:1 names the column 'vx' twice"),
+    ("head.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius x y z vx vy vz\n",
+     r"head\.dump, frame 0 \(step 0\): truncated frame, 0 of 3 atom lines"),
     ("general.dump", _frame(0, 3).replace("BOX BOUNDS pp pp pp\n0 0.01\n0 0.01\n0 0.01",
                                           "BOX BOUNDS abc origin pp pp pp\n0.01 0 0 0\n0 0.01 0 0\n0 0 0.01 0"),
      r"general\.dump, frame 0 \(step 0\): a general triclinic box .* is not supported"),

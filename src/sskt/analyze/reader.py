@@ -178,6 +178,8 @@ def _atoms(fh: _Lines, n: int, ncols: int, usecols, where: str) -> np.ndarray:
     """n atom lines of ncols numbers (usecols of them) as a float64 (n, len(usecols)) array."""
     lines = fh.take(n)
     first = fh.no - len(lines) + 1  # line number of the first atom line
+    if not lines:  # the file ends after the header (numpy would warn of an empty input)
+        raise TrajectoryError(f"{where}: truncated frame, 0 of {n} atom lines before the end of the file")
     try:
         a = np.loadtxt(lines, dtype=np.float64, usecols=usecols, ndmin=2, comments=None)
     except ValueError:
@@ -274,6 +276,7 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
             raise TrajectoryError(f"{where}: no 'ITEM: BOX BOUNDS' before 'ITEM: ATOMS'")
         if not names:
             raise TrajectoryError(f"{where}: 'ITEM: ATOMS' names no columns")
+        _unique(names, where, "'ITEM: ATOMS'")
         data = _atoms(fh, n, len(names), None, where)
         if data.shape[1] != len(names):
             raise TrajectoryError(f"{where}: atom lines have {data.shape[1]} numbers, the header names "
@@ -290,6 +293,13 @@ def _count(n: int, where: str, what: str) -> None:
         raise TrajectoryError(f"{where}: {what} is {n}: an atom count cannot be negative")
     if n == 0:
         raise TrajectoryError(f"{where}: the frame has no atoms ({what} is 0)")
+
+
+def _unique(names: list[str], where: str, what: str) -> None:
+    """Refuse a column named twice: which of the two is meant cannot be told."""
+    dup = next((c for k, c in enumerate(names) if c in names[:k]), None)
+    if dup is not None:
+        raise TrajectoryError(f"{where}: {what} names the column {dup!r} twice ({' '.join(names)})")
 
 
 def _int(text: str, where: str, what: str) -> int:
@@ -438,6 +448,7 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
             raise TrajectoryError(f"{where}: Origin must hold 3 finite numbers, got {info['origin']!r}")
         spec = info.get("properties", "species:S:1:pos:R:3")
         names, usecols, ncols = _xyz_properties(spec, where)
+        _unique(names, where, f"Properties={spec}")
         data = _atoms(fh, n, ncols, usecols, where)
         cols = {name: data[:, k] for k, name in enumerate(names)}
         odd = [k for k in info if k in ("timestep", "time_step", "frame", "iteration")]
