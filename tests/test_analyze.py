@@ -732,6 +732,10 @@ def _xyz_frame(n, lines=None, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Prop
     ("twice.xyz", _xyz_frame(2, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" '
                                         'Properties=species:S:1:pos:R:3:vx:R:1:vx:R:1:vz:R:1 Time=0.0'),
      r"twice\.xyz, frame 0: Properties=species:S:1:pos:R:3:vx:R:1:vx:R:1:vz:R:1 names the column 'vx' twice"),
+    ("nan.dump", _frame(0, 3).replace("ITEM: TIMESTEP", "ITEM: TIME\nnan\nITEM: TIMESTEP"),
+     r"nan\.dump, frame 0: ITEM: TIME is nan: a frame's time must be a finite number"),
+    ("inf.xyz", _xyz_frame(2).replace("Time=0.0", "Time=inf Step=3"),
+     r"inf\.xyz, frame 0 \(step 3\): Time= is inf: a frame's time must be a finite number"),
     ("head.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius x y z vx vy vz\n",
      r"head\.dump, frame 0 \(step 0\): truncated frame, 0 of 3 atom lines"),
     ("general.dump", _frame(0, 3).replace("BOX BOUNDS pp pp pp\n0 0.01\n0 0.01\n0 0.01",

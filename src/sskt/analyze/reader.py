@@ -255,6 +255,7 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
                 where = f"{path}, frame {index} (step {step})"
             elif key.startswith("TIME"):
                 time = _float(_header_line(fh, where, "the time"), where, "ITEM: TIME")
+                _finite_time(time, where, "ITEM: TIME")
             elif key.startswith("UNITS"):
                 units[0] = _header_line(fh, where, "the units")
             elif key.startswith("NUMBER OF ATOMS"):
@@ -314,6 +315,11 @@ def _float(text: str, where: str, what: str) -> float:
         return float(text.split()[0])
     except (ValueError, IndexError):
         raise TrajectoryError(f"{where}: {what} is not a number: {text[:60]!r}") from None
+
+
+def _finite_time(time: float, where: str, what: str) -> None:
+    if not np.isfinite(time):
+        raise TrajectoryError(f"{where}: {what} is {time!r}: a frame's time must be a finite number")
 
 
 def _lammps_box(fh, key: str, where: str):
@@ -444,6 +450,8 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         except ValueError:
             text = comment.decode(errors="replace").strip()[:120]
             raise TrajectoryError(f"{where}: Origin= or Time= is not numeric: {text!r}") from None
+        if time is not None:
+            _finite_time(time, where, "Time=")
         if lo.shape != (3,) or not np.all(np.isfinite(lo)):
             raise TrajectoryError(f"{where}: Origin must hold 3 finite numbers, got {info['origin']!r}")
         spec = info.get("properties", "species:S:1:pos:R:3")
