@@ -383,6 +383,18 @@ def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_
             analyze(p, material=LAW, dt=1e-6, progress=False)
 
 
+def test_two_atoms_at_the_same_position_are_refused_naming_them(tmp_path):
+    """Two spheres at distance 0 have no contact normal: the contact kernels divided by 0 (an internal error,
+    or in a parallel kernel no contact at all)."""
+    rows = [f"{i + 1} 1 0.0005 {0.002 * (i + 1)} 0.005 0.005 0.1 0 {0.01 * i}" for i in range(3)]
+    rows[2] = "3 1 0.0005 0.012 0.005 0.005 0.1 0 0.02"  # atom 1's position, one box edge on
+    p = _write(tmp_path / "s.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius x y z vx vy vz\n"
+               + "\n".join(rows) + "\n")
+    with pytest.raises(TrajectoryError, match=r"s\.dump, frame 0 \(step 0\): the atoms of id 1 and 3 are at the "
+                                              r"same position \(0\.002 0\.005 0\.005 m in the cell\)"):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+
+
 @pytest.mark.parametrize("bad", ["1.5", "nan", "inf", "1e300"])
 def test_an_atom_id_that_is_not_an_integer_is_refused(tmp_path, bad):
     """An id is cast to an integer to sort the atoms: 1.5 would be taken as 1, NaN as some huge number."""

@@ -196,6 +196,15 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
             k = int(np.argmax(~np.all(np.isfinite(a), axis=1)))
             raise TrajectoryError(f"{where}: non-finite {name}: the atom of id {int(ids[k])} has "
                                   f"{' '.join(f'{float(c):.6g}' for c in a[k])}")
+    if n > 1:  # a pair at distance 0 has no contact normal (the kernels would divide by 0)
+        s = np.lexsort((x[:, 2], x[:, 1], x[:, 0]))
+        same = np.all(x[s[1:]] == x[s[:-1]], axis=1)
+        if np.any(same):
+            k = int(np.argmax(same))
+            a, b = sorted((int(ids[s[k]]), int(ids[s[k + 1]])))
+            raise TrajectoryError(f"{where}: the atoms of id {a} and {b} are at the same position "
+                                  f"({' '.join(f'{float(c):.6g}' for c in x[s[k]])} m in the cell): two spheres at "
+                                  "distance 0 have no contact normal (a corrupt frame, or one atom written twice)")
     return Particles(ids=ids, x=x, v=np.ascontiguousarray(v), radius=np.ascontiguousarray(radius[order]),
                      mass=np.ascontiguousarray(mass[order]), omega=omega, stress=stress, box=box, offset=offset,
                      rows=rows if known else None)
