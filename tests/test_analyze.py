@@ -464,6 +464,15 @@ def test_a_time_step_size_or_density_out_of_range_is_refused_though_the_file_cou
         analyze(p, progress=False, **kw)
 
 
+@pytest.mark.parametrize("ts", ["0", "-1e-6", "nan"])
+def test_a_log_timestep_that_is_not_a_finite_positive_number_is_refused(tmp_path, ts):
+    p = _write(tmp_path / "d.dump", _frame(0, 3) + _frame(10, 3))
+    log = _write(tmp_path / "log.lammps", f"units si\ntimestep {ts}\nStep Temp\n0 1\n10 1\nLoop time of 1\n")
+    with pytest.raises(ParameterError, match=r"the LAMMPS log's timestep = .* is out of range: must be a finite "
+                                             r"number > 0"):
+        analyze(p, material=LAW, log=log, progress=False)
+
+
 def test_contact_law_never_guessed(tmp_path):
     p = _write(tmp_path / "d.dump", _frame(0, 3))
     with pytest.raises(ValueError, match="contact law's parameters are not given: k, mu"):

@@ -295,7 +295,11 @@ class _Loop:
                 raise TrajectoryError(f"{where}: box {p.box.tolist()} m does not match the case's box edge {L:.9g} m "
                                       f"(n_particles = {c.system.n_particles}, phi = {c.system.phi:g})")
         if self.dt is None and "timestep" in self.log_facts:
-            self.dt = self.log_facts["timestep"] * self.units.time
+            ts = self.log_facts["timestep"]
+            if not (ts > 0 and math.isfinite(ts)):
+                raise ParameterError(f"the LAMMPS log's timestep = {ts!r} is out of range: must be a finite number > 0 "
+                                     "(or give dt [s])")
+            self.dt = ts * self.units.time
 
     def _time(self, frame) -> float:
         if frame.time is not None:
