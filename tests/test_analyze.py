@@ -473,6 +473,25 @@ def test_a_log_timestep_that_is_not_a_finite_positive_number_is_refused(tmp_path
         analyze(p, material=LAW, log=log, progress=False)
 
 
+@pytest.mark.parametrize("given, match", [({"t_from": math.nan}, r"t_from = nan is out of range: must be a finite time"),
+                                          ({"t_to": math.inf}, r"t_to = inf is out of range: must be a finite time"),
+                                          ({"material": {**LAW, "k": "stiff"}}, r"k must be a number, got 'stiff'"),
+                                          ({"material": {**LAW, "clip_attractive": "no"}},
+                                           r"clip_attractive = 'no' must be True or False")])
+def test_a_window_bound_contact_law_or_clip_flag_of_the_wrong_kind_is_refused_naming_it(tmp_path, given, match):
+    p = _write(tmp_path / "g.dump", _frame(0, 3) + _frame(10, 3))
+    kw = {"material": LAW, "dt": 1e-6, **given}
+    with pytest.raises(ParameterError, match=match):
+        analyze(p, progress=False, **kw)
+
+
+def test_a_material_key_given_twice_is_refused(tmp_path, capsys):
+    p = _write(tmp_path / "g.dump", _frame(0, 3) + _frame(10, 3))
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--dt", "1e-6", "--quiet",
+                 "--material", "k=1e3,e=0.9,mu=0,rho=2500,rho=3000"]) == 2
+    assert "sskt: error: --material: rho is given twice" in capsys.readouterr().err
+
+
 def test_contact_law_never_guessed(tmp_path):
     p = _write(tmp_path / "d.dump", _frame(0, 3))
     with pytest.raises(ValueError, match="contact law's parameters are not given: k, mu"):

@@ -28,6 +28,8 @@ def parse_material(text: str | None) -> dict:
         key, sep, val = part.partition("=")
         if not sep or key not in _MATERIAL_KEYS:
             raise ParameterError(f"--material: {part!r} is not KEY=VALUE with KEY one of {', '.join(_MATERIAL_KEYS)}")
+        if key in out:
+            raise ParameterError(f"--material: {key} is given twice")
         try:
             out[key] = float(val)
         except ValueError:

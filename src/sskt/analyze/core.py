@@ -151,6 +151,9 @@ def _resolve_material(material, case) -> tuple[dict, object]:
         raise ParameterError(f"the contact law's parameters are not given: {', '.join(missing)} (k [N/m], e [-], "
                              "mu [-]); a trajectory cannot say them and sskt does not guess them: give them "
                              "(--material k=...,e=...,mu=...) or a case file")
+    Material(d=1.0, rho=1.0, k=law["k"], e=law["e"], mu=law["mu"])  # their ranges, before the file is read
+    if not isinstance(law.get("clip_attractive", False), bool):
+        raise ParameterError(f"material: clip_attractive = {law['clip_attractive']!r} must be True or False")
     return law, None
 
 
@@ -196,6 +199,9 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         raise ParameterError(f"tolerance = {tolerance!r} is out of range: must be in (0, 10)")
     if dt is not None:
         positive("dt", dt, "[s]")
+    for name, value in (("t_from", t_from), ("t_to", t_to)):
+        if value is not None and not math.isfinite(value):
+            raise ParameterError(f"{name} = {value!r} is out of range: must be a finite time [s]")
     if out is not None:
         out = Path(out)
         if out.exists() and not out.is_dir():
