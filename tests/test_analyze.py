@@ -764,6 +764,9 @@ def _xyz_frame(n, lines=None, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Prop
                                                           r"\(line 5: 'A 0.003"),
     ("cut.dump", _frame(0, 3) + _frame(10, 3)[:-9], r"cut\.dump, frame 1 \(step 10\): line 24 \(atom line 3 of 3\) "
                                                     r"has 6 fields, the header names 9"),
+    ("comma.dump", _frame(0, 3).replace("2 1 0.0005 0.002 0.005 0.005 0.1 0 0", "2,1,0.0005,0.002,0.005,0.005,0.1,0,0"),
+     r"comma\.dump, frame 0 \(step 0\): line 11 \(atom line 2 of 3\) has 1 fields, the header names 9 \(fields are "
+     r"separated by spaces, this line by ','\)"),
     ("cut.xyz", _xyz_frame(3)[:-6], r"cut\.xyz, frame 0: line 5 \(atom line 3 of 3\) has 5 fields, the header names 7"),
     ("word.dump", _frame(0, 3).replace("0.1 0 0\n3 1", "0.1 0 zero\n3 1"),
      r"word\.dump, frame 0 \(step 0\): line 11 \(atom line 2 of 3\): field 'zero' is not a number"),

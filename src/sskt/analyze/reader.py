@@ -191,8 +191,10 @@ def _atoms(fh: _Lines, n: int, ncols: int, usecols, where: str) -> np.ndarray:
                                       f"frame's header comes after {k}") from None
             at = f"{where}: line {first + k} (atom line {k + 1} of {n})"
             if len(words) < ncols or (usecols is None and len(words) != ncols):
-                raise TrajectoryError(f"{at} has {len(words)} fields, the header names {ncols} (a truncated or "
-                                      "corrupt line)") from None
+                sep = next((c for c in (",", ";") if c.encode() in line), None)
+                why = (f"fields are separated by spaces, this line by {sep!r}" if sep is not None and len(words) < ncols
+                       else "a truncated or corrupt line")
+                raise TrajectoryError(f"{at} has {len(words)} fields, the header names {ncols} ({why})") from None
             bad = next((words[c] for c in cols if not _is_number(words[c].decode(errors="replace"))), None)
             if bad is not None:
                 raise TrajectoryError(f"{at}: field {bad.decode(errors='replace')[:40]!r} is not a number") from None
