@@ -383,6 +383,18 @@ def test_a_size_mass_or_box_that_is_not_a_finite_positive_number_is_refused(tmp_
             analyze(p, material=LAW, dt=1e-6, progress=False)
 
 
+def test_two_atoms_at_the_same_position_are_refused_naming_them(tmp_path):
+    """Two spheres at distance 0 have no contact normal: the contact kernels divided by 0 (an internal error,
+    or in a parallel kernel no contact at all)."""
+    rows = [f"{i + 1} 1 0.0005 {0.002 * (i + 1)} 0.005 0.005 0.1 0 {0.01 * i}" for i in range(3)]
+    rows[2] = "3 1 0.0005 0.012 0.005 0.005 0.1 0 0.02"  # atom 1's position, one box edge on
+    p = _write(tmp_path / "s.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius x y z vx vy vz\n"
+               + "\n".join(rows) + "\n")
+    with pytest.raises(TrajectoryError, match=r"s\.dump, frame 0 \(step 0\): the atoms of id 1 and 3 are at the "
+                                              r"same position \(0\.002 0\.005 0\.005 m in the cell\)"):
+        analyze(p, material=LAW, dt=1e-6, progress=False)
+
+
 @pytest.mark.parametrize("bad", ["1.5", "nan", "inf", "1e300"])
 def test_an_atom_id_that_is_not_an_integer_is_refused(tmp_path, bad):
     """An id is cast to an integer to sort the atoms: 1.5 would be taken as 1, NaN as some huge number."""
@@ -450,6 +462,34 @@ def test_a_time_step_size_or_density_out_of_range_is_refused_though_the_file_cou
     kw = {"material": LAW, **given}
     with pytest.raises(ParameterError, match=match):
         analyze(p, progress=False, **kw)
+
+
+@pytest.mark.parametrize("ts", ["0", "-1e-6", "nan"])
+def test_a_log_timestep_that_is_not_a_finite_positive_number_is_refused(tmp_path, ts):
+    p = _write(tmp_path / "d.dump", _frame(0, 3) + _frame(10, 3))
+    log = _write(tmp_path / "log.lammps", f"units si\ntimestep {ts}\nStep Temp\n0 1\n10 1\nLoop time of 1\n")
+    with pytest.raises(ParameterError, match=r"the LAMMPS log's timestep = .* is out of range: must be a finite "
+                                             r"number > 0"):
+        analyze(p, material=LAW, log=log, progress=False)
+
+
+@pytest.mark.parametrize("given, match", [({"t_from": math.nan}, r"t_from = nan is out of range: must be a finite time"),
+                                          ({"t_to": math.inf}, r"t_to = inf is out of range: must be a finite time"),
+                                          ({"material": {**LAW, "k": "stiff"}}, r"k must be a number, got 'stiff'"),
+                                          ({"material": {**LAW, "clip_attractive": "no"}},
+                                           r"clip_attractive = 'no' must be True or False")])
+def test_a_window_bound_contact_law_or_clip_flag_of_the_wrong_kind_is_refused_naming_it(tmp_path, given, match):
+    p = _write(tmp_path / "g.dump", _frame(0, 3) + _frame(10, 3))
+    kw = {"material": LAW, "dt": 1e-6, **given}
+    with pytest.raises(ParameterError, match=match):
+        analyze(p, progress=False, **kw)
+
+
+def test_a_material_key_given_twice_is_refused(tmp_path, capsys):
+    p = _write(tmp_path / "g.dump", _frame(0, 3) + _frame(10, 3))
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--dt", "1e-6", "--quiet",
+                 "--material", "k=1e3,e=0.9,mu=0,rho=2500,rho=3000"]) == 2
+    assert "sskt: error: --material: rho is given twice" in capsys.readouterr().err
 
 
 def test_contact_law_never_guessed(tmp_path):
@@ -724,9 +764,23 @@ def _xyz_frame(n, lines=None, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Prop
                                                           r"\(line 5: 'A 0.003"),
     ("cut.dump", _frame(0, 3) + _frame(10, 3)[:-9], r"cut\.dump, frame 1 \(step 10\): line 24 \(atom line 3 of 3\) "
                                                     r"has 6 fields, the header names 9"),
+    ("comma.dump", _frame(0, 3).replace("2 1 0.0005 0.002 0.005 0.005 0.1 0 0", "2,1,0.0005,0.002,0.005,0.005,0.1,0,0"),
+     r"comma\.dump, frame 0 \(step 0\): line 11 \(atom line 2 of 3\) has 1 fields, the header names 9 \(fields are "
+     r"separated by spaces, this line by ','\)"),
     ("cut.xyz", _xyz_frame(3)[:-6], r"cut\.xyz, frame 0: line 5 \(atom line 3 of 3\) has 5 fields, the header names 7"),
     ("word.dump", _frame(0, 3).replace("0.1 0 0\n3 1", "0.1 0 zero\n3 1"),
      r"word\.dump, frame 0 \(step 0\): line 11 \(atom line 2 of 3\): field 'zero' is not a number"),
+    ("twice.dump", _frame(0, 3, cols="id type radius x y z vx vy vx"),
+     r"twice\.dump, frame 0 \(step 0\): 'ITEM: ATOMS' names the column 'vx' twice \(id type radius x y z vx vy vx\)"),
+    ("twice.xyz", _xyz_frame(2, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" '
+                                        'Properties=species:S:1:pos:R:3:vx:R:1:vx:R:1:vz:R:1 Time=0.0'),
+     r"twice\.xyz, frame 0: Properties=species:S:1:pos:R:3:vx:R:1:vx:R:1:vz:R:1 names the column 'vx' twice"),
+    ("nan.dump", _frame(0, 3).replace("ITEM: TIMESTEP", "ITEM: TIME\nnan\nITEM: TIMESTEP"),
+     r"nan\.dump, frame 0: ITEM: TIME is nan: a frame's time must be a finite number"),
+    ("inf.xyz", _xyz_frame(2).replace("Time=0.0", "Time=inf Step=3"),
+     r"inf\.xyz, frame 0 \(step 3\): Time= is inf: a frame's time must be a finite number"),
+    ("head.dump", HEADER.format(step=0, n=3) + "ITEM: ATOMS id type radius x y z vx vy vz\n",
+     r"head\.dump, frame 0 \(step 0\): truncated frame, 0 of 3 atom lines"),
     ("general.dump", _frame(0, 3).replace("BOX BOUNDS pp pp pp\n0 0.01\n0 0.01\n0 0.01",
                                           "BOX BOUNDS abc origin pp pp pp\n0.01 0 0 0\n0 0.01 0 0\n0 0 0.01 0"),
      r"general\.dump, frame 0 \(step 0\): a general triclinic box .* is not supported"),
@@ -741,6 +795,21 @@ def test_a_bad_count_or_atom_line_is_named_with_its_file_frame_and_line(tmp_path
 def test_a_leading_blank_line_is_skipped(tmp_path):
     frames = list(read_frames(_write(tmp_path / "b.dump", "\n  \n" + _frame(0, 3) + _frame(10, 3))))
     assert [f.step for f in frames] == [0, 10]
+
+
+def test_a_byte_order_mark_before_the_first_line_is_skipped(tmp_path):
+    """Editors on Windows write a UTF-8 byte-order mark before the first line (with CRLF line ends)."""
+    bom = b"\xef\xbb\xbf"
+    for name, text in [("b.dump", _frame(0, 3) + _frame(10, 3)),
+                       ("b.xyz", _xyz_frame(3) + _xyz_frame(3).replace("Time=0.0", "Time=1.0"))]:
+        p = tmp_path / name
+        p.write_bytes(bom + text.replace("\n", "\r\n").encode())
+        assert len(list(read_frames(p))) == 2
+    log = tmp_path / "log.lammps"
+    log.write_bytes(bom + b"units cgs\nStep Temp\n0 1\n10 1\nLoop time of 1\n")
+    p = _write(tmp_path / "c.dump", _frame(0, 3) + _frame(10, 3))
+    with pytest.raises(ParameterError, match="in LAMMPS units 'cgs' but units = 'si' was given"):
+        analyze(p, material=LAW, log=log, dt=1e-6, progress=False)
 
 
 def test_an_xyz_frame_without_time_or_step_says_so_though_dt_is_given(tmp_path):

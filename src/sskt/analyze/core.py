@@ -108,7 +108,7 @@ def _units(units: str, scales: dict | None, file_units: str | None, where: str) 
 def _log_facts(path: Path) -> dict:
     """``units`` and ``timestep`` commands echoed in a LAMMPS log, and its thermo table."""
     facts: dict = {"thermo": read_log_thermo(path)}
-    with open(path, errors="replace") as fh:
+    with open(path, encoding="utf-8-sig", errors="replace") as fh:
         for line in fh:
             w = line.split()
             if len(w) >= 2 and w[0] == "units":
@@ -151,6 +151,9 @@ def _resolve_material(material, case) -> tuple[dict, object]:
         raise ParameterError(f"the contact law's parameters are not given: {', '.join(missing)} (k [N/m], e [-], "
                              "mu [-]); a trajectory cannot say them and sskt does not guess them: give them "
                              "(--material k=...,e=...,mu=...) or a case file")
+    Material(d=1.0, rho=1.0, k=law["k"], e=law["e"], mu=law["mu"])  # their ranges, before the file is read
+    if not isinstance(law.get("clip_attractive", False), bool):
+        raise ParameterError(f"material: clip_attractive = {law['clip_attractive']!r} must be True or False")
     return law, None
 
 
@@ -196,6 +199,9 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         raise ParameterError(f"tolerance = {tolerance!r} is out of range: must be in (0, 10)")
     if dt is not None:
         positive("dt", dt, "[s]")
+    for name, value in (("t_from", t_from), ("t_to", t_to)):
+        if value is not None and not math.isfinite(value):
+            raise ParameterError(f"{name} = {value!r} is out of range: must be a finite time [s]")
     if out is not None:
         out = Path(out)
         if out.exists() and not out.is_dir():
@@ -295,7 +301,11 @@ class _Loop:
                 raise TrajectoryError(f"{where}: box {p.box.tolist()} m does not match the case's box edge {L:.9g} m "
                                       f"(n_particles = {c.system.n_particles}, phi = {c.system.phi:g})")
         if self.dt is None and "timestep" in self.log_facts:
-            self.dt = self.log_facts["timestep"] * self.units.time
+            ts = self.log_facts["timestep"]
+            if not (ts > 0 and math.isfinite(ts)):
+                raise ParameterError(f"the LAMMPS log's timestep = {ts!r} is out of range: must be a finite number > 0 "
+                                     "(or give dt [s])")
+            self.dt = ts * self.units.time
 
     def _time(self, frame) -> float:
         if frame.time is not None:

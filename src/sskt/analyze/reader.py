@@ -115,6 +115,8 @@ class _Lines:
 
     def readline(self) -> bytes:
         line = self.fh.readline()
+        if not self.no and line.startswith(BOM):  # a UTF-8 byte-order mark before the first line
+            line = line[len(BOM):]
         self.no += bool(line)
         return line
 
@@ -128,6 +130,8 @@ class _Lines:
         return self._raw.tell() if self._raw is not None else self.fh.tell()
 
 
+#: the UTF-8 byte-order mark that some editors write before a text file's first line
+BOM = b"\xef\xbb\xbf"
 #: an extended XYZ frame's first line, its atom count (a sign is refused by the reader with a message)
 _XYZ_COUNT = re.compile(rb"\s*[-+]?\d+\s*")
 #: what reading a ``.gz`` that is not (or no longer) gzip data raises
@@ -140,8 +144,8 @@ def detect_format(path: str | Path) -> str:
     try:
         with _open(path) as fh:
             first = b""
-            for line in fh:  # the first line that is not blank
-                first = line.strip()
+            for k, line in enumerate(fh):  # the first line that is not blank
+                first = (line[len(BOM):] if k == 0 and line.startswith(BOM) else line).strip()
                 if first:
                     break
     except _GZIP_ERRORS as exc:
@@ -174,6 +178,8 @@ def _atoms(fh: _Lines, n: int, ncols: int, usecols, where: str) -> np.ndarray:
     """n atom lines of ncols numbers (usecols of them) as a float64 (n, len(usecols)) array."""
     lines = fh.take(n)
     first = fh.no - len(lines) + 1  # line number of the first atom line
+    if not lines:  # the file ends after the header (numpy would warn of an empty input)
+        raise TrajectoryError(f"{where}: truncated frame, 0 of {n} atom lines before the end of the file")
     try:
         a = np.loadtxt(lines, dtype=np.float64, usecols=usecols, ndmin=2, comments=None)
     except ValueError:
@@ -185,8 +191,10 @@ def _atoms(fh: _Lines, n: int, ncols: int, usecols, where: str) -> np.ndarray:
                                       f"frame's header comes after {k}") from None
             at = f"{where}: line {first + k} (atom line {k + 1} of {n})"
             if len(words) < ncols or (usecols is None and len(words) != ncols):
-                raise TrajectoryError(f"{at} has {len(words)} fields, the header names {ncols} (a truncated or "
-                                      "corrupt line)") from None
+                sep = next((c for c in (",", ";") if c.encode() in line), None)
+                why = (f"fields are separated by spaces, this line by {sep!r}" if sep is not None and len(words) < ncols
+                       else "a truncated or corrupt line")
+                raise TrajectoryError(f"{at} has {len(words)} fields, the header names {ncols} ({why})") from None
             bad = next((words[c] for c in cols if not _is_number(words[c].decode(errors="replace"))), None)
             if bad is not None:
                 raise TrajectoryError(f"{at}: field {bad.decode(errors='replace')[:40]!r} is not a number") from None
@@ -249,6 +257,7 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
                 where = f"{path}, frame {index} (step {step})"
             elif key.startswith("TIME"):
                 time = _float(_header_line(fh, where, "the time"), where, "ITEM: TIME")
+                _finite_time(time, where, "ITEM: TIME")
             elif key.startswith("UNITS"):
                 units[0] = _header_line(fh, where, "the units")
             elif key.startswith("NUMBER OF ATOMS"):
@@ -270,6 +279,7 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
             raise TrajectoryError(f"{where}: no 'ITEM: BOX BOUNDS' before 'ITEM: ATOMS'")
         if not names:
             raise TrajectoryError(f"{where}: 'ITEM: ATOMS' names no columns")
+        _unique(names, where, "'ITEM: ATOMS'")
         data = _atoms(fh, n, len(names), None, where)
         if data.shape[1] != len(names):
             raise TrajectoryError(f"{where}: atom lines have {data.shape[1]} numbers, the header names "
@@ -288,6 +298,13 @@ def _count(n: int, where: str, what: str) -> None:
         raise TrajectoryError(f"{where}: the frame has no atoms ({what} is 0)")
 
 
+def _unique(names: list[str], where: str, what: str) -> None:
+    """Refuse a column named twice: which of the two is meant cannot be told."""
+    dup = next((c for k, c in enumerate(names) if c in names[:k]), None)
+    if dup is not None:
+        raise TrajectoryError(f"{where}: {what} names the column {dup!r} twice ({' '.join(names)})")
+
+
 def _int(text: str, where: str, what: str) -> int:
     try:
         return int(text.split()[0])
@@ -300,6 +317,11 @@ def _float(text: str, where: str, what: str) -> float:
         return float(text.split()[0])
     except (ValueError, IndexError):
         raise TrajectoryError(f"{where}: {what} is not a number: {text[:60]!r}") from None
+
+
+def _finite_time(time: float, where: str, what: str) -> None:
+    if not np.isfinite(time):
+        raise TrajectoryError(f"{where}: {what} is {time!r}: a frame's time must be a finite number")
 
 
 def _lammps_box(fh, key: str, where: str):
@@ -430,10 +452,13 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         except ValueError:
             text = comment.decode(errors="replace").strip()[:120]
             raise TrajectoryError(f"{where}: Origin= or Time= is not numeric: {text!r}") from None
+        if time is not None:
+            _finite_time(time, where, "Time=")
         if lo.shape != (3,) or not np.all(np.isfinite(lo)):
             raise TrajectoryError(f"{where}: Origin must hold 3 finite numbers, got {info['origin']!r}")
         spec = info.get("properties", "species:S:1:pos:R:3")
         names, usecols, ncols = _xyz_properties(spec, where)
+        _unique(names, where, f"Properties={spec}")
         data = _atoms(fh, n, ncols, usecols, where)
         cols = {name: data[:, k] for k, name in enumerate(names)}
         odd = [k for k in info if k in ("timestep", "time_step", "frame", "iteration")]
@@ -466,7 +491,7 @@ def read_log_thermo(path: str | Path) -> list[dict[str, np.ndarray]]:
         raise FileNotFoundError(f"log {path} does not exist")
     runs: list[tuple[list[str], list[list[float]]]] = []
     cols: list[str] | None = None
-    with open(path, errors="replace") as fh:
+    with open(path, encoding="utf-8-sig", errors="replace") as fh:
         for line in fh:
             words = line.split()
             if not words or words[0].startswith(("WARNING", "ERROR")):
