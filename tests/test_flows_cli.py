@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 
 import pytest
 
@@ -75,6 +76,25 @@ def test_regime_map(tmp_path, capsys):
     params = json.loads((tmp_path / "regime_map.json").read_text())
     assert params["phi_c"] == [0.61, 0.587, 0.58]
     assert params["phi_max_used"] == pytest.approx([0.608, 0.585, 0.578])  # phi_c(mu) - 0.002 when not given
+
+
+def test_regime_map_csv_has_nan_only_where_the_grid_misses_the_level_and_says_so(tmp_path, capsys):
+    rc, out, err = _run(capsys, "regime-map", "--n-phi", "5", "--n-k-star", "5", "--out", str(tmp_path))
+    assert rc == 0, err
+    params = json.loads((tmp_path / "regime_map.json").read_text())
+    assert "k_star_grid" in params["nan"] and "outside the grid's k* range" in params["nan"]
+    lo, hi, _ = params["k_star"]
+    rows = list(csv.DictReader(open(tmp_path / "regime_map.csv")))
+    grid = list(csv.DictReader(open(tmp_path / "regime_map_grid.csv")))
+    missing = [r for r in rows if math.isnan(float(r["k_star_grid"]))]
+    assert missing and all(math.isfinite(float(r["k_star_closed"])) for r in rows)
+    for r in rows:
+        ratios = [float(g["Te_over_Tk"]) for g in grid if g["mu"] == r["mu"] and g["phi"] == r["phi"]]
+        assert len(ratios) == 5
+        on_grid = min(ratios) <= float(r["level"]) <= max(ratios)
+        assert math.isnan(float(r["k_star_grid"])) == (not on_grid) == math.isnan(float(r["rel_diff"])), r
+        if on_grid:
+            assert lo <= float(r["k_star_grid"]) <= hi
 
 
 def test_config_file(tmp_path, capsys):

@@ -337,6 +337,8 @@ def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_
         "g0": "chialvo-sundaresan",
         "T_star": "max[2 J(e)/(15(1-e_eff^2)), 0.06/sqrt(phi_c-phi)] (conventions §8)",
         "closed_form": "k* = 12 H^2 phi^2 g0^2 T* (pi^2 + ln^2 e)/c^2",
+        "nan": "k_star_grid and rel_diff are nan at a phi where the level T_e/T_k lies outside the grid's k* range "
+               "(no grid value there); k_star_closed is defined at every phi",
     }
     paths = plotting.write_figure(Path(out), "regime_map", fig, cols, params)
     plotting.write_csv(Path(out) / "regime_map_grid.csv", plotting.regime_grid_columns(maps))
