@@ -475,7 +475,15 @@ def test_a_log_timestep_that_is_not_a_finite_positive_number_is_refused(tmp_path
 
 @pytest.mark.parametrize("given, match", [({"t_from": math.nan}, r"t_from = nan is out of range: must be a finite time"),
                                           ({"t_to": math.inf}, r"t_to = inf is out of range: must be a finite time"),
-                                          ({"material": {**LAW, "k": "stiff"}}, r"k must be a number, got 'stiff'"),
+                                          ({"material": {**LAW, "k": "stiff"}}, r"material: k = 'stiff' must be a number"),
+                                          ({"material": {**LAW, "e": [0.9, 0.8]}},
+                                           r"material: e = \[0.9, 0.8\] must be a number"),
+                                          ({"tolerance": "0.1"}, r"tolerance = '0.1' must be a number"),
+                                          ({"t_from": "0"}, r"t_from = '0' must be a number"),
+                                          ({"dt": True}, r"dt = True must be a number"),
+                                          ({"units": 3}, r"units = 3 must be one of the names"),
+                                          ({"units": "lj", "scales": {"length": "a", "mass": 1.0, "time": 1.0}},
+                                           r"length scale = 'a' must be a number"),
                                           ({"material": {**LAW, "clip_attractive": "no"}},
                                            r"clip_attractive = 'no' must be True or False")])
 def test_a_window_bound_contact_law_or_clip_flag_of_the_wrong_kind_is_refused_naming_it(tmp_path, given, match):

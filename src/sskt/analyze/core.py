@@ -91,6 +91,8 @@ def _units(units: str, scales: dict | None, file_units: str | None, where: str) 
         if missing:
             raise ParameterError(f"units = 'lj' (reduced) needs the SI value of one unit of {', '.join(missing)}: "
                                  "give length [m], mass [kg] and time [s] scales (e.g. --length-scale = d)")
+        for k in ("length", "mass", "time"):
+            _real(f"{k} scale", scales[k])
         vals = [float(scales[k]) for k in ("length", "mass", "time")]
     elif name in UNIT_SYSTEMS:
         if scales:
@@ -124,6 +126,15 @@ def _log_facts(path: Path) -> dict:
     return facts
 
 
+def _real(name: str, value) -> None:
+    """Refuse a ``value`` given for the number ``name`` that is not one real number (None passes)."""
+    if value is None or (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)):
+        return
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu":
+        return
+    raise ParameterError(f"{name} = {value!r} must be a number")
+
+
 def _resolve_material(material, case) -> tuple[dict, object]:
     """(contact-law dict with k, e, mu and optional d, rho, clip_attractive; the Case or None)."""
     if case is not None:
@@ -143,6 +154,8 @@ def _resolve_material(material, case) -> tuple[dict, object]:
     if unknown:
         raise ParameterError(f"material: unknown key(s) {', '.join(sorted(unknown))}; the keys are d [m], rho [kg/m^3], "
                              "k [N/m], e [-], mu [-]")
+    for key in ("d", "rho", "k", "e", "mu"):
+        _real(f"material: {key}", law.get(key))
     for key, unit in (("d", "[m]"), ("rho", "[kg/m^3]")):
         if law.get(key) is not None:
             magnitude(key, law[key], unit)
@@ -193,6 +206,11 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     from tqdm import tqdm
 
     trajectory = Path(trajectory)
+    for name, value in (("tolerance", tolerance), ("dt", dt), ("shear_rate", shear_rate), ("t_from", t_from),
+                        ("t_to", t_to)):
+        _real(name, value)
+    if not isinstance(units, str):
+        raise ParameterError(f"units = {units!r} must be one of the names 'si', 'cgs', 'micro', 'nano', 'lj'")
     if profile not in ("box", "fit"):
         raise ParameterError(f"profile = {profile!r} is unknown: use 'box' or 'fit'")
     if not 0 < tolerance < 10:
