@@ -736,6 +736,18 @@ def test_a_log_whose_thermo_columns_change_between_runs_is_averaged_over_every_r
     assert "Press" in lg["left_out"] and "note" not in lg
 
 
+def test_a_log_row_of_nan_is_left_out_of_its_column_and_said(tmp_path):
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4) for k in range(4)]
+    p = _dump(tmp_path / "a.dump", frames)
+    log = _write(tmp_path / "log.lammps", "units si\ntimestep 1e-5\nStep Temp Press\n0 1.0 nan\n10 2.0 4.0\n"
+                 "20 3.0 inf\n30 4.0 6.0\nLoop time of 1.0\n")
+    lg = analyze(p, material=LAW, log=log, progress=False).summary["log_thermo"]
+    assert lg["rows"] == 4 and lg["mean"]["Temp"] == pytest.approx(2.5) and lg["mean"]["Press"] == pytest.approx(5.0)
+    assert lg["non_finite_rows"] == {"Press": 2}
+    assert lg["note"] == "rows of nan or inf in Press (2 of 4) are left out of those columns' means"
+
+
 def test_a_log_that_does_not_cover_the_window_says_so(tmp_path, capsys):
     L = 0.01
     frames = [_S(_pair(2e-6, L), np.zeros((3, 3)) + 0.01, [L] * 3, t=k * 1e-4) for k in range(4)]

@@ -492,10 +492,20 @@ class _Loop:
             for c in names:
                 cols[c].append(th[c][keep])
             last = th["Step"][sel][-1]
+        bad = {}
         for c in names:
-            m, se, _ = block_average(np.concatenate(cols[c]))
+            values = np.concatenate(cols[c])
+            finite = np.isfinite(values)
+            if not finite.all():  # LAMMPS prints nan or inf where a compute has no value
+                bad[c] = int((~finite).sum())
+            m, se, _ = block_average(values[finite])
             out["mean"][c], out["stderr"][c] = m, se
         out["rows"] = int(sum(a.size for a in cols["Step"]))
+        if bad:
+            out["non_finite_rows"] = bad
+            said = ", ".join(f"{c} ({k} of {out['rows']})" for c, k in bad.items())
+            out["note"] = ((out["note"] + "; ") if "note" in out else "") + (
+                f"rows of nan or inf in {said} are left out of those columns' means")
         return out
 
     def finish(self, trajectory, out, t_from, t_to, tolerance) -> Analysis:
