@@ -251,9 +251,10 @@ def test_energy_dissipated_equals_dashpot_and_sliding_work(e, mu, spin, n_per_tc
 @pytest.mark.parametrize("e", [0.9, 0.7])
 def test_the_tangential_contact_is_as_accurate_as_the_normal_one(e):
     """A sticking collision (μ → ∞) of small amplitude (overlap 10⁻⁶ d) against the exact tangential
-    oscillator (mass (2/7) m_eff, k_t, η_t) over t_c: at Δt = t_c/50 the contact-point velocity is
-    restored to 10⁻³ (the spring advanced by the half-step velocities that moved the pair; advanced by
-    the predicted full-step velocity instead, it is 5 % off)."""
+    oscillator (mass (2/7) m_eff, k_t, η_t) over t_c, averaged over 8 places in a step where the contact
+    begins: at Δt = t_c/50 the contact-point velocity is restored to 2·10⁻³, at t_c/100 to 5·10⁻⁴, second
+    order (the spring advanced by the half-step velocities that moved the pair; advanced by the predicted
+    full-step velocity instead, it is 5 % off)."""
     k = 1e3
     mat = Material(d=D, rho=RHO, k=k, e=e, mu=1e6)
     r = 0.5 * D
@@ -265,19 +266,65 @@ def test_the_tangential_contact_is_as_accurate_as_the_normal_one(e):
     wd = w0 * math.sqrt(1.0 - beta**2)
     tc = mat.contact_time
     want = math.exp(-beta * w0 * tc) * (math.cos(wd * tc) - beta / math.sqrt(1 - beta**2) * math.sin(wd * tc))
-    for n in (50, 100):
+    for n, tol in ((50, 2e-3), (100, 5e-4)):
         dt = tc / n
         V = 1e-6 * D * math.sqrt(k / m_eff)
         L = 12 * D
         u = np.array([0.5 * V, 0.25 * V, 0.0])
-        st = State(x=[[0.5 * L - r - 1.7 * V * dt, 0.5 * L, 0.5 * L], [0.5 * L + r + 1.7 * V * dt, 0.5 * L, 0.5 * L]],
-                   v=[u, -u], radius=[r, r], mass=[mat.mass, mat.mass], box=np.full(3, L), omega=np.zeros((2, 3)))
-        eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, friction=fr)
-        eng.advance(3 * n)
-        o = np.argsort(eng.ids)
-        v, w = eng.velocities()[o], eng.spins()[o]
-        vc = (v[0] - v[1]) - np.cross(r * w[0] + r * w[1], np.array([-1.0, 0.0, 0.0]))
-        assert vc[1] / (0.5 * V) == pytest.approx(want, rel=1e-3), n
+        got = []
+        for phase in (np.arange(8) + 0.5) / 8:
+            gap = (1.5 + 0.5 * phase) * V * dt  # each sphere's; the overlap begins at this fraction of the fourth step
+            st = State(x=[[0.5 * L - r - gap, 0.5 * L, 0.5 * L], [0.5 * L + r + gap, 0.5 * L, 0.5 * L]],
+                       v=[u, -u], radius=[r, r], mass=[mat.mass, mat.mass], box=np.full(3, L), omega=np.zeros((2, 3)))
+            eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, friction=fr)
+            eng.advance(3 * n)
+            o = np.argsort(eng.ids)
+            v, w = eng.velocities()[o], eng.spins()[o]
+            vc = (v[0] - v[1]) - np.cross(r * w[0] + r * w[1], np.array([-1.0, 0.0, 0.0]))
+            got.append(vc[1] / (0.5 * V))
+        assert np.mean(got) == pytest.approx(want, rel=tol), n
+
+
+def test_a_contact_starts_its_tangential_spring_where_its_overlap_begins():
+    """A sticking collision (μ → ∞) of unequal spheres at e = 0.25, small amplitude (overlap 10⁻⁵ d), against
+    the exact tangential oscillator (mass (2/7) m_eff, k_t, η_t of the pair) over the pair's t_c, averaged over
+    8 places in a step where the contact begins: the mean is within 10⁻⁴ of the exact value at Δt = t_c/50
+    and t_c/100. A spring advanced over the whole step in which the contact begins starts as if the contact
+    had begun up to a step earlier: 2.8·10⁻³ and 1.4·10⁻³ off, an error of first order in Δt."""
+    e, k = 0.25, 300.0
+    mat = Material(d=D, rho=RHO, k=k, e=e, mu=1e6)
+    r = np.array([0.5 * D, 0.8 * D])
+    mass = np.array([RHO, 3000.0]) * 4.0 / 3.0 * np.pi * r**3
+    m_eff = mass[0] * mass[1] / mass.sum()
+    ln_e = math.log(e)
+    beta_t = 1.75 * -ln_e / math.sqrt(math.pi**2 + ln_e**2)  # η_t = ½ η_n on the mass (2/7) m_eff
+    wd_tc = math.sqrt(1.0 - beta_t**2) * math.sqrt(math.pi**2 + ln_e**2)  # ω₀ = 1, t_c = √(π² + ln² e)
+    want = math.exp(-beta_t * math.sqrt(math.pi**2 + ln_e**2)) * (
+        math.cos(wd_tc) - beta_t / math.sqrt(1 - beta_t**2) * math.sin(wd_tc))
+    w0 = math.sqrt(k / m_eff)
+    tc = math.sqrt(math.pi**2 + ln_e**2) / w0
+    V = 1e-5 * D * w0
+    u = np.array([V, 0.6 * V, 0.0])  # relative velocity of sphere 0 to sphere 1
+    L = 12 * D
+    for n in (50, 100):
+        dt = tc / n
+        got = []
+        for phase in (np.arange(8) + 0.5) / 8:
+            gap = r.sum() + (2.0 + phase) * V * dt  # the overlap begins at this fraction of the third step
+            x = np.array([[0.5 * L - mass[1] / mass.sum() * gap, 0.5 * L, 0.5 * L],
+                          [0.5 * L + mass[0] / mass.sum() * gap, 0.5 * L, 0.5 * L]])
+            v = np.array([mass[1] * u, -mass[0] * u]) / mass.sum()
+            st = State(x=x, v=v, radius=r, mass=mass, box=np.full(3, L), omega=np.zeros((2, 3)))
+            eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, steps_per_contact=n,
+                         friction=FrictionParams.from_material(mat))
+            eng.advance(2 * n)
+            ev = eng.take_events()
+            assert ev[0] == 1 and ev[1] == 1
+            o = np.argsort(eng.ids)
+            vv, w = eng.velocities()[o], eng.spins()[o]
+            vc = (vv[0] - vv[1]) - np.cross(r[0] * w[0] + r[1] * w[1], np.array([-1.0, 0.0, 0.0]))
+            got.append(vc[1] / u[1])
+        assert np.mean(got) == pytest.approx(want, abs=1e-4), n
 
 
 def test_a_frictional_engine_at_mu_zero_holds_no_tangential_spring():

@@ -22,7 +22,12 @@ moved the particles in the step (as the normal overlap follows from the drifted 
 dashpot acts on v_t, that of the predicted full-step velocities, as the normal dashpot does. The
 tangential contact is then integrated to second order in Δt like the normal one, and with the same
 stability limits; a spring advanced by v_t instead leads by half a step, an extra damping k_t Δt/2
-that made the tangential restitution of a sticking collision 5 % too small at Δt = t_c/50.
+that made the tangential restitution of a sticking collision 5 % too small at Δt = t_c/50. In the step
+a contact begins, the spring is advanced by u_t over the part of the step since the overlap crossed zero
+(the interpolated crossing that also times the contact), not over the whole step: a whole step starts
+the spring as if the contact had begun up to a step earlier, an error of first order in Δt in the
+tangential restitution of a sticking collision (2 % too large at e = 0.25 and Δt = t_c/50, averaged over
+where in a step the contact begins).
 With a Coulomb limit of zero (μ = 0, or F_n = 0) the spring holds nothing: F_t = 0 and ξ_t = 0.
 
 F_t is the tangential force on i; the torque on i is (−r_i n) × F_t and on j (−r_j n) × F_t. The
@@ -82,7 +87,7 @@ class FrictionParams:
 
 
 @njit(inline="always", cache=True)
-def tangential_force(s0, s1, s2, u0, u1, u2, vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, dt):
+def tangential_force(s0, s1, s2, u0, u1, u2, vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_t, mu, dt, dt_spring):
     """Advance one contact's tangential spring and return its force.
 
     Parameters
@@ -100,6 +105,9 @@ def tangential_force(s0, s1, s2, u0, u1, u2, vt0, vt1, vt2, n0, n1, n2, fn, k_t,
         Normal force magnitude (its absolute value sets the Coulomb limit).
     k_t, eta_t, mu, dt : float
         Tangential stiffness [N/m], damping [kg/s], friction [-], time step [s].
+    dt_spring : float [s]
+        The time the spring is advanced by, u Δt_spring: Δt, or in the step a contact begins the part of
+        the step since its overlap crossed zero.
 
     Returns
     -------
@@ -121,9 +129,9 @@ def tangential_force(s0, s1, s2, u0, u1, u2, vt0, vt1, vt2, n0, n1, n2, fn, k_t,
         p1 *= scale
         p2 *= scale
     turned2 = p0 * p0 + p1 * p1 + p2 * p2  # the stored energy before this step is ½ k_t turned2
-    p0 += u0 * dt
-    p1 += u1 * dt
-    p2 += u2 * dt
+    p0 += u0 * dt_spring
+    p1 += u1 * dt_spring
+    p2 += u2 * dt_spring
     f0 = -k_t * p0 - eta_t * vt0
     f1 = -k_t * p1 - eta_t * vt1
     f2 = -k_t * p2 - eta_t * vt2

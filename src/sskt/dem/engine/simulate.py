@@ -414,6 +414,9 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
                 afn = abs(fn)
                 if le is not None or fric is not None:  # sheared or frictional runs
                     diss_c[DISS_NORMAL] += eta_p * xi_dot * xi_dot * dt
+                start = 0.0
+                if track and not live:  # the contact began in this step: where its overlap crossed zero
+                    start = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
                 if fric is not None:
                     ri = radius[i]
                     rj = radius[j]
@@ -425,9 +428,11 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
                         h0 = h0 - ny * jump
                     ut0, ut1, ut2 = contact_point_velocity(w, ri, rj, i, j, n0, n1, n2, h0, v[i, 1] - v[j, 1],
                                                            v[i, 2] - v[j, 2])
+                    # a contact that began in this step is stretched over the part of the step since it began
+                    dt_s = dt if live else (step - start) * dt
                     s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
                         hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], ut0, ut1, ut2,
-                        vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_tp, mu, dt)
+                        vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_tp, mu, dt, dt_s)
                     hist[HIST_SPRING, kk] = s0
                     hist[HIST_SPRING + 1, kk] = s1
                     hist[HIST_SPRING + 2, kk] = s2
@@ -469,7 +474,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
                     if c_prev[i] > 1 or c_prev[j] > 1:
                         hist[HIST_NONBINARY, kk] = 1.0
                 else:
-                    hist[HIST_START, kk] = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)
+                    hist[HIST_START, kk] = start
                     hist[HIST_NONBINARY, kk] = 0.0
                     acc_c[EV_BEGUN] += 1.0
             elif live:  # a live contact that no longer overlaps has ended
