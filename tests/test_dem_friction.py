@@ -248,6 +248,36 @@ def test_energy_dissipated_equals_dashpot_and_sliding_work(e, mu, spin, n_per_tc
         assert d[2] < 1e-3 * d.sum()
 
 
+@pytest.mark.parametrize("e", [0.7, 0.2])
+def test_energy_dissipated_by_a_clipped_contact_equals_the_energy_lost(e):
+    """With clip_attractive the normal force is zero at the end of a contact while the overlap closes: the
+    elastic energy it gives up is lost, and the dashpot does no work. The tallies add up to the kinetic and
+    rotational energy lost to 10⁻³ at Δt = t_c/200 (counting η_n ξ̇² there instead: several per cent too much)."""
+    from sskt.dem.engine.friction import sphere_inertia
+
+    mat = Material(d=D, rho=RHO, k=1e3, e=e, mu=0.3)
+    r, m, L, V = 0.5 * D, mat.mass, 12 * D, 0.05
+    n = 200
+    dt = mat.contact_time / n
+    x = np.array([[0.5 * L - r - 1.3 * V * dt, 0.5 * L, 0.5 * L], [0.5 * L + r + 1.3 * V * dt, 0.5 * L, 0.5 * L]])
+    v = np.array([[0.5 * V, 0.2 * V, 0.0], [-0.5 * V, -0.2 * V, 0.0]])
+    omega = np.array([[0.0, 0.0, 0.3 * V / r], [0.0, 0.0, 0.0]])
+    st = State(x=x, v=v, radius=[r, r], mass=[m, m], box=np.full(3, L), omega=omega)
+    eng = Engine(st, ContactParams.from_material(mat, clip_attractive=True), dt, 0.1 * D, steps_per_contact=n,
+                 friction=FrictionParams.from_material(mat))
+    inertia = sphere_inertia(m, r)
+
+    def energy():
+        return 0.5 * m * float((eng.velocities() ** 2).sum()) + 0.5 * inertia * float((eng.spins() ** 2).sum())
+
+    E0 = energy()
+    eng.advance(3 * n)
+    ev = eng.take_events()
+    assert ev[0] == 1 and ev[1] == 1
+    d = eng.take_dissipation()
+    assert d.sum() == pytest.approx(E0 - energy(), rel=1e-3)
+
+
 @pytest.mark.parametrize("e", [0.9, 0.7])
 def test_the_tangential_contact_is_as_accurate_as_the_normal_one(e):
     """A sticking collision (μ → ∞) of small amplitude (overlap 10⁻⁶ d) against the exact tangential

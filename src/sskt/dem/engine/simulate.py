@@ -413,7 +413,11 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
                 g2 = fn * n2
                 afn = abs(fn)
                 if le is not None or fric is not None:  # sheared or frictional runs
-                    diss_c[DISS_NORMAL] += eta_p * xi_dot * xi_dot * dt
+                    if clip and fn == 0.0:
+                        # clipped: no force, and the elastic energy the overlap gives up is not returned
+                        diss_c[DISS_NORMAL] -= k * xi * xi_dot * dt
+                    else:
+                        diss_c[DISS_NORMAL] += eta_p * xi_dot * xi_dot * dt
                 start = 0.0
                 if track and not live:  # the contact began in this step: where its overlap crossed zero
                     start = _crossing_step(d0, d1, d2, w0, w1, w2, dt, sig, xi, step)

@@ -43,7 +43,7 @@ _SHEAR = (
     ("E_el_t", "J", "elastic energy stored in tangential springs"),
     ("omega_z", "rad/s", "mean spin about z"),
     ("tDEM_over_tc", "-", "mean contact duration over t_c"),
-    ("dissipation_normal", "W", "power dissipated by the normal dashpot"),
+    ("dissipation_normal", "W", "power dissipated by the normal dashpot (and, clipped, by the overlap's spring)"),
     ("dissipation_tangential", "W", "power dissipated by the tangential force below the Coulomb limit (its dashpot)"),
     ("dissipation_sliding", "W", "power dissipated at the Coulomb limit, with the spring energy of contacts that end"),
 )
