@@ -433,7 +433,7 @@ def _pair_entries(e0, e1, le, fric, sel, rowid, nbj, x, v, vp, w, wp, radius, hi
                     ut0, ut1, ut2 = contact_point_velocity(w, ri, rj, i, j, n0, n1, n2, h0, v[i, 1] - v[j, 1],
                                                            v[i, 2] - v[j, 2])
                     # a contact that began in this step is stretched over the part of the step since it began
-                    dt_s = dt if live else (step - start) * dt
+                    dt_s = (step - start) * dt if track and not live else dt
                     s0, s1, s2, ft0, ft1, ft2, sliding, wd, ws = tangential_force(
                         hist[HIST_SPRING, kk], hist[HIST_SPRING + 1, kk], hist[HIST_SPRING + 2, kk], ut0, ut1, ut2,
                         vt0, vt1, vt2, n0, n1, n2, fn, k_t, eta_tp, mu, dt, dt_s)
