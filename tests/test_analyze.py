@@ -832,6 +832,20 @@ def test_a_byte_order_mark_before_the_first_line_is_skipped(tmp_path):
         analyze(p, material=LAW, log=log, dt=1e-6, progress=False)
 
 
+def test_xyz_scalar_properties_are_read_whatever_their_case(tmp_path):
+    """OVITO names its per-particle properties with a capital (Radius, Mass); they are the columns radius, mass."""
+    comment = ('Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3:Radius:R:1:Mass:R:1 '
+               'Time=0.0')
+    rows = "".join(f"A {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0.01 0.0005 2e-6\n" for i in range(3))
+    p = _write(tmp_path / "o.xyz", f"3\n{comment}\n{rows}")
+    (frame,) = read_frames(p)
+    assert frame.columns["radius"].tolist() == [0.0005] * 3 and frame.columns["mass"].tolist() == [2e-6] * 3
+    twice = comment.replace(":Mass:R:1", ":radius:R:1")
+    p = _write(tmp_path / "t.xyz", f"3\n{twice}\n{rows}")
+    with pytest.raises(TrajectoryError, match="radius"):
+        list(read_frames(p))
+
+
 def test_an_xyz_frame_without_time_or_step_says_so_though_dt_is_given(tmp_path):
     comment = 'Lattice="0.01 0 0 0 0.01 0 0 0 0.01" Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Timestep=5'
     rows = "".join(f"A {0.002 * (i + 1)} 0.005 {0.004 + 0.001 * i:.3g} 0.1 0 0.01 0.0005\n" for i in range(3))

@@ -14,7 +14,8 @@ Formats
 * **Extended XYZ** (OVITO, ASE): line 1 the atom count, line 2 ``key=value`` pairs with
   ``Lattice="ax ay az bx by bz cx cy cz"`` (cell vectors a, b, c), optional ``Origin="x y z"``,
   ``Properties=name:type:count:...`` (``pos``, ``velo``, ``omega`` become ``x y z``, ``vx vy vz``,
-  ``omegax omegay omegaz``; other vectors ``name[1]``, ``name[2]``, ...), ``Time=`` and ``Step=``.
+  ``omegax omegay omegaz``; other vectors ``name[1]``, ``name[2]``, ...; ``id``, ``radius``, ``diameter`` and
+  ``mass`` in any case, as OVITO's ``Radius``), ``Time=`` and ``Step=``.
 
 Every box must be periodic and in LAMMPS' restricted triclinic form: a = (L_x, 0, 0),
 b = (xy, L_y, 0), c = (xz, yz, L_z). A bad file raises :class:`TrajectoryError` naming the file,
@@ -38,6 +39,8 @@ from .._validate import ParameterError
 
 __all__ = ["Frame", "TrajectoryError", "detect_format", "read_frames", "read_lammps_dump", "read_xyz"]
 
+#: Extended-XYZ scalar properties read whatever their case (``Radius``, ``Mass`` as well as ``radius``, ``mass``).
+XYZ_SCALARS = ("id", "radius", "diameter", "mass")
 #: Extended-XYZ vector properties and the column names they become.
 XYZ_VECTORS = {"pos": ("x", "y", "z"), "velo": ("vx", "vy", "vz"), "vel": ("vx", "vy", "vz"),
                "velocities": ("vx", "vy", "vz"), "omega": ("omegax", "omegay", "omegaz"),
@@ -400,7 +403,7 @@ def _xyz_properties(spec: str, where: str) -> tuple[list[str], list[int], int]:
             if key in XYZ_VECTORS and count == 3:
                 sub = list(XYZ_VECTORS[key])
             elif count == 1:
-                sub = [name]
+                sub = [key if key in XYZ_SCALARS else name]
             else:
                 sub = [f"{name}[{j + 1}]" for j in range(count)]
             names += sub
