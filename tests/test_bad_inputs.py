@@ -23,17 +23,12 @@ import numpy as np
 import pytest
 import tomli_w
 
+from _cases import BASE
 from sskt.cli import main
 
 #: seconds an in-process row may take (refusals are immediate; the limit catches a hang)
 PROMPT_S = 60
 
-BASE = {
-    "material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9},
-    "system": {"n_particles": 200, "phi": 0.2, "seed": 1},
-    "initial": {"T_k": 0.01},
-    "run": {"duration": 1e-3},
-}
 SHEAR = {
     "material": {"d": 1e-3, "rho": 2500.0, "k_star": 1e4, "e": 0.7, "mu": 0.3},
     "system": {"n_particles": 200, "phi": 0.5, "seed": 1},

@@ -9,15 +9,10 @@ import warnings
 import numpy as np
 import pytest
 
+from _cases import BASE
 from sskt._validate import ParameterError
 from sskt.dem.run.case import case_from_dict
 
-BASE = {
-    "material": {"d": 1e-3, "rho": 2500.0, "k": 1e3, "e": 0.9},
-    "system": {"n_particles": 200, "phi": 0.2, "seed": 1},
-    "initial": {"T_k": 0.01},
-    "run": {"duration": 1e-3},
-}
 SHEAR = {
     "material": {"d": 1e-3, "rho": 2500.0, "k_star": 1e4, "e": 0.7},
     "system": {"n_particles": 200, "phi": 0.5, "seed": 1},
