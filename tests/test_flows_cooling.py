@@ -148,7 +148,10 @@ BAD = [
     (dict(model="sskt", phi=0.3, T_k0=-1.0, tau=[0, 1], material=M), "T_k0"),
     (dict(model="sskt", phi=0.3, T_k0=0.0, tau=[0, 1], material=M), "T_k0"),
     # above 1e30 m^2/s^2 the elastic temperature, ∝ T_k^{3/2}, overflows (a NaN once, not a refusal)
-    (dict(model="sskt", phi=0.3, T_k0=1.1e30, tau=[0, 1], material=M), r"T_k0 = 1.1e\+30 .*\(0, 1e\+30\]"),
+    (dict(model="sskt", phi=0.3, T_k0=1.1e30, tau=[0, 1], material=M), r"T_k0 = 1.1e\+30 .*\[1e-30, 1e\+30\]"),
+    # below 1e-30 m^2/s^2 the integrator's floor on θ^{3/2} T_k0 would leave no τ > 0 to integrate to
+    (dict(model="sskt", phi=0.3, T_k0=1e-300, tau=[0, 1], material=M), r"T_k0 = 1e-300 .*\[1e-30, 1e\+30\]"),
+    (dict(model="classical", phi=0.3, T_k0=1e-31, t=[0, 1], material=M), r"T_k0 = 1e-31 .*\[1e-30, 1e\+30\]"),
     (dict(model="sskt", phi=0.3, T_k0=1e300, tau=[0, 1], material=M), "T_k0"),
     (dict(model="sskt", phi=0.7, T_k0=1e-2, tau=[0, 1], material=M), "phi"),
     (dict(model="sskt", phi=[0.2, 0.3], T_k0=1e-2, tau=[0, 1], material=M), "phi"),
@@ -168,6 +171,14 @@ BAD = [
 def test_invalid_inputs(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         homogeneous_cooling(**kwargs)
+
+
+def test_the_coldest_start_allowed_cools_as_haff_says():
+    tau = [0.0, 1.0, 20.0]
+    kt = homogeneous_cooling("classical", 0.3, 1e-30, tau=tau, material=M)
+    assert kt.theta == pytest.approx(haff_theta(np.array(tau)), rel=1e-9)
+    soft = homogeneous_cooling("sskt", 0.3, 1e-30, tau=tau, material=M)
+    assert soft.theta == pytest.approx(haff_theta(np.array(tau)), rel=1e-9)  # t_c/t_f ~ 1e-16: hard spheres
 
 
 def test_the_hottest_start_allowed_gives_finite_temperatures():

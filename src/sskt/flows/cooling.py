@@ -259,8 +259,9 @@ def homogeneous_cooling(
     """
     model = resolve_model(model, material, "carnahan-starling", **model_kwargs)
     phi = scalar_phi(model, phi)
-    # a dimensional scale like every other: above SI_MAX the elastic temperature, ∝ T_k^{3/2}, overflows
-    T_k0 = float(v.in_range("T_k0", T_k0, 0.0, v.SI_MAX, high_open=False, unit="[m^2/s^2]"))
+    # a dimensional scale like every other: above SI_MAX the elastic temperature, ∝ T_k^{3/2}, overflows;
+    # below SI_MIN the floor of cooling_tau_limit, θ^{3/2} T_k0 ≥ 1e-290, leaves no room to cool
+    T_k0 = float(v.magnitude("T_k0", T_k0, "[m^2/s^2]"))
     if method not in _METHODS:
         raise v.ParameterError(f"method = {method!r} is unknown: choose one of {', '.join(_METHODS)}")
     if not (0.0 < rtol < 1e-2):
