@@ -104,3 +104,45 @@ def test_error_message_states_range():
         Material(d=1e-3, rho=2500.0, k=1e3, e=1.5)
     with pytest.raises(ParameterError, match=r"must be in \[1e-30, 1e\+30\] \[N/m\]"):
         Material(d=1e-3, rho=2500.0, k=-1, e=0.5)
+
+
+NAN, INF = float("nan"), float("inf")
+MAT = Material(d=1e-3, rho=2500.0, k=1e3, e=0.9)
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda s: s.tc_over_tf(MAT, NAN, 1e-2), "phi"),
+        (lambda s: s.tc_over_tf(MAT, -0.3, 1e-2), "phi"),
+        (lambda s: s.tc_over_tf(MAT, 1.2, 1e-2), "phi"),
+        (lambda s: s.tc_over_tf(MAT, 0.3, -1e-2), "T_k"),
+        (lambda s: s.tc_over_tf(MAT, 0.3, INF), "T_k"),
+        (lambda s: s.tc_over_tf(MAT, 0.3, 1e-2, g0=NAN), "g0"),
+        (lambda s: s.tc_over_tf(MAT, 0.3, 1e-2, g0=-2.0), "g0"),
+        (lambda s: s.T_k_for_tc_over_tf(MAT, 0.3, -0.1), "tc_over_tf"),  # was 1.5 m^2/s^2, as for +0.1
+        (lambda s: s.T_k_for_tc_over_tf(MAT, 0.3, NAN), "tc_over_tf"),
+        (lambda s: s.T_k_for_tc_over_tf(MAT, "abc", 0.1), "phi"),
+        (lambda s: s.k_for_tc_over_tf(MAT, 0.3, 1e-2, -0.1), "tc_over_tf"),  # was a positive k
+        (lambda s: s.k_for_tc_over_tf(MAT, 0.3, 0.0, 0.1), "T_k"),
+        (lambda s: s.k_for_tc_over_tf(MAT, 0.3, NAN, 0.1), "T_k"),
+        (lambda s: s.haff_rate(MAT, 0.3, -1e-2), "T_k0"),
+        (lambda s: s.haff_rate(MAT, INF, 1e-2), "phi"),
+    ],
+)
+def test_derived_scales_refuse_a_bad_state_naming_the_parameter(call, name):
+    from sskt.theory import scales
+
+    with pytest.raises(ParameterError) as err:
+        call(scales)
+    assert str(err.value).startswith(f"{name} ") and "\n" not in str(err.value)
+
+
+def test_derived_scales_invert_each_other():
+    from sskt.theory import scales
+
+    T = scales.T_k_for_tc_over_tf(MAT, 0.3, 0.1)
+    assert scales.tc_over_tf(MAT, 0.3, T) == pytest.approx(0.1, rel=1e-12)
+    assert scales.tc_over_tf(MAT, 0.3, 0.0) == 0.0
+    k = scales.k_for_tc_over_tf(MAT, 0.3, 1e-2, 0.2, g0=3.0)
+    assert scales.tc_over_tf(Material(d=1e-3, rho=2500.0, k=k, e=0.9), 0.3, 1e-2, g0=3.0) == pytest.approx(0.2, rel=1e-12)

@@ -18,12 +18,19 @@ from __future__ import annotations
 
 import math
 
+from .. import _validate as v
 from .closures import collision_frequency_kt
 
 
 def _g0_cs(phi: float) -> float:
     """Carnahan–Starling g0 = (1 − φ/2)/(1 − φ)³ [-], unvalidated scalar form."""
     return (1.0 - 0.5 * phi) / (1.0 - phi) ** 3
+
+
+def _state(phi, g0) -> tuple[float, float]:
+    """φ in (0, 1) and g0 > 0 (Carnahan–Starling at φ when None), checked, as floats."""
+    phi = float(v.in_range("phi", phi, 0.0, 1.0, unit="[-]"))
+    return phi, (_g0_cs(phi) if g0 is None else float(v.positive("g0", g0, "[-]")))
 
 
 def tc_over_tf(material, phi: float, T_k: float, g0: float | None = None) -> float:
@@ -49,7 +56,8 @@ def tc_over_tf(material, phi: float, T_k: float, g0: float | None = None) -> flo
     >>> round(tc_over_tf(mat, 0.3, T_k_for_tc_over_tf(mat, 0.3, 0.05)), 12)
     0.05
     """
-    g0 = _g0_cs(phi) if g0 is None else g0
+    phi, g0 = _state(phi, g0)
+    T_k = float(v.non_negative("T_k", T_k, "[m^2/s^2]"))
     return material.contact_time * 12.0 / material.d * phi * g0 * math.sqrt(T_k / math.pi)
 
 
@@ -66,7 +74,8 @@ def T_k_for_tc_over_tf(material, phi: float, tc_over_tf: float, g0: float | None
     >>> round(T_k_for_tc_over_tf(Material(d=1e-3, rho=2500.0, k=1e3, e=1.0), 0.3, 0.05), 6)
     0.015277
     """
-    g0 = _g0_cs(phi) if g0 is None else g0
+    phi, g0 = _state(phi, g0)
+    tc_over_tf = float(v.positive("tc_over_tf", tc_over_tf, "[-]"))
     return math.pi * (tc_over_tf / (material.contact_time * 12.0 / material.d * phi * g0)) ** 2
 
 
@@ -96,7 +105,9 @@ def k_for_tc_over_tf(material, phi: float, T_k: float, tc_over_tf: float, g0: fl
     >>> round(tc_over_tf(Material(d=1e-3, rho=2500.0, k=k, e=0.9), 0.2, 1e-2), 12)
     0.1
     """
-    g0 = _g0_cs(phi) if g0 is None else g0
+    phi, g0 = _state(phi, g0)
+    T_k = float(v.positive("T_k", T_k, "[m^2/s^2]"))
+    tc_over_tf = float(v.positive("tc_over_tf", tc_over_tf, "[-]"))
     t_c = tc_over_tf / float(collision_frequency_kt(material.d, phi, g0, T_k))
     return material.m_eff * (math.pi**2 + math.log(material.e) ** 2) / t_c**2
 
@@ -125,7 +136,8 @@ def haff_rate(material, phi: float, T_k0: float, g0: float | None = None) -> flo
     >>> round(haff_rate(Material(d=1e-3, rho=2500.0, k=1e3, e=0.99), 0.2, 2e-2), 5)
     4.46566
     """
-    g0 = _g0_cs(phi) if g0 is None else g0
+    phi, g0 = _state(phi, g0)
+    T_k0 = float(v.positive("T_k0", T_k0, "[m^2/s^2]"))
     return (8.0 / material.d) * (1.0 - material.e**2) * phi * g0 * math.sqrt(T_k0 / math.pi)
 
 
