@@ -98,7 +98,7 @@ def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | No
     T_k = out["mean"].get("T_k", math.nan)
     out["reference"] = {
         "t_c": mat.contact_time, "dt": dt, "H": mat.H, "H_exact": mat.H_exact,
-        "tc_over_tf_KT": tc_over_tf(mat, case.system.phi, T_k) if T_k == T_k else math.nan,
+        "tc_over_tf_KT": tc_over_tf(mat, case.system.phi, T_k) if math.isfinite(T_k) else math.nan,
         "tc_over_tf_KT_initial": tc_over_tf(mat, case.system.phi, case.initial.T_k),
     }
     if case.contact.clip_attractive:  # what a binary contact gives then: not e and t_c
