@@ -46,6 +46,22 @@ def test_an_initial_temperature_below_the_representable_scales_is_refused(T_k):
     assert "[initial] T_k" in msg and "[1e-30, 1e+30]" in msg
 
 
+@pytest.mark.parametrize("phi", [5e-324, 1e-300, 1e-31])
+def test_a_solid_fraction_below_the_representable_scales_is_refused(phi, tmp_path, capsys):
+    # at phi = 5e-324 the box edge is inf (the packing's cell grid overflowed); at 1e-300 its cell count
+    # did not fit an integer
+    msg = _refusal(_with(BASE, system__phi=phi))
+    assert "[system] phi" in msg and "[1e-30, 0.62]" in msg
+    import tomli_w
+    from sskt.cli import main
+
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(_with(BASE, system__phi=phi)))
+    assert main(["dem", "run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "[system] phi" in err and "warning" not in err and "internal error" not in err
+
+
 def test_the_coldest_initial_temperature_accepted_starts_at_that_temperature():
     import sskt.dem
 

@@ -91,7 +91,9 @@ class MaterialSection(_Section):
 
 class SystemSection(_Section):
     n_particles: Int = Field(ge=2, le=50_000_000, description="number of particles")
-    phi: float = Field(gt=0, le=PHI_MAX_INIT, description="solid volume fraction [-]; the initialiser packs up to 0.62")
+    # from SI_MIN: below it the box edge (N pi d^3/(6 phi))^(1/3) and its cell grid are not representable
+    phi: float = Field(ge=SI_MIN, le=PHI_MAX_INIT,
+                       description="solid volume fraction [-]; the initialiser packs up to 0.62")
     seed: Int = Field(default=0, ge=0, description="random seed of the initial state")
 
 
