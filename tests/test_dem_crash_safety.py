@@ -224,6 +224,19 @@ def test_a_bad_checkpoint_is_named_and_the_previous_one_is_used(tmp_path, interr
     assert (out / "series.csv").read_bytes() == full.series.csv_text().encode()
 
 
+def test_a_bad_checkpoint_is_not_kept_as_the_previous_one(tmp_path, interrupted):
+    # resumed from checkpoint.prev.npz, the run's next checkpoint must not keep the bad checkpoint.npz as the
+    # previous one: killed between that checkpoint's two renames, the folder still holds a good checkpoint
+    case, full, part = interrupted
+    out = copy_folder(part, tmp_path / "o")
+    ck = out / "checkpoint.npz"
+    ck.write_bytes(ck.read_bytes()[:100])
+    killed_at("checkpoint:previous-kept#1", "dem", "run", "--resume", str(out))
+    res = cli("dem", "run", "--resume", str(out), "--threads", "1", "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert (out / "series.csv").read_bytes() == full.series.csv_text().encode()
+
+
 def test_no_good_checkpoint_is_one_line_naming_the_files(tmp_path, interrupted, capsys):
     _, _, part = interrupted
     out = copy_folder(part, tmp_path / "o")

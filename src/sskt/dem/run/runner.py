@@ -354,6 +354,10 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
             for w in ck.warnings:
                 warnings.warn(w, stacklevel=3)
                 log("WARNING " + w)
+            if out is not None and not elsewhere and ck.path.name == ckpt.PREVIOUS:
+                # the refused checkpoint.npz goes: the next checkpoint would keep it as the previous one in place
+                # of the good one resumed from, and between its two renames the folder would hold no good one
+                _remove(out / ckpt.CURRENT)
             state = ck.state
             series = Series(columns, {c: ck.arrays["col_" + c] for c in columns})
             events = list(ck.arrays["events"])
