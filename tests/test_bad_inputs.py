@@ -14,6 +14,7 @@ import collections
 import errno
 import math
 import re
+import warnings
 import signal
 import subprocess
 import sys
@@ -807,6 +808,27 @@ def test_a_skin_a_step_crosses_is_refused_and_the_one_it_asks_for_is_accepted():
         case_from_dict(_set(data, "neighbor.skin", 1.01 * need))
         with pytest.raises(ParameterError, match=r"\[neighbor\] skin"):
             case_from_dict(_set(data, "neighbor.skin", 0.99 * need))
+
+
+@pytest.mark.parametrize("shear_rate", [4e5, 1e6])
+def test_a_shear_no_skin_can_hold_asks_for_a_shorter_step_that_is_accepted(shear_rate):
+    # at 4e5 1/s the skin needed is above the largest allowed (1 d); at 1e6 1/s the shear moves a layer more
+    # than its spacing per step and no skin at all would do (the message asked for a skin "more than inf")
+    from sskt._validate import ParameterError
+    from sskt.dem import case_from_dict
+
+    data = _set(_set(_set(BASE, "flow.kind", "shear"), "flow.shear_rate", shear_rate), "run.duration", _DROP)
+    data = _set(data, "run.strain", 1.0)
+    with pytest.raises(ParameterError) as info:
+        case_from_dict(data)
+    msg = str(info.value)
+    assert "[neighbor] skin" in msg and "inf" not in msg and "no skin up to the largest, 1 d" in msg, msg
+    n = float(re.search(r"dt_per_contact = 50 must be more than ([0-9.e+-]+)", msg).group(1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a run shorter than one step
+        case_from_dict(_set(data, "run.dt_per_contact", n))
+        with pytest.raises(ParameterError, match=r"\[neighbor\] skin"):
+            case_from_dict(_set(data, "run.dt_per_contact", 0.99 * n))
 
 
 def test_a_pair_that_separates_by_more_than_the_skin_in_one_step_is_called_a_coarse_step_not_a_bug():

@@ -47,7 +47,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from ..._validate import SI_MAX, SI_MIN, ParameterError, read_toml
 from ...theory.material import Material
-from .limits import KT_OVER_KN_MIN, MAX_STEPS, check_initial_speed, check_skin, contact_resolution
+from .limits import KT_OVER_KN_MIN, MAX_STEPS, SKIN_MAX, check_initial_speed, check_skin, contact_resolution
 from ...theory.scales import stiffness_from_reduced
 
 #: Highest solid fraction the initialiser can reach with a disordered packing.
@@ -132,7 +132,7 @@ class ContactSection(_Section):
 
 
 class NeighborSection(_Section):
-    skin: float = Field(default=0.1, gt=0, le=1.0, description="Verlet skin [d]")
+    skin: float = Field(default=0.1, gt=0, le=SKIN_MAX, description="Verlet skin [d]")
     threads: Int = Field(default=0, ge=0, description="Numba threads (0: all available)")
 
 

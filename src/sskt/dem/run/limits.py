@@ -89,6 +89,10 @@ def check_initial_speed(case) -> str | None:
             f"or raise {fix}")
 
 
+#: The largest [neighbor] skin the case schema allows [d].
+SKIN_MAX = 1.0
+
+
 def check_skin(case) -> str | None:
     """The problem with [neighbor] skin, or None.
 
@@ -110,9 +114,18 @@ def check_skin(case) -> str | None:
     grow = 1.0 - rate * dt
     need = (rate * d * dt + thermal) / grow if grow > 0 else math.inf
     sheared = f" and the shear rate {rate:.4g} 1/s" if rate else ""
-    return (f"[neighbor] skin = {case.neighbor.skin:.4g} (in d) is smaller than what two touching particles separate in "
+    head = (f"[neighbor] skin = {case.neighbor.skin:.4g} (in d) is smaller than what two touching particles separate in "
             f"one step at the initial T_k{sheared} (Δt = {dt:.4g} s): {sep / d:.3g} d, so "
-            f"contacts would leave the neighbour list while they last: must be more than {need / d:.3g}")
+            f"contacts would leave the neighbour list while they last")
+    if need <= SKIN_MAX * d:
+        return f"{head}: must be more than {need / d:.3g}"
+    # no skin the schema allows holds them: the step must be shorter (what pairs separate in a step is ∝ Δt)
+    n_min = case.run.dt_per_contact * sep / s
+    unit = 10.0 ** (math.floor(math.log10(n_min)) - 2)
+    n_min = (math.floor(n_min / unit) + 1) * unit
+    lower = "[flow] shear_rate or [initial] T_k" if rate else "[initial] T_k"
+    return (f"{head}, and no skin up to the largest, {SKIN_MAX:g} d, holds them: at this skin [run] dt_per_contact = "
+            f"{case.run.dt_per_contact:g} must be more than {n_min:.3g}, or lower {lower}")
 
 
 def _largest(ok, lo: float, hi: float) -> float:
