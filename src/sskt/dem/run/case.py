@@ -47,7 +47,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 from ..._validate import SI_MAX, SI_MIN, ParameterError, read_toml
 from ...theory.material import Material
-from .limits import KT_OVER_KN_MIN, MAX_STEPS, check_initial_speed, check_skin, contact_resolution
+from .limits import KT_OVER_KN_MIN, MAX_STEPS, SKIN_MAX, check_initial_speed, check_skin, contact_resolution
 from ...theory.scales import stiffness_from_reduced
 
 #: Highest solid fraction the initialiser can reach with a disordered packing.
@@ -91,7 +91,9 @@ class MaterialSection(_Section):
 
 class SystemSection(_Section):
     n_particles: Int = Field(ge=2, le=50_000_000, description="number of particles")
-    phi: float = Field(gt=0, le=PHI_MAX_INIT, description="solid volume fraction [-]; the initialiser packs up to 0.62")
+    # from SI_MIN: below it the box edge (N pi d^3/(6 phi))^(1/3) and its cell grid are not representable
+    phi: float = Field(ge=SI_MIN, le=PHI_MAX_INIT,
+                       description="solid volume fraction [-]; the initialiser packs up to 0.62")
     seed: Int = Field(default=0, ge=0, description="random seed of the initial state")
 
 
@@ -130,7 +132,7 @@ class ContactSection(_Section):
 
 
 class NeighborSection(_Section):
-    skin: float = Field(default=0.1, gt=0, le=1.0, description="Verlet skin [d]")
+    skin: float = Field(default=0.1, gt=0, le=SKIN_MAX, description="Verlet skin [d]")
     threads: Int = Field(default=0, ge=0, description="Numba threads (0: all available)")
 
 
