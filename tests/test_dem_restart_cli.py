@@ -174,6 +174,10 @@ def test_run_writes_the_contract_files(tmp_path):
     assert load_case(o / "case.resolved.toml").to_dict() == case_from_dict(data).to_dict()
     first = (o / "trajectory.xyz").read_text().splitlines()
     assert first[0].strip() == "600" and "Lattice=" in first[1]
+    # the contact-duration histogram is plain numbers (no NumPy reprs such as np.float64(0.05))
+    hist = np.loadtxt(o / "contact_durations.csv", delimiter=",", skiprows=1)
+    assert hist.ndim == 2 and hist.shape[1] == 3 and np.all(hist[1:, 0] == hist[:-1, 1])
+    assert np.all(hist[:, 2] == np.round(hist[:, 2])) and hist[:, 2].sum() > 0
 
 
 @pytest.mark.parametrize(

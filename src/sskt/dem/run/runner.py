@@ -453,7 +453,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 write_atomic(out / name, text)
             if case.output.contact_histogram:
                 lines = ["duration_over_tc_low,duration_over_tc_high,count"]
-                lines += [f"{a!r},{b!r},{c!r}" for a, b, c in zip(edges[:-1], edges[1:], counts)]
+                lines += [f"{float(a)!r},{float(b)!r},{int(c)}" for a, b, c in zip(edges[:-1], edges[1:], counts)]
                 write_atomic(out / "contact_durations.csv", "\n".join(lines) + "\n")
             write_json(out / "summary.json", summary)  # last: the run's files are complete
     finally:
