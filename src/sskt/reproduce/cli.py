@@ -24,7 +24,8 @@ from .core import SIZES
               help="DEM runs side by side, in worker processes of CPUs/jobs threads each [default: one per CPU].")
 def reproduce(recipe, quick, full, tiny, out, force, list_, progress, g0, jobs):
     """Run a recipe (fig1 ... fig9, table2, h-exact, corrected) or 'all', writing figures, CSVs, cases,
-    result.json, and for 'all' the report (report.html, report.md) with one row per claim of the paper."""
+    result.json, and for 'all' the report (report.html, report.md, report.json) with one row per claim of the
+    paper."""
     from .core import RECIPES
     from .runner import recipe_ids
 
