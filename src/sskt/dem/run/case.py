@@ -250,7 +250,7 @@ class Case(_Section):
 
     @property
     def sample_every_steps(self) -> int:
-        """Sampling interval in steps (default: 100 samples over the run)."""
+        """Sampling interval in steps (default: n_steps // 100, at least 1)."""
         if self.run.sample_every_steps is not None:
             return self.run.sample_every_steps
         if self.run.sample_every is not None:
