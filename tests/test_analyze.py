@@ -290,6 +290,19 @@ def test_contact_events_from_close_frames_match_the_engine(tmp_path):
     assert ana.summary["mean"]["collision_rate"] > 0
 
 
+@pytest.mark.parametrize("e", [0.5, 0.7, 1.0])
+def test_frames_exactly_t_c_over_5_apart_are_all_resolved(e):
+    """Frames every 10 steps at Δt = t_c/50 are t_c/5 apart; their time differences scatter by ulps around it."""
+    from sskt.analyze.events import ContactEvents
+
+    tc = Material(d=D, rho=RHO, k=0.25, e=e, mu=0.0).contact_time
+    dt = tc / 50
+    ev = ContactEvents(tc)
+    for k in range(300):
+        ev.frame(k * 10 * dt, np.arange(4), np.zeros((0, 2), dtype=np.int64))
+    assert ev.resolved == ev.intervals == 299
+
+
 def test_far_apart_frames_give_a_statement_instead_of_rates(tmp_path):
     L = 0.01
     frames = [_S(_pair(2e-6, L), np.zeros((3, 3)), [L] * 3, t=k * 1.0) for k in range(4)]

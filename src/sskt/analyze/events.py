@@ -19,6 +19,9 @@ import numpy as np
 
 #: Frames needed per contact time t_c for an interval to resolve contact starts and ends.
 FRAMES_PER_CONTACT = 5.0
+#: Relative slack of that bound: frames exactly t_c/5 apart (every 10 steps at Δt = t_c/50) have time
+#: differences that scatter by a few ulps of t around t_c/5, and must all count as resolved.
+INTERVAL_RTOL = 1e-9
 
 
 class ContactEvents:
@@ -71,7 +74,7 @@ class ContactEvents:
             dt = t - self.t
             self.intervals += 1
             self.max_dt = max(self.max_dt, dt)
-            ok = 0.0 < dt <= self.t_c / FRAMES_PER_CONTACT
+            ok = 0.0 < dt <= self.t_c / FRAMES_PER_CONTACT * (1.0 + INTERVAL_RTOL)
             old = np.isin(keys, self.keys, assume_unique=True)
             gone = ~np.isin(self.keys, keys, assume_unique=True)
             mid = self.t + 0.5 * dt
