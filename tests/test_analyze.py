@@ -303,6 +303,22 @@ def test_frames_exactly_t_c_over_5_apart_are_all_resolved(e):
     assert ev.resolved == ev.intervals == 299
 
 
+def test_the_summary_events_are_those_of_the_window_as_in_a_built_in_run(tmp_path):
+    case = _case(n=300, phi=0.35, steps=1500, every=10, traj_every=10)
+    res = run(case, out=tmp_path / "run", progress=False)
+    t_from = float(res.series["t"][50])
+    ana = analyze(tmp_path / "run" / "trajectory.dump", material=LAW, dt=case.dt, t_from=t_from, progress=False)
+    ev, ref = ana.summary["events"], res.summary["events"]
+    t = ana.series["t"]
+    assert ev["intervals"] == ev["resolved_intervals"] == int(np.count_nonzero(t >= t_from))
+    whole = analyze(tmp_path / "run" / "trajectory.dump", material=LAW, dt=case.dt, t_from=0.0, progress=False)
+    assert ev["begun"] < whole.summary["events"]["begun"]
+    # the built-in run's window (t > average_after, here 0) holds every interval: the same contacts begun
+    assert whole.summary["events"]["begun"] == pytest.approx(ref["begun"], rel=0.01)
+    assert whole.summary["events"]["collision_rate"] == pytest.approx(ref["collision_rate"], rel=0.01)
+    assert ev["collision_rate"] == pytest.approx(ana.summary["mean"]["collision_rate"], rel=0.05)
+
+
 def test_far_apart_frames_give_a_statement_instead_of_rates(tmp_path):
     L = 0.01
     frames = [_S(_pair(2e-6, L), np.zeros((3, 3)), [L] * 3, t=k * 1.0) for k in range(4)]

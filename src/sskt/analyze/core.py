@@ -549,7 +549,7 @@ class _Loop:
                                   else "not detected (MSER on T_k)"),
                        **({"steady": steady} if detected else {})},
             "mean": mean, "stderr": stderr,
-            "events": self.events.summary(),
+            "events": self.events.summary(sel),
             "reference": {"t_c": mat.contact_time, "H": mat.H, "H_exact": mat.H_exact},
             "input": {"trajectory": str(trajectory), "frames": len(self.rows), "n_particles": self.n,
                       "box": self.box.tolist(), "units": self.units_name,

@@ -44,6 +44,10 @@ class ContactEvents:
         self.resolved = 0
         self.totals = np.zeros(5)  # begun, ended, ended binary, Σ duration [s], Σ binary duration [s]
         self.max_dt = 0.0
+        self.n = 0
+        #: per frame, the totals of the interval it ends and that interval's length [s] (None: the first
+        #: frame, or an interval that does not resolve the events)
+        self.per_frame: list = []
 
     @staticmethod
     def _keys(n: int, pairs: np.ndarray) -> np.ndarray:
@@ -67,6 +71,8 @@ class ContactEvents:
         ncon = np.bincount(pairs.ravel(), minlength=n)
         alone = (ncon[pairs[order, 0]] == 1) & (ncon[pairs[order, 1]] == 1)
         out: dict = {}
+        self.n = n
+        self.per_frame.append(None)
         if self.t is None:
             start = np.full(keys.size, math.nan)
             binary = alone
@@ -92,30 +98,43 @@ class ContactEvents:
                                float(np.count_nonzero(bgone)), float(np.sum(dur[timed])),
                                float(np.sum(dur[bgone]))])
                 self.totals += ev
+                self.per_frame[-1] = (ev, dt)
                 out["collision_rate"] = ev[0] / (n * dt)
                 out["binary_fraction"] = ev[2] / ev[1] if ev[1] else math.nan
                 out["mean_contact_duration"] = ev[3] / ev[1] if ev[1] else math.nan
         self.keys, self.start, self.binary, self.t = keys, start, binary, t
         return out
 
-    def summary(self) -> dict:
-        """Totals over the frames given, and the statement of what the frames could resolve."""
-        begun, ended, ended_b, dsum, dbsum = self.totals
-        resolved = self.resolved > 0
+    def summary(self, window=None) -> dict:
+        """Totals over the intervals that end at the frames of ``window`` (a boolean mask over the frames given;
+        None: all of them), and the statement of what the frames could resolve. As a built-in run's ``events``
+        block: the contacts begun and ended in those intervals, the collision rate begun/(N Σ Δt) over the
+        resolved ones."""
+        window = np.ones(len(self.per_frame), dtype=bool) if window is None else np.asarray(window, dtype=bool)
+        used = [r for r, w in zip(self.per_frame, window) if w and r is not None]
+        tot = np.sum([r[0] for r in used], axis=0) if used else np.zeros(5)
+        span = float(sum(r[1] for r in used))
+        begun, ended, ended_b, dsum, dbsum = tot
+        n_resolved = len(used)
+        resolved = n_resolved > 0
+        intervals = int(np.count_nonzero(window[1:])) if window.size > 1 else 0
         out = {
-            "resolved_intervals": self.resolved, "intervals": self.intervals,
+            "resolved_intervals": n_resolved, "intervals": intervals,
             "largest_frame_interval_over_tc": self.max_dt / self.t_c if self.t_c > 0 else math.nan,
             "criterion": f"an interval resolves contact starts and ends when it is at most t_c/{FRAMES_PER_CONTACT:g}",
         }
         if resolved:
             out.update({
                 "begun": begun, "ended": ended, "ended_binary": ended_b,
+                "collision_rate": begun / (self.n * span) if span > 0 else math.nan,
                 "binary_fraction": ended_b / ended if ended else math.nan,
                 "mean_contact_duration": dsum / ended if ended else math.nan,
                 "mean_binary_contact_duration": dbsum / ended_b if ended_b else math.nan,
             })
-            out["statement"] = (f"collision rates and contact durations from {self.resolved} of {self.intervals} frame "
-                                "intervals; contacts shorter than one frame interval can be missed")
+            out["statement"] = (f"collision rates and contact durations from {n_resolved} of {intervals} frame "
+                                "intervals of the window; contacts shorter than one frame interval can be missed")
+        elif intervals == 0:
+            out["statement"] = "no collision rate or contact duration: the window holds no interval between frames"
         else:
             out["statement"] = (f"no collision rate or contact duration: the frames are up to "
                                 f"{out['largest_frame_interval_over_tc']:.3g} t_c apart, more than "
