@@ -134,3 +134,22 @@ def test_nonfinite_samples_are_left_out_of_their_column():
     assert s.full["x"] == pytest.approx(np.mean(x[np.isfinite(x)]))
     with pytest.raises(ValueError, match="different lengths"):
         Sample.from_series({"a": [1.0, 2.0], "b": [1.0]})
+
+
+def test_block_mean_is_the_claims_estimator_for_any_window_length():
+    """A CSV's value ± error (block_mean) is the number a claim judges (Sample.from_series), also when
+    the steady window does not split into equal blocks (67 samples: blocks of 8 and 9)."""
+    rng = np.random.default_rng(8)
+    x = np.linspace(1.0, 1.3, 67) + rng.normal(0.0, 0.05, 67)  # a slow drift: unequal blocks weigh it unequally
+    m, se = mean_se(Sample.from_series({"x": x}), "x")
+    assert m == pytest.approx(np.mean(x), rel=1e-12)
+    assert block_mean(x) == pytest.approx((m, se), rel=1e-12)
+
+
+def test_a_sample_with_no_finite_column_makes_no_empty_block():
+    """[1, 2, NaN] in 3 blocks: two parts carry data, so the error is s/√2 of those two, not a jackknife
+    over three parts of which one is empty."""
+    s = Sample.from_series({"x": [1.0, 2.0, np.nan]}, n_blocks=3)
+    assert s.n == 2
+    assert mean_se(s, "x") == pytest.approx((1.5, np.std([1.0, 2.0], ddof=1) / math.sqrt(2)))
+    assert block_mean([1.0, 2.0, np.nan]) == pytest.approx((1.5, 0.5))

@@ -81,21 +81,15 @@ def recipe(id: str, title: str, needs: tuple[str, ...] = (), runs: Callable | No
 
 # ---------------------------------------------------------------------------------------- statistics
 def block_mean(x, n_blocks: int = 8) -> tuple[float, float]:
-    """Mean and its standard error from ``n_blocks`` consecutive block means (correlated samples).
+    """Mean and its standard error from ``n_blocks`` consecutive blocks (correlated samples).
 
-    .. math:: \\bar x = \\frac1B\\sum_b \\bar x_b, \\qquad \\mathrm{SE} = \\frac{s(\\bar x_b)}{\\sqrt B}
+    .. math:: \\bar x = \\frac1n\\sum_i x_i, \\qquad \\mathrm{SE} = \\frac{s(\\bar x_b)}{\\sqrt B}\\ \\text{(equal blocks)}
 
-    NaNs are dropped; with fewer than 2 samples the error is NaN.
+    The same blocks and estimator as the claims' errors (:meth:`Sample.from_series` and
+    :func:`~sskt.reproduce.stats.mean_se`, the delete-one-block jackknife), so that a CSV's value ± error
+    is the one a claim judges. NaNs are dropped; with fewer than 2 samples the error is NaN.
     """
-    x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x)]
-    if len(x) == 0:
-        return math.nan, math.nan
-    nb = min(n_blocks, len(x))
-    if nb < 2:
-        return float(x.mean()), math.nan
-    means = np.array([b.mean() for b in np.array_split(x, nb)])
-    return float(means.mean()), float(means.std(ddof=1) / math.sqrt(nb))
+    return mean_se(Sample.from_series({"x": x}, n_blocks), "x")
 
 
 def seed_mean(values) -> tuple[np.ndarray, np.ndarray]:

@@ -87,14 +87,19 @@ class Sample:
     def from_series(cls, columns: Mapping[str, Any], n_blocks: int = N_BLOCKS) -> "Sample":
         """Split equal-length time series into ``n_blocks`` consecutive blocks (correlated samples).
 
-        Non-finite samples of a column are left out of that column's means. With fewer than
+        Non-finite samples of a column are left out of that column's means; samples where every
+        column is non-finite are dropped before the split, so that no block is empty of data (an
+        empty block would count as a part of the jackknife and inflate its error). With fewer than
         ``n_blocks`` samples, one block per sample.
         """
         cols = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
         lengths = {len(v) for v in cols.values()}
         if len(lengths) > 1:
             raise ValueError(f"columns have different lengths {sorted(lengths)}")
-        n = lengths.pop() if lengths else 0
+        if cols:
+            keep = np.any([np.isfinite(v) for v in cols.values()], axis=0)
+            cols = {k: v[keep] for k, v in cols.items()}
+        n = int(keep.sum()) if cols else 0
         nb = max(1, min(int(n_blocks), n))
         edges = np.linspace(0, n, nb + 1).round().astype(int)
         sums, counts = {}, {}
