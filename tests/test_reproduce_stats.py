@@ -153,3 +153,15 @@ def test_a_sample_with_no_finite_column_makes_no_empty_block():
     assert s.n == 2
     assert mean_se(s, "x") == pytest.approx((1.5, np.std([1.0, 2.0], ddof=1) / math.sqrt(2)))
     assert block_mean([1.0, 2.0, np.nan]) == pytest.approx((1.5, 0.5))
+
+
+def test_a_seed_without_data_is_no_part_of_the_jackknife():
+    """Three seeds and a failed one (NaN): the error is that of the three, not a jackknife over four
+    parts; two seeds and a failed one have an error, one seed and a failed one none."""
+    vals = [1.0, 2.0, 4.0]
+    m, se = mean_se(Sample.from_seeds([{"R": v} for v in vals + [math.nan]]), "R")
+    assert (m, se) == pytest.approx((np.mean(vals), np.std(vals, ddof=1) / math.sqrt(3)))
+    curves = Sample.from_seeds([{"c": np.array([v, 2 * v])} for v in vals] + [{"c": np.array([math.nan, math.nan])}])
+    assert curves.n == 3 and derive(lambda mm: mm["c"][1], curves)[1] == pytest.approx(2 * se)
+    assert math.isfinite(mean_se(Sample.from_seeds([{"R": 1.0}, {"R": 3.0}, {"R": math.nan}]), "R")[1])
+    assert math.isnan(mean_se(Sample.from_seeds([{"R": 1.0}, {"R": math.nan}]), "R")[1])

@@ -121,11 +121,19 @@ class Sample:
 
     @classmethod
     def from_seeds(cls, runs: Sequence[Mapping[str, Any]]) -> "Sample":
-        """Independent seeds: ``runs[j][name]`` is seed j's value (scalar or curve of equal length)."""
+        """Independent seeds: ``runs[j][name]`` is seed j's value (scalar or curve of equal length).
+
+        A seed without one finite value is left out (it is no part of the jackknife: counting it
+        would inflate the error); NaNs within a seed are ignored by the means.
+        """
         if not runs:
             raise ValueError("no seeds")
         keys = list(runs[0])
         arr = {k: np.array([np.asarray(r[k], dtype=float) for r in runs]) for k in keys}
+        has_data = np.any([np.isfinite(v).reshape(len(runs), -1).any(axis=1) for v in arr.values()], axis=0)
+        if has_data.any():
+            arr = {k: v[has_data] for k, v in arr.items()}
+        runs = [r for r, ok in zip(runs, has_data) if ok] or runs
         full = {k: np.nanmean(v, axis=0) for k, v in arr.items()}
         reps = ()
         if len(runs) >= 2:
