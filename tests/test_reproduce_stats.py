@@ -165,3 +165,35 @@ def test_a_seed_without_data_is_no_part_of_the_jackknife():
     assert curves.n == 3 and derive(lambda mm: mm["c"][1], curves)[1] == pytest.approx(2 * se)
     assert math.isfinite(mean_se(Sample.from_seeds([{"R": 1.0}, {"R": 3.0}, {"R": math.nan}]), "R")[1])
     assert math.isnan(mean_se(Sample.from_seeds([{"R": 1.0}, {"R": math.nan}]), "R")[1])
+
+
+def _hexact_engine(R_by_seed):
+    """A cooling gas whose (T_e/T_k)/(t_c/t_f) is R_by_seed[seed] at every sample."""
+    from _fake_dem import fake_engine
+
+    from sskt import model
+
+    def engine(case, out=None, progress=False):
+        res = fake_engine(case)
+        ser = res.series
+        kappa = model("classical", case.material_obj()).tc_over_tf(case.system.phi, ser["T_k"])
+        ser["T_e"] = R_by_seed[case.system.seed] * kappa * ser["T_k"]
+        return res
+
+    return engine
+
+
+@pytest.mark.parametrize("R_by_seed, expected", [
+    ({1: 0.60, 2: 0.66}, HOLDS),      # both below H_exact (0.715 at e = 0.7): 0.63 ± 0.03, 7 SE past the midpoint
+    ({1: 0.40, 2: 0.71}, UNDECIDED),  # both below H_exact, 0.555 ± 0.155: the midpoint 0.854 lies within 2 SE
+])
+def test_h_exact_closer_claim_carries_the_dem_error(tmp_path, R_by_seed, expected):
+    from sskt.reproduce import run_recipe
+
+    res = run_recipe("h-exact", tmp_path, "quick", engine=_hexact_engine(R_by_seed), log=lambda m: None)
+    row = next(c for c in res["claims"] if c["id"] == "h-exact-e0.7")
+    pt = next(p for p in res["metrics"]["points"] if p["e"] == 0.7)
+    assert pt["R"] == pytest.approx(np.mean(list(R_by_seed.values())), rel=1e-9)
+    assert row["error"] == pytest.approx(pt["R_se"], rel=1e-9) and row["error"] > 0
+    assert row["measured"] == pytest.approx((pt["H_paper"] + pt["H_exact"]) / 2 - pt["R"], rel=1e-9)
+    assert row["verdict"] == expected

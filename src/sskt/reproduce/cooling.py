@@ -445,10 +445,14 @@ def h_exact(ctx: Context) -> dict:
                             quantity=(f"DEM (T_e/T_k)/(t_c/t_f) over the printed H − 1 at t_c/t_f ≈ {p['kappa_mean']:.3f} "
                                       f"(DEM {p['R']:.4f} ± {p['R_se']:.2g})"),
                             measured=100 * dev, error=100 * dev_se, unit="%", error_kind=ERR_SEEDS, test="|x|<", threshold=5.0))
-        closer, closer_se = derive(lambda m: abs(m["R"] - p["H_paper"]) - abs(m["R"] - p["H_exact"]), p["_sample"])
+        # closer to H_exact than to H ⇔ past their midpoint on H_exact's side: a smooth function of the DEM value
+        # (|DEM − H| − |DEM − H_exact| is constant once the DEM is beyond both, and its error then 0)
+        mid, side = 0.5 * (p["H_paper"] + p["H_exact"]), math.copysign(1.0, p["H_paper"] - p["H_exact"])
+        closer, closer_se = derive(lambda m: side * (mid - m["R"]), p["_sample"])
         claims.append(claim(f"h-exact-e{e:g}", f"H_exact = (1−e²)/(2|ln e|) describes the DEM better than the printed H at e = {e:g}",
                             "beyond the paper (conventions §2)",
-                            quantity=f"|DEM − printed H| − |DEM − H_exact| of (T_e/T_k)/(t_c/t_f) at t_c/t_f ≈ {p['kappa_mean']:.3f}",
+                            quantity=(f"how far the DEM (T_e/T_k)/(t_c/t_f) at t_c/t_f ≈ {p['kappa_mean']:.3f} lies past the "
+                                      f"midpoint (H + H_exact)/2 = {mid:.4f}, toward H_exact (positive: closer to H_exact)"),
                             measured=closer, error=closer_se, error_kind=ERR_SEEDS, test=">", threshold=0.0))
     vs = []
     for e in es:
