@@ -197,3 +197,30 @@ def test_h_exact_closer_claim_carries_the_dem_error(tmp_path, R_by_seed, expecte
     assert row["error"] == pytest.approx(pt["R_se"], rel=1e-9) and row["error"] > 0
     assert row["measured"] == pytest.approx((pt["H_paper"] + pt["H_exact"]) / 2 - pt["R"], rel=1e-9)
     assert row["verdict"] == expected
+
+
+def test_h_exact_t_c_over_t_f_is_the_mean_over_seeds(tmp_path):
+    """Seeds at different temperatures: the t_c/t_f a point is shown at is the mean over its seeds, not
+    the last seed's."""
+    from _fake_dem import fake_engine
+
+    from sskt import model
+    from sskt.reproduce import run_recipe
+
+    def engine(case, out=None, progress=False):
+        res = fake_engine(case)
+        res.series["T_k"] = res.series["T_k"] * (1.0 if case.system.seed == 1 else 4.0)
+        return res
+
+    res = run_recipe("h-exact", tmp_path, "quick", engine=engine, log=lambda m: None)
+    pt = res["metrics"]["points"][0]  # its runs are the first two: seeds 1 and 2
+    from sskt.dem import load_case
+
+    kap = []
+    for run in res["dem_runs"][:2]:
+        c = load_case(tmp_path / "h-exact" / "cases" / f"{run['tag']}.toml")
+        ser = engine(c).series
+        sel = ser["t"] >= 5 * c.material_obj().contact_time
+        kap.append(np.mean(model("classical", c.material_obj()).tc_over_tf(c.system.phi, ser["T_k"][sel])))
+    assert pt["kappa_mean"] == pytest.approx(np.mean(kap), rel=1e-9)
+    assert kap[1] == pytest.approx(2 * kap[0], rel=1e-9)  # t_c/t_f ∝ √T_k

@@ -404,7 +404,7 @@ def h_exact(ctx: Context) -> dict:
     pts = []
     for e in es:
         for kappa in kappas:
-            R, Rc = [], []
+            R, Rc, K = [], [], []  # per seed: the ratio, the corrected model's, the mean t_c/t_f
             for s in seeds:
                 case, tag, mat, dur = _hexact_case(e, kappa, n, s)
                 kt = model("classical", mat)
@@ -416,8 +416,9 @@ def h_exact(ctx: Context) -> dict:
                 kap = kt.tc_over_tf(phi, Tk)
                 R.append(block_mean(Te / Tk / kap, 4)[0])
                 Rc.append(float(np.mean(corr.elastic_temperature(phi, Tk) / Tk / kap)))
+                K.append(float(np.mean(kap)))
             mR, seR = seed_mean([[r] for r in R])
-            pts.append({"e": e, "kappa_target": kappa, "kappa_mean": float(np.mean(kap)), "R": float(mR[0]),
+            pts.append({"e": e, "kappa_target": kappa, "kappa_mean": float(np.mean(K)), "R": float(mR[0]),
                         "R_se": float(seR[0]), "H_paper": mat.H, "H_exact": mat.H_exact,
                         "_sample": Sample.from_seeds([{"R": r} for r in R]),
                         "R_corrected_model": float(np.mean(Rc)), "n_collisions_per_particle_f0": f0 * dur})
