@@ -134,3 +134,93 @@ def test_nonfinite_samples_are_left_out_of_their_column():
     assert s.full["x"] == pytest.approx(np.mean(x[np.isfinite(x)]))
     with pytest.raises(ValueError, match="different lengths"):
         Sample.from_series({"a": [1.0, 2.0], "b": [1.0]})
+
+
+def test_block_mean_is_the_claims_estimator_for_any_window_length():
+    """A CSV's value ± error (block_mean) is the number a claim judges (Sample.from_series), also when
+    the steady window does not split into equal blocks (67 samples: blocks of 8 and 9)."""
+    rng = np.random.default_rng(8)
+    x = np.linspace(1.0, 1.3, 67) + rng.normal(0.0, 0.05, 67)  # a slow drift: unequal blocks weigh it unequally
+    m, se = mean_se(Sample.from_series({"x": x}), "x")
+    assert m == pytest.approx(np.mean(x), rel=1e-12)
+    assert block_mean(x) == pytest.approx((m, se), rel=1e-12)
+
+
+def test_a_sample_with_no_finite_column_makes_no_empty_block():
+    """[1, 2, NaN] in 3 blocks: two parts carry data, so the error is s/√2 of those two, not a jackknife
+    over three parts of which one is empty."""
+    s = Sample.from_series({"x": [1.0, 2.0, np.nan]}, n_blocks=3)
+    assert s.n == 2
+    assert mean_se(s, "x") == pytest.approx((1.5, np.std([1.0, 2.0], ddof=1) / math.sqrt(2)))
+    assert block_mean([1.0, 2.0, np.nan]) == pytest.approx((1.5, 0.5))
+
+
+def test_a_seed_without_data_is_no_part_of_the_jackknife():
+    """Three seeds and a failed one (NaN): the error is that of the three, not a jackknife over four
+    parts; two seeds and a failed one have an error, one seed and a failed one none."""
+    vals = [1.0, 2.0, 4.0]
+    m, se = mean_se(Sample.from_seeds([{"R": v} for v in vals + [math.nan]]), "R")
+    assert (m, se) == pytest.approx((np.mean(vals), np.std(vals, ddof=1) / math.sqrt(3)))
+    curves = Sample.from_seeds([{"c": np.array([v, 2 * v])} for v in vals] + [{"c": np.array([math.nan, math.nan])}])
+    assert curves.n == 3 and derive(lambda mm: mm["c"][1], curves)[1] == pytest.approx(2 * se)
+    assert math.isfinite(mean_se(Sample.from_seeds([{"R": 1.0}, {"R": 3.0}, {"R": math.nan}]), "R")[1])
+    assert math.isnan(mean_se(Sample.from_seeds([{"R": 1.0}, {"R": math.nan}]), "R")[1])
+
+
+def _hexact_engine(R_by_seed):
+    """A cooling gas whose (T_e/T_k)/(t_c/t_f) is R_by_seed[seed] at every sample."""
+    from _fake_dem import fake_engine
+
+    from sskt import model
+
+    def engine(case, out=None, progress=False):
+        res = fake_engine(case)
+        ser = res.series
+        kappa = model("classical", case.material_obj()).tc_over_tf(case.system.phi, ser["T_k"])
+        ser["T_e"] = R_by_seed[case.system.seed] * kappa * ser["T_k"]
+        return res
+
+    return engine
+
+
+@pytest.mark.parametrize("R_by_seed, expected", [
+    ({1: 0.60, 2: 0.66}, HOLDS),      # both below H_exact (0.715 at e = 0.7): 0.63 ± 0.03, 7 SE past the midpoint
+    ({1: 0.40, 2: 0.71}, UNDECIDED),  # both below H_exact, 0.555 ± 0.155: the midpoint 0.854 lies within 2 SE
+])
+def test_h_exact_closer_claim_carries_the_dem_error(tmp_path, R_by_seed, expected):
+    from sskt.reproduce import run_recipe
+
+    res = run_recipe("h-exact", tmp_path, "quick", engine=_hexact_engine(R_by_seed), log=lambda m: None)
+    row = next(c for c in res["claims"] if c["id"] == "h-exact-e0.7")
+    pt = next(p for p in res["metrics"]["points"] if p["e"] == 0.7)
+    assert pt["R"] == pytest.approx(np.mean(list(R_by_seed.values())), rel=1e-9)
+    assert row["error"] == pytest.approx(pt["R_se"], rel=1e-9) and row["error"] > 0
+    assert row["measured"] == pytest.approx((pt["H_paper"] + pt["H_exact"]) / 2 - pt["R"], rel=1e-9)
+    assert row["verdict"] == expected
+
+
+def test_h_exact_t_c_over_t_f_is_the_mean_over_seeds(tmp_path):
+    """Seeds at different temperatures: the t_c/t_f a point is shown at is the mean over its seeds, not
+    the last seed's."""
+    from _fake_dem import fake_engine
+
+    from sskt import model
+    from sskt.reproduce import run_recipe
+
+    def engine(case, out=None, progress=False):
+        res = fake_engine(case)
+        res.series["T_k"] = res.series["T_k"] * (1.0 if case.system.seed == 1 else 4.0)
+        return res
+
+    res = run_recipe("h-exact", tmp_path, "quick", engine=engine, log=lambda m: None)
+    pt = res["metrics"]["points"][0]  # its runs are the first two: seeds 1 and 2
+    from sskt.dem import load_case
+
+    kap = []
+    for run in res["dem_runs"][:2]:
+        c = load_case(tmp_path / "h-exact" / "cases" / f"{run['tag']}.toml")
+        ser = engine(c).series
+        sel = ser["t"] >= 5 * c.material_obj().contact_time
+        kap.append(np.mean(model("classical", c.material_obj()).tc_over_tf(c.system.phi, ser["T_k"][sel])))
+    assert pt["kappa_mean"] == pytest.approx(np.mean(kap), rel=1e-9)
+    assert kap[1] == pytest.approx(2 * kap[0], rel=1e-9)  # t_c/t_f ∝ √T_k

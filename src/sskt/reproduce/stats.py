@@ -87,14 +87,19 @@ class Sample:
     def from_series(cls, columns: Mapping[str, Any], n_blocks: int = N_BLOCKS) -> "Sample":
         """Split equal-length time series into ``n_blocks`` consecutive blocks (correlated samples).
 
-        Non-finite samples of a column are left out of that column's means. With fewer than
+        Non-finite samples of a column are left out of that column's means; samples where every
+        column is non-finite are dropped before the split, so that no block is empty of data (an
+        empty block would count as a part of the jackknife and inflate its error). With fewer than
         ``n_blocks`` samples, one block per sample.
         """
         cols = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
         lengths = {len(v) for v in cols.values()}
         if len(lengths) > 1:
             raise ValueError(f"columns have different lengths {sorted(lengths)}")
-        n = lengths.pop() if lengths else 0
+        if cols:
+            keep = np.any([np.isfinite(v) for v in cols.values()], axis=0)
+            cols = {k: v[keep] for k, v in cols.items()}
+        n = int(keep.sum()) if cols else 0
         nb = max(1, min(int(n_blocks), n))
         edges = np.linspace(0, n, nb + 1).round().astype(int)
         sums, counts = {}, {}
@@ -116,11 +121,19 @@ class Sample:
 
     @classmethod
     def from_seeds(cls, runs: Sequence[Mapping[str, Any]]) -> "Sample":
-        """Independent seeds: ``runs[j][name]`` is seed j's value (scalar or curve of equal length)."""
+        """Independent seeds: ``runs[j][name]`` is seed j's value (scalar or curve of equal length).
+
+        A seed without one finite value is left out (it is no part of the jackknife: counting it
+        would inflate the error); NaNs within a seed are ignored by the means.
+        """
         if not runs:
             raise ValueError("no seeds")
         keys = list(runs[0])
         arr = {k: np.array([np.asarray(r[k], dtype=float) for r in runs]) for k in keys}
+        has_data = np.any([np.isfinite(v).reshape(len(runs), -1).any(axis=1) for v in arr.values()], axis=0)
+        if has_data.any():
+            arr = {k: v[has_data] for k, v in arr.items()}
+        runs = [r for r, ok in zip(runs, has_data) if ok] or runs
         full = {k: np.nanmean(v, axis=0) for k, v in arr.items()}
         reps = ()
         if len(runs) >= 2:
