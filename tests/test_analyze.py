@@ -585,6 +585,30 @@ def _sheared_gas(path, rate, times, L=0.01, n=200, seed=5):
     return path
 
 
+def test_x_velocities_that_are_peculiar_already_are_named_in_a_note(tmp_path, capsys):
+    """A sheared cell whose frames hold peculiar x velocities (no streaming) reads a flat profile: the summary
+    and the command line say so, since T_k then holds the imposed streaming; a gas that streams gets no note."""
+    rate, dt, L, n = 50.0, 1e-3, 0.01, 400
+    times = [k * dt for k in range(12)]
+    streaming = analyze(_sheared_gas(tmp_path / "s.dump", rate, times, n=n), material=LAW, progress=False)
+    assert streaming.summary["shear"]["profile"]["linear"]
+    assert "note" not in streaming.summary["shear"]
+    rng = np.random.default_rng(9)
+    with open(tmp_path / "p.dump", "w") as fh:
+        for k, t in enumerate(times):
+            x = rng.uniform(0.05, 0.95, (n, 3)) * L
+            v = rng.normal(0.0, 0.01, (n, 3))  # peculiar: no γ̇ (y − L/2) in v_x
+            write_lammps_dump(fh, 10 * k, _S(x, v, [L] * 3, t=t, radius=0.1 * D), shear_rate=rate,
+                              offset=(rate * L * t) % L)
+    flat = analyze(tmp_path / "p.dump", material=LAW, progress=False)
+    assert flat.summary["shear"]["shear_rate"] == pytest.approx(rate, rel=1e-9)
+    assert not flat.summary["shear"]["profile"]["linear"]
+    assert "peculiar already" in flat.summary["shear"]["note"]
+    assert main(["analyze", str(tmp_path / "p.dump"), "--out", str(tmp_path / "o"), "--material",
+                 "k=1e3,e=0.9,mu=0,rho=2500", "--quiet"]) == 0
+    assert "sskt: note: the velocity profile is not the imposed" in capsys.readouterr().err
+
+
 def test_a_given_shear_rate_that_is_an_alias_of_the_tilt_change_is_refused(tmp_path):
     """The tilt's change Δxy allows the rates (Δxy + n L_x)/(L_y Δt): a given rate one alias away (here
     γ̇ + 1000 1/s) must not be taken for the box's, which would put the streaming into T_k."""

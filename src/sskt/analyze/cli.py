@@ -94,7 +94,7 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
            for c in shown):
         click.echo("sskt: note: no error bar: the window holds too few frames for one; widen it (--t-from, --t-to) "
                    "or give more frames", err=True)
-    for note in (w.get("note"), s.get("log_thermo", {}).get("note")):
+    for note in (w.get("note"), s.get("shear", {}).get("note"), s.get("log_thermo", {}).get("note")):
         if note:
             click.echo(f"sskt: note: {note}", err=True)
     click.echo(f"  events: {s['events']['statement']}")

@@ -570,8 +570,16 @@ class _Loop:
                                          "over the second half and the model comparison holds at the mean state only")
         if rate != 0 and sel.sum() >= 2:
             sign = 1.0 if rate > 0 else -1.0  # the linearity test is written for gdot > 0
-            summary["shear"]["profile"] = profile_test(sign * np.array(self.profiles)[sel], abs(rate),
-                                                       float(self.box[1]))
+            prof = profile_test(sign * np.array(self.profiles)[sel], abs(rate), float(self.box[1]))
+            summary["shear"]["profile"] = prof
+            if not prof["linear"]:
+                slope = prof["slope_over_shear_rate"]
+                why = (f"its slope is {slope:.2g} γ̇, as if the x velocities of the frames were peculiar already (T_k "
+                       "is of v − γ̇ (y − L_y/2) x̂ with v the lab-frame velocity)" if abs(slope) < 0.5 else
+                       "shear banding, or a flow that is not simple shear")
+                summary["shear"]["note"] = (
+                    f"the velocity profile is not the imposed u_x = γ̇ (y − L_y/2) (largest slab deviation "
+                    f"{prof['max_deviation_over_gdotL']:.2g} γ̇ L_y): {why}; T_k and p_kin then include the difference")
         if self.poly > 0.01:
             summary["input"]["note"] = (f"polydisperse ({100 * self.poly:.1f} % spread of d): the models are for "
                                         "monodisperse spheres of the mean diameter")
