@@ -605,6 +605,51 @@ def test_sheared_lammps_dump_has_the_built_in_engines_lab_frame(tmp_path):
     np.testing.assert_allclose(v, res.state.v[order], rtol=0, atol=1e-12 * scale)
 
 
+@pytest.mark.lammps
+def test_sheared_lammps_forces_across_the_seam_use_the_tilt_of_the_step_before(tmp_path):
+    """Two spheres in contact across the y boundary of a sheared box, sampled and dumped every step: from
+    step 1 on, the series' overlap (T_e, from compute pair/local dist) is that of the dumped positions with
+    the image offset xy − γ̇ L_y Δt, not with the dumped tilt xy: LAMMPS' ghost atoms carry the tilt fix
+    deform set at the end of the step before (docs/guide/lammps.md). Step 0 (the setup) uses the data
+    file's tilt. The shift γ̇ L_y Δt = 0.026 d here changes the overlap by about 10 %."""
+    need_lammps()
+    from sskt.analyze import read_frames
+    from sskt.dem.lammps.run import run as lammps_run
+
+    from _lammps_helpers import SimpleState
+
+    g, d, n = 50.0, 1e-3, 10
+    kw = dict(material__k=1.0, material__e=0.9, system__n_particles=2, system__phi=1e-3, flow__kind="shear",
+              flow__shear_rate=g, run__sample_every_steps=1)
+    dt = make_case(**kw).dt
+    case = make_case(**kw, run__duration=n * dt, output__trajectory_every=dt)
+    L, mat = case.box_length, case.material_obj()
+    x = np.array([[0.5 * L, 0.3 * d, 0.5 * L], [0.5 * L + 0.424 * d, L - 0.55 * d, 0.5 * L]])  # 1's image below
+    v = np.zeros((2, 3))
+    v[:, 0] = g * (x[:, 1] - 0.5 * L)
+    st = SimpleState(x=x, v=v, radius=np.full(2, d / 2), mass=np.full(2, mat.mass), box=np.full(3, L))
+    r = lammps_run(case, state=st, out=tmp_path)
+
+    def T_e(frame, offset):
+        a, b = (np.array([frame.columns[c][i] for c in ("x", "y", "z")]) for i in (0, 1))
+        sep = a - (b - np.array([offset, L, 0.0]))
+        sep[0] -= L * np.rint(sep[0] / L)
+        xi = max(d - np.linalg.norm(sep), 0.0)
+        return mat.k * xi**2 / (2 * mat.mass)
+
+    frames = list(read_frames(tmp_path / "trajectory.dump"))
+    steps = np.round(r.series["t"] / dt).astype(int)
+    assert len(frames) == n + 1 and steps.tolist() == [f.step for f in frames]
+    shift = g * L * dt
+    for f, te in zip(frames, r.series["T_e"]):
+        assert te > 0  # in contact throughout
+        xy = f.tilt[0]
+        if f.step == 0:
+            assert T_e(f, xy) == pytest.approx(te, rel=1e-9)
+        else:
+            assert T_e(f, xy - shift) == pytest.approx(te, rel=1e-9)
+            assert abs(T_e(f, xy) / te - 1) > 0.05
+
 @pytest.mark.parametrize("walltime, ok", [("24:00:00", True), ("90", True), ("30:00", True), ("2-00:00:00", True),
                                           ("1-12", True), ("1:2:3:4", False), ("abc", False), ("", False),
                                           ("-1:00:00", False), ("0:00:00", False)])
