@@ -82,6 +82,17 @@ def test_deck_dumps_the_trajectory_the_case_asks_for_and_refuses_xyz(tmp_path):
     assert not (tmp_path / "x" / "data.lammps").exists()  # refused before any file is written
 
 
+def test_sheared_deck_says_its_dump_tilt_is_one_step_ahead_of_the_forces(tmp_path):
+    """The deck of a sheared case with a trajectory states that the dump's tilt is fix deform's at the end
+    of the step and that the step's forces used xy − γ̇ L_y Δt (docs/guide/lammps.md), with that shift."""
+    case = make_case(flow__kind="shear", flow__shear_rate=10.0, output__trajectory_every=1e-3)
+    st = lattice_state(case)
+    deck = write_deck(tmp_path, case, st).read_text()
+    assert f"used the tilt of the step before, xy - gdot L_y dt = xy - {float(10.0 * st.box[1] * case.dt)!r} m" in deck
+    plain = make_case(output__trajectory_every=1e-3)
+    assert "tilt of the step before" not in write_deck(tmp_path / "p", plain, lattice_state(plain)).read_text()
+
+
 def test_benchmark_reports_why_when_unavailable(monkeypatch):
     from sskt.dem.lammps import bench, env
 

@@ -24,7 +24,9 @@ Physics mapping (also written into every generated deck as comments):
   (ghost velocities for the dashpot), ``neighbor`` skin = ``[neighbor] skin`` · d, binned, checked
   every step.
 * Shear: ``fix deform ... xy erate γ̇ remap v flip yes`` on a triclinic box is LAMMPS' Lees–Edwards
-  boundary; temperatures and the kinetic stress use ``compute temp/deform`` (peculiar velocities
+  boundary (its ghost atoms carry the tilt of the step before: the force at step n uses the image offset
+  δ(t_n) − γ̇ L_y Δt, a constant phase shift of sskt's, and a dump's tilt is one step ahead of it;
+  ``docs/guide/lammps.md``); temperatures and the kinetic stress use ``compute temp/deform`` (peculiar velocities
   relative to u_x = γ̇ (y − y_lo), y_lo = 0). sskt's states use u_x = γ̇ (y − L_y/2), so the data
   file's velocities are shifted by ½ γ̇ L_y in x (and shifted back when read).
 * Measurements, written every ``sample_every_steps`` steps by ``fix ave/time``: the kinetic pressure
@@ -378,8 +380,14 @@ def write_deck(
                  else "LAMMPS' lab-frame velocities, u_x = gdot y")
         lines += [
             "",
-            f"# the trajectory, named as the built-in engine's ({frame}; under shear the box tilt is the",
-            "# Lees-Edwards offset), for sskt analyze, OVITO or VMD",
+            f"# the trajectory, named as the built-in engine's ({frame}), for sskt analyze, OVITO or VMD",
+        ]
+        if shear:
+            lines += [
+                "# under shear the box tilt xy is fix deform's at the end of the step: the step's forces and",
+                f"# measurements used the tilt of the step before, xy - gdot L_y dt = xy - {g(case.flow.shear_rate * _box(case, state)[1] * case.dt)} m",
+            ]
+        lines += [
             f"dump traj all custom {case.trajectory_every_steps} {TRAJECTORY_FILE} id type radius mass x y z {vx} vy vz "
             "omegax omegay omegaz",
             " ".join(["dump_modify traj sort id time yes format float %.17g"] + rename),
