@@ -256,6 +256,93 @@ def test_a_particle_outside_the_sheared_cell_counts_with_its_image_velocity(tmp_
         analyze(unwrapped, material=LAW, shear_rate=rate, progress=False)
 
 
+def _lagged_seam_pair(path, rate=20.0, dt=1e-3, L=0.01, xi=3e-6, steps=(0, 10, 20), pec=True, outside=False):
+    """A sheared dump (tilt xy = γ̇ L t at t = n Δt) with a pair across the y boundary that touches, with
+    overlap xi, through the offset xy − γ̇ L Δt at steps n > 0 and through xy at step 0 (as LAMMPS' fix
+    deform forces do). The dump's tilt is γ̇ L Δt = 0.2 d further on: the pair does not touch through it.
+    ``outside``: the upper sphere is written as its image one row down, outside the cell, beside the other."""
+    h = (D - xi) / 2
+    with open(path, "w") as fh:
+        for n in steps:
+            xy = rate * L * n * dt
+            seam = xy - (rate * L * dt if n > 0 else 0.0)
+            x = np.array([[0.006, L - h, 0.005], [0.006 - seam, h, 0.005], [0.001, 0.005, 0.001]])
+            if outside:
+                x[0] -= [seam, L, 0.0]
+            v = np.zeros((3, 3))
+            v[:, 0] = rate * (x[:, 1] - L / 2)
+            write_lammps_dump(fh, n, _S(x, v, [L] * 3, t=n * dt), shear_rate=rate, offset=xy % L)
+    if not pec:  # LAMMPS' own dump: no peculiar-velocity columns
+        lines = path.read_text().splitlines()
+        out = [t.replace(" vx_pec vy_pec vz_pec", "") if t.startswith("ITEM: ATOMS") else t for t in lines]
+        out = [" ".join(t.split()[:10]) if len(t.split()) == 13 else t for t in out]
+        path.write_text("\n".join(out) + "\n")
+    return path
+
+
+def test_tilt_lag_measures_a_seam_contact_with_the_offset_of_the_steps_before(tmp_path):
+    """tilt_lag = 1: frames after step 0 are measured with the offset xy − γ̇ L_y Δt (LAMMPS fix deform's
+    forces); the pair across the y boundary that touches only there is found, with its T_e; the step-0 frame
+    keeps its tilt. The peculiar velocities (T_k) and the shear rate do not depend on the lag."""
+    dt = 1e-3
+    p = _lagged_seam_pair(tmp_path / "s.dump", dt=dt)
+    m = Material(d=D, rho=RHO, k=K, e=E)
+    te = K * (3e-6) ** 2 / (m.mass * 3)
+    plain = analyze(p, material=LAW, dt=dt, progress=False)
+    lag = analyze(p, material=LAW, dt=dt, tilt_lag=1, progress=False)
+    assert plain.series["n_contacts"].tolist() == [1, 0, 0]
+    assert lag.series["n_contacts"].tolist() == [1, 1, 1]
+    np.testing.assert_allclose(lag.series["T_e"], te, rtol=1e-6)
+    assert np.all(plain.series["T_e"][1:] == 0) and lag.series["p_col"][2] > 0 == plain.series["p_col"][2]
+    np.testing.assert_array_equal(lag.series["T_k"], plain.series["T_k"])
+    assert lag.summary["shear"]["shear_rate"] == plain.summary["shear"]["shear_rate"] == pytest.approx(20.0)
+    assert lag.summary["shear"]["tilt_lag"] == 1 and plain.summary["shear"]["tilt_lag"] == 0
+    # a sphere written outside the cell, in contact with the other in space, is in contact with either offset
+    out = _lagged_seam_pair(tmp_path / "o.dump", dt=dt, outside=True)
+    for k in (0, 1):
+        got = analyze(out, material=LAW, dt=dt, tilt_lag=k, progress=False).series
+        assert got["n_contacts"].tolist() == [1, 1, 1]
+        np.testing.assert_allclose(got["T_e"], te, rtol=1e-6)
+    # a given rate, or the fitted profile, applies the same offset
+    for kw in ({"shear_rate": 20.0}, {"profile": "fit"}):
+        got = analyze(p, material=LAW, dt=dt, tilt_lag=1, progress=False, **kw).series
+        assert got["n_contacts"].tolist() == [1, 1, 1]
+    # sskt's own dumps (vx_pec columns) get no note; LAMMPS-like ones and runs with a log do, without the lag
+    assert "tilt_note" not in plain.summary["shear"]
+    bare = _lagged_seam_pair(tmp_path / "b.dump", dt=dt, pec=False)
+    assert "tilt_lag = 1" in analyze(bare, material=LAW, dt=dt, progress=False).summary["shear"]["tilt_note"]
+    assert "tilt_note" not in analyze(bare, material=LAW, dt=dt, tilt_lag=1, progress=False).summary["shear"]
+    assert main(["analyze", str(bare), "--out", str(tmp_path / "o"), "--material", "k=1e3,e=0.9,mu=0,rho=2500",
+                 "--dt", repr(dt), "--tilt-lag", "1", "--quiet"]) == 0
+    with open(tmp_path / "o" / "series.csv") as fh:
+        assert "n_contacts" in fh.readline()
+
+
+@pytest.mark.parametrize("lag, dt, match", [(-1, 1e-3, "tilt_lag = -1 is out of range"),
+                                            (1.5, 1e-3, "tilt_lag = 1.5 is out of range"),
+                                            (True, 1e-3, "tilt_lag = True is out of range"),
+                                            (1, None, "tilt_lag = 1 needs the time step")])
+def test_tilt_lag_is_refused_where_it_cannot_apply(tmp_path, lag, dt, match):
+    p = _lagged_seam_pair(tmp_path / "s.dump")
+    with pytest.raises(ParameterError, match=match):
+        analyze(p, material=LAW, dt=dt, tilt_lag=lag, progress=False)
+
+
+def test_tilt_lag_is_refused_for_an_unsheared_box_and_on_the_command_line(tmp_path, capsys):
+    L = 0.01
+    frames = [_S(_pair(2e-6, L), np.zeros((3, 3)), [L] * 3, t=k * 1e-2) for k in range(2)]
+    p = _dump(tmp_path / "o.dump", frames)
+    with pytest.raises(ParameterError, match=r"frame 0 \(step 0\): tilt_lag = 1 is for a sheared box"):
+        analyze(p, material=LAW, dt=1e-3, tilt_lag=1, progress=False)
+    args = ["analyze", str(p), "--out", str(tmp_path / "out"), "--material", "k=1e3,e=0.9,mu=0,rho=2500", "--quiet"]
+    for extra, said in ((["--dt", "1e-3", "--tilt-lag", "-1"], "tilt_lag = -1 is out of range"),
+                        (["--tilt-lag", "1"], "tilt_lag = 1 needs the time step"),
+                        (["--dt", "1e-3", "--tilt-lag", "1"], "tilt_lag = 1 is for a sheared box")):
+        assert main(args + extra) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("sskt: error:") and said in err and err.count("\n") == 1
+
+
 def test_reduced_units_with_their_scales_give_the_SI_result(tmp_path):
     L = 0.01
     rng = np.random.default_rng(1)

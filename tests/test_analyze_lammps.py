@@ -106,3 +106,44 @@ def test_lammps_shear_dump_agrees_with_the_builtin_engine(tmp_path):
     # the same analysis reads the built-in engine's own kind of file the same way: T* of the two agree too
     assert ana.summary["mean"]["T_star"] == pytest.approx(builtin.summary["mean"]["T_star"], rel=0.1)
     assert np.isfinite(ana.summary["mean"]["p"]) and ana.summary["mean"]["tau_xy"] > 0
+
+
+def test_tilt_lag_gives_the_contacts_and_T_e_of_a_sheared_lammps_run(tmp_path):
+    """A sheared LAMMPS run (N = 343, φ = 0.5, e = 0.7, k* = 10⁴, γ̇ L_y Δt = 0.0023 d) sampled and dumped
+    every 25 steps to strain 0.5. LAMMPS' forces and series at step n > 0 use the image offset
+    xy − γ̇ L_y Δt, the dump carries xy (docs/guide/lammps.md): with tilt_lag = 1 the analysis has the series'
+    contacts in every frame and its T_e to 10⁻⁹ (measured 8·10⁻¹⁰; the series' Σξ² comes from contact
+    distances, N_c d² − 2 d Σr + Σr²); with the dump's tilt 11 of 62 frames miss or gain contacts across the
+    boundary and T_e is up to 40 % off. T_k is the same either way."""
+    need_lammps()
+    from _lammps_helpers import lattice_state, make_case
+    from sskt.dem.lammps.run import run as lammps_run
+
+    g, d, every = 10.0, 1e-3, 25
+    kw = dict(material__k=None, material__k_star=1e4, material__e=0.7, system__phi=0.5, system__n_particles=343,
+              flow__kind="shear", flow__shear_rate=g, run__duration=None, run__strain=0.5,
+              initial__T_k=0.25 * (d * g) ** 2)
+    dt = make_case(**kw).dt
+    case = make_case(**kw, run__sample_every_steps=every, output__trajectory_every=every * dt)
+    st = lattice_state(case)
+    st.v[:, 0] += g * (st.x[:, 1] - 0.5 * st.box[1])
+    r = lammps_run(case, state=st, out=tmp_path)
+    dump = tmp_path / "trajectory.dump"
+    plain = analyze(dump, case=case, progress=False)
+    lag = analyze(dump, case=case, tilt_lag=1, progress=False)
+    assert "tilt_lag = 1" in plain.summary["shear"]["tilt_note"] and "tilt_note" not in lag.summary["shear"]
+    steps, i, j = np.intersect1d(np.round(r.series["t"] / dt), np.round(lag.series["t"] / dt), return_indices=True)
+    assert steps.size == 62 and steps[0] == 0
+    n_lmp, te_lmp = r.series["n_contacts"][i], r.series["T_e"][i]
+    np.testing.assert_array_equal(lag.series["n_contacts"][j], n_lmp)
+    np.testing.assert_allclose(lag.series["T_e"][j], te_lmp, rtol=2e-9, atol=0)
+    assert n_lmp.max() > 150
+    # the dump's own tilt: contacts across the y boundary that LAMMPS did not have, or lacks ones it had
+    missed = plain.series["n_contacts"][j] != n_lmp
+    assert missed.sum() >= 3
+    with np.errstate(invalid="ignore", divide="ignore"):
+        assert np.nanmax(np.abs(plain.series["T_e"][j] / te_lmp - 1)) > 0.05
+    for a in (plain, lag):
+        np.testing.assert_allclose(a.series["T_k"][j], r.series["T_k"][i], rtol=1e-12)
+    np.testing.assert_array_equal(lag.series["T_k"], plain.series["T_k"])
+    assert lag.summary["shear"]["shear_rate"] == plain.summary["shear"]["shear_rate"] == g

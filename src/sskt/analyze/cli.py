@@ -64,9 +64,14 @@ def parse_material(text: str | None) -> dict:
 @click.option("--stress-columns", default=None, metavar="PREFIX",
               help="per-atom stress columns PREFIX[1]..PREFIX[6] (compute stress/atom NULL virial) for the contact stress")
 @click.option("--tolerance", type=FLOAT, default=0.10, show_default=True, help="relative tolerance of the verdicts")
+@click.option("--tilt-lag", type=int, default=0, show_default=True, metavar="STEPS",
+              help="under shear, measure contacts across the y boundary with the image offset xy - STEPS gdot L_y dt "
+                   "of the steps before (xy: the frame's box tilt; none at step 0): 1 for a LAMMPS fix deform dump, "
+                   "whose forces use the tilt of the step before; 0 for the tilt as written (sskt's own dumps). "
+                   "Needs the time step (--dt, --log or --case)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_rate, fit_profile, t_from, t_to, units,
-                length_scale, mass_scale, time_scale, stress_columns, tolerance, quiet) -> None:
+                length_scale, mass_scale, time_scale, stress_columns, tolerance, tilt_lag, quiet) -> None:
     """Analyse TRAJECTORY (LAMMPS/LIGGGHTS text dump or extended XYZ): series.csv, summary.json and every
     registered model at the measured state (comparison.csv/.md/.json/.png) in --out."""
     from .compare import comparison_text
@@ -82,7 +87,7 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
     res = analyze(trajectory, material=parse_material(material) or None, case=case_file, out=out, fmt=fmt,
                   log=log_file, dt=dt, shear_rate=shear_rate, profile="fit" if fit_profile else "box", t_from=t_from,
                   t_to=t_to, units=units, scales=scales, stress_columns=stress_columns, tolerance=tolerance,
-                  progress=not quiet)
+                  tilt_lag=tilt_lag, progress=not quiet)
     s = res.summary
     m, e = s["mean"], s["stderr"]
     w = s["window"]
@@ -94,7 +99,8 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
            for c in shown):
         click.echo("sskt: note: no error bar: the window holds too few frames for one; widen it (--t-from, --t-to) "
                    "or give more frames", err=True)
-    for note in (w.get("note"), s.get("shear", {}).get("note"), s.get("log_thermo", {}).get("note")):
+    for note in (w.get("note"), s.get("shear", {}).get("note"), s.get("shear", {}).get("tilt_note"),
+                 s.get("log_thermo", {}).get("note")):
         if note:
             click.echo(f"sskt: note: {note}", err=True)
     click.echo(f"  events: {s['events']['statement']}")

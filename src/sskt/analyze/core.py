@@ -31,7 +31,7 @@ from ..provenance import KEY as PROVENANCE_KEY
 from ..provenance import provenance
 from .events import ContactEvents
 from .measure import Units, fitted_shear_rate, frame_arrays, measure
-from .reader import TrajectoryError, read_frames, read_log_thermo
+from .reader import TrajectoryError, detect_format, read_frames, read_log_thermo
 
 #: Frames per batch of the MSER window detection.
 MSER_BATCH = 5
@@ -174,7 +174,8 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
             fmt: str | None = None, log: str | Path | None = None, dt: float | None = None,
             shear_rate: float | None = None, profile: str = "box", t_from: float | None = None,
             t_to: float | None = None, units: str = "si", scales: dict | None = None,
-            stress_columns: str | None = None, tolerance: float = 0.10, progress: bool = True) -> Analysis:
+            stress_columns: str | None = None, tolerance: float = 0.10, tilt_lag: int = 0,
+            progress: bool = True) -> Analysis:
     """Analyse a DEM trajectory and judge every registered model against it.
 
     Parameters
@@ -201,6 +202,13 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     stress_columns : prefix of per-atom stress columns (``c_s`` reads ``c_s[1]`` .. ``c_s[6]``,
         LAMMPS ``compute stress/atom NULL virial``): the contact stress from them.
     tolerance : relative tolerance of the model verdicts.
+    tilt_lag : steps (an integer ≥ 0) by which the image offset across the y boundary of a sheared box lags
+        the frame's tilt xy: the contacts, overlaps, T_e, contact stress and contact events of a frame at step
+        n > 0 are measured with the offset xy − min(n, tilt_lag) γ̇ L_y Δt (a frame at step 0 with xy). 0
+        (default): the tilt as written. 1 for a dump of LAMMPS ``fix deform ... xy erate``, whose forces at
+        step n use the tilt of step n − 1 (docs/guide/lammps.md); sskt's built-in engine writes the offset its
+        forces used (0). Needs a sheared box, Δt (``dt``, the log's timestep or the case's) and the frames'
+        steps. γ̇ is the rate analysed (from the box tilt or given; with ``profile="fit"`` the box tilt's).
     progress : show a progress bar (bytes read).
     """
     from tqdm import tqdm
@@ -217,6 +225,9 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         raise ParameterError(f"tolerance = {tolerance!r} is out of range: must be in (0, 10)")
     if dt is not None:
         positive("dt", dt, "[s]")
+    if isinstance(tilt_lag, bool) or not isinstance(tilt_lag, (int, np.integer)) or tilt_lag < 0:
+        raise ParameterError(f"tilt_lag = {tilt_lag!r} is out of range: must be a whole number of steps >= 0 (1 for "
+                             "a LAMMPS fix deform dump, 0 for the tilt as written)")
     for name, value in (("t_from", t_from), ("t_to", t_to)):
         if value is not None and not math.isfinite(value):
             raise ParameterError(f"{name} = {value!r} is out of range: must be a finite time [s]")
@@ -244,9 +255,11 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         bar.update(pos - done[0])
         done[0] = pos
 
+    fmt = detect_format(trajectory) if fmt is None else fmt
     frames = read_frames(trajectory, fmt, progress=tick)
     try:
-        state = _Loop(law, case_obj, log_facts, units, scales, dt, rate_given, profile, stress_columns)
+        state = _Loop(law, case_obj, log_facts, units, scales, dt, rate_given, profile, stress_columns, int(tilt_lag),
+                      fmt)
         prev = None
         for frame in frames:
             if prev is not None:
@@ -279,11 +292,14 @@ def _profile_slope(p) -> float:
 class _Loop:
     """The frame loop's state: checks against the first frame, the rows, events and profiles."""
 
-    def __init__(self, law, case, log_facts, units, scales, dt, rate_given, profile, stress_columns):
+    def __init__(self, law, case, log_facts, units, scales, dt, rate_given, profile, stress_columns, tilt_lag=0,
+                 fmt=None):
         self.law, self.case, self.log_facts = law, case, log_facts
         self.units_name, self.scales = units, scales
         self.dt, self.rate_given, self.profile = dt, rate_given, profile
         self.stress_columns = stress_columns
+        self.tilt_lag, self.fmt = tilt_lag, fmt
+        self.sskt_columns = False  # the peculiar-velocity columns sskt's built-in engine writes under shear
         self.rows: list[dict] = []
         self.profiles: list[np.ndarray] = []
         self.first = None
@@ -324,6 +340,10 @@ class _Loop:
                 raise ParameterError(f"the LAMMPS log's timestep = {ts!r} is out of range: must be a finite number > 0 "
                                      "(or give dt [s])")
             self.dt = ts * self.units.time
+        if self.tilt_lag and self.dt is None:
+            raise ParameterError(f"tilt_lag = {self.tilt_lag} needs the time step: give dt [s] (--dt), the LAMMPS log "
+                                 "with its timestep command (--log) or a case file (--case)")
+        self.sskt_columns = "vx_pec" in frame.columns or "peculiar_velo[1]" in frame.columns
 
     def _time(self, frame) -> float:
         if frame.time is not None:
@@ -359,6 +379,21 @@ class _Loop:
         rate = dxy / (ly * tdiff)
         self.box_rates.append(rate)
         return rate
+
+    def _lag_offset(self, frame, nxt, p, rate: float) -> None:
+        """Measure the frame with the image offset xy − min(n, lag) γ̇ L_y Δt (``tilt_lag``; step n ≥ 0)."""
+        where = frame.where()
+        if rate == 0:
+            raise ParameterError(f"{where}: tilt_lag = {self.tilt_lag} is for a sheared box, and this one is not "
+                                 "(shear rate 0): omit tilt_lag")
+        if frame.step is None:
+            raise TrajectoryError(f"{where}: tilt_lag = {self.tilt_lag} needs each frame's step (ITEM: TIMESTEP, or "
+                                  "Step= on an extended XYZ comment line); the frame has none")
+        steps = min(max(int(frame.step), 0), self.tilt_lag)
+        if self.rate_source == "fitted":  # the offset moves at the box tilt's rate, not at the profile's slope
+            brate = self._box_rate(frame, nxt, p, rate)
+            rate = rate if brate is None else brate
+        p.shift_offset(steps * rate * float(p.box[1]) * self.dt)
 
     def _check_given_rate(self, frame, nxt, p, rate: float) -> None:
         """Refuse a given shear rate [1/s] that the box tilt's change between frames does not show."""
@@ -430,6 +465,8 @@ class _Loop:
         self.rate_source = source
         p.shift_velocities(rate, where)
         self.rates.append(rate)
+        if self.tilt_lag:
+            self._lag_offset(frame, nxt, p, rate)
         mat = self.material
         row, pairs = measure(p, k=mat.k, eta_n=mat.eta_n, shear_rate=rate,
                              frictional=mat.mu > 0, d=mat.d, rho=mat.rho,
@@ -562,6 +599,20 @@ class _Loop:
             "shear": {"shear_rate": rate, "source": self.rate_source,
                       "convention": "c = v - gdot (y - L_y/2) x, mean of c removed; tau = -P_xy"},
         }
+        if rate != 0:
+            summary["shear"]["tilt_lag"] = self.tilt_lag
+            summary["shear"]["image_offset"] = (
+                "xy, the frame's box tilt" if not self.tilt_lag else
+                f"xy - min(n, {self.tilt_lag}) gdot L_y dt at step n, xy the frame's box tilt")
+            if not self.tilt_lag and not self.sskt_columns and (self.log_facts or self.fmt == "lammps"):
+                why = ("a LAMMPS log is given" if self.log_facts else "a LAMMPS dump without the vx_pec columns that "
+                       "sskt's built-in engine writes under shear")
+                summary["shear"]["tilt_note"] = (
+                    f"the image offset across the y boundary is the frames' box tilt xy ({why}); if the frames are "
+                    "from LAMMPS fix deform, its forces and its own measurements at step n > 0 used the tilt of step "
+                    "n - 1, xy - gdot L_y dt, and the contacts across that boundary, T_e and the contact stress can "
+                    "differ from LAMMPS' own: tilt_lag = 1 (--tilt-lag 1) measures with that offset "
+                    "(docs/guide/lammps.md)")
         if detected and not steady and len(t) < 4 * MSER_BATCH:
             summary["window"]["note"] = (f"{len(t)} frames are too few to detect a steady state (at least "
                                          f"{4 * MSER_BATCH}): the whole record is averaged")

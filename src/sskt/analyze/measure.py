@@ -71,6 +71,28 @@ class Particles(State):
     offset: float = 0.0
     #: rows of the sliding brick each particle was moved down to enter the cell (None: not known)
     rows: np.ndarray | None = None
+    #: the same rows as counted for the positions (kept when ``rows`` is reset), for :meth:`shift_offset`
+    cell_rows: np.ndarray | None = None
+
+    def shift_offset(self, shift: float) -> None:
+        """Take the image offset δ − ``shift`` [m] (mod L_x) for every image across the y boundary.
+
+        The contact search, the overlaps and the contact stress read the offset and the positions in the
+        cell; a particle moved into the cell by k rows (:func:`to_primary_cell`) moves with it, to
+        x + k ``shift`` (mod L_x). The velocities do not change (an image k rows down moves with
+        v_x − k γ̇ L_y whatever the offset).
+        """
+        if shift == 0.0:
+            return
+        lx = float(self.box[0])
+        off = self.offset - shift
+        off = float(off - lx * math.floor(off / lx))
+        self.offset = 0.0 if off >= lx else off
+        k = self.cell_rows
+        if k is not None and np.any(k):
+            col = np.mod(self.x[:, 0] + k * shift, lx)
+            col[(col >= lx) | (col < 0.0)] = 0.0
+            self.x[:, 0] = col
 
     def shift_velocities(self, shear_rate: float, where: str) -> None:
         """Give a particle moved down by k rows the velocity of that image, v_x − k γ̇ L_y (conventions §4)."""
@@ -207,7 +229,7 @@ def frame_arrays(frame: Frame, units: Units, rho: float | None, stress_prefix: s
                                   "distance 0 have no contact normal (a corrupt frame, or one atom written twice)")
     return Particles(ids=ids, x=x, v=np.ascontiguousarray(v), radius=np.ascontiguousarray(radius[order]),
                      mass=np.ascontiguousarray(mass[order]), omega=omega, stress=stress, box=box, offset=offset,
-                     rows=rows if known else None)
+                     rows=rows if known else None, cell_rows=rows)
 
 
 def to_primary_cell(r: np.ndarray, box: np.ndarray, offset: float) -> tuple[np.ndarray, np.ndarray]:
