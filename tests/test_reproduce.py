@@ -247,3 +247,38 @@ def test_unknown_recipe_is_an_error(capsys):
 
     assert main(["reproduce", "fig99", "--tiny", "--out", "/tmp/unused"]) == 2
     assert "fig99" in capsys.readouterr().err
+
+
+def _csv_columns(folder: Path) -> dict[str, np.ndarray]:
+    """Every column of every CSV in a recipe's folder (the '# key = value' lines skipped, empty cells NaN)."""
+    import csv
+
+    cols = {}
+    for path in sorted(folder.glob("*.csv")):
+        rows = list(csv.reader(line for line in path.read_text().splitlines() if not line.startswith("#")))
+        for j, name in enumerate(rows[0]):
+            vals = [r[j] if j < len(r) else "" for r in rows[1:]]
+            try:
+                cols[f"{path.name}:{name}"] = np.array([float(x) if x else math.nan for x in vals])
+            except ValueError:
+                pass
+    return cols
+
+
+@pytest.mark.parametrize("rid", ["fig1", "fig5"])
+def test_every_plotted_series_is_a_csv_column(tmp_path, monkeypatch, rid):
+    from sskt.reproduce import gas
+
+    figs = []
+    real = gas.save_figure
+    monkeypatch.setattr(gas, "save_figure", lambda fig, path: (figs.append(fig), real(fig, path))[1])
+    assert run_recipe(rid, tmp_path, "tiny", engine=_fake_engine, log=lambda m: None)["status"] == "ok"
+    cols = _csv_columns(tmp_path / rid)
+    for ax in figs[0].axes:
+        for line in ax.lines:
+            y = np.asarray(line.get_ydata(), dtype=float)
+            if y.size < 2 or line.get_transform() != ax.transData:  # axhline: the value is a header line
+                continue
+            hits = [n for n, c in cols.items() if c.size >= y.size and np.allclose(c[: y.size], y, rtol=1e-6, equal_nan=True)
+                    and np.all(np.isnan(c[y.size:]))]
+            assert hits, f"{rid}: the series {line.get_label()!r} of {ax.get_title()!r} is in no CSV column"

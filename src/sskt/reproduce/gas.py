@@ -251,13 +251,16 @@ def fig1(ctx: Context) -> dict:
     n, phi, k, T_list, specs = _fig1_specs(ctx)
     pts = []
     fig, ax = figure()
-    for T_g0, case, mat, tag in specs:
+    traces = {}  # the plotted DEM series, one pair of columns per T_g0
+    for i, (T_g0, case, mat, tag) in enumerate(specs):
         series = ctx.dem(case, tag)
         p = analyse_gas(series, mat, phi, n, case["run"]["average_after"])
         p["T_g0"] = T_g0
         pts.append(p)
         with np.errstate(divide="ignore", invalid="ignore"):
             r = series["T_e"] / (series["T_k"] * series["n_contacts"] / n)
+        traces[f"t_over_tc_{i}"] = series["t"] / mat.contact_time
+        traces[f"NTe_NcolTk_dem_{i}"] = r
         ax[0, 0].plot(series["t"] / mat.contact_time, r, ".", ms=3, label=f"DEM, T_g0 = {T_g0:g} m²/s² (t_c/t_f = {p['kappa']:.2f})")
     H = pts[0]["models"]["sskt"]["Te_Tk"] / pts[0]["kappa"]  # = material H (printed); 1 at e = 1
     mat = Material(d=D, rho=RHO, k=k, e=1.0)
@@ -267,6 +270,10 @@ def fig1(ctx: Context) -> dict:
     png = save_figure(fig, ctx.out / "fig1.png")
     write_csv(ctx.out / "fig1.csv", _point_columns(pts, ["T_g0", "T_k", "T_k_se", "kappa", "Ncol_N", "Ncol_N_se", "eq317", "eq317_se"]),
               {"phi": phi, "e": 1.0, "k [N/m]": k, "N": n, "H": mat.H})
+    write_csv(ctx.out / "fig1_series.csv", traces,
+              {"phi": phi, "e": 1.0, "k [N/m]": k, "N": n, "H": mat.H, "T_g0 [m^2/s^2]": [p["T_g0"] for p in pts],
+               "columns": "t_over_tc_i = t/t_c and NTe_NcolTk_dem_i = N T_e/(N_col T_k) (reduced) of the run at the "
+                          "i-th T_g0; empty: no contact at that time (0/0)"})
     mean, err = derive(lambda *m: np.mean([x["eq317"] for x in m]), *[p["_sample"] for p in pts])
     worst, worst_se = derive(lambda *m: max(abs(x["eq317"] / mat.H - 1) for x in m), *[p["_sample"] for p in pts])
     del H
@@ -527,6 +534,7 @@ def fig5(ctx: Context) -> dict:
     for n in MODEL_NAMES:
         for q in ("f", "p_col"):
             cols[f"{q}_{n}"] = [p["models"][n][q] for p in pts]
+    cols["p_kin_sskt"] = [p["models"]["sskt"]["p_kin"] for p in pts]  # p_kin = rho phi T_k, the same for all
     write_csv(ctx.out / "fig5.csv", cols, {"phi": 0.3, "e": 1.0, "d [m]": D, "rho [kg/m^3]": RHO})
     both = {q: _model_errors(pts, q) for q in ("f", "p_col", "p_kin")}
     errs = {q: v[0] for q, v in both.items()}
