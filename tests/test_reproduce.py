@@ -265,7 +265,7 @@ def _csv_columns(folder: Path) -> dict[str, np.ndarray]:
     return cols
 
 
-@pytest.mark.parametrize("rid", ["fig1", "fig5"])
+@pytest.mark.parametrize("rid", ["fig1", "fig2b", "fig3", "fig4", "fig5"])
 def test_every_plotted_series_is_a_csv_column(tmp_path, monkeypatch, rid):
     from sskt.reproduce import gas
 

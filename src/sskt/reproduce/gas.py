@@ -345,15 +345,18 @@ def fig2b(ctx: Context) -> dict:
     fig, ax = figure(2)
     x = np.linspace(0, 0.45, 50)
     mat1 = Material(d=D, rho=RHO, k=1e3, e=1.0)
-    ax[0, 0].plot(x, mat1.H * x, "k--", label="H t_c/t_f (printed H = H_exact at e = 1)")
+    curves = {"tc_over_tf": x, "Te_Tk_H_kappa": mat1.H * x}
+    ax[0, 0].plot(x, curves["Te_Tk_H_kappa"], "k--", label="H t_c/t_f (printed H = H_exact at e = 1)")
     for i, phi in enumerate(sorted({p["phi"] for p in pts})):
         q = [p for p in pts if p["phi"] == phi]
+        curves[f"Te_Tk_corrected_phi{phi:g}"] = mat1.H * x / (1 + (1 - phi) * x)
+        curves[f"Te_Tk_over_kappa_corrected_phi{phi:g}"] = 1 / (1 + (1 - phi) * x)
         ax[0, 0].errorbar([p["kappa"] for p in q], [p["Te_Tk"] for p in q], yerr=[p["Te_Tk_se"] for p in q], fmt="o",
                           color=f"C{i}", label=f"DEM φ = {phi:g}")
-        ax[0, 0].plot(x, mat1.H * x / (1 + (1 - phi) * x), ":", color=f"C{i}", lw=1)
+        ax[0, 0].plot(x, curves[f"Te_Tk_corrected_phi{phi:g}"], ":", color=f"C{i}", lw=1)
         ax[0, 1].errorbar([p["kappa"] for p in q], [p["Te_Tk_over_kappa"] for p in q],
                           yerr=[p["Te_Tk_over_kappa_se"] for p in q], fmt="o", color=f"C{i}", label=f"DEM φ = {phi:g}")
-        ax[0, 1].plot(x, 1 / (1 + (1 - phi) * x), ":", color=f"C{i}", lw=1)
+        ax[0, 1].plot(x, curves[f"Te_Tk_over_kappa_corrected_phi{phi:g}"], ":", color=f"C{i}", lw=1)
     ax[0, 0].set(xlabel="t_c/t_f (measured T_k)", ylabel="T_e / T_k", title="fig2b (dotted: corrected, reduced f)")
     ax[0, 1].axhline(1.0, color="k", ls="--", label="Eq. 3.18 (H = 1)")
     ax[0, 1].set(xlabel="t_c/t_f", ylabel="(T_e/T_k) / (t_c/t_f)", title="dotted: 1/(1+(1−φ) t_c/t_f)")
@@ -365,6 +368,9 @@ def fig2b(ctx: Context) -> dict:
     for n in MODEL_NAMES:
         cols[f"Te_Tk_{n}"] = [p["models"][n]["Te_Tk"] for p in pts]
     write_csv(ctx.out / "fig2b.csv", cols, {"e": 1.0, "H": mat1.H})
+    write_csv(ctx.out / "fig2b_curves.csv", curves,
+              {"e": 1.0, "H": mat1.H, "columns": "the plotted lines (reduced): H t_c/t_f and, at each phi, the corrected "
+                                                  "H t_c/t_f/(1+(1-phi) t_c/t_f) and 1/(1+(1-phi) t_c/t_f)"})
     # the paper's 10 % claim at t_c/t_f = 0.4: the phi = 0.3 point nearest 0.4 (or any phi if none)
     cand = [p for p in pts if p["phi"] == 0.3] or pts
     p4 = min(cand, key=lambda p: abs(p["kappa"] - 0.4))
@@ -410,6 +416,8 @@ def fig3(ctx: Context) -> dict:
     cols = _point_columns(pts, ["phi", "kappa", "P_binary", "P_binary_se", "tDEM_tc", "tDEM_tc_se"])
     cols["exp_m2kappa"] = [math.exp(-2 * p["kappa"]) for p in pts]
     write_csv(ctx.out / "fig3.csv", cols, {"e": 1.0, "definition": "contacts whose partners touched no third particle during the contact"})
+    write_csv(ctx.out / "fig3_curves.csv", {"tc_over_tf": x, "exp_m2kappa": np.exp(-2 * x)},
+              {"e": 1.0, "columns": "the plotted line (reduced): Eq. 3.19, exp(-2 t_c/t_f)"})
     dev = np.array([p["P_binary"] - math.exp(-2 * p["kappa"]) for p in pts])
     cand = [p for p in pts if p["phi"] == 0.3] or pts
     p4 = min(cand, key=lambda p: abs(p["kappa"] - 0.4)) if cand else None
@@ -438,6 +446,11 @@ def fig3(ctx: Context) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ fig 4
+def _rescaled(p, key: str) -> float:
+    """(1 + (1 − φ) t_c/t_f) times the point's ``key`` (fig4b)."""
+    return (1 + (1 - p["phi"]) * p["kappa"]) * p[key]
+
+
 def _fig4_phis(ctx: Context) -> tuple:
     if ctx.size == "full":
         return (0.3, 0.4, 0.5)
@@ -453,15 +466,18 @@ def fig4(ctx: Context) -> dict:
     x = np.linspace(0, 0.45, 50)
     bj_ratio = model("berzi-jenkins", Material(d=D, rho=RHO, k=1e3, e=1.0))
     ratio_bj_tc = bj_ratio.contact_time_bj / bj_ratio.material.contact_time  # t_c,BJ / t_c (material-free at e = 1)
+    curves = {"tc_over_tf": x}
     for i, phi in enumerate(phis):
         q = [p for p in pts if p["phi"] == phi]
         c = f"C{i}"
         kx = [p["kappa"] for p in q]
         ax[0, 0].errorbar(kx, [p["f_fKT"] for p in q], yerr=[p["f_fKT_se"] for p in q], fmt="o", color=c, label=f"DEM φ = {phi:g}")
-        ax[0, 0].plot(x, 1 / (1 + (1 - phi) * x), "--", color=c)
-        ax[0, 1].errorbar(kx, [(1 + (1 - phi) * p["kappa"]) * p["f_fKT"] for p in q],
-                          yerr=[(1 + (1 - phi) * p["kappa"]) * p["f_fKT_se"] for p in q], fmt="o", color=c, label=f"φ = {phi:g}")
-    ax[0, 0].plot(x, 1 / (1 + 2 * ratio_bj_tc * x), "-.", color="tab:green", label="Berzi & Jenkins")
+        curves[f"f_fKT_sskt_phi{phi:g}"] = 1 / (1 + (1 - phi) * x)
+        ax[0, 0].plot(x, curves[f"f_fKT_sskt_phi{phi:g}"], "--", color=c)
+        ax[0, 1].errorbar(kx, [_rescaled(p, "f_fKT") for p in q],
+                          yerr=[_rescaled(p, "f_fKT_se") for p in q], fmt="o", color=c, label=f"φ = {phi:g}")
+    curves["f_fKT_berzi-jenkins"] = 1 / (1 + 2 * ratio_bj_tc * x)
+    ax[0, 0].plot(x, curves["f_fKT_berzi-jenkins"], "-.", color="tab:green", label="Berzi & Jenkins")
     ax[0, 0].set(xlabel="t_c/t_f", ylabel="f / f_KT", title="fig4a (dashed: SSKT 1/(1+(1−φ)t_c/t_f))")
     ax[0, 1].axhline(1, color="k", ls="--")
     ax[0, 1].set(xlabel="t_c/t_f", ylabel="(1+(1−φ) t_c/t_f) f/f_KT", title="fig4b", ylim=(0.7, 1.2))
@@ -471,7 +487,13 @@ def fig4(ctx: Context) -> dict:
     cols = _point_columns(pts, ["phi", "kappa", "f_fKT", "f_fKT_se"])
     for n in MODEL_NAMES:
         cols[f"f_fKT_{n}"] = [p["models"][n]["f_fKT"] for p in pts]
-    write_csv(ctx.out / "fig4.csv", cols, {"e": 1.0, "f_DEM": "new contacts per particle per second (paper's convention)"})
+    cols["f_fKT_rescaled"] = [_rescaled(p, "f_fKT") for p in pts]
+    cols["f_fKT_rescaled_se"] = [_rescaled(p, "f_fKT_se") for p in pts]
+    write_csv(ctx.out / "fig4.csv", cols, {"e": 1.0, "f_DEM": "new contacts per particle per second (paper's convention)",
+                                           "f_fKT_rescaled": "(1 + (1 - phi) t_c/t_f) f/f_KT (fig4b)"})
+    write_csv(ctx.out / "fig4_curves.csv", curves,
+              {"e": 1.0, "columns": "the plotted lines (reduced): SSKT's f/f_KT = 1/(1+(1-phi) t_c/t_f) at each phi "
+                                    "and Berzi & Jenkins' 1/(1+2 (t_c,BJ/t_c) t_c/t_f)"})
     err, err_se = _model_errors(pts, "f_fKT")
     resc = np.array([(1 + (1 - p["phi"]) * p["kappa"]) * p["f_fKT"] - 1 for p in pts])
     worst = float(np.max(np.abs(resc))) if len(resc) else math.nan
