@@ -265,13 +265,14 @@ def _csv_columns(folder: Path) -> dict[str, np.ndarray]:
     return cols
 
 
-@pytest.mark.parametrize("rid", ["fig1", "fig2b", "fig3", "fig4", "fig5"])
+@pytest.mark.parametrize("rid", ["fig1", "fig2b", "fig3", "fig4", "fig5", "fig8", "fig9"])
 def test_every_plotted_series_is_a_csv_column(tmp_path, monkeypatch, rid):
-    from sskt.reproduce import gas
+    from sskt.reproduce import cooling, gas
 
     figs = []
-    real = gas.save_figure
-    monkeypatch.setattr(gas, "save_figure", lambda fig, path: (figs.append(fig), real(fig, path))[1])
+    module = cooling if rid in ("fig8", "fig9") else gas
+    real = module.save_figure
+    monkeypatch.setattr(module, "save_figure", lambda fig, path: (figs.append(fig), real(fig, path))[1])
     assert run_recipe(rid, tmp_path, "tiny", engine=_fake_engine, log=lambda m: None)["status"] == "ok"
     cols = _csv_columns(tmp_path / rid)
     for ax in figs[0].axes:

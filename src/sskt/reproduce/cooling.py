@@ -173,6 +173,12 @@ def _write(ctx, fname, blocks, header):
     write_csv(ctx.out / fname, cols, header)
 
 
+def _write_haff(ctx, fname, tau):
+    """The classical-KT line the figure draws, Haff's law T_k/T_k0 = (1 + τ/2)^−2 on its grid of τ."""
+    write_csv(ctx.out / fname, {"tau": tau, "theta_classical_haff": (1 + tau / 2) ** -2},
+              {"curve": "Haff's law, T_k/T_k0 = (1 + tau/2)^-2 (classical KT, conventions §5)", "phi": PHI, "e": E})
+
+
 # ------------------------------------------------------------------------------------------ fig 8
 def _fig8_panels(ctx: Context):
     """fig8's panels: (which, T_k0, the k, tau_max) of each."""
@@ -207,6 +213,7 @@ def fig8(ctx: Context) -> dict:
         a.legend(fontsize=7)
     png = save_figure(fig, ctx.out / "fig8.png")
     _write(ctx, "fig8.csv", blocks, {"phi": PHI, "e": E, "d [m]": d, "rho [kg/m^3]": RHO})
+    _write_haff(ctx, "fig8_curves.csv", tau_line)
     claims = []
     low = metrics["low"]
     if low:
@@ -286,6 +293,7 @@ def fig9(ctx: Context) -> dict:
     ax[0, 0].legend(fontsize=7)
     png = save_figure(fig, ctx.out / "fig9.png")
     _write(ctx, "fig9.csv", blocks, {"phi": PHI, "e": E, "d [m]": d, "rho [kg/m^3]": RHO, "T_k0 [m^2/s^2]": T_HIGH})
+    _write_haff(ctx, "fig9_curves.csv", tl)
     claims = []
     if errs:
         ks = list(errs)
