@@ -661,6 +661,26 @@ def test_sheared_lammps_forces_across_the_seam_use_the_tilt_of_the_step_before(t
             assert T_e(f, xy - shift) == pytest.approx(te, rel=1e-9)
             assert abs(T_e(f, xy) / te - 1) > 0.05
 
+def test_a_case_longer_than_one_lammps_run_command_is_refused_before_any_file(tmp_path, capsys):
+    from sskt._validate import ParameterError
+    from sskt.cli import main
+    from sskt.dem.lammps.deck import MAX_RUN_STEPS
+
+    case = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e4, output__folder=str(tmp_path / "o"))
+    assert case.n_steps > MAX_RUN_STEPS == 2**31 - 1  # LAMMPS' run N is a 32-bit integer
+    f = tmp_path / "c.toml"
+    f.write_text(case.to_toml())
+    assert main(["dem", "deck", str(f), "--out", str(tmp_path / "d")]) == 2
+    err = capsys.readouterr().err
+    assert "more than the 2,147,483,647 steps LAMMPS runs in one run command" in err and len(err.splitlines()) == 1
+    with pytest.raises(ParameterError, match="one run command"):
+        write_deck(tmp_path / "w", case, lattice_state(case))
+    assert main(["dem", "run", str(f), "--backend", "lammps", "--yes"]) == 2
+    assert not any((tmp_path / name).exists() for name in ("d", "w", "o"))
+    short = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e-3)
+    write_deck(tmp_path / "ok", short, lattice_state(short))  # a case within the limit is written
+
+
 @pytest.mark.parametrize("walltime, ok", [("24:00:00", True), ("90", True), ("30:00", True), ("2-00:00:00", True),
                                           ("1-12", True), ("1:2:3:4", False), ("abc", False), ("", False),
                                           ("-1:00:00", False), ("0:00:00", False)])

@@ -19,11 +19,11 @@ def deck(case_file: Path, out: Path, np_ranks: int, walltime: str) -> None:
     from ..run.case import load_case
     from .run import prepare
 
-    from .deck import check_trajectory_format, check_walltime
+    from .deck import check_case, check_walltime
 
     check_walltime(walltime)
     case = load_case(case_file)
-    check_trajectory_format(case)  # before the folder is made
+    check_case(case)  # before the folder is made
     writable_folder(out)
     folder = prepare(case, out, np=np_ranks, walltime=walltime)
     click.echo(f"wrote {folder}: cd {folder} && mpirun -np {np_ranks} lmp -in in.lammps  (or sbatch run.slurm)")

@@ -176,6 +176,22 @@ def check_trajectory_format(case: Case) -> None:
             "a LAMMPS run writes its trajectory as a LAMMPS dump (trajectory_format = 'lammps')")
 
 
+#: the most steps one LAMMPS ``run`` command takes (its N is a 32-bit integer)
+MAX_RUN_STEPS = 2**31 - 1
+
+
+def check_case(case: Case) -> None:
+    """Refuse a case a LAMMPS deck cannot run: a trajectory format other than LAMMPS' dump
+    (:func:`check_trajectory_format`), or more steps than one ``run`` command takes
+    (:data:`MAX_RUN_STEPS`); raises ParameterError."""
+    check_trajectory_format(case)
+    if case.n_steps > MAX_RUN_STEPS:
+        raise ParameterError(
+            f"the case is {case.n_steps:,} time steps of {case.dt:.4g} s, more than the {MAX_RUN_STEPS:,} steps LAMMPS "
+            "runs in one run command: shorten [run] duration (strain) or lower [run] dt_per_contact, or run it on the "
+            "built-in engine")
+
+
 def tilt(case: Case, state) -> float:
     """The box tilt xy [m] of a sheared state at its time t: sskt's image offset δ = γ̇ L_y t mod L_x
     (:func:`sskt.dem.engine.lees_edwards.image_offset`) in LAMMPS' range [−L_x/2, L_x/2].
@@ -279,7 +295,7 @@ def write_deck(
 
     Returns the path of the input deck.
     """
-    check_trajectory_format(case)  # before any file is written
+    check_case(case)  # before any file is written
     if state is not None:
         check_state(case, state)
     folder = Path(folder)

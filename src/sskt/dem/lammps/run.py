@@ -83,14 +83,14 @@ def check_available(np_ranks: int = 1, *, workers: int = 1, what: str = "--np"):
 
 def preflight(case: Case, state=None, *, np: int = 1, track_contacts: bool = False, via: str = "auto"):
     """Every refusal of a LAMMPS run that needs no file: LAMMPS available for ``np`` ranks on the CPUs
-    there are, contact tracking on one rank through the module, the trajectory format, a given state of
-    identical spheres. Raises ParameterError; returns the LAMMPS found."""
+    there are, contact tracking on one rank through the module, the trajectory format, the number of steps, a
+    given state of identical spheres. Raises ParameterError; returns the LAMMPS found."""
     info = check_available(np)
     if via == "auto":
         via = "module" if (np == 1 and info.module) else "executable"
     if track_contacts and (via != "module" or np != 1):
         raise ParameterError("track_contacts needs a one-rank run (--np 1) through the LAMMPS Python module")
-    _deck.check_trajectory_format(case)
+    _deck.check_case(case)
     if state is not None:
         _deck.check_state(case, state)
     return info

@@ -382,13 +382,13 @@ def run_sweep(spec: SweepSpec, *, workers: int | None = None, runner: Callable[.
             raise ParameterError(f"{spec.source} [grid] point {p.case_id}: {exc}") from None
     workers = workers or spec.settings.workers
     if spec.settings.backend == "lammps":  # once, before any folder is made
-        from ..lammps.deck import check_trajectory_format
+        from ..lammps.deck import check_case
         from ..lammps.run import check_available
 
         try:
             check_available(spec.settings.np, workers=workers, what="[sweep] np")
             for p in points:
-                check_trajectory_format(p.case)
+                check_case(p.case)
         except ParameterError as exc:
             raise ParameterError(f"{spec.source}: {exc}") from None
     writable_folder(spec.folder, f"{spec.source}: [sweep] folder")
