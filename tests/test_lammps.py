@@ -409,6 +409,24 @@ def test_collect_refuses_an_unfinished_run(tmp_path):
     assert not (folder / "summary.json").exists()
 
 
+def test_collect_refuses_a_data_file_that_is_not_lammps_spheres(tmp_path, capsys):
+    from sskt.cli import main
+    from sskt.dem.lammps import prepare
+
+    case = make_case(system__n_particles=8, system__phi=0.01, run__duration=1e-3, run__sample_every_steps=10)
+    folder = prepare(case, tmp_path / "job", state=lattice_state(case))
+    rows = "\n".join(" ".join([str(s)] + ["1.0"] * 16) for s in [*range(0, case.n_steps, 10), case.n_steps])
+    (folder / "lammps_series.txt").write_text("# fix series\n" + rows + "\n")
+    (folder / "log.lammps").write_text("LAMMPS (22 Jul 2025 - Update 4)\n"
+                                       f"Loop time of 0.01 on 1 procs for {case.n_steps} steps with 8 atoms\n")
+    (folder / "final.data").write_text("")
+    (folder / "data.lammps").write_text("not a data file\n")
+    assert main(["dem", "collect", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert "no Atoms section: not a LAMMPS data file" in err and len(err.splitlines()) == 1
+    assert not (folder / "summary.json").exists()
+
+
 def test_a_missing_lammps_or_too_many_ranks_is_refused_before_the_folder(tmp_path, monkeypatch):
     import importlib
 

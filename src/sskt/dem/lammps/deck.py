@@ -442,7 +442,9 @@ def read_data(path: str | Path, case: Case):
                 box[i] = float(parts[1]) - float(parts[0])
 
     def section(name):
-        start = next(i for i, line in enumerate(text) if line.strip().startswith(name))
+        start = next((i for i, line in enumerate(text) if line.strip().startswith(name)), None)
+        if start is None:
+            raise ParameterError(f"{path}: no {name} section: not a LAMMPS data file of spheres (atom_style sphere)")
         rows = []
         for line in text[start + 2 :]:
             if not line.strip():
