@@ -286,6 +286,25 @@ def test_prepared_folder_runs_with_lmp_and_collects(tmp_path):
 
 
 @pytest.mark.lammps
+def test_a_run_and_its_collected_deck_name_the_same_lammps_version(tmp_path):
+    """Both read LAMMPS' banner from its log: the summary's run.lammps_version and the provenance's backend
+    version are the same string whether LAMMPS ran from sskt or from the deck by hand."""
+    need_lammps()
+    from sskt import dem
+    from sskt.dem.lammps import collect, prepare
+    from sskt.dem.lammps.run import _run_executable
+
+    case = make_case(run__duration=5e-4, run__sample_every_steps=100)
+    ran = dem.run(case, backend="lammps", progress=False, out=tmp_path / "ran")
+    folder = prepare(case, tmp_path / "job", state=lattice_state(case))
+    _run_executable(folder, 1)
+    got = collect(folder)
+    a, b = ran.summary["run"]["lammps_version"], got.summary["run"]["lammps_version"]
+    assert isinstance(a, str) and a == b and any(ch.isalpha() for ch in a)
+    assert ran.summary["provenance"]["backend"] == got.summary["provenance"]["backend"]
+
+
+@pytest.mark.lammps
 def test_cli_runs_a_case_on_lammps_with_two_ranks(tmp_path):
     """`sskt dem run CASE --backend lammps --np 2` writes the built-in engine's files."""
     need_lammps(2)

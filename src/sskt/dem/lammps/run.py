@@ -400,7 +400,9 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
         rows[m - len(events["rows"]):] = events["rows"]
     loop_s = sum(x[0] for x in loops) if loops else None
     facts = {"np": np, "via": via, "wall_s": wall, "loop_s": loop_s, "n_steps": n_steps, "n_particles": n,
-             "lammps_version": version or info.version, "contact_events": bool(track_contacts),
+             # the log's banner ("22 Jul 2025 - Update 4"), as collect reads it, where the log has one
+             "lammps_version": _parse.log_version(log) or info.version or version,
+             "contact_events": bool(track_contacts),
              "pps": n * n_steps / loop_s if loop_s else None}
     summary = summarize(series, case, extra=facts, t0=t0)
     if write:
