@@ -154,6 +154,19 @@ def test_a_run_shorter_than_one_step_is_warned_of_and_makes_one_step():
             case_from_dict(data)
 
 
+@pytest.mark.parametrize("key", ["run__sample_every", "output__trajectory_every"])
+def test_an_interval_under_half_a_step_is_warned_of_and_taken_as_every_step(key):
+    dt = case_from_dict(BASE).dt
+    name = key.replace("__", "] ").replace("run]", "[run]").replace("output]", "[output]")
+    with pytest.warns(UserWarning, match=rf"\{name} = {0.2 * dt:.4g} s is shorter than half a time step "
+                                         rf"\(Δt = {dt:.4g} s\): it is taken as every step"):
+        case = case_from_dict(_with(BASE, **{key: 0.2 * dt}))
+    assert (case.sample_every_steps if key.startswith("run") else case.trajectory_every_steps) == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        case_from_dict(_with(BASE, **{key: dt}))
+
+
 def test_a_dilute_gas_sampled_often_has_nan_exactly_for_intervals_no_contact_ended_in(tmp_path):
     """series.csv: the event columns of an interval with no contact ended are nan (nothing to average),
     the collision rate is a number in every interval, and the first row closes no interval."""

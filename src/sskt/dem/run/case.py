@@ -369,7 +369,8 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
 
     Raises :class:`ParameterError` with every problem named by section and key.
     Warns when Δt is coarse (fewer than 20 steps per contact), when the run is shorter than one step (it
-    makes one), and when a sheared case dissipates nothing
+    makes one), when a sampling or trajectory interval is under half a step (it is every step), and when a
+    sheared case dissipates nothing
     (e = 1 without friction: the work of the shear heats it without bound, so it has no steady state).
     """
     try:
@@ -391,6 +392,15 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
             f"{case.dt:.4g} s long",
             stacklevel=2,
         )
+    for key, value in (("[run] sample_every", case.run.sample_every),
+                       ("[output] trajectory_every", case.output.trajectory_every if case.output.trajectory_every > 0
+                        else None)):
+        if value is not None and value / case.dt < 0.5:
+            warnings.warn(
+                f"{source}: {key} = {value:.4g} s is shorter than half a time step (Δt = {case.dt:.4g} s): "
+                "it is taken as every step",
+                stacklevel=2,
+            )
     if case.flow.kind == "shear" and case.material.e == 1.0 and case.material.mu == 0.0:
         warnings.warn(
             f"{source}: [material] e = 1 with mu = 0 under shear dissipates nothing: the work of the shear heats the "
