@@ -34,6 +34,11 @@ def test_out_files(tmp_path, capsys):
         assert (tmp_path / f).stat().st_size > 0
     rows = list(csv.reader(l for l in open(tmp_path / "predict_sweep.csv") if not l.startswith("#")))
     assert rows[0][:2] == ["tc_over_tf", "T_k"] and len(rows) == 122
+    params = json.loads(open(tmp_path / "predict_sweep.csv").readline()[2:])
+    assert params["models"] == ["classical", "berzi-jenkins", "sskt"] and params["J"] == "dense"
+    assert params["units"]["T_k"] == "m^2/s^2"
+    assert main(ARGS + ["--J", "garzo-dufty", "--out", str(tmp_path / "gd")]) == 0
+    assert json.loads(open(tmp_path / "gd" / "predict_sweep.csv").readline()[2:])["J"] == "garzo-dufty"
 
 
 @pytest.mark.parametrize(

@@ -158,6 +158,10 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results) 
     params = {"material": material.as_dict(), "phi": phi, "T_k": T_k, "shear_rate": shear_rate}
     params["rdf"] = any_model.rdf_name
     params["rdf_params"] = any_model.rdf_params
+    params["J"] = any_model.J_form
+    params["models"] = list(built)
+    params["units"] = {"phi": "-", "T_k": "m^2/s^2", "shear_rate": "1/s", "tc_over_tf": "-",
+                       "ratios (f_over_f_KT, T_e_over_T_k, p_over_p_classical)": "-"}
     with open(out / "predict.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["quantity", "unit"] + list(results))
