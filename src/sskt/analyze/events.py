@@ -42,11 +42,11 @@ class ContactEvents:
         self.t = None
         self.intervals = 0
         self.resolved = 0
-        self.totals = np.zeros(5)  # begun, ended, ended binary, Σ duration [s], Σ binary duration [s]
         self.max_dt = 0.0
         self.n = 0
-        #: per frame, the totals of the interval it ends and that interval's length [s] (None: the first
-        #: frame, or an interval that does not resolve the events)
+        #: per frame, the totals of the interval it ends (begun, ended, ended binary, Σ duration [s], Σ binary
+        #: duration [s]) and that interval's length [s] (None: the first frame, or an interval that does not
+        #: resolve the events)
         self.per_frame: list = []
 
     @staticmethod
@@ -97,7 +97,6 @@ class ContactEvents:
                 ev = np.array([float(np.count_nonzero(~old)), float(np.count_nonzero(timed)),
                                float(np.count_nonzero(bgone)), float(np.sum(dur[timed])),
                                float(np.sum(dur[bgone]))])
-                self.totals += ev
                 self.per_frame[-1] = (ev, dt)
                 out["collision_rate"] = ev[0] / (n * dt)
                 out["binary_fraction"] = ev[2] / ev[1] if ev[1] else math.nan

@@ -495,7 +495,7 @@ def fig4(ctx: Context) -> dict:
               {"e": 1.0, "columns": "the plotted lines (reduced): SSKT's f/f_KT = 1/(1+(1-phi) t_c/t_f) at each phi "
                                     "and Berzi & Jenkins' 1/(1+2 (t_c,BJ/t_c) t_c/t_f)"})
     err, err_se = _model_errors(pts, "f_fKT")
-    resc = np.array([(1 + (1 - p["phi"]) * p["kappa"]) * p["f_fKT"] - 1 for p in pts])
+    resc = np.array([_rescaled(p, "f_fKT") - 1 for p in pts])
     worst = float(np.max(np.abs(resc))) if len(resc) else math.nan
     diff, diff_se = rel_diff(pts, "berzi-jenkins", "sskt", "f_fKT") if pts else (math.nan, math.nan)
     where = f"{len(pts)} gases at φ = {', '.join(f'{p:g}' for p in phis)}"

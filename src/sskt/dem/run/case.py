@@ -393,9 +393,8 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
             stacklevel=2,
         )
     for key, value in (("[run] sample_every", case.run.sample_every),
-                       ("[output] trajectory_every", case.output.trajectory_every if case.output.trajectory_every > 0
-                        else None)):
-        if value is not None and value / case.dt < 0.5:
+                       ("[output] trajectory_every", case.output.trajectory_every)):  # ≤ 0: no trajectory
+        if value is not None and 0.0 < value < 0.5 * case.dt:
             warnings.warn(
                 f"{source}: {key} = {value:.4g} s is shorter than half a time step (Δt = {case.dt:.4g} s): "
                 "it is taken as every step",
