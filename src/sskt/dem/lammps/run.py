@@ -428,7 +428,7 @@ def _springs_left_behind(case: Case, state) -> list[str]:
 
 
 def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, track_contacts: bool,
-            write: bool, notes=()):
+            write: bool, notes=(), given=None):
     """The built-in engine's Result (and files) from a parsed LAMMPS run."""
     from ..engine.state import State
     from ..run.common import Result, finish_summary
@@ -439,7 +439,14 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
     cols = [c for c in SERIES_COLUMNS + EXTRA_COLUMNS + SHEAR_COLUMNS if c in r.series]
     series = Series(cols, {c: r.series[c] for c in cols})
     t_from = window_start(case, t0)
-    summary = builtin_summarize(case, series, r.events, t_from=t_from)
+    # a given state (``given``) has its own φ and T_k at the start; its N is the run's in any case
+    phi = case.system.phi
+    if given is not None:
+        radius = numpy.broadcast_to(numpy.asarray(given.radius, dtype=float), (len(given.x),))
+        phi = float(numpy.sum(4.0 / 3.0 * numpy.pi * radius**3) / numpy.prod(_deck._box(case, given)))
+    summary = builtin_summarize(case, series, r.events, t_from=t_from, n_particles=int(r.facts["n_particles"]),
+                                phi=phi,
+                                T_k0=float(series["T_k"][0]) if given is not None and len(series) else None)
     if not track_contacts:
         summary["events"] = {k: None for k in summary["events"]}
         summary["events"]["note"] = "LAMMPS run without track_contacts: contact events not measured"
@@ -459,7 +466,8 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
                                  "(ke, pair); tau = -P_xy; c = v - gdot (y - L/2) x",
             "not_measured": "LAMMPS run: no velocity profile, no crossing count",
         }
-    summary["run"] = {**r.facts, "backend": "lammps", "start_step": step0, "start_t": t0,
+    summary["run"] = {**r.facts, "phi": phi,
+                      "backend": "lammps", "start_step": step0, "start_t": t0,
                       "steps": step0 + r.facts["n_steps"],
                       "particle_steps_per_s": r.facts["pps"]}
     finish_summary(summary, case, cols, backend="lammps", backend_version=r.facts["lammps_version"])
@@ -507,6 +515,7 @@ def run(case: Case, *, state=None, out: str | Path | None = None, progress: bool
     else:
         folder = Path(out)
     try:
+        given = state
         if state is None:
             state = _default_state(case)
         notes = _springs_left_behind(case, state)
@@ -516,7 +525,7 @@ def run(case: Case, *, state=None, out: str | Path | None = None, progress: bool
                      via=via, timeout=timeout, write=False)
         t0, step0 = _deck.start_of(state)
         return _result(case, folder, r, t0=t0, step0=step0, track_contacts=track_contacts, write=out is not None,
-                       notes=notes)
+                       notes=notes, given=given)
     finally:
         if tmp is not None:
             tmp.cleanup()

@@ -94,7 +94,7 @@ SUMMARY_UNITS = {
     "reference.t_c": "s", "reference.dt": "s", "reference.H": "-", "reference.H_exact": "-",
     "reference.tc_over_tf_KT": "-", "reference.tc_over_tf_KT_initial": "-",
     "reference.clipped_binary_contact.restitution": "-", "reference.clipped_binary_contact.duration": "s",
-    "run.n_particles": "-", "run.start_step": "-", "run.start_t": "s", "run.steps": "-", "run.wall_s": "s", "run.particle_steps_per_s": "1/s",
+    "run.n_particles": "-", "run.phi": "-", "run.start_step": "-", "run.start_t": "s", "run.steps": "-", "run.wall_s": "s", "run.particle_steps_per_s": "1/s",
     "run.threads": "-", "run.list_builds": "-", "run.list_prunes": "-", "run.overflows": "-",
     "shear.shear_rate": "1/s", "shear.strain": "-", "shear.steady_after_strain": "-", "shear.mu": "-",
     "shear.k_star": "-", "shear.tDEM_over_tc": "-", "shear.net_crossings_up": "-",

@@ -65,10 +65,14 @@ def finish_summary(summary: dict, case: Case, columns, *, backend: str = "builti
 
 
 def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | None = None,
-              n_particles: int | None = None) -> dict:
+              n_particles: int | None = None, phi: float | None = None, T_k0: float | None = None) -> dict:
     """Window means ± standard errors of every column, and event totals over the window.
 
     The window is t > ``t_from`` (default ``[run] average_after``); the t = 0 row is never included.
+    ``n_particles``, ``phi`` [-] and ``T_k0`` [m²/s²] (the T_k at the start) are those of the particles
+    run, by default the case's ``[system]`` and ``[initial]`` ones: a given state has its own. The
+    ``reference`` block's t_c/t_f take φ and T_k from them (with the material's d: for a polydisperse
+    state, the estimate of a gas of the material's spheres at the state's φ).
     """
     t = series["t"]
     t_from = case.run.average_after if t_from is None else t_from
@@ -96,10 +100,12 @@ def summarize(case: Case, series: Series, events: np.ndarray, t_from: float | No
     }
     mat = case.material_obj()
     T_k = out["mean"].get("T_k", math.nan)
+    phi = case.system.phi if phi is None else phi
+    T_k0 = case.initial.T_k if T_k0 is None else T_k0
     out["reference"] = {
         "t_c": mat.contact_time, "dt": dt, "H": mat.H, "H_exact": mat.H_exact,
-        "tc_over_tf_KT": tc_over_tf(mat, case.system.phi, T_k) if math.isfinite(T_k) else math.nan,
-        "tc_over_tf_KT_initial": tc_over_tf(mat, case.system.phi, case.initial.T_k),
+        "tc_over_tf_KT": tc_over_tf(mat, phi, T_k) if math.isfinite(T_k) else math.nan,
+        "tc_over_tf_KT_initial": tc_over_tf(mat, phi, T_k0) if math.isfinite(T_k0) else math.nan,
     }
     if case.contact.clip_attractive:  # what a binary contact gives then: not e and t_c
         e_clip, dur = clipped_binary_collision(mat.e)

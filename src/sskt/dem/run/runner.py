@@ -311,10 +311,12 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
     # the run makes the case's n_steps steps from where it starts: step 0 at t = 0, or a given state's
     # step and time (kept in the checkpoints, so that a resume ends where the run would have)
     start_step, start_t = (0, 0.0) if state is None else (int(state.step), float(state.t))
+    given = state is not None  # a given state has its own N, φ and T_k, not the case's [system] and [initial]
     if resume is not None:
         ck = ckpt.load(resume, case_hash, check=_check_run_data(case, columns, tuple(adds.save())),
                        expect_case=case_identity)
         start_step, start_t = int(ck.meta.get("start_step", 0)), float(ck.meta.get("start_t", 0.0))
+        given = bool(ck.meta.get("given_state", False))
     n_total = start_step + case.n_steps
     if resume is not None:
         done = _finished_summary(out, n_total) if ck.step >= n_total and out is not None and not elsewhere else None
@@ -374,6 +376,10 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                 log(f"initial state: N = {state.n}, phi = {state.phi:.4f}, packing {time.perf_counter() - t0:.2f} s"
                     + note)
             last_sample = state.step
+            if given:
+                log(f"given state: N = {state.n}, phi = {state.phi:.6g} (the case's [system] n_particles and phi "
+                    "and [initial] T_k do not describe this run)")
+        phi = state.phi if given else None
         series_file = traj_file = None
         if out is not None:
             series_file = _open_series(out, series, ck, elsewhere)
@@ -425,6 +431,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
             arrays = {"events": np.array(events).reshape(-1, 5), "last_sample": np.int64(last_sample),
                       **stp.save(), **adds.save(), **{"col_" + c: series[c] for c in columns}}
             meta = {"case_hash": case_hash, "case": case_identity, "start_step": start_step, "start_t": start_t,
+                    "given_state": given,
                     "n_samples": len(series), "series_bytes": series_file.size,
                     "trajectory_bytes": traj_file.size if traj_file is not None else None}
             ckpt.save(out, stp.state(), arrays, meta)
@@ -442,11 +449,11 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
             checkpoint()  # the final state (before the summary, which counts its list build)
 
         summary = summarize(case, series, np.array(events).reshape(-1, 5), t_from=adds.t_from(start_t),
-                            n_particles=n)
+                            n_particles=n, phi=phi, T_k0=float(series["T_k"][0]) if given and len(series) else None)
         adds.summarize(summary, stp, series, log, t_start=start_t)
         facts = stp.facts()
-        summary["run"] = {"n_particles": n, "start_step": start_step, "start_t": start_t, "steps": stp.step,
-                          "wall_s": wall, "particle_steps_per_s": pps,
+        summary["run"] = {"n_particles": n, "phi": case.system.phi if phi is None else phi, "start_step": start_step,
+                          "start_t": start_t, "steps": stp.step, "wall_s": wall, "particle_steps_per_s": pps,
                           "threads": nthreads, "list_builds": facts["list_builds"],
                           "list_prunes": facts["list_prunes"], "overflows": facts["overflows"],
                           "stopped_early": stopped, "backend": "builtin", "kernel": adds.kernel}
