@@ -414,6 +414,55 @@ def test_far_apart_frames_give_a_statement_instead_of_rates(tmp_path):
     assert "too far apart" in ana.summary["events"]["statement"]
 
 
+def _gas_of_temperatures(path, temps, L=0.01, n=200, seed=11):
+    """Frames of a resting lattice gas (no contacts) whose Maxwellian velocities have the given T_k [m^2/s^2]."""
+    rng = np.random.default_rng(seed)
+    g = (np.indices((6, 6, 6)).reshape(3, -1).T[:n] + 0.5) * (L / 6)
+    return _dump(path, [_S(g, rng.normal(0.0, math.sqrt(T), (n, 3)), [L] * 3, t=k * 1e-3)
+                        for k, T in enumerate(temps)])
+
+
+def test_frames_correlated_over_the_window_say_their_standard_errors_can_be_low(tmp_path, capsys):
+    """T_k that wanders as x_{k+1} = 0.95 x_k + noise (τ_int ≈ 20 frames) over 40 frames: the block average
+    reaches blocks of 4 frames only and its error bar is low. The summary and the command line name the
+    columns; independent frames get no note."""
+    rng = np.random.default_rng(4)
+    a, temps = 0.0, []
+    for _ in range(40):
+        a = 0.95 * a + math.sqrt(1 - 0.95**2) * rng.normal()
+        temps.append(1e-4 * (1 + 0.1 * a))
+    p = _gas_of_temperatures(tmp_path / "c.dump", temps)
+    ana = analyze(p, material=LAW, t_from=0.0, progress=False)
+    check = ana.summary["stderr_check"]
+    assert "T_k" in check["lower_bound"] and check["n_effective"]["T_k"] < 16
+    assert "standard errors of T_k" in check["note"] and "correlated" in check["note"]
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--material", "k=1e3,e=0.9,mu=0,rho=2500",
+                 "--t-from", "0", "--quiet"]) == 0
+    assert "sskt: note: the standard errors of T_k" in capsys.readouterr().err
+    indep = analyze(_gas_of_temperatures(tmp_path / "i.dump", [1e-4] * 64), material=LAW, t_from=0.0,
+                    progress=False)
+    assert indep.summary["stderr_check"]["lower_bound"] == []
+    assert indep.summary["stderr_check"]["n_effective"]["T_k"] > 32
+    assert "note" not in indep.summary["stderr_check"]
+
+
+def test_the_correlation_time_of_a_known_series():
+    """τ_int of an AR(1) series x_{k+1} = ρ x_k + noise is (1 + ρ)/(2 (1 − ρ)): 4.5 for ρ = 0.8."""
+    from sskt.analyze.core import correlation_time
+
+    rng = np.random.default_rng(0)
+    x = np.empty(200_000)
+    x[0] = 0.0
+    e = rng.normal(size=x.size)
+    for k in range(1, x.size):
+        x[k] = 0.8 * x[k - 1] + e[k]
+    tau, closed = correlation_time(x)
+    assert closed and tau == pytest.approx(4.5, rel=0.05)
+    assert correlation_time(rng.normal(size=10_000))[0] == pytest.approx(0.5, abs=0.05)
+    assert correlation_time(np.ones(10)) == (0.5, True)
+    assert 30 / (2 * correlation_time(np.arange(30.0))[0]) < 5  # a trend: few independent frames
+
+
 def test_mser_finds_the_end_of_a_transient_and_flags_a_trend():
     x = np.r_[np.linspace(10, 1, 30), 1 + 0.01 * np.random.default_rng(0).standard_normal(170)]
     start, steady = mser_start(x)
@@ -734,6 +783,24 @@ def test_a_shear_rate_given_for_a_box_that_never_tilts_is_refused(tmp_path):
                                               r"\(step 10\): the tilt never changes.*given shear rate is 0.5 1/s"):
         analyze(p, material=LAW, shear_rate=0.5, progress=False)
     assert analyze(p, material=LAW, shear_rate=0.0, progress=False).summary["shear"]["shear_rate"] == 0.0
+
+
+def test_a_given_diameter_is_checked_to_the_printed_digits_of_the_file(tmp_path):
+    """A dump that prints d = 1.0000049 mm as 0.001 (``%g``, 6 digits) agrees with the d given to 0.1 %, as a
+    given rho with the masses; a d 1 % off is refused naming both."""
+    L, n, dd = 0.01, 27, 1.0000049e-3
+    g = (np.indices((3, 3, 3)).reshape(3, -1).T + 0.5) * (L / 3)
+    p = tmp_path / "g.dump"
+    with open(p, "w") as fh:
+        for k in range(3):
+            fh.write(f"ITEM: TIMESTEP\n{k}\nITEM: TIME\n{k * 1e-3}\nITEM: NUMBER OF ATOMS\n{n}\n"
+                     f"ITEM: BOX BOUNDS pp pp pp\n" + f"0 {L}\n" * 3 + "ITEM: ATOMS id x y z vx vy vz diameter\n")
+            fh.writelines(f"{i + 1} {x:g} {y:g} {z:g} 0.01 {-0.01 * (i % 2):g} 0 {dd:g}\n"
+                          for i, (x, y, z) in enumerate(g))
+    ana = analyze(p, material={**LAW, "d": dd}, progress=False)
+    assert ana.summary["input"]["material"]["d"] == dd
+    with pytest.raises(TrajectoryError, match=r"mean particle diameter 0.001 m differs from the given d = 0.00101 m"):
+        analyze(p, material={**LAW, "d": 1.01e-3}, progress=False)
 
 
 def test_a_density_that_contradicts_the_masses_in_the_file_is_refused(tmp_path):

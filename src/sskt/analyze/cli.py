@@ -100,7 +100,7 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
         click.echo("sskt: note: no error bar: the window holds too few frames for one; widen it (--t-from, --t-to) "
                    "or give more frames", err=True)
     for note in (w.get("note"), s.get("shear", {}).get("note"), s.get("shear", {}).get("tilt_note"),
-                 s.get("log_thermo", {}).get("note")):
+                 s.get("log_thermo", {}).get("note"), s.get("stderr_check", {}).get("note")):
         if note:
             click.echo(f"sskt: note: {note}", err=True)
     click.echo(f"  events: {s['events']['statement']}")

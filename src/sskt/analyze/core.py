@@ -10,6 +10,14 @@ Steady window: t_from ≤ t ≤ t_to as given, or detected by the MSER rule (Whi
 minimising the variance of the remaining mean of T_k, Σ_{i≥d}(x_i − x̄_d)²/(n − d)², over batches of
 :data:`MSER_BATCH` frames and d in the first half of the series; when the minimum lies at the end of
 that range the series is flagged ``steady = false`` (a trend over the whole record, e.g. a cooling gas).
+
+Standard errors: block averages (Flyvbjerg–Petersen, as a built-in run's summary), which halve the
+series down to 8 blocks. Frames correlated over a time comparable to the window cannot be blocked
+that far: the error bar then comes out low (for T_k correlated from frame to frame as
+x_{i+1} = 0.9 x_i + noise, 40 frames give a median 0.37 of the true standard error). Each column's
+integrated autocorrelation time τ_int [frames] is estimated (:func:`correlation_time`) and the columns with fewer
+than :data:`N_EFF_MIN` effectively independent frames n/(2 τ_int) are named in ``stderr_check``:
+their standard errors can be low (a note says so).
 """
 
 from __future__ import annotations
@@ -43,7 +51,17 @@ BOX_RTOL = 1e-9
 RATE_RTOL = 1e-2
 #: Relative tolerance of a given density against the file's masses and radii (their printed digits).
 RHO_RTOL = 1e-3
+#: Relative tolerance of a given diameter against the file's mean diameter (its printed digits: ``%g`` keeps 6).
+D_RTOL = 1e-3
 CONTACT_LAW = ("k", "e", "mu")
+#: Fewest effectively independent frames n/(2 τ_int) of the window for which a standard error is taken as it is.
+N_EFF_MIN = 16
+#: Sokal's window: the autocorrelation sum runs to the first lag W >= SOKAL_C τ_int(W).
+SOKAL_C = 5.0
+#: The columns named on the command line when their standard errors are lower bounds (the models' state and
+#: the quantities they are judged on).
+STDERR_SHOWN = ("phi", "T_k", "T_e", "T_g", "p_kin", "p_col", "p", "tau_xy", "collision_rate", "binary_fraction",
+                "contacts_per_particle")
 
 
 @dataclass
@@ -77,6 +95,57 @@ def mser_start(x: np.ndarray, batch: int = MSER_BATCH) -> tuple[int, bool]:
         if stat < best:
             best, dbest = stat, d
     return dbest * batch, dbest < half
+
+
+def correlation_time(x: np.ndarray, c: float = SOKAL_C) -> tuple[float, bool]:
+    """Integrated autocorrelation time τ_int [samples] of ``x`` and whether its estimate is closed.
+
+    τ_int = 1/2 + Σ_{t=1}^{W} ρ(t), with ρ the sample autocorrelation and W the first lag with
+    W ≥ c τ_int(W) (Sokal's self-consistent window); ``False`` where no such lag lies inside the
+    series (the correlation outlasts it). The standard error of the mean of n samples is
+    σ √(2 τ_int / n): n/(2 τ_int) samples are effectively independent. At least 1/2 (uncorrelated);
+    a constant series gives (0.5, True).
+
+    Examples
+    --------
+    >>> correlation_time(np.tile([1.0, -1.0], 50))
+    (0.5, True)
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = x.size
+    y = x - x.mean()
+    var = float(np.dot(y, y)) / n if n else 0.0
+    if n < 2 or not var > 0:
+        return 0.5, True
+    f = np.fft.rfft(y, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f), 2 * n)[:n] / (n * var)
+    tau = 0.5
+    for w in range(1, n):
+        tau += float(acf[w])
+        if w >= c * tau:
+            return max(tau, 0.5), True
+    return max(tau, 0.5), False
+
+
+def stderr_check(series, cols, sel) -> dict:
+    """Effectively independent frames n/(2 τ_int) of each column in the window, and the columns whose
+    block-averaged standard errors are lower bounds (fewer than :data:`N_EFF_MIN`, or a correlation that
+    outlasts the window). Columns constant over the window (to 1e-12 of their mean) have an exact mean."""
+    n_eff, low = {}, []
+    for c in cols:
+        if c == "t":
+            continue
+        x = np.asarray(series[c], dtype=float)[sel]
+        x = x[np.isfinite(x)]
+        if x.size < 2 or not float(np.std(x)) > 1e-12 * abs(float(np.mean(x))):
+            continue
+        tau, closed = correlation_time(x)
+        n_eff[c] = x.size / (2.0 * tau)
+        if n_eff[c] < N_EFF_MIN or not closed:
+            low.append(c)
+    return {"n_effective": n_eff, "lower_bound": low,
+            "criterion": f"n/(2 tau_int) >= {N_EFF_MIN} effectively independent frames (tau_int: integrated "
+                         f"autocorrelation time, Sokal window W >= {SOKAL_C:g} tau_int)"}
 
 
 def _units(units: str, scales: dict | None, file_units: str | None, where: str) -> Units:
@@ -313,8 +382,9 @@ class _Loop:
         law = self.law
         d_file = float(2.0 * np.mean(p.radius))
         d = float(law.get("d") or d_file)
-        if abs(d / d_file - 1.0) > 1e-6:
-            raise TrajectoryError(f"{where}: mean particle diameter {d_file:.6g} m differs from the given d = {d:.6g} m")
+        if abs(d / d_file - 1.0) > D_RTOL:
+            raise TrajectoryError(f"{where}: the mean particle diameter {d_file:.9g} m differs from the given d = "
+                                  f"{d:.9g} m by more than {100 * D_RTOL:g} % (omit d to take the file's)")
         rho = law.get("rho")
         if "mass" in frame.columns:
             rho_file = float(np.sum(p.mass) / np.sum(4.0 / 3.0 * math.pi * p.radius**3))
@@ -631,6 +701,20 @@ class _Loop:
                 summary["shear"]["note"] = (
                     f"the velocity profile is not the imposed u_x = γ̇ (y − L_y/2) (largest slab deviation "
                     f"{prof['max_deviation_over_gdotL']:.2g} γ̇ L_y): {why}; T_k and p_kin then include the difference")
+        check = stderr_check(series, cols, sel)
+        named = [c for c in STDERR_SHOWN if c in check["lower_bound"]]
+        if named:
+            worst = min(check["n_effective"][c] for c in named)
+            nsel = int(sel.sum())
+            check["note"] = (
+                f"the standard errors of {', '.join(named)} can be low: " + (
+                    f"the window holds {nsel} frames, too few to tell whether they are correlated (at least "
+                    f"{N_EFF_MIN})" if nsel < N_EFF_MIN else
+                    f"the frames are correlated over a time comparable to the window (as few as {worst:.3g} "
+                    f"effectively independent frames of {nsel}, fewer than {N_EFF_MIN}), too long for the block "
+                    "averages to reach") +
+                "; widen the window or give a longer run (closer frames add nothing once they are correlated)")
+        summary["stderr_check"] = check
         if self.poly > 0.01:
             summary["input"]["note"] = (f"polydisperse ({100 * self.poly:.1f} % spread of d): the models are for "
                                         "monodisperse spheres of the mean diameter")
