@@ -54,10 +54,12 @@ class Units:
 
     @property
     def velocity(self) -> float:
+        """SI value of one velocity unit of the file [m/s]."""
         return self.length / self.time
 
     @property
     def energy(self) -> float:
+        """SI value of one energy unit of the file [J]."""
         return self.mass * self.length**2 / self.time**2
 
 

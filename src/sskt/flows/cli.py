@@ -142,8 +142,8 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
     help=f"comma-separated, from: {', '.join(MODELS)}",
 )
 @click.option("--k-values", default="", help="extra SSKT curves at these stiffnesses [N/m], comma-separated")
-@click.option("--tau-max", type=v.FLOAT, default=20.0, show_default=True, help="end of the rescaled time (or of t f_KT0 at e = 1)")
-@click.option("--n-points", type=click.IntRange(2, 100000), default=201, show_default=True)
+@click.option("--tau-max", type=v.FLOAT, default=20.0, show_default=True, help="end of the rescaled time tau [-] (or of t f_KT0 [-] at e = 1)")
+@click.option("--n-points", type=click.IntRange(2, 100000), default=201, show_default=True, help="output times")
 @model_options(rdf="carnahan-starling")  # the paper's g0 for cooling (conventions §5), as homogeneous_cooling's
 @out_option("sskt-out/cooling")
 def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_points, rdf, phi_c, J, out):
@@ -208,18 +208,18 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
 # ---------------------------------------------------------------------------- sskt shear
 @click.command()
 @config_option
-@click.option("--e", "e", type=v.FLOAT, default=TABLE2_E, show_default=True, help="normal restitution, 0 < e < 1")
+@click.option("--e", "e", type=v.FLOAT, default=TABLE2_E, show_default=True, help="normal restitution [-], 0 < e < 1")
 @click.option("--d", "d", type=v.FLOAT, default=1.0, show_default=True, help="particle diameter [m]")
 @click.option("--rho", type=v.FLOAT, default=1.0, show_default=True, help="particle density [kg/m^3]")
 @click.option("--shear-rate", type=v.FLOAT, default=1.0, show_default=True, help="shear rate [1/s]")
-@click.option("--k-star", "k_star", default="1e3,1e7", show_default=True, help="reduced stiffnesses k/(rho d^3 gamma^2), comma-separated")
+@click.option("--k-star", "k_star", default="1e3,1e7", show_default=True, help="reduced stiffnesses k* = k/(rho d^3 gamma^2) [-], comma-separated")
 @click.option("--phi-point", type=v.FLOAT, default=TABLE2_PHI, show_default=True, help="phi of the summary table [-]")
-@click.option("--phi-min", type=v.FLOAT, default=0.3, show_default=True)
-@click.option("--phi-max", type=v.FLOAT, default=0.62, show_default=True)
+@click.option("--phi-min", type=v.FLOAT, default=0.3, show_default=True, help="first solid fraction of the curves [-]")
+@click.option("--phi-max", type=v.FLOAT, default=0.62, show_default=True, help="last solid fraction of the curves [-]")
 @click.option("--n-phi", type=click.IntRange(2, 10000), default=33, show_default=True)
 @click.option("--models", "model_names", default="classical,berzi-jenkins,sskt", show_default=True, help=f"from: {', '.join(MODELS)}")
-@click.option("--ell", default="paper", show_default=True, type=click.Choice(list(CORRELATION_LENGTHS)), help="correlation length l = L/d")
-@click.option("--g0-f", type=v.FLOAT, default=None, help="g0 at phi_f = 0.49 for --ell paper (default: the g0's own)")
+@click.option("--ell", default="paper", show_default=True, type=click.Choice(list(CORRELATION_LENGTHS)), help="correlation length l = L/d [-]")
+@click.option("--g0-f", type=v.FLOAT, default=None, help="g0 [-] at phi_f = 0.49 for --ell paper (default: the g0's own)")
 @model_options
 @out_option("sskt-out/shear")
 def shear(e, d, rho, shear_rate, k_star, phi_point, phi_min, phi_max, n_phi, model_names, ell, g0_f, rdf, phi_c, J, out):
@@ -283,16 +283,17 @@ def shear(e, d, rho, shear_rate, k_star, phi_point, phi_min, phi_max, n_phi, mod
 # ---------------------------------------------------------------------------- sskt regime-map
 @click.command("regime-map")
 @config_option
-@click.option("--mu", "mu_list", default="0.1,0.5,1.0", show_default=True, help="friction coefficients, one panel each")
-@click.option("--e", "e", type=v.FLOAT, default=0.7, show_default=True, help="particle normal restitution (in H, t_c, J)")
-@click.option("--phi-c", "phi_c_list", default="", help="phi_c(mu), comma-separated, one per mu (default: documented table)")
-@click.option("--levels", default=",".join(str(x) for x in LEVELS), show_default=True, help="T_e/T_k contour levels")
-@click.option("--H", "H", default="paper", show_default=True, type=click.Choice(["paper", "exact"]))
-@click.option("--k-star-min", type=v.FLOAT, default=1.0, show_default=True)
-@click.option("--k-star-max", type=v.FLOAT, default=1e10, show_default=True)
+@click.option("--mu", "mu_list", default="0.1,0.5,1.0", show_default=True, help="friction coefficients [-], one panel each")
+@click.option("--e", "e", type=v.FLOAT, default=0.7, show_default=True, help="particle normal restitution [-] (in H, t_c, J)")
+@click.option("--phi-c", "phi_c_list", default="", help="phi_c(mu) [-], comma-separated, one per mu (default: documented table)")
+@click.option("--levels", default=",".join(str(x) for x in LEVELS), show_default=True, help="T_e/T_k contour levels [-]")
+@click.option("--H", "H", default="paper", show_default=True, type=click.Choice(["paper", "exact"]),
+              help="elastic-energy factor H [-]: printed Eq. 3.9 or exact")
+@click.option("--k-star-min", type=v.FLOAT, default=1.0, show_default=True, help="smallest reduced stiffness k* [-]")
+@click.option("--k-star-max", type=v.FLOAT, default=1e10, show_default=True, help="largest reduced stiffness k* [-]")
 @click.option("--n-k-star", type=click.IntRange(2, 100000), default=161, show_default=True)
-@click.option("--phi-min", type=v.FLOAT, default=0.05, show_default=True)
-@click.option("--phi-max", type=v.FLOAT, default=None, help="default: phi_c(mu) - 0.002")
+@click.option("--phi-min", type=v.FLOAT, default=0.05, show_default=True, help="smallest solid fraction [-]")
+@click.option("--phi-max", type=v.FLOAT, default=None, help="largest solid fraction [-] (default: phi_c(mu) - 0.002)")
 @click.option("--n-phi", type=click.IntRange(2, 100000), default=120, show_default=True)
 @out_option("sskt-out/regime-map")
 def regime_map_cmd(mu_list, e, phi_c_list, levels, H, k_star_min, k_star_max, n_k_star, phi_min, phi_max, n_phi, out):

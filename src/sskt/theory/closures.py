@@ -113,6 +113,15 @@ def frequency_ratio_bj(tc_tf_bj):
     .. math:: \\frac{f}{f_{KT}} = \\frac{1}{1 + t_{c,BJ}/t_{f,BJ}}
 
     with t_c,BJ from :func:`contact_time_bj` and t_f,BJ from :func:`enskog_frequency`.
+
+    Parameters
+    ----------
+    tc_tf_bj : float or array [-]
+        t_c,BJ/t_f,BJ.
+
+    Returns
+    -------
+    f/f_KT : float or array [-]
     """
     return 1.0 / (1.0 + tc_tf_bj)
 
@@ -204,6 +213,8 @@ def J_dense(e):
 
     .. math:: J = \\frac{1+e}{2} + \\frac{\\pi(1+e)^2(3e-1)}{96 - 24(1-e)^2 - 20(1-e^2)}
 
+    e [-] (float or array) is the normal restitution; J [-] is returned.
+
     Examples
     --------
     >>> round(float(J_dense(0.7)), 6)   # conventions §10
@@ -220,7 +231,7 @@ def J_garzo_dufty(e, G):
     .. math:: J = \\frac{1+e}{2} + \\frac{\\pi}{32}\\,
               \\frac{[5 + 2(1+e)(3e-1)G]\\,[5 + 4(1+e)G]}{[24 - 6(1-e)^2 - 5(1-e^2)]\\,G^2}
 
-    Tends to :func:`J_dense` as G → ∞.
+    Tends to :func:`J_dense` as G → ∞. e [-] and G = φ g0 [-] (floats or arrays); J [-] is returned.
 
     Examples
     --------
@@ -266,7 +277,7 @@ def shear_stress_garzo_dufty(d, rho, phi, g0, e, T_k, shear_rate):
 
 
 def binary_fraction(tc_tf):
-    """Probability that a collision is binary, P = exp(−2 t_c/t_f) [DF, Eq. 3.19; conventions §9]."""
+    """Probability that a collision is binary, P = exp(−2 t_c/t_f) [-] of t_c/t_f [-] [DF, Eq. 3.19; conventions §9]."""
     return np.exp(-2.0 * tc_tf)
 
 
@@ -274,6 +285,8 @@ def effective_restitution(e, mu):
     """Chialvo–Sundaresan effective restitution for frictional dissipation [CS13; conventions §8].
 
     .. math:: e_{eff} = e - \\tfrac{3}{2}\\mu\\,e^{-3\\mu}
+
+    e [-] and μ [-] (floats or arrays); e_eff [-] is returned.
 
     Examples
     --------
@@ -288,7 +301,8 @@ def steady_shear_temperature(J, e, ell=1.0):
 
     .. math:: T^* = \\frac{T_k}{(d\\dot\\gamma)^2} = \\frac{2 J \\ell}{15(1-e^2)}
 
-    (f/f_KT cancels, so it holds for every model of Table 1.) Undefined at e = 1.
+    (f/f_KT cancels, so it holds for every model of Table 1.) Undefined at e = 1. J [-], e [-] and
+    ℓ = L/d [-] (floats or arrays); T* [-] is returned.
 
     Examples
     --------
