@@ -931,7 +931,8 @@ def test_row_counts(capsys):
     """How many bad inputs each command is tried with (printed with ``pytest -s``)."""
     tally = collections.Counter()
     tally["dem run"] += len(CASE_ROWS) + len(CRASH_ROWS) + 2  # + the step and memory limits
-    tally["python api"] += len(STATE_ROWS) + 5 + 4  # given states, FrictionParams, confirm, heating, wrap, tau
+    # given states, FrictionParams, confirm, heating, wrap, tau, and the rest of the API
+    tally["python api"] += len(STATE_ROWS) + 5 + 4 + len(API_ROWS)
     tally["dem deck"] += len(DECK_ROWS)
     tally["dem sweep"] += len(SWEEP_GRID_ROWS) + len(SWEEP_ROWS) + 1
     for r, _ in FILE_ROWS:
@@ -1054,3 +1055,128 @@ def test_a_given_state_whose_lightest_pair_the_step_cannot_integrate_is_refused_
     msg = str(info.value)
     assert "lightest pair" in msg and "dt_per_contact = 50 must be at least" in msg and "\n" not in msg
     assert not (tmp_path / "o").exists()
+
+
+# ---------------------------------------------------------------------------- the Python API
+def _api_rows() -> list[tuple[str, object, list[str]]]:
+    from sskt import Material, model, rdf
+    from sskt.flows import (contour_closed_form, correlation_length, haff_theta, homogeneous_cooling, regime_map,
+                            sskt_cooling_theta, sskt_cooling_time, steady_shear)
+    from sskt.theory import scales
+
+    m = Material(d=1e-3, rho=2500.0, k=1e3, e=0.7)
+    s = model("sskt", m)
+    two = np.array([0.1, 0.2])
+    return [
+        # an array, a list, None or a boolean where one number is expected
+        ("Material d array", lambda: Material(d=np.array([1e-3]), rho=2500.0, k=1e3, e=0.7), ["d", "single number"]),
+        ("Material d list", lambda: Material(d=[1e-3, 2e-3], rho=2500.0, k=1e3, e=0.7), ["d", "single number"]),
+        ("Material d None", lambda: Material(d=None, rho=2500.0, k=1e3, e=0.7), ["d", "number", "None"]),
+        ("Material e True", lambda: Material(d=1e-3, rho=2500.0, k=1e3, e=True), ["e", "number", "True"]),
+        ("torquato phi_c array", lambda: rdf.torquato(0.3, phi_c=[0.6, 0.7]), ["phi_c", "single number"]),
+        ("g0 phi True", lambda: rdf.carnahan_starling(True), ["phi", "number"]),
+        ("g0 phi [0.1, nan]", lambda: rdf.carnahan_starling([0.1, np.nan]), ["phi", "nan at index 1"]),
+        ("scales.tc_over_tf T_k array", lambda: scales.tc_over_tf(m, 0.3, two), ["T_k", "single number"]),
+        ("scales.haff_rate phi list", lambda: scales.haff_rate(m, [0.1, 0.2], 1e-2), ["phi", "single number"]),
+        ("steady_shear rate array", lambda: steady_shear("sskt", 0.3, two, material=m), ["shear_rate", "single number"]),
+        ("regime_map e array", lambda: regime_map(0.5, two, [0.3, 0.4], [1e2, 1e3]), ["e", "single number"]),
+        ("contour level array", lambda: contour_closed_form(0.5, two, 0.7, 0.5, 0.587), ["level", "single number"]),
+        ("cooling T_k0 array", lambda: homogeneous_cooling("sskt", 0.2, two, tau=[0, 1], material=m), ["T_k0", "single"]),
+        ("summary phi array", lambda: s.summary(two, 1e-2), ["phi", "single number"]),
+        # shapes that do not broadcast
+        ("pressure phi (2,) T_k (3,)", lambda: s.pressure(two, [1e-2, 1e-3, 1e-4]), ["phi", "T_k", "broadcast"]),
+        ("steady_shear phi (2,) T_k (3,)", lambda: steady_shear("sskt", two, 1.0, material=m, T_k=[1.0, 2.0, 3.0]),
+         ["phi", "T_k", "broadcast"]),
+        ("correlation length (3,) for phi (2,)",
+         lambda: steady_shear("sskt", [0.3, 0.4], 1.0, material=m, correlation_length=np.ones(3)),
+         ["correlation length", "shape"]),
+        ("correlation length callable nan",
+         lambda: steady_shear("sskt", [0.3, 0.4], 1.0, material=m, correlation_length=lambda p: p * np.nan),
+         ["correlation length", "finite"]),
+        # magnitudes beyond float64's reach of the closures
+        ("pressure T_k 1e300", lambda: s.dissipation(0.3, 1e300), ["T_k", "1e+30"]),
+        ("shear_stress rate 1e300", lambda: s.shear_stress(0.3, 1e-2, 1e300), ["shear_rate", "1e+30"]),
+        ("steady_shear rate 1e300", lambda: steady_shear("sskt", 0.3, 1e300, material=m), ["shear_rate", "1e+30"]),
+        ("steady_shear ell 1e-300", lambda: steady_shear("sskt", 0.3, 1.0, material=m, correlation_length=1e-300),
+         ["correlation length", "1e-30"]),
+        ("garzo-dufty J at phi 1e-200", lambda: model("sskt", m, J="garzo-dufty").J(1e-200), ["phi", "garzo-dufty"]),
+        ("dense J phi out of range", lambda: s.J(0.7), ["phi", "0.64"]),
+        ("T_k_for_tc_over_tf 1e300", lambda: scales.T_k_for_tc_over_tf(m, 0.3, 1e300), ["tc_over_tf", "T_k", "1e+30"]),
+        ("k_for_tc_over_tf 1e300", lambda: scales.k_for_tc_over_tf(m, 0.3, 1e-2, 1e300), ["tc_over_tf", "k", "N/m"]),
+        ("k_for_tc_over_tf 1e-300", lambda: scales.k_for_tc_over_tf(m, 0.3, 1e-2, 1e-300), ["tc_over_tf", "k", "N/m"]),
+        # the closed-form cooling laws
+        ("haff_theta tau -3", lambda: haff_theta(-3.0), ["tau", ">= 0"]),
+        ("haff_theta tau nan", lambda: haff_theta(np.nan), ["tau", "finite"]),
+        ("sskt_cooling_time theta 0", lambda: sskt_cooling_time(0.0, 0.2, 0.1, 1.0), ["theta", "(0, 1]"]),
+        ("sskt_cooling_time theta 2", lambda: sskt_cooling_time(2.0, 0.2, 0.1, 1.0), ["theta", "(0, 1]"]),
+        ("sskt_cooling_theta tau -1", lambda: sskt_cooling_theta(-1.0, 0.2, 0.1, 1.0), ["tau"]),
+        ("sskt_cooling_theta tau inf", lambda: sskt_cooling_theta(np.inf, 0.2, 0.1, 1.0), ["tau", "finite"]),
+        ("sskt_cooling_theta kappa0 -1", lambda: sskt_cooling_theta(1.0, 0.2, -1.0, 1.0), ["kappa0"]),
+        ("sskt_cooling_theta phi array", lambda: sskt_cooling_theta(1.0, two, 0.1, 1.0), ["phi", "single number"]),
+        ("sskt_cooling_theta phi nan", lambda: sskt_cooling_theta(1.0, np.nan, 0.1, 1.0), ["phi", "finite"]),
+        ("cooling rtol 1e-300", lambda: homogeneous_cooling("sskt", 0.2, 1e-2, tau=[0, 1], material=m, rtol=1e-300),
+         ["rtol"]),
+        ("cooling rtol text", lambda: homogeneous_cooling("sskt", 0.2, 1e-2, tau=[0, 1], material=m, rtol="x"),
+         ["rtol", "number"]),
+        # options of the models, and a callable g0
+        ("model unknown option", lambda: model("sskt", m, foo=1), ["foo", "allowed", "rdf"]),
+        ("classical with H", lambda: model("classical", m, H="exact"), ["H", "classical"]),
+        ("rdf_params a list", lambda: model("sskt", m, rdf_params=[1]), ["rdf_params", "dict"]),
+        ("g0 callable nan", lambda: model("sskt", m, rdf=lambda p: p * np.nan).pressure(0.3, 1.0), ["g0", "finite"]),
+        ("g0 callable negative", lambda: model("sskt", m, rdf=lambda p: 0 * p - 1).pressure(0.3, 1.0), ["g0", "> 0"]),
+        ("contour H unknown", lambda: contour_closed_form(0.5, 0.2, 0.7, 0.5, 0.587, H="foo"), ["H", "paper, exact"]),
+        ("jenkins2007 phi text", lambda: correlation_length("jenkins2007", s, "x"), ["phi", "number"]),
+    ]
+
+
+API_ROWS = _api_rows()
+
+
+@pytest.mark.parametrize("name,call,words", API_ROWS, ids=[r[0] for r in API_ROWS])
+def test_the_python_api_refuses_bad_values_by_name(name, call, words):
+    """A ParameterError (a ValueError) that names the parameter, in one line, with no NumPy warning on the
+    way: not a TypeError, an IndexError, a SciPy root-finder error, an OverflowError or a silent NaN."""
+    from sskt import ParameterError
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError) as info:
+            call()
+    msg = str(info.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w.lower() in msg.lower(), f"{w!r} not in: {msg}"
+
+
+@pytest.mark.parametrize("argv,folder", [
+    ([*COOLING, "--k-values", "1e3,abc"], "c/a/b"),
+    ([*COOLING, "--phi", "0"], "c"),
+    ([*SHEAR_CMD, "--g0-f", "-1"], "s/x"),
+    (["predict", *MAT, "--phi", "1e-200", "--T-k", "0.01", "--J", "garzo-dufty", "--shear-rate", "1"], "p"),
+])
+def test_a_refused_command_leaves_no_output_folder_behind(tmp_path, capsys, argv, folder):
+    """The output folder is made up front (to check it can be written); a command refused after that
+    removes the folders it made while they are empty, and prints only the error (no table before it)."""
+    out = tmp_path / "run"
+    rc, stdout, err = run_main([*argv, "--out", str(out / folder)], capsys)
+    assert_one_line(rc, err, 2, [])
+    assert "sskt: warning" not in err
+    assert stdout == ""
+    assert not out.exists(), sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*"))
+
+
+def test_a_refused_command_keeps_a_folder_that_existed(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    rc, _, err = run_main([*COOLING, "--phi", "0", "--out", str(out / "sub")], capsys)
+    assert rc == 2
+    assert out.is_dir() and not (out / "sub").exists()
+
+
+def test_analyze_of_a_file_that_is_not_a_trajectory_is_one_line_without_a_progress_bar(tmp_path, capsys):
+    bad = tmp_path / "g.dump"
+    bad.write_text("garbage\n")
+    argv = ["analyze", str(bad), "--material", "k=1e3,e=0.9,mu=0,rho=2500", "--out", str(tmp_path / "a")]
+    rc, _, err = run_main(argv, capsys)
+    assert_one_line(rc, err, 2, ["g.dump", "first line"])
+    assert "%|" not in err

@@ -25,10 +25,15 @@ class RunError(RuntimeError):
 
 
 def _fmt(value) -> str:
-    arr = np.asarray(value)
+    arr = np.asarray(value, dtype=np.float64)
     if arr.ndim == 0:
         return f"{float(arr):.6g}"
-    return f"array with values in [{np.nanmin(arr):.6g}, {np.nanmax(arr):.6g}]"
+    bad = ~np.isfinite(arr)
+    if np.any(bad):  # name the first entry that is not a number, not a range that leaves it out
+        idx = np.unravel_index(int(np.flatnonzero(bad)[0]), arr.shape)
+        where = idx[0] if arr.ndim == 1 else idx
+        return f"an array of shape {arr.shape} with {float(arr[idx]):g} at index {where}"
+    return f"array with values in [{arr.min():.6g}, {arr.max():.6g}]"
 
 
 def _scalar(value) -> float | None:
@@ -50,6 +55,14 @@ def _as_array(value) -> np.ndarray:
 
 
 def _as_float_array(name: str, value) -> np.ndarray:
+    # None and booleans convert to float64 silently (None as nan, True as 1): refuse them by name
+    if value is None or isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} must be a number, got {value!r}")
+    if not isinstance(value, (int, float, np.number)):
+        raw = np.asarray(value) if not isinstance(value, np.ndarray) else value
+        if raw.dtype.kind == "b" or (raw.dtype.kind == "O" and any(x is None or isinstance(x, (bool, np.bool_))
+                                                                    for x in raw.flat)):
+            raise ParameterError(f"{name} must be numbers, got {value!r}")
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -59,26 +72,33 @@ def _as_float_array(name: str, value) -> np.ndarray:
     return arr
 
 
-def positive(name: str, value, unit: str = "") -> np.ndarray:
-    """Return ``value`` as float64 after checking ``value > 0`` (finite)."""
+def _one(name: str, arr: np.ndarray) -> float:
+    """The single number of a checked ``arr``; an array of several is refused by name."""
+    if np.ndim(arr) != 0:
+        raise ParameterError(f"{name} must be a single number, got an array of shape {np.shape(arr)}")
+    return float(arr)
+
+
+def positive(name: str, value, unit: str = "", *, scalar: bool = False):
+    """Return ``value`` as float64 after checking ``value > 0`` (finite); a float with ``scalar=True``."""
     x = _scalar(value)
     if x is not None and 0.0 < x < math.inf:
-        return _as_array(value)
+        return x if scalar else _as_array(value)
     arr = _as_float_array(name, value)
     if np.any(arr <= 0.0):
         raise ParameterError(f"{name} = {_fmt(arr)} is out of range: must be > 0{_unit(unit)}")
-    return arr
+    return _one(name, arr) if scalar else arr
 
 
-def non_negative(name: str, value, unit: str = "") -> np.ndarray:
-    """Return ``value`` as float64 after checking ``value >= 0`` (finite)."""
+def non_negative(name: str, value, unit: str = "", *, scalar: bool = False):
+    """Return ``value`` as float64 after checking ``value >= 0`` (finite); a float with ``scalar=True``."""
     x = _scalar(value)
     if x is not None and 0.0 <= x < math.inf:
-        return _as_array(value)
+        return x if scalar else _as_array(value)
     arr = _as_float_array(name, value)
     if np.any(arr < 0.0):
         raise ParameterError(f"{name} = {_fmt(arr)} is out of range: must be >= 0{_unit(unit)}")
-    return arr
+    return _one(name, arr) if scalar else arr
 
 
 def in_range(
@@ -90,16 +110,18 @@ def in_range(
     low_open: bool = True,
     high_open: bool = True,
     unit: str = "",
-) -> np.ndarray:
+    scalar: bool = False,
+):
     """Return ``value`` as float64 after checking it lies in the interval (low, high).
 
     ``low_open``/``high_open`` choose open or closed ends; the message prints the interval in
-    standard notation, e.g. ``e = 1.2 is out of range: must be in (0, 1]``.
+    standard notation, e.g. ``e = 1.2 is out of range: must be in (0, 1]``. With ``scalar=True``
+    the value must be one number, returned as a float.
     """
     x = _scalar(value)
     if (x is not None and math.isfinite(x) and (x > low if low_open else x >= low)
             and (x < high if high_open else x <= high)):
-        return _as_array(value)
+        return x if scalar else _as_array(value)
     arr = _as_float_array(name, value)
     bad_low = arr <= low if low_open else arr < low
     bad_high = arr >= high if high_open else arr > high
@@ -109,12 +131,12 @@ def in_range(
         raise ParameterError(
             f"{name} = {_fmt(arr)} is out of range: must be in {lb}{_num(low)}, {_num(high)}{hb}{_unit(unit)}"
         )
-    return arr
+    return _one(name, arr) if scalar else arr
 
 
-def restitution(value, name: str = "e") -> np.ndarray:
+def restitution(value, name: str = "e", *, scalar: bool = False):
     """Normal coefficient of restitution, 0 < e <= 1."""
-    return in_range(name, value, 0.0, 1.0, low_open=True, high_open=False)
+    return in_range(name, value, 0.0, 1.0, low_open=True, high_open=False, scalar=scalar)
 
 
 def _num(x: float) -> str:
@@ -139,14 +161,14 @@ SI_MIN = 1e-30
 SI_MAX = 1e30
 
 
-def magnitude(name: str, value, unit: str = "") -> np.ndarray:
+def magnitude(name: str, value, unit: str = "", *, scalar: bool = False):
     """Return ``value`` as float64 after checking SI_MIN <= value <= SI_MAX (a dimensional scale)."""
-    return in_range(name, value, SI_MIN, SI_MAX, low_open=False, high_open=False, unit=unit)
+    return in_range(name, value, SI_MIN, SI_MAX, low_open=False, high_open=False, unit=unit, scalar=scalar)
 
 
-def at_most(name: str, value, high: float, unit: str = "", *, low: float = 0.0) -> np.ndarray:
+def at_most(name: str, value, high: float, unit: str = "", *, low: float = 0.0, scalar: bool = False):
     """Return ``value`` as float64 after checking low <= value <= high."""
-    return in_range(name, value, low, high, low_open=False, high_open=False, unit=unit)
+    return in_range(name, value, low, high, low_open=False, high_open=False, unit=unit, scalar=scalar)
 
 
 def all_finite(what: str, values: dict) -> None:
@@ -229,14 +251,36 @@ def writable_folder(path, option: str = "--out") -> Path:
             if not parent.is_dir():
                 raise ParameterError(f"{label}: cannot write output there: {parent} is a file, not a folder")
             break
+    missing = [p for p in (path, *path.parents) if not p.exists()]
     try:
         path.mkdir(parents=True, exist_ok=True)
+        _CREATED.extend(p for p in missing if p not in _CREATED)
         fd, probe = tempfile.mkstemp(prefix=".sskt-write-test-", dir=path)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
         raise ParameterError(f"{label}: cannot write output there: {exc.strerror or exc}") from None
     return path
+
+
+#: Folders :func:`writable_folder` created (they did not exist before), deepest last.
+_CREATED: list[Path] = []
+
+
+def forget_created_folders() -> None:
+    """Keep the folders :func:`writable_folder` created (the command that asked for them succeeded)."""
+    _CREATED.clear()
+
+
+def remove_created_folders() -> None:
+    """Remove the folders :func:`writable_folder` created that are still empty (a command that failed
+    leaves no empty output folder behind); a folder with anything in it is kept."""
+    for path in sorted(_CREATED, key=lambda p: len(p.parts), reverse=True):
+        try:
+            path.rmdir()  # only an empty folder
+        except OSError:
+            pass
+    _CREATED.clear()
 
 
 def os_error_line(exc: OSError) -> str:

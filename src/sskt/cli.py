@@ -15,7 +15,7 @@ import warnings
 import click
 
 from ._signals import exit_code
-from ._validate import ParameterError, RunError, os_error_line
+from ._validate import ParameterError, RunError, forget_created_folders, os_error_line, remove_created_folders
 
 
 class SsktGroup(click.Group):
@@ -63,7 +63,21 @@ def _one_line(exc: BaseException) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``sskt`` with ``argv`` (default: the command line); returns the exit code. The console
-    script's entry point, :func:`sskt._entry.main`, calls it (and makes SIGTERM an interruption)."""
+    script's entry point, :func:`sskt._entry.main`, calls it (and makes SIGTERM an interruption).
+
+    A command that fails leaves no output folder it created and wrote nothing into."""
+    rc = 1
+    try:
+        rc = _main(argv)
+    finally:
+        if rc == 0:
+            forget_created_folders()
+        else:
+            remove_created_folders()
+    return rc
+
+
+def _main(argv: list[str] | None) -> int:
     shown = warnings.showwarning
     warnings.showwarning = _show_warning
     try:

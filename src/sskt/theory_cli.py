@@ -40,7 +40,7 @@ def material_options(f):
             click.option("--d", "d", type=v.FLOAT, required=True, help="particle diameter [m]"),
             click.option("--rho", type=v.FLOAT, required=True, help="particle density [kg/m^3]"),
             click.option("--k", "k", type=v.FLOAT, required=True, help="normal stiffness [N/m]"),
-            click.option("--e", "e", type=v.FLOAT, required=True, help="normal restitution, 0 < e <= 1"),
+            click.option("--e", "e", type=v.FLOAT, required=True, help="normal restitution [-], 0 < e <= 1"),
             click.option("--mu", type=v.FLOAT, default=0.0, show_default=True, help="friction coefficient [-]"),
         ]
     ):
@@ -55,9 +55,11 @@ def model_options(f=None, *, rdf: str = "torquato"):
         return lambda g: model_options(g, rdf=rdf)
     for opt in reversed(
         [
-            click.option("--rdf", default=rdf, show_default=True, type=click.Choice(list(RDFS)), help="g0(phi)"),
-            click.option("--phi-c", type=v.FLOAT, default=None, help="g0 divergence phi_c (torquato, chialvo-sundaresan)"),
-            click.option("--J", "J", default="dense", show_default=True, type=click.Choice(["dense", "garzo-dufty"])),
+            click.option("--rdf", default=rdf, show_default=True, type=click.Choice(list(RDFS)),
+                         help="radial distribution function at contact g0(phi) [-]"),
+            click.option("--phi-c", type=v.FLOAT, default=None, help="g0 divergence phi_c [-] (torquato, chialvo-sundaresan)"),
+            click.option("--J", "J", default="dense", show_default=True, type=click.Choice(["dense", "garzo-dufty"]),
+                         help="viscosity factor J [-]: dense limit or full Garzo-Dufty"),
         ]
     ):
         f = opt(f)
@@ -114,10 +116,12 @@ def format_table(results: dict[str, dict]) -> str:
 def predict(d, rho, k, e, mu, phi, T_k, shear_rate, rdf, phi_c, J, models, as_json, out):
     """Evaluate the closures of the models (--models) at one state (phi, T_k[, shear rate])."""
     material = Material(d=d, rho=rho, k=k, e=e, mu=mu)
-    T_k = float(v.at_most("T_k", T_k, v.SI_MAX, "[m^2/s^2]"))
-    shear_rate = float(v.at_most("shear_rate", shear_rate, v.SI_MAX, "[1/s]"))
+    T_k = v.at_most("T_k", T_k, v.SI_MAX, "[m^2/s^2]", scalar=True)
+    shear_rate = v.at_most("shear_rate", shear_rate, v.SI_MAX, "[1/s]", scalar=True)
     built = build_models(material, model_names(models), rdf, phi_c, J)
+    T_sweep = None
     if out is not None:
+        T_sweep = sweep_temperatures(next(iter(built.values())), phi)  # refused before anything is printed
         v.writable_folder(out)
     results = {n: m.summary(phi, T_k, shear_rate) for n, m in built.items()}
     for n, res in results.items():  # the inputs are in range; a closure that still overflows says so
@@ -131,12 +135,25 @@ def predict(d, rho, k, e, mu, phi, T_k, shear_rate, rdf, phi_c, J, models, as_js
         )
         click.echo(format_table(results))
     if out is not None:
-        write_prediction(Path(out), material, built, phi, T_k, shear_rate, results)
+        write_prediction(Path(out), material, built, phi, T_k, shear_rate, results, T_sweep)
         if not as_json:
             click.echo(f"wrote {out}/predict.csv, predict.json, predict_sweep.csv, predict_sweep.png")
 
 
-def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results) -> None:
+def sweep_temperatures(any_model, phi) -> np.ndarray:
+    """T_k [m^2/s^2] at which t_c/t_f spans 1e-3 .. 1 at this phi (t_c/t_f ∝ T_k^1/2), the sweep of
+    ``predict --out``; a sweep beyond SI_MAX is refused (ParameterError)."""
+    kappa = any_model.tc_over_tf(phi, 1.0)  # t_c/t_f at T_k = 1 m^2/s^2
+    with np.errstate(over="ignore", divide="ignore"):  # checked just below
+        T_sweep = (np.logspace(-3, 0, 121) / kappa) ** 2
+    if not (np.all(np.isfinite(T_sweep)) and T_sweep[-1] <= v.SI_MAX):
+        raise v.ParameterError(
+            f"--out: the sweep t_c/t_f = 1e-3 .. 1 at phi = {phi:g} needs T_k up to {T_sweep[-1]:.3g} m^2/s^2, beyond "
+            f"{v.SI_MAX:g}: with this material no such sweep is representable (leave out --out)")
+    return T_sweep
+
+
+def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results, T_sweep=None) -> None:
     """Write the table (CSV, JSON with parameters) and a sweep over t_c/t_f with its plot."""
     import csv
 
@@ -146,14 +163,9 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results) 
     import matplotlib.pyplot as plt
 
     any_model = next(iter(built.values()))
-    # sweep: T_k such that t_c/t_f spans 1e-3 .. 1 at this phi (t_c/t_f ∝ T_k^1/2), checked before writing
     x_here = any_model.tc_over_tf(phi, T_k)
-    kappa = any_model.tc_over_tf(phi, 1.0)  # t_c/t_f at T_k = 1 m^2/s^2 (also at T_k = 0, where x_here = 0)
-    T_sweep = (np.logspace(-3, 0, 121) / kappa) ** 2
-    if not (np.all(np.isfinite(T_sweep)) and T_sweep[-1] <= v.SI_MAX):
-        raise v.ParameterError(
-            f"--out: the sweep t_c/t_f = 1e-3 .. 1 at phi = {phi:g} needs T_k up to {T_sweep[-1]:.3g} m^2/s^2, beyond "
-            f"{v.SI_MAX:g}: with this material no such sweep is representable (leave out --out)")
+    if T_sweep is None:
+        T_sweep = sweep_temperatures(any_model, phi)
     out.mkdir(parents=True, exist_ok=True)
     params = {"material": material.as_dict(), "phi": phi, "T_k": T_k, "shear_rate": shear_rate}
     params["rdf"] = any_model.rdf_name

@@ -209,7 +209,7 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         step n use the tilt of step n − 1 (docs/guide/lammps.md); sskt's built-in engine writes the offset its
         forces used (0). Needs a sheared box, Δt (``dt``, the log's timestep or the case's) and the frames'
         steps. γ̇ is the rate analysed (from the box tilt or given; with ``profile="fit"`` the box tilt's).
-    progress : show a progress bar (bytes read).
+    progress : show a progress bar (bytes read) when stderr is a terminal.
     """
     from tqdm import tqdm
 
@@ -247,7 +247,8 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     if not trajectory.is_file():
         raise FileNotFoundError(f"trajectory {trajectory} does not exist")
     size = trajectory.stat().st_size
-    bar = tqdm(total=size, unit="B", unit_scale=True, disable=not progress, dynamic_ncols=True,
+    # disable=None: no bar where stderr is not a terminal (a log, a pipe), so an error there stays one line
+    bar = tqdm(total=size, unit="B", unit_scale=True, disable=None if progress else True, dynamic_ncols=True,
                desc=f"analyze {trajectory.name}")
     done = [0]
 

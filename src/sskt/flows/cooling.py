@@ -35,6 +35,7 @@ from ..theory.scales import haff_rate
 from ._common import resolve_model, scalar_phi, times
 
 _METHODS = ("DOP853", "Radau", "LSODA", "RK45", "BDF")
+_RTOL_MIN = 100.0 * float(np.finfo(np.float64).eps)
 
 
 def rescaled_time_rate(model: KineticModel, phi: float, T_k0: float) -> float:
@@ -51,7 +52,7 @@ def rescaled_time_rate(model: KineticModel, phi: float, T_k0: float) -> float:
     >>> round(rescaled_time_rate(kt, 0.2, 2e-2), 5)
     4.46566
     """
-    T_k0 = float(v.non_negative("T_k0", T_k0, "[m^2/s^2]"))
+    T_k0 = v.non_negative("T_k0", T_k0, "[m^2/s^2]", scalar=True)
     return float(haff_rate(model.material, phi, T_k0, g0=model.g0(phi)))
 
 
@@ -81,8 +82,20 @@ def haff_theta(tau):
     >>> float(haff_theta(2.0))
     0.25
     """
-    tau = np.asarray(tau, dtype=np.float64)
-    return v.scalar_or_array(1.0 / (1.0 + 0.5 * tau) ** 2)
+    tau = v.non_negative("tau", tau, "[-]")
+    return v.scalar_or_array((1.0 / (1.0 + 0.5 * tau)) ** 2)  # the square of the ratio: no overflow at large tau
+
+
+#: Largest τ [-] :func:`sskt_cooling_theta` inverts: Haff's θ there, (1 + τ/2)^{-2} = 1e-300, is
+#: still a normal float64 (the softer models' θ is larger).
+_TAU_CLOSED_MAX = 2.0 * (1e150 - 1.0)
+
+
+def _cooling_constants(phi, kappa0, H) -> tuple[float, float, float]:
+    """φ in [0, 1), κ0 >= 0 and H >= 0 of the closed-form cooling ODE, checked, as floats."""
+    return (v.in_range("phi", phi, 0.0, 1.0, low_open=False, unit="[-]", scalar=True),
+            v.at_most("kappa0", kappa0, v.SI_MAX, "[-]", scalar=True),
+            v.at_most("H", H, v.SI_MAX, "[-]", scalar=True))
 
 
 def sskt_cooling_time(theta, phi, kappa0, H):
@@ -114,7 +127,8 @@ def sskt_cooling_time(theta, phi, kappa0, H):
     >>> round(float(sskt_cooling_time(0.25, 0.2, 0.0, 1.0)), 12)   # Haff: tau = 2
     2.0
     """
-    theta = np.asarray(theta, dtype=np.float64)
+    theta = v.in_range("theta", theta, 0.0, 1.0, high_open=False, unit="[-] (T_k/T_k0)")
+    phi, kappa0, H = _cooling_constants(phi, kappa0, H)
     a, b = 0.5 * H * kappa0, (1.0 - phi) * kappa0
     s = np.sqrt(theta)
     return v.scalar_or_array(2.0 * (1.0 / s - 1.0) - (a + b) * np.log(theta) + 2.0 * a * b * (1.0 - s))
@@ -123,13 +137,17 @@ def sskt_cooling_time(theta, phi, kappa0, H):
 def sskt_cooling_theta(tau, phi, kappa0, H):
     """θ(τ) of the dimensionless SSKT cooling ODE, by inverting :func:`sskt_cooling_time` [-].
 
+    τ [-] (float or array, 0 <= τ <= 2e150), φ [-], κ0 [-] and H [-] as in :func:`sskt_cooling_time`.
+
     Examples
     --------
     >>> round(float(sskt_cooling_theta(2.0, 0.2, 0.0, 1.0)), 12)
     0.25
     """
+    tau = v.at_most("tau", tau, _TAU_CLOSED_MAX, "[-]")
+    phi, kappa0, H = _cooling_constants(phi, kappa0, H)
     scalar = np.ndim(tau) == 0
-    tau = np.atleast_1d(np.asarray(tau, dtype=np.float64))
+    tau = np.atleast_1d(tau)
     out = np.empty_like(tau)
     for i, ti in enumerate(tau):
         if ti == 0.0:
@@ -231,8 +249,8 @@ def homogeneous_cooling(
         Needed when ``model`` is a name.
     method : str
         :func:`scipy.integrate.solve_ivp` method (default DOP853; Radau, LSODA, BDF, RK45).
-    rtol : float
-        Relative tolerance on u = θ^{-1/2} (default 1e-12).
+    rtol : float [-]
+        Relative tolerance on u = θ^{-1/2}, in [2.2e-14, 0.01) (default 1e-12).
     **model_kwargs
         With a name: ``rdf`` (default ``"carnahan-starling"``, the paper's choice for cooling),
         ``rdf_params``, ``J``, ``H``, ...
@@ -261,11 +279,11 @@ def homogeneous_cooling(
     phi = scalar_phi(model, phi)
     # a dimensional scale like every other: above SI_MAX the elastic temperature, ∝ T_k^{3/2}, overflows;
     # below SI_MIN the floor of cooling_tau_limit, θ^{3/2} T_k0 ≥ 1e-290, leaves no room to cool
-    T_k0 = float(v.magnitude("T_k0", T_k0, "[m^2/s^2]"))
+    T_k0 = v.magnitude("T_k0", T_k0, "[m^2/s^2]", scalar=True)
     if method not in _METHODS:
         raise v.ParameterError(f"method = {method!r} is unknown: choose one of {', '.join(_METHODS)}")
-    if not (0.0 < rtol < 1e-2):
-        raise v.ParameterError(f"rtol = {rtol!r} is out of range: must be in (0, 0.01)")
+    # below 100 machine epsilons scipy raises rtol itself, with a warning
+    rtol = v.in_range("rtol", rtol, _RTOL_MIN, 1e-2, low_open=False, scalar=True)
     rate = rescaled_time_rate(model, phi, T_k0)
     if (t is None) == (tau is None):
         raise v.ParameterError("give exactly one of t [s] and tau [-]")

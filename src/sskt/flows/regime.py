@@ -58,7 +58,7 @@ def phi_c_default(mu: float) -> float:
     >>> phi_c_default(0.5), phi_c_default(2.0)
     (0.587, 0.58)
     """
-    mu = float(v.non_negative("mu", mu))
+    mu = v.non_negative("mu", mu, scalar=True)
     keys = sorted(PHI_C_DEFAULTS)
     return float(np.interp(mu, keys, [PHI_C_DEFAULTS[k] for k in keys]))
 
@@ -91,7 +91,9 @@ def contour_closed_form(phi, level, e, mu, phi_c, H: str = "paper"):
     >>> round(float(contour_closed_form(0.5, 0.2, 0.7, 0.5, 0.587)), 1)
     20438.3
     """
-    level = float(v.positive("level", level))
+    level = v.positive("level", level, scalar=True)
+    if H not in ("paper", "exact"):
+        raise v.ParameterError(f"H = {H!r} is unknown: choose one of paper, exact")
     mat = Material(d=1.0, rho=1.0, k=1.0, e=e, mu=mu)
     Hval = mat.H if H == "paper" else mat.H_exact
     g0 = np.asarray(rdf_module.chialvo_sundaresan(phi, phi_c), dtype=float)
@@ -207,9 +209,9 @@ def regime_map(
     >>> r.phi_c, r.max_rel_diff() < 1e-10
     (0.587, True)
     """
-    mu = float(v.non_negative("mu", mu))
-    e = float(v.restitution(e))
-    phi_c = phi_c_default(mu) if phi_c is None else float(v.in_range("phi_c", phi_c, 0.0, 1.0))
+    mu = v.non_negative("mu", mu, scalar=True)
+    e = v.restitution(e, scalar=True)
+    phi_c = phi_c_default(mu) if phi_c is None else v.in_range("phi_c", phi_c, 0.0, 1.0, scalar=True)
     if H not in ("paper", "exact"):
         raise v.ParameterError(f"H = {H!r} is unknown: choose one of paper, exact")
     phi = np.atleast_1d(np.asarray(v.in_range("phi", phi, 0.0, phi_c, unit=f"[-] (0 < phi < phi_c = {phi_c:g})"), dtype=float))

@@ -60,7 +60,7 @@ def ell_paper(model: KineticModel, phi, g0_f: float | None = None):
                 f"({model.rdf_name}) does not define: give g0_f, or choose another correlation_length "
                 f"({', '.join(k for k in CORRELATION_LENGTHS if k != 'paper')} or a number)") from None
     else:
-        g0_f = float(v.positive("g0_f", g0_f))
+        g0_f = v.positive("g0_f", g0_f, scalar=True)
     return np.maximum(2.0 * (1.0 - e) / 15.0 * (g0 - g0_f) + 1.0, 1.0)
 
 
@@ -95,8 +95,8 @@ def ell_jenkins2007(model: KineticModel, phi, g0_f=None):
     1.248
     """
     e = model.material.e
+    g0 = np.asarray(model.g0(phi), dtype=float)  # validates phi
     phi = np.asarray(phi, dtype=float)
-    g0 = np.asarray(model.g0(phi), dtype=float)
     core = 0.5 * np.cbrt(15.0 * (1.0 - e * e) * phi**2 / c.J_dense(e)) * (phi * g0) ** (2.0 / 9.0)
     return np.maximum(core, 1.0)
 
@@ -137,9 +137,16 @@ def correlation_length(spec, model: KineticModel, phi, g0_f: float | None = None
     elif callable(spec):
         ell = spec(np.asarray(phi, dtype=float))
     else:
-        ell = np.broadcast_to(np.asarray(spec, dtype=float), np.shape(phi))
-    ell = np.asarray(v.positive("correlation length", ell), dtype=float)
-    return np.broadcast_to(ell, np.shape(phi)).copy() if np.shape(ell) != np.shape(phi) else ell
+        ell = spec
+    # ℓ = L/d, a number of diameters: bounded like a dimensional scale, so that T* ∝ ℓ stays representable
+    ell = np.asarray(v.magnitude("correlation length", ell, "[-] (L/d)"), dtype=float)
+    if np.shape(ell) != np.shape(phi):
+        try:
+            return np.broadcast_to(ell, np.shape(phi)).copy()
+        except ValueError:
+            raise v.ParameterError(f"correlation length has shape {np.shape(ell)}, phi has shape {np.shape(phi)}: "
+                                   "give one number, or one value per phi") from None
+    return ell
 
 
 _correlation_length = correlation_length  # steady_shear's argument shadows the name
@@ -249,9 +256,9 @@ def steady_shear(
         model's (``rdf="torquato", rdf_params={"phi_c": 0.64}`` by default with a name).
     phi : float or array [-]
     shear_rate : float [1/s]
-        γ̇ > 0.
+        γ̇, in [1e-30, 1e30].
     correlation_length : str, float or callable
-        ℓ = L/d: ``"paper"`` (default), ``"one"``, ``"jenkins2007"``, a number, or ℓ(φ).
+        ℓ = L/d [-]: ``"paper"`` (default), ``"one"``, ``"jenkins2007"``, a number, or ℓ(φ); in [1e-30, 1e30].
     T_k : float or array [m^2/s^2], optional
         Evaluate at this (e.g. DEM-measured) kinetic temperature instead of solving the
         balance; the residual of the balance is reported.
@@ -281,7 +288,7 @@ def steady_shear(
     """
     model = resolve_model(model, material, "torquato", **model_kwargs)
     mat = model.material
-    rate = float(v.positive("shear_rate", shear_rate, "[1/s]"))
+    rate = v.magnitude("shear_rate", shear_rate, "[1/s]", scalar=True)
     phi_arr = np.asarray(v._as_float_array("phi", phi), dtype=float)
     g0 = np.asarray(model.g0(phi_arr), dtype=float)  # validates φ
     J = np.asarray(model.J(phi_arr), dtype=float)
@@ -305,9 +312,13 @@ def steady_shear(
             raise RuntimeError("steady shear balance did not converge")
         given = False
     else:
-        Tk = np.asarray(v.positive("T_k", T_k, "[m^2/s^2]"), dtype=float)
+        Tk = np.asarray(v.magnitude("T_k", T_k, "[m^2/s^2]"), dtype=float)
         # one shape for every column: an array of T_k at one φ, or one T_k at an array of φ
-        phi_arr, Tk, g0, J, ell = (np.array(a) for a in np.broadcast_arrays(phi_arr, Tk, g0, J, ell))
+        try:
+            phi_arr, Tk, g0, J, ell = (np.array(a) for a in np.broadcast_arrays(phi_arr, Tk, g0, J, ell))
+        except ValueError:
+            raise v.ParameterError(f"phi (shape {phi_arr.shape}) and T_k (shape {Tk.shape}) cannot be broadcast to one "
+                                   "shape: give arrays of the same shape, or one of them a number") from None
         given = True
     res = _checked_balance(model, phi_arr, Tk, ell, rate)
     p = np.asarray(model.pressure(phi_arr, Tk), dtype=float)

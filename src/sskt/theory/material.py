@@ -52,11 +52,11 @@ class Material:
 
     def __post_init__(self) -> None:
         # every scale within [SI_MIN, SI_MAX]: masses, contact times and stresses stay representable
-        object.__setattr__(self, "d", float(v.magnitude("d", self.d, "[m]")))
-        object.__setattr__(self, "rho", float(v.magnitude("rho", self.rho, "[kg/m^3]")))
-        object.__setattr__(self, "k", float(v.magnitude("k", self.k, "[N/m]")))
-        object.__setattr__(self, "e", float(v.restitution(self.e)))
-        object.__setattr__(self, "mu", float(v.at_most("mu", self.mu, v.SI_MAX)))
+        object.__setattr__(self, "d", v.magnitude("d", self.d, "[m]", scalar=True))
+        object.__setattr__(self, "rho", v.magnitude("rho", self.rho, "[kg/m^3]", scalar=True))
+        object.__setattr__(self, "k", v.magnitude("k", self.k, "[N/m]", scalar=True))
+        object.__setattr__(self, "e", v.restitution(self.e, scalar=True))
+        object.__setattr__(self, "mu", v.at_most("mu", self.mu, v.SI_MAX, scalar=True))
         object.__setattr__(self, "_ln_e", math.log(self.e))
 
     # ------------------------------------------------------------------ masses
@@ -127,16 +127,16 @@ class Material:
 
     def k_star(self, shear_rate: float) -> float:
         """Reduced stiffness k* = k/(ρ d³ γ̇²) [-] at shear rate γ̇ [1/s]."""
-        g = float(v.positive("shear_rate", shear_rate, "[1/s]"))
+        g = v.magnitude("shear_rate", shear_rate, "[1/s]", scalar=True)
         return scales.reduced_stiffness(self.k, self.rho, self.d, g)
 
     @classmethod
     def from_k_star(cls, d: float, rho: float, k_star: float, shear_rate: float, e: float, mu: float = 0.0) -> "Material":
         """Material with k = k* ρ d³ γ̇² [N/m], for reduced shear-flow parameters."""
-        ks = float(v.magnitude("k_star", k_star))
-        g = float(v.magnitude("shear_rate", shear_rate, "[1/s]"))
-        d = float(v.magnitude("d", d, "[m]"))
-        rho = float(v.magnitude("rho", rho, "[kg/m^3]"))
+        ks = v.magnitude("k_star", k_star, scalar=True)
+        g = v.magnitude("shear_rate", shear_rate, "[1/s]", scalar=True)
+        d = v.magnitude("d", d, "[m]", scalar=True)
+        rho = v.magnitude("rho", rho, "[kg/m^3]", scalar=True)
         k = scales.stiffness_from_reduced(ks, rho, d, g)  # each factor within [SI_MIN, SI_MAX]: no overflow
         if not v.SI_MIN <= k <= v.SI_MAX:
             raise v.ParameterError(f"k_star = {ks:g} at d = {d:g} m, rho = {rho:g} kg/m^3, shear_rate = {g:g} 1/s gives "

@@ -8,9 +8,9 @@
   LSD contact time, and the elastic temperature T_e = H t_c f_KT T_k (Table 1).
 
 Every method broadcasts over arrays of φ [-], T_k [m^2/s^2] (and shear rate [1/s]) and checks its
-inputs once (φ inside the g0's range, T_k ≥ 0, finite values). ``t_c/t_f`` always means the LSD
-contact time of the material times the paper's f_KT (conventions §3), whatever the model, so
-that all models are compared at the same state.
+inputs once (φ inside the g0's range, 0 ≤ T_k ≤ 1e30, |shear rate| ≤ 1e30, finite values).
+``t_c/t_f`` always means the LSD contact time of the material times the paper's f_KT (conventions §3),
+whatever the model, so that all models are compared at the same state.
 
 Options the paper implies but does not print (each off by default):
 
@@ -24,6 +24,7 @@ Options the paper implies but does not print (each off by default):
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 from typing import Callable
 
@@ -63,6 +64,8 @@ class KineticModel:
             raise v.ParameterError(f"J = {J!r} is unknown: choose one of {', '.join(_J_FORMS)}")
         self.material = material
         self.rdf_name = rdf if isinstance(rdf, str) else getattr(rdf, "__name__", "custom")
+        if rdf_params is not None and not isinstance(rdf_params, dict):
+            raise v.ParameterError(f"rdf_params must be a dict of the g0's parameters, got {type(rdf_params).__name__}")
         self.rdf_params = dict(rdf_params or {})
         self._g0: Callable = rdf_module.get(rdf, **self.rdf_params)
         self.J_form = J
@@ -72,11 +75,27 @@ class KineticModel:
 
     # ------------------------------------------------------------------ input handling
     def _state(self, phi, T_k):
-        phi = np.asarray(phi, dtype=np.float64)
-        g0 = np.asarray(self._g0(phi), dtype=np.float64)  # validates phi against the g0's range
-        T_k = v.non_negative("T_k", T_k, "[m^2/s^2]")
-        phi, g0, T_k = np.broadcast_arrays(phi, g0, T_k)
+        phi = v._as_float_array("phi", phi)
+        g0 = self._g0_checked(phi)  # validates phi against the g0's range
+        # a dimensional scale bounded like every other: up to SI_MAX the closures (∝ T_k^{3/2} at most) stay finite
+        T_k = v.at_most("T_k", T_k, v.SI_MAX, "[m^2/s^2]")
+        try:
+            phi, g0, T_k = np.broadcast_arrays(phi, g0, T_k)
+        except ValueError:
+            raise v.ParameterError(f"phi (shape {np.shape(phi)}) and T_k (shape {np.shape(T_k)}) cannot be "
+                                   "broadcast to one shape: give arrays of the same shape, or one of them a number") from None
         return phi, g0, T_k
+
+    def _g0_checked(self, phi) -> np.ndarray:
+        """g0(φ) as float64; a callable g0 that returns anything but finite positive numbers is refused."""
+        g0 = np.asarray(self._g0(phi), dtype=np.float64)
+        if not np.all(np.isfinite(g0) & (g0 > 0.0)):
+            bad = ~(np.isfinite(g0) & (g0 > 0.0))
+            k = int(np.flatnonzero(bad)[0])
+            at = float(np.broadcast_to(phi, g0.shape).flat[k]) if g0.ndim else float(phi)
+            raise v.ParameterError(f"g0 ({self.rdf_name}) = {float(g0.flat[k]):g} at phi = {at:g}: "
+                                   "a radial distribution function must be finite and > 0")
+        return g0
 
     @staticmethod
     def _out(x):
@@ -84,16 +103,28 @@ class KineticModel:
 
     # ------------------------------------------------------------------ building blocks
     def g0(self, phi):
-        """Radial distribution function at contact g0(φ) [-] of this model."""
-        return self._out(np.asarray(self._g0(phi), dtype=np.float64))
+        """Radial distribution function at contact g0(φ) [-] of this model; φ [-]."""
+        return self._out(self._g0_checked(phi))
 
     def J(self, phi):
-        """Viscosity factor J [-]: J∞(e), or Garzó–Dufty J(e, φ g0) when ``J="garzo-dufty"``."""
+        """Viscosity factor J [-] at φ [-]: J∞(e), or Garzó–Dufty J(e, φ g0) when ``J="garzo-dufty"``.
+
+        φ is checked against the g0's range with either form. The Garzó–Dufty J grows as 1/(φ g0)²
+        in the dilute limit; where that exceeds float64 (φ ≲ 1e-154) it is refused.
+        """
         e = self.material.e
+        g0 = self._g0_checked(phi)  # validates phi, as every other closure does
         if self.J_form == "dense":
-            return self._out(np.broadcast_to(c.J_dense(e), np.shape(phi)).astype(np.float64))
+            return self._out(np.broadcast_to(c.J_dense(e), np.shape(g0)).astype(np.float64))
         phi = np.asarray(phi, dtype=np.float64)
-        return self._out(c.J_garzo_dufty(e, phi * np.asarray(self._g0(phi))))
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            J = np.asarray(c.J_garzo_dufty(e, phi * g0), dtype=np.float64)
+        if not np.all(np.isfinite(J)):
+            k = int(np.flatnonzero(~np.isfinite(J))[0])
+            at = float(np.broadcast_to(phi, J.shape).flat[k])
+            raise v.ParameterError(f"phi = {at:g}: the Garzo-Dufty J, which grows as 1/(phi g0)^2 as phi -> 0, "
+                                   "is not representable in float64 there; choose a larger phi or J = 'dense'")
+        return self._out(J)
 
     def collision_frequency_kt(self, phi, T_k):
         """Hard-sphere collision frequency f_KT = (12/d) φ g0 √(T_k/π) [1/s] (paper's convention)."""
@@ -174,7 +205,7 @@ class KineticModel:
     def shear_stress(self, phi, T_k, shear_rate):
         """Shear stress τ = (8/5) ρ d φ² g0 J √(T_k/π) γ̇ × f/f_KT [Pa] (Table 1); γ̇ in [1/s]."""
         phi, g0, T_k = self._state(phi, T_k)
-        rate = v._as_float_array("shear_rate", shear_rate)
+        rate = v.at_most("shear_rate", shear_rate, v.SI_MAX, "[1/s]", low=-v.SI_MAX)
         m = self.material
         if self.J_form == "dense":
             tau = c.shear_stress(m.d, m.rho, phi, g0, self.J(phi), T_k, rate)
@@ -193,8 +224,11 @@ class KineticModel:
         return self._out(c.binary_fraction(np.asarray(self.tc_over_tf(phi, T_k))))
 
     def summary(self, phi, T_k, shear_rate=0.0) -> dict:
-        """Every closure at one state, as a dict of floats (SI); the CLI's ``predict`` table."""
-        phi_f, T_f = float(phi), float(T_k)
+        """Every closure at one state φ [-], T_k [m^2/s^2], γ̇ [1/s], as a dict of floats (SI); the CLI's
+        ``predict`` table. Each argument must be one number (the closures themselves take arrays)."""
+        phi_f = v._one("phi", v._as_float_array("phi", phi))
+        T_f = v.at_most("T_k", T_k, v.SI_MAX, "[m^2/s^2]", scalar=True)
+        shear_rate = v.at_most("shear_rate", shear_rate, v.SI_MAX, "[1/s]", low=-v.SI_MAX, scalar=True)
         T_e = self.elastic_temperature(phi_f, T_f)
         return {
             "g0": self.g0(phi_f),
@@ -364,7 +398,7 @@ class SSKT(KineticModel):
         """K = (12/d) φ g0 √π (k/m_eff − η_n²/(4m_eff²))^{-1/2} [s/m], so t_c/t_f = K T_k^{1/2} (Table 1)."""
         m = self.material
         phi = np.asarray(phi, dtype=np.float64)
-        g0 = np.asarray(self._g0(phi))
+        g0 = self._g0_checked(phi)
         return self._out((12.0 / m.d) * phi * g0 * m.contact_time / np.sqrt(np.pi))
 
     def _ratio(self, phi, g0, T_k):
@@ -444,4 +478,8 @@ def model(name: str, material: Material, **kwargs) -> KineticModel:
     clash = set(kwargs) & set(info.fixed)
     if clash:
         raise v.ParameterError(f"model {key!r} fixes {', '.join(sorted(clash))}; use 'sskt' to choose them")
+    allowed = [p for p in inspect.signature(info.factory).parameters if p != "material" and p not in info.fixed]
+    unknown = sorted(set(kwargs) - set(allowed))
+    if unknown:
+        raise v.ParameterError(f"model {key!r} has no option {', '.join(unknown)} (allowed: {', '.join(allowed)})")
     return info.factory(material, **info.fixed, **kwargs)

@@ -93,8 +93,8 @@ def torquato(phi, phi_f: float = PHI_FREEZE, phi_c: float = PHI_RCP):
     .. [1] S. Torquato, "Nearest-neighbor statistics for packings of hard spheres and disks",
        Phys. Rev. E 51, 3170 (1995).
     """
-    phi_c = float(v.in_range("phi_c", phi_c, 0.0, 1.0))
-    phi_f = float(v.in_range("phi_f", phi_f, 0.0, phi_c, unit="(must be below phi_c)"))
+    phi_c = v.in_range("phi_c", phi_c, 0.0, 1.0, scalar=True)
+    phi_f = v.in_range("phi_f", phi_f, 0.0, phi_c, unit="(must be below phi_c)", scalar=True)
     p = _phi(phi, phi_c, f"Torquato: 0 < phi < phi_c = {phi_c:g}")
     dense = _cs(phi_f) * (phi_c - phi_f) / (phi_c - np.maximum(p, phi_f))
     return v.scalar_or_array(np.where(p <= phi_f, _cs(p), dense))
@@ -123,7 +123,7 @@ def chialvo_sundaresan(phi, phi_c: float = 0.634):
     .. [1] S. Chialvo, S. Sundaresan, "A modified kinetic theory for frictional granular flows in
        dense and dilute regimes", Phys. Fluids 25, 070603 (2013).
     """
-    phi_c = float(v.in_range("phi_c", phi_c, 0.0, 1.0))
+    phi_c = v.in_range("phi_c", phi_c, 0.0, 1.0, scalar=True)
     p = _phi(phi, phi_c, f"Chialvo-Sundaresan: 0 < phi < phi_c = {phi_c:g}")
     return v.scalar_or_array(_cs(p) + 0.58 * p**2 / (phi_c - p) ** 1.5)
 
@@ -155,7 +155,7 @@ def lun_savage(phi, phi_max: float = PHI_RCP):
     .. [1] C. K. K. Lun, S. B. Savage, "The effects of an impact velocity dependent coefficient
        of restitution on stresses developed by sheared granular materials", Acta Mech. 63, 15 (1986).
     """
-    phi_max = float(v.in_range("phi_max", phi_max, 0.0, 1.0))
+    phi_max = v.in_range("phi_max", phi_max, 0.0, 1.0, scalar=True)
     p = _phi(phi, phi_max, f"Lun-Savage: 0 < phi < phi_max = {phi_max:g}")
     return v.scalar_or_array((1.0 - p / phi_max) ** (-2.5 * phi_max))
 
@@ -183,7 +183,7 @@ def ma_ahmadi(phi, phi_max: float = 0.64356):
     .. [1] D. Ma, G. Ahmadi, "An equation of state for dense rigid sphere gases",
        J. Chem. Phys. 84, 3449 (1986).
     """
-    phi_max = float(v.in_range("phi_max", phi_max, 0.0, 1.0))
+    phi_max = v.in_range("phi_max", phi_max, 0.0, 1.0, scalar=True)
     p = _phi(phi, phi_max, f"Ma-Ahmadi: 0 < phi < phi_max = {phi_max:g}")
     num = 1.0 + 2.5 * p + 4.5904 * p**2 + 4.515439 * p**3
     return v.scalar_or_array(num / (1.0 - (p / phi_max) ** 3) ** 0.67802)
@@ -216,7 +216,7 @@ def sinclair_jackson(phi, phi_max: float = PHI_RCP):
     .. [1] J. L. Sinclair, R. Jackson, "Gas-particle flow in a vertical pipe with particle-particle
        interactions", AIChE J. 35, 1473 (1989).
     """
-    phi_max = float(v.in_range("phi_max", phi_max, 0.0, 1.0))
+    phi_max = v.in_range("phi_max", phi_max, 0.0, 1.0, scalar=True)
     p = _phi(phi, phi_max, f"Sinclair-Jackson: 0 < phi < phi_max = {phi_max:g}")
     return v.scalar_or_array(1.0 / (1.0 - (p / phi_max) ** (1.0 / 3.0)))
 

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .. import _validate as v
 from .closures import collision_frequency_kt
 
@@ -29,8 +31,8 @@ def _g0_cs(phi: float) -> float:
 
 def _state(phi, g0) -> tuple[float, float]:
     """φ in (0, 1) and g0 > 0 (Carnahan–Starling at φ when None), checked, as floats."""
-    phi = float(v.in_range("phi", phi, 0.0, 1.0, unit="[-]"))
-    return phi, (_g0_cs(phi) if g0 is None else float(v.positive("g0", g0, "[-]")))
+    phi = v.in_range("phi", phi, 0.0, 1.0, unit="[-]", scalar=True)
+    return phi, (_g0_cs(phi) if g0 is None else v.positive("g0", g0, "[-]", scalar=True))
 
 
 def tc_over_tf(material, phi: float, T_k: float, g0: float | None = None) -> float:
@@ -57,7 +59,7 @@ def tc_over_tf(material, phi: float, T_k: float, g0: float | None = None) -> flo
     0.05
     """
     phi, g0 = _state(phi, g0)
-    T_k = float(v.non_negative("T_k", T_k, "[m^2/s^2]"))
+    T_k = v.non_negative("T_k", T_k, "[m^2/s^2]", scalar=True)
     return material.contact_time * 12.0 / material.d * phi * g0 * math.sqrt(T_k / math.pi)
 
 
@@ -75,8 +77,14 @@ def T_k_for_tc_over_tf(material, phi: float, tc_over_tf: float, g0: float | None
     0.015277
     """
     phi, g0 = _state(phi, g0)
-    tc_over_tf = float(v.positive("tc_over_tf", tc_over_tf, "[-]"))
-    return math.pi * (tc_over_tf / (material.contact_time * 12.0 / material.d * phi * g0)) ** 2
+    tc_over_tf = v.positive("tc_over_tf", tc_over_tf, "[-]", scalar=True)
+    ratio = tc_over_tf / (material.contact_time * 12.0 / material.d * phi * g0)
+    T_k = math.pi * ratio * ratio  # a product, not **2: a Python float's ** raises OverflowError past 1e154
+    if not v.SI_MIN <= T_k <= v.SI_MAX:
+        raise v.ParameterError(f"tc_over_tf = {tc_over_tf:g} at phi = {phi:g} (t_c = {material.contact_time:.4g} s, "
+                               f"d = {material.d:g} m) needs T_k = {T_k:.4g} m^2/s^2: must be in "
+                               f"[{v.SI_MIN:g}, {v.SI_MAX:g}] m^2/s^2")
+    return T_k
 
 
 def k_for_tc_over_tf(material, phi: float, T_k: float, tc_over_tf: float, g0: float | None = None) -> float:
@@ -106,10 +114,15 @@ def k_for_tc_over_tf(material, phi: float, T_k: float, tc_over_tf: float, g0: fl
     0.1
     """
     phi, g0 = _state(phi, g0)
-    T_k = float(v.positive("T_k", T_k, "[m^2/s^2]"))
-    tc_over_tf = float(v.positive("tc_over_tf", tc_over_tf, "[-]"))
+    T_k = v.positive("T_k", T_k, "[m^2/s^2]", scalar=True)
+    tc_over_tf = v.positive("tc_over_tf", tc_over_tf, "[-]", scalar=True)
     t_c = tc_over_tf / float(collision_frequency_kt(material.d, phi, g0, T_k))
-    return material.m_eff * (math.pi**2 + math.log(material.e) ** 2) / t_c**2
+    with np.errstate(over="ignore", divide="ignore"):  # checked below: k outside [SI_MIN, SI_MAX] is refused
+        k = float(np.float64(material.m_eff) * (math.pi**2 + math.log(material.e) ** 2) / np.float64(t_c) ** 2)
+    if not v.SI_MIN <= k <= v.SI_MAX:
+        raise v.ParameterError(f"tc_over_tf = {tc_over_tf:g} at phi = {phi:g}, T_k = {T_k:g} m^2/s^2 needs "
+                               f"k = {k:.4g} N/m: a Material's k must be in [{v.SI_MIN:g}, {v.SI_MAX:g}] N/m")
+    return k
 
 
 def haff_rate(material, phi: float, T_k0: float, g0: float | None = None) -> float:
@@ -137,7 +150,7 @@ def haff_rate(material, phi: float, T_k0: float, g0: float | None = None) -> flo
     4.46566
     """
     phi, g0 = _state(phi, g0)
-    T_k0 = float(v.positive("T_k0", T_k0, "[m^2/s^2]"))
+    T_k0 = v.positive("T_k0", T_k0, "[m^2/s^2]", scalar=True)
     return (8.0 / material.d) * (1.0 - material.e**2) * phi * g0 * math.sqrt(T_k0 / math.pi)
 
 
