@@ -133,3 +133,25 @@ def test_the_skin_notes_of_a_run_point_to_a_section_the_docs_have():
     for hint in (skin_hint(1000, 200, 0.1), skin_hint(10000, 10, 0.5)):
         m = re.search(r"see '([^']+)' in the DEM guide, docs/guide/dem\.md", hint)
         assert m and f"\n## {m.group(1)}\n" in dem, hint
+
+
+def test_every_command_has_its_whole_first_sentence_as_its_short_help():
+    """`sskt --help` lists each command by the first sentence of its help; an abbreviation's full stop
+    ("Fig. 7") must not end that sentence early (it left "(paper Fig." with an open parenthesis)."""
+    import click
+
+    from sskt.cli import _register, cli
+
+    _register()
+    bad = []
+
+    def walk(group, prefix):
+        for name, cmd in group.commands.items():
+            short = cmd.get_short_help_str(limit=10**6)
+            if short.count("(") != short.count(")") or re.search(r"\b(Figs?|Eqs?|Sec)\.$", short):
+                bad.append(f"sskt {prefix}{name}: {short!r}")
+            if isinstance(cmd, click.Group):
+                walk(cmd, f"{prefix}{name} ")
+
+    walk(cli, "")
+    assert not bad, "short helps cut at an abbreviation:\n" + "\n".join(bad)

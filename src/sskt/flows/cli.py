@@ -129,7 +129,7 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
 
 
 # ---------------------------------------------------------------------------- sskt cooling
-@click.command()
+@click.command(short_help="Homogeneous cooling T_k(t) of several models (paper Figs. 8-9).")
 @config_option
 @material_options
 @click.option("--phi", type=v.FLOAT, default=0.2, show_default=True, help="solid volume fraction [-]")
@@ -206,7 +206,7 @@ def cooling(d, rho, k, e, mu, phi, T_k0, model_names, k_values, tau_max, n_point
 
 
 # ---------------------------------------------------------------------------- sskt shear
-@click.command()
+@click.command(short_help="Steady simple shear (paper Table 2, Fig. 7): T*, p*, tau* vs phi.")
 @config_option
 @click.option("--e", "e", type=v.FLOAT, default=TABLE2_E, show_default=True, help="normal restitution, 0 < e < 1")
 @click.option("--d", "d", type=v.FLOAT, default=1.0, show_default=True, help="particle diameter [m]")
@@ -281,7 +281,7 @@ def shear(e, d, rho, shear_rate, k_star, phi_point, phi_min, phi_max, n_phi, mod
 
 
 # ---------------------------------------------------------------------------- sskt regime-map
-@click.command("regime-map")
+@click.command("regime-map", short_help="Regime maps T_e/T_k on (k*, phi) for frictional spheres (paper Fig. 6).")
 @config_option
 @click.option("--mu", "mu_list", default="0.1,0.5,1.0", show_default=True, help="friction coefficients, one panel each")
 @click.option("--e", "e", type=v.FLOAT, default=0.7, show_default=True, help="particle normal restitution (in H, t_c, J)")
