@@ -468,6 +468,19 @@ def test_config_files_are_typed_strictly(tmp_path, capsys, cmd, config, words):
     assert_one_line(rc, err, 2, words)
 
 
+
+def test_an_unknown_config_key_is_answered_with_the_keys_as_the_options_spell_them(tmp_path, capsys):
+    """The allowed keys are listed as a config file writes them (``T_k0``, ``J``, as the docs say:
+    the option's name without ``--``, ``_`` for ``-``), not folded to lower case."""
+    f = tmp_path / "config.toml"
+    f.write_text(tomli_w.dumps({"bogus": 1}))
+    rc, out, err = run_main(["cooling", "--config", str(f)] + COOLING[1:] + ["--out", str(tmp_path / "o")], capsys)
+    assert_one_line(rc, err, 2, ["bogus", "unknown key"])
+    allowed = err.split("allowed keys:")[1].split()
+    assert "T_k0," in allowed and "J," in allowed and "k_values," in allowed, err
+    assert "t_k0," not in allowed and "j," not in allowed, err
+
+
 # ---------------------------------------------------------------------------- where the output goes
 WRITERS = {
     "predict --out": PREDICT + ["--out", "{o}"],
