@@ -178,6 +178,8 @@ def test_run_writes_the_contract_files(tmp_path):
     hist = np.loadtxt(o / "contact_durations.csv", delimiter=",", skiprows=1)
     assert hist.ndim == 2 and hist.shape[1] == 3 and np.all(hist[1:, 0] == hist[:-1, 1])
     assert np.all(hist[:, 2] == np.round(hist[:, 2])) and hist[:, 2].sum() > 0
+    # bins of t_c/20; the last one counts every contact of 3 t_c or longer, so its upper edge is inf
+    assert hist[-1, 0] == 3.0 and hist[-1, 1] == np.inf and np.allclose(np.diff(hist[:-1, 0]), 0.05)
 
 
 @pytest.mark.parametrize(

@@ -34,6 +34,15 @@ HIST_BINS_PER_TC = 20
 HIST_NBINS = 61
 
 
+def duration_edges() -> np.ndarray:
+    """Bin edges of the contact-duration histogram in units of t_c [-]: t_c/20 wide, and the last bin
+    open, counting every contact of (HIST_NBINS − 1)/HIST_BINS_PER_TC = 3 t_c or longer (upper edge
+    ``inf``)."""
+    edges = np.arange(HIST_NBINS + 1) / HIST_BINS_PER_TC
+    edges[-1] = np.inf
+    return edges
+
+
 class EngineError(RunError):
     """The simulation cannot continue (non-finite values, a contact lost by the neighbour list)."""
 
@@ -455,9 +464,8 @@ class Engine:
         return tot
 
     def duration_histogram(self) -> tuple[np.ndarray, np.ndarray]:
-        """Counts of ended contacts by duration; bin edges in units of t_c (last bin open)."""
-        edges = np.arange(HIST_NBINS + 1) / HIST_BINS_PER_TC
-        return self.dur_hist.sum(axis=0), edges
+        """Counts of ended contacts by duration, and the bin edges (:func:`duration_edges`)."""
+        return self.dur_hist.sum(axis=0), duration_edges()
 
     def velocity_profile(self, nbins: int) -> np.ndarray:
         """[count, Σ v_x] in nbins slabs of y (full-step lab velocities)."""

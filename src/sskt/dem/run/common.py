@@ -41,7 +41,8 @@ class Result:
         The final state (engine particle order; ``state.sorted_by_id()`` for id order).
     case : Case
     histogram : dict
-        Contact-duration histogram over the whole run (``counts``, ``edges_over_tc``).
+        Contact-duration histogram over the whole run (``counts``, ``edges_over_tc``; the last bin is
+        open, its upper edge ``inf``).
     log : list of str
     already_finished : bool
         True when ``resume`` found the run finished (its files were left as they were).

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..._validate import ParameterError
 from ..engine.contact import clipped_binary_collision
-from ..engine.engine import HIST_BINS_PER_TC, HIST_NBINS, set_threads
+from ..engine.engine import duration_edges, set_threads
 from ..engine.guard import check_state
 from ..engine.state import State
 from . import checkpoint as ckpt
@@ -320,7 +320,7 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
         done = _finished_summary(out, n_total) if ck.step >= n_total and out is not None and not elsewhere else None
         if done is not None:
             series = Series(columns, {c: ck.arrays["col_" + c] for c in columns})
-            edges = np.arange(HIST_NBINS + 1) / HIST_BINS_PER_TC
+            edges = duration_edges()
             return Result(series=series, summary=done, state=ck.state, case=case,
                           histogram={"counts": ck.arrays["dur_hist"], "edges_over_tc": edges},
                           log=[f"the run in {out} is finished ({ck.step} steps): nothing to resume"],
