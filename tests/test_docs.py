@@ -155,3 +155,66 @@ def test_every_command_has_its_whole_first_sentence_as_its_short_help():
 
     walk(cli, "")
     assert not bad, "short helps cut at an abbreviation:\n" + "\n".join(bad)
+
+
+def _shown_commands(text: str):
+    """Every `sskt ...` command a page shows: the lines of its ```sh blocks (comments cut, `&&` and `;`
+    split) and its inline code spans that start with `sskt `."""
+    for block in re.findall(r"```sh\n(.*?)```", text, re.S):
+        for line in block.splitlines():
+            for part in re.split(r"&&|;", line.split("#")[0]):
+                part = re.sub(r"^\.venv/bin/", "", part.strip())
+                if part.startswith("sskt "):
+                    yield part
+    for span in re.findall(r"`(sskt [^`]+)`", text):
+        yield " ".join(span.split())
+
+
+def test_every_command_the_docs_show_uses_options_the_command_has():
+    """Each `sskt` command in the README, the guides and the examples' comments names a command that
+    exists and only options that command takes (a renamed option fails here, not in a user's shell)."""
+    import shlex
+
+    import click
+
+    from sskt.cli import _register, cli
+
+    _register()
+    pages = [ROOT / "README.md", ROOT / "ARCHITECTURE.md", *sorted(DOCS.rglob("*.md"))]
+    texts = {p: p.read_text(encoding="utf-8") for p in pages if "_build" not in p.parts}
+    for p in sorted((ROOT / "examples").rglob("*.toml")):  # "# sskt cooling --config ..." first lines
+        texts[p] = "```sh\n" + "\n".join(re.findall(r"^#\s*(sskt .*)$", p.read_text(encoding="utf-8"), re.M)) + "\n```"
+    bad, n = [], 0
+    for path, text in texts.items():
+        for shown in _shown_commands(text):
+            words = shlex.split(re.sub(r"\[([^\]]*)\]", r"\1", shown))[1:]  # "[--np N]": an optional part
+            cmd = cli
+            while isinstance(cmd, click.Group) and words and words[0] in cmd.commands:
+                cmd = cmd.commands[words.pop(0)]
+            if isinstance(cmd, click.Group) and words and not words[0].startswith("-"):
+                if "/" not in words[0]:  # "sskt cooling/shear/regime-map" names several
+                    bad.append(f"{path.relative_to(ROOT)}: {shown!r}: no command {words[0]!r}")
+                continue
+            n += 1
+            opts = {o for prm in cmd.params for o in (*prm.opts, *prm.secondary_opts)} | {"-h", "--help"}
+            bad += [f"{path.relative_to(ROOT)}: {shown!r}: {w.split('=')[0]} is not an option of it"
+                    for w in words if w.startswith("--") and w.split("=")[0] not in opts]
+    assert not bad, "\n".join(bad)
+    assert n > 40  # the pages do show commands (guards the patterns)
+
+
+def test_relative_links_outside_the_site_point_to_files_and_anchors_that_exist():
+    """The README and ARCHITECTURE.md are read on their own (the site's -W build does not see them):
+    each relative link names a file of the repository and, for the conventions page, a §N anchor it has."""
+    bad = []
+    for page in (ROOT / "README.md", ROOT / "ARCHITECTURE.md"):
+        for target in re.findall(r"\]\(([^)\s]+)\)", page.read_text(encoding="utf-8")):
+            if re.match(r"[a-z]+:", target):
+                continue
+            path, _, anchor = target.partition("#")
+            dest = (page.parent / path) if path else page
+            if not dest.exists():
+                bad.append(f"{page.name}: {target} (no such file)")
+            elif anchor and not re.search(rf"^\({re.escape(anchor)}\)=$", dest.read_text(encoding="utf-8"), re.M):
+                bad.append(f"{page.name}: {target} (no target ({anchor})= there)")
+    assert not bad, "\n".join(bad)
