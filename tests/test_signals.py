@@ -29,6 +29,13 @@ sys.argv = ["sskt", "predict", "--d", "1e-3", "--rho", "2500", "--k", "1e3", "--
 runpy.run_module("sskt", run_name="__main__", alter_sys=True)
 '''
 
+# as DURING_IMPORT, but the interruption is raised inside code run by exec of a string (as dataclasses,
+# Numba and pydantic make functions); run with python -m, as `python -m sskt` is, CPython ends such a
+# process by SIGINT after it unless the command clears that (sskt._entry)
+DURING_EXEC = DURING_IMPORT.replace(
+    "os.kill(os.getpid(), signal.{sig})",
+    "exec('import os, signal\\nos.kill(os.getpid(), signal.{sig})\\nfor _ in range(1000): pass')")
+
 CASE = '''
 [material]
 d = 1e-3
@@ -116,6 +123,15 @@ def test_an_interruption_during_the_imports_is_one_line(module, sig, line, code)
     assert proc.returncode == code, proc.stderr
     assert proc.stderr == line + "\n"
     assert proc.stdout == ""
+
+
+@pytest.mark.parametrize("module", ["numpy", "sskt.theory.models"])
+def test_an_interruption_inside_an_exec_of_a_string_exits_130(tmp_path, module):
+    (tmp_path / "interrupted_sskt.py").write_text(DURING_EXEC.format(module=module, sig="SIGINT"))
+    proc = subprocess.run([sys.executable, "-m", "interrupted_sskt"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120, preexec_fn=_default_signals)
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr == "sskt: interrupted\n"
 
 
 def test_sigterm_during_a_dem_run_ends_it_cleanly_and_it_resumes(tmp_path):
