@@ -670,6 +670,30 @@ def test_the_memory_estimate_is_about_what_the_engine_holds(data):
     assert eng.memory_bytes() < est < 2.5 * eng.memory_bytes()
 
 
+def test_the_memory_estimate_of_a_run_from_a_given_state_counts_the_state_s_particles(monkeypatch):
+    """A given state of more particles than the case's n_particles (in its own box) is estimated, and refused,
+    with its own N: the memory check does not pass it on the case's smaller count."""
+    from sskt._validate import ParameterError
+    from sskt.dem import State, case_from_dict
+    from sskt.dem.run import limits
+    from sskt.dem.run.runner import run as dem_run
+
+    case = case_from_dict(_set(BASE, "system.n_particles", 8))
+    k = 10
+    box = k * 2e-3
+    g = (np.arange(k) + 0.5) * (box / k)
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    n = len(x)
+    m = 2500.0 * math.pi * 1e-9 / 6
+    st = State(x=x, v=np.zeros((n, 3)), radius=np.full(n, 5e-4), mass=np.full(n, m), box=np.full(3, box))
+    own = limits.memory_estimate(case)
+    with_state = limits.memory_estimate(case, st)
+    assert with_state > 3 * own
+    monkeypatch.setattr(limits, "available_memory", lambda: 2 * own)
+    with pytest.raises(ParameterError, match=f"the given state's N = {n}"):
+        dem_run(case, state=st, progress=False)
+
+
 # ---------------------------------------------------------------------------- given states (Python)
 def _state(n=64, box=8e-3, seed=0):
     from sskt.dem import State

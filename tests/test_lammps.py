@@ -768,3 +768,46 @@ def test_cli_prints_the_steady_shear_means_of_a_sheared_lammps_run(tmp_path, cap
     assert rc == 0, err
     line = next(ln for ln in out.splitlines() if ln.startswith("steady shear:"))
     assert "T_star = " in line and "tDEM_over_tc" not in line, line
+
+
+@pytest.mark.lammps
+def test_a_prepared_folder_from_a_given_state_is_collected_with_the_state_s_n_phi_and_temperature(tmp_path):
+    """`prepare` from a given state of other N, φ and T_k than the case's, run, `collect`: the summary
+    reports the state's (as the built-in engine's run from that state), and the deck's header its φ."""
+    need_lammps()
+    import sskt.dem as dem
+    from sskt.dem.lammps import collect, prepare
+    from sskt.dem.lammps.run import _run_executable
+
+    case = make_case(system__n_particles=27, system__phi=0.02, initial__T_k=1e-2, run__duration=1e-3)
+    other = make_case(system__n_particles=64, system__phi=0.05, initial__T_k=4e-2)
+    ls = lattice_state(other)
+    st = dem.State(x=ls.x, v=ls.v, radius=ls.radius, mass=ls.mass, box=ls.box)
+    phi = float(np.sum(4.0 / 3.0 * np.pi * st.radius**3) / np.prod(st.box))
+    folder = prepare(case, tmp_path / "job", state=st, slurm=False)
+    assert "(phi = 0.05)" in (folder / "in.lammps").read_text()
+    _run_executable(folder, 1)
+    res = collect(folder)
+    ref = dem.run(case, state=st, progress=False)
+    assert res.summary["run"]["n_particles"] == ref.summary["run"]["n_particles"] == 64
+    assert math.isclose(res.summary["run"]["phi"], phi, rel_tol=1e-12)
+    assert math.isclose(ref.summary["run"]["phi"], phi, rel_tol=1e-12)
+    for key in ("tc_over_tf_KT_initial",):
+        assert math.isclose(res.summary["reference"][key], ref.summary["reference"][key], rel_tol=1e-6), key
+
+
+def test_a_deck_from_a_given_state_records_it_and_names_the_state_s_phi(tmp_path):
+    """The data file's title line records a given state (read back by collect); the deck's header gives the
+    state's φ, not the case's."""
+    from sskt.dem.lammps.deck import read_data
+    from sskt.dem.lammps.run import prepare
+
+    case = make_case(system__n_particles=27, system__phi=0.02)
+    st = lattice_state(make_case(system__n_particles=64, system__phi=0.05))
+    folder = prepare(case, tmp_path / "given", state=st, slurm=False)
+    assert read_data(folder / "data.lammps", case)["given"]
+    header = (folder / "in.lammps").read_text()
+    assert "(phi = 0.05)" in header and "N = 64" in header
+    default = prepare(case, tmp_path / "default", slurm=False)
+    assert not read_data(default / "data.lammps", case)["given"]
+    assert "(phi = 0.02)" in (default / "in.lammps").read_text()

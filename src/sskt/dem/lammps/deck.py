@@ -217,8 +217,19 @@ def _box(case: Case, state) -> np.ndarray:
     return box
 
 
-def write_data(path: str | Path, case: Case, state) -> Path:
+def state_phi(case: Case, state) -> float:
+    """The solid fraction of ``state``: Σ (4/3) π r_i³ over its box volume [-]."""
+    n = len(np.asarray(state.x))
+    radius = np.broadcast_to(np.asarray(state.radius, dtype=float), (n,))
+    return float(np.sum(4.0 / 3.0 * np.pi * radius**3) / np.prod(_box(case, state)))
+
+
+def write_data(path: str | Path, case: Case, state, *, given: bool = False) -> Path:
     """Write ``state`` (positions in [0, L), velocities, radii, masses) as a LAMMPS data file.
+
+    ``given``: the state was given to the run (not the case's initial state from the built-in
+    initialiser); the title line says so, and :func:`read_data` returns it, so that a collected run
+    reports the state's own N, φ and initial T_k as the built-in engine does.
 
     Atom IDs are 1 + the state's particle ids (``state.ids``, default the index), so per-particle
     results map back one to one. Under shear the
@@ -248,7 +259,9 @@ def write_data(path: str | Path, case: Case, state) -> Path:
     with open(path, "w") as fh:
         # the title line (LAMMPS skips it) keeps where the run starts, for collect's times and window
         t0, step0 = start_of(state)
-        fh.write(f"LAMMPS data file written by sskt (atom_style sphere, SI units; t = {t0:.17g} s, step {step0})\n\n")
+        mark = ", given state" if given else ""
+        fh.write(f"LAMMPS data file written by sskt (atom_style sphere, SI units; t = {t0:.17g} s, step {step0}{mark})"
+                 "\n\n")
         fh.write(f"{n} atoms\n1 atom types\n\n")
         for lo_hi, length in zip(("xlo xhi", "ylo yhi", "zlo zhi"), box):
             fh.write(f"0.0 {length:.17g} {lo_hi}\n")
@@ -277,6 +290,7 @@ def write_deck(
     measure: bool = True,
     run: bool = True,
     lammps_version: int | None = None,
+    given: bool = False,
 ) -> Path:
     """Write ``data.lammps`` and ``in.lammps`` for ``case`` starting from ``state`` into ``folder``.
 
@@ -292,6 +306,7 @@ def write_deck(
     run : end the deck with ``run n_steps`` (False: the caller issues it, e.g. to time it)
     lammps_version : yyyymmdd of the LAMMPS that will run the deck (None: a current one). LAMMPS
         before mid-2022 (e.g. Debian 12's 29Sep2021) reduces local vectors without ``inputs local``.
+    given : the state was given to the run (recorded in the data file's title line, :func:`write_data`)
 
     Returns the path of the input deck.
     """
@@ -301,7 +316,7 @@ def write_deck(
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if write_data_file:
-        write_data(folder / data_file, case, state)
+        write_data(folder / data_file, case, state, given=given)
     mat = case.material_obj()
     p = contact_parameters(case)
     n_steps = case.n_steps if n_steps is None else int(n_steps)
@@ -319,7 +334,7 @@ def write_deck(
         "#",
         "# Physics mapping:",
         f"#   monodisperse spheres d = {g(mat.d)} m, rho = {g(mat.rho)} kg/m^3, m = {g(mat.mass)} kg, N = {n},",
-        f"#   periodic {'triclinic ' if shear else ''}cube L = {g(_box(case, state)[0])} m (phi = {g(case.system.phi)}), no gravity.",
+        f"#   periodic {'triclinic ' if shear else ''}cube L = {g(_box(case, state)[0])} m (phi = {state_phi(case, state):.10g}), no gravity.",
         "#   Linear spring-dashpot normal contact (conventions §1):",
         f"#     k = {g(mat.k)} N/m, e = {g(mat.e)}, m_eff = m/2 = {g(p.m_eff)} kg,",
         f"#     eta_n = 2 sqrt(m_eff k) |ln e|/sqrt(pi^2 + ln^2 e) = {g(p.eta_n)} kg/s,",
@@ -431,7 +446,8 @@ def read_data(path: str | Path, case: Case):
 
     Returns ``ids`` (atom ID − 1), ``x`` (wrapped into the box), ``v`` (under shear in sskt's frame
     u_x = γ̇ (y − L_y/2), the inverse of :func:`write_data`), ``omega``, ``radius``, ``mass``, ``box``,
-    and the ``t`` [s] and ``step`` the state was at (from :func:`write_data`'s title line; 0 otherwise).
+    the ``t`` [s] and ``step`` the state was at (from :func:`write_data`'s title line; 0 otherwise), and
+    ``given``: whether the title line says the state was given to the run (False otherwise).
     """
     text = Path(path).read_text().split("\n")
     box = np.zeros(3)
@@ -464,11 +480,12 @@ def read_data(path: str | Path, case: Case):
         "ids": atoms[:, 0].astype(np.int64) - 1, "x": x, "v": v, "omega": vel[:, 4:7],
         "radius": diameter / 2, "mass": density * math.pi / 6 * diameter**3, "box": box,
         "t": float(start.group(1)) if start else 0.0, "step": int(start.group(2)) if start else 0,
+        "given": bool(start and start.group(3)),
     }
 
 
 #: the state's time and step in the title line of a data file written by :func:`write_data`
-_START = re.compile(r"; t = (\S+) s, step (\d+)\)")
+_START = re.compile(r"; t = (\S+) s, step (\d+)(, given state)?\)")
 
 
 def start_of(state) -> tuple[float, int]:

@@ -340,7 +340,7 @@ def summarize(series: dict[str, np.ndarray], case: Case, *, extra: dict | None =
 
 def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int = 1, progress: bool = False,
              track_contacts: bool = False, via: str = "auto", timeout: float | None = None,
-             write: bool = True) -> LammpsRun:
+             write: bool = True, given: bool | None = None) -> LammpsRun:
     """Run ``case`` on LAMMPS from ``state`` (default: the built-in initialiser's) and parse its output.
 
     :func:`run` is the entry point with the built-in engine's result and files.
@@ -355,8 +355,10 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     track_contacts : also measure collision_rate, binary_fraction, mean_contact_duration (module, 1 rank)
     via : "module", "executable" or "auto" (module when np == 1 and it loads)
     write : write sskt's series.csv, summary.json (this module's format) and case.toml
+    given : whether ``state`` was given to the run (default: whether it is not None); recorded in the data file
     """
     info = preflight(case, state, np=np, track_contacts=track_contacts, via=via)
+    given = state is not None if given is None else bool(given)
     if via == "auto":
         via = "module" if (np == 1 and info.module) else "executable"
     if state is None:
@@ -366,7 +368,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     n_steps, every = case.n_steps, case.sample_every_steps
     version = info.module_version if via == "module" else info.executable_version
     deck_path = _deck.write_deck(folder, case, state, n_steps=n_steps, sample_every_steps=every,
-                                 lammps_version=version)
+                                 lammps_version=version, given=given)
     if write:
         (folder / "case.toml").write_text(case.to_toml())
     series_file = folder / _deck.SERIES_FILE
@@ -442,8 +444,7 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
     # a given state (``given``) has its own φ and T_k at the start; its N is the run's in any case
     phi = case.system.phi
     if given is not None:
-        radius = numpy.broadcast_to(numpy.asarray(given.radius, dtype=float), (len(given.x),))
-        phi = float(numpy.sum(4.0 / 3.0 * numpy.pi * radius**3) / numpy.prod(_deck._box(case, given)))
+        phi = _deck.state_phi(case, given)
     summary = builtin_summarize(case, series, r.events, t_from=t_from, n_particles=int(r.facts["n_particles"]),
                                 phi=phi,
                                 T_k0=float(series["T_k"][0]) if given is not None and len(series) else None)
@@ -522,7 +523,7 @@ def run(case: Case, *, state=None, out: str | Path | None = None, progress: bool
         for note in notes:
             warnings.warn(note, stacklevel=3)
         r = run_case(case, state, out=folder, np=np, progress=progress, track_contacts=track_contacts,
-                     via=via, timeout=timeout, write=False)
+                     via=via, timeout=timeout, write=False, given=given is not None)
         t0, step0 = _deck.start_of(state)
         return _result(case, folder, r, t0=t0, step0=step0, track_contacts=track_contacts, write=out is not None,
                        notes=notes, given=given)
@@ -539,11 +540,12 @@ def prepare(case: Case, out: str | Path, *, state=None, np: int = 1, slurm: bool
     folder, then ``sskt dem collect FOLDER`` (:func:`collect`) turns its output into sskt's files.
     """
     folder = Path(out)
+    given = state is not None
     if state is None:
         state = _default_state(case)
     for note in _springs_left_behind(case, state):
         warnings.warn(note, stacklevel=2)
-    _deck.write_deck(folder, case, state, lammps_version=lammps_version)
+    _deck.write_deck(folder, case, state, lammps_version=lammps_version, given=given)
     (folder / "case.resolved.toml").write_text(case.to_toml())
     if slurm:
         _deck.write_slurm(folder, np=np, walltime=walltime, job_name=folder.name)
@@ -551,7 +553,12 @@ def prepare(case: Case, out: str | Path, *, state=None, np: int = 1, slurm: bool
 
 
 def collect(folder: str | Path):
-    """Parse a finished LAMMPS run folder (from :func:`prepare`) into sskt's Result and files."""
+    """Parse a finished LAMMPS run folder (from :func:`prepare`) into sskt's Result and files.
+
+    A folder prepared from a given state (its data file's title line says so, or its atom count differs from
+    the case's ``n_particles``) is reported with the state's own N, φ and initial T_k, as the built-in
+    engine's run from that state; one prepared from the case's initial state with the case's.
+    """
     from ..run.case import load_case
 
     folder = Path(folder)
@@ -585,4 +592,7 @@ def collect(folder: str | Path):
              "pps": n * case.n_steps / loop_s if loop_s else None}
     r = LammpsRun(series=series, summary={}, folder=folder, loop_s=loop_s,
                   events=numpy.zeros((len(series["t"]), 5)), facts=facts)
-    return _result(case, folder, r, t0=init["t"], step0=init["step"], track_contacts=False, write=True)
+    from types import SimpleNamespace
+
+    given = SimpleNamespace(**init) if init["given"] or n != case.system.n_particles else None
+    return _result(case, folder, r, t0=init["t"], step0=init["step"], track_contacts=False, write=True, given=given)

@@ -210,8 +210,11 @@ def contact_resolution(case) -> str | None:
             f"{n:g} must be at least {n_min:.4g}, or both ratios lower")
 
 
-def memory_estimate(case) -> int:
+def memory_estimate(case, state=None) -> int:
     """Bytes a built-in run of ``case`` holds at its peak (engine arrays, list, series), an estimate.
+
+    From a given ``state`` the run holds the state's particles in the state's box: its N, box and solid
+    fraction φ replace the case's.
 
     Per particle: about 220 B of state and scratch arrays plus 44 B per neighbour-list entry (two
     buffers of indices and two history fields, and the entry's row) and 4 B per slot of the build
@@ -226,8 +229,13 @@ def memory_estimate(case) -> int:
     """
     n = case.system.n_particles
     phi = case.system.phi
+    box = np.full(3, case.box_length)
+    if state is not None:
+        n, box = len(np.asarray(state.x)), np.asarray(state.box, dtype=float)
+        radius = np.broadcast_to(np.asarray(state.radius, dtype=float), (n,))
+        phi = float(np.sum(4.0 / 3.0 * np.pi * radius**3) / np.prod(box))
     cut = 1.0 + case.neighbor.skin  # list cutoff in diameters
-    ncell, _ = cell_counts(np.full(3, case.box_length), cut * case.material.d, n)
+    ncell, _ = cell_counts(box, cut * case.material.d, n)
     grid = 8.0 * (float(np.prod(ncell.astype(np.float64))) + 1.0)  # the engine's cell_start
     entries = 8.0 * phi * cut**3 * 0.75
     rows = 8.0 * phi * cut**3 * 1.5 * 1.5 + 6
@@ -290,17 +298,6 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
             f"[run] duration {case.duration:.4g} s is {steps:,} time steps of {case.dt:.4g} s, more than the "
             f"{STEP_LIMIT:,} a run takes without confirmation: pass --yes (confirm=True in Python) if this is meant, "
             "or shorten [run] duration (strain) or lower [run] dt_per_contact")
-    if backend == "builtin":
-        grid = packing_bytes
-        need = memory_estimate(case) + grid
-        have = available_memory()
-        if have is not None and need > have:
-            packing = (f"; the initial packing's cell grid alone {_gib(grid)}, ∝ n_particles/phi at [system] phi = "
-                       f"{case.system.phi:g}" if grid > 0.5 * need else "")
-            raise ParameterError(
-                f"the run needs about {_gib(need)} of memory ([system] n_particles = {case.system.n_particles}, "
-                f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples{packing}) but {_gib(have)} are "
-                "available: use fewer particles, a denser gas or sample less often")
     if state is not None:
         _warn_light_pairs(case, state)
         _warn_dropped_friction(case, state)
@@ -327,3 +324,16 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
                 raise ParameterError(f"given state: its lightest pair (m_eff = {0.5 * m_min:.4g} kg, the material's "
                                      f"{mat.m_eff:.4g} kg): {problem} ([run] dt_per_contact = "
                                      f"{case.run.dt_per_contact:g} must be at least {n_min:.4g} for it)")
+    if backend == "builtin":
+        grid = packing_bytes
+        need = memory_estimate(case, state) + grid
+        have = available_memory()
+        if have is not None and need > have:
+            packing = (f"; the initial packing's cell grid alone {_gib(grid)}, ∝ n_particles/phi at [system] phi = "
+                       f"{case.system.phi:g}" if grid > 0.5 * need else "")
+            who = (f"the given state's N = {len(np.asarray(state.x))}" if state is not None else
+                   f"[system] n_particles = {case.system.n_particles}")
+            raise ParameterError(
+                f"the run needs about {_gib(need)} of memory ({who}, "
+                f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples{packing}) but {_gib(have)} are "
+                "available: use fewer particles, a denser gas or sample less often")
