@@ -1070,3 +1070,62 @@ def test_the_progress_of_a_gz_counts_compressed_bytes(tmp_path):
     seen = []
     assert len(list(read_frames(p, progress=seen.append))) == 20
     assert seen == sorted(seen) and 0 < seen[-1] <= p.stat().st_size
+
+
+@pytest.mark.parametrize("fmt", ["lammps", "xyz"])
+@pytest.mark.parametrize("cut", ["mid-line", "line-end", "header", "gz"])
+def test_an_incomplete_last_frame_is_refused_or_left_out_as_asked(tmp_path, capsys, fmt, cut):
+    """A file that ends inside its last frame (a killed run): refused with a hint, or, with
+    drop_incomplete_last (--drop-incomplete-last), its complete frames analysed and the cut frame named."""
+    import gzip
+
+    rng = np.random.default_rng(3)
+    L, n = 0.01, 200
+    g = (np.indices((6, 6, 6)).reshape(3, -1).T[:n] + 0.5) * (L / 6)
+    whole = _dump(tmp_path / "w", [_S(g, rng.normal(0.0, 0.01, (n, 3)), [L] * 3, t=k * 1e-3) for k in range(7)],
+                  fmt=fmt).read_bytes()
+    frame = len(whole) // 7
+    keep = {"mid-line": 6 * frame + frame // 2 + 7, "line-end": whole.rindex(b"\n", 0, 6 * frame + frame // 2) + 1,
+            "header": 6 * frame + 20, "gz": len(whole)}[cut]
+    data = whole[:keep]
+    name = "cut.dump" if fmt == "lammps" else "cut.xyz"
+    if cut == "gz":
+        z = gzip.compress(whole)
+        data, name = z[: len(z) - 40], name + ".gz"
+    p = tmp_path / name
+    p.write_bytes(data)
+    with pytest.raises(TrajectoryError, match=r"frame 6.*truncated.*--drop-incomplete-last"):
+        analyze(p, material=LAW, progress=False)
+    ana = analyze(p, material=LAW, drop_incomplete_last=True, progress=False)
+    full = analyze(tmp_path / "w", material=LAW, fmt=fmt, t_from=0.0, t_to=5e-3, progress=False)
+    assert ana.summary["input"]["frames"] == 6 and len(ana.series) == 6
+    assert ana.summary["input"]["incomplete_last_frame"].startswith(f"{p}, frame 6")
+    assert "6 complete frames read; the last frame of the file is incomplete" in ana.summary["input"]["frames_note"]
+    assert np.array_equal(ana.series["T_k"], full.series["T_k"][:6])
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--material", "k=1e3,e=0.9,mu=0,rho=2500",
+                 "--quiet"]) == 2
+    assert "--drop-incomplete-last" in capsys.readouterr().err
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--material", "k=1e3,e=0.9,mu=0,rho=2500",
+                 "--drop-incomplete-last", "--quiet"]) == 0
+    cap = capsys.readouterr()
+    assert "6 frames of 200 particles, the last frame of the file incomplete and left out" in cap.out
+    assert "sskt: note: 6 complete frames read; the last frame of the file is incomplete" in cap.err
+
+
+def test_an_incomplete_frame_before_the_last_is_refused_even_when_the_last_may_be_dropped(tmp_path):
+    p = _write(tmp_path / "mid.dump", _frame(0, 3) + _frame(10, 3, drop=1) + _frame(20, 3))
+    with pytest.raises(TrajectoryError, match=r"frame 1 \(step 10\): fewer atom lines than the 3"):
+        analyze(p, material=LAW, dt=1e-4, drop_incomplete_last=True, progress=False)
+    p = _write(tmp_path / "word.dump", _frame(0, 3) + _frame(10, 3).replace("0.1 0 0\n3 1", "0.1 0 zero\n3 1"))
+    with pytest.raises(TrajectoryError, match=r"field 'zero' is not a number"):
+        analyze(p, material=LAW, dt=1e-4, drop_incomplete_last=True, progress=False)
+
+
+@pytest.mark.parametrize("name, text", [("neg.dump", _frame(0, 3) + _frame(-1000, 3)),
+                                        ("neg.xyz", _xyz_frame(3, comment='Lattice="0.01 0 0 0 0.01 0 0 0 0.01" '
+                                                                          'Properties=species:S:1:pos:R:3:velo:R:3 '
+                                                                          'Step=-5'))])
+def test_a_negative_time_step_is_refused(tmp_path, name, text):
+    p = _write(tmp_path / name, text)
+    with pytest.raises(TrajectoryError, match=r"is -(1000|5): a time step must be an integer >= 0"):
+        list(read_frames(p))

@@ -69,9 +69,13 @@ def parse_material(text: str | None) -> dict:
                    "of the steps before (xy: the frame's box tilt; none at step 0): 1 for a LAMMPS fix deform dump, "
                    "whose forces use the tilt of the step before; 0 for the tilt as written (sskt's own dumps). "
                    "Needs the time step (--dt, --log or --case)")
+@click.option("--drop-incomplete-last", is_flag=True,
+              help="a file that ends inside its last frame (a killed run): analyse the complete frames before it and "
+                   "say so (default: refuse the file)")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_rate, fit_profile, t_from, t_to, units,
-                length_scale, mass_scale, time_scale, stress_columns, tolerance, tilt_lag, quiet) -> None:
+                length_scale, mass_scale, time_scale, stress_columns, tolerance, tilt_lag, drop_incomplete_last,
+                quiet) -> None:
     """Analyse TRAJECTORY (LAMMPS/LIGGGHTS text dump or extended XYZ): series.csv, summary.json and every
     registered model at the measured state (comparison.csv/.md/.json/.png) in --out."""
     from .compare import comparison_text
@@ -87,11 +91,12 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
     res = analyze(trajectory, material=parse_material(material) or None, case=case_file, out=out, fmt=fmt,
                   log=log_file, dt=dt, shear_rate=shear_rate, profile="fit" if fit_profile else "box", t_from=t_from,
                   t_to=t_to, units=units, scales=scales, stress_columns=stress_columns, tolerance=tolerance,
-                  tilt_lag=tilt_lag, progress=not quiet)
+                  tilt_lag=tilt_lag, drop_incomplete_last=drop_incomplete_last, progress=not quiet)
     s = res.summary
     m, e = s["mean"], s["stderr"]
     w = s["window"]
-    click.echo(f"wrote {out}: {s['input']['frames']} frames of {s['input']['n_particles']} particles; window "
+    cut = ", the last frame of the file incomplete and left out" if s["input"].get("incomplete_last_frame") else ""
+    click.echo(f"wrote {out}: {s['input']['frames']} frames of {s['input']['n_particles']} particles{cut}; window "
                f"{w['t_from']:.6g} s <= t <= {w['t_to']:.6g} s ({w['n_samples']} frames, {w['chosen']})")
     shown = [c for c in ("phi", "T_k", "T_e", "contacts_per_particle") if c in m]
     click.echo("  " + ", ".join(f"{c} = {pm(m[c], e.get(c), 4)}" for c in shown))
@@ -99,7 +104,7 @@ def analyze_cmd(trajectory, material, case_file, out, log_file, fmt, dt, shear_r
            for c in shown):
         click.echo("sskt: note: no error bar: the window holds too few frames for one; widen it (--t-from, --t-to) "
                    "or give more frames", err=True)
-    for note in (w.get("note"), s.get("shear", {}).get("note"), s.get("shear", {}).get("tilt_note"),
+    for note in (s["input"].get("frames_note"), w.get("note"), s.get("shear", {}).get("note"), s.get("shear", {}).get("tilt_note"),
                  s.get("log_thermo", {}).get("note"), s.get("stderr_check", {}).get("note")):
         if note:
             click.echo(f"sskt: note: {note}", err=True)

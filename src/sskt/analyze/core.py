@@ -39,7 +39,7 @@ from ..provenance import KEY as PROVENANCE_KEY
 from ..provenance import provenance
 from .events import ContactEvents
 from .measure import Units, fitted_shear_rate, frame_arrays, measure
-from .reader import TrajectoryError, detect_format, read_frames, read_log_thermo
+from .reader import IncompleteFrame, TrajectoryError, detect_format, read_frames, read_log_thermo
 
 #: Frames per batch of the MSER window detection.
 MSER_BATCH = 5
@@ -244,7 +244,7 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
             shear_rate: float | None = None, profile: str = "box", t_from: float | None = None,
             t_to: float | None = None, units: str = "si", scales: dict | None = None,
             stress_columns: str | None = None, tolerance: float = 0.10, tilt_lag: int = 0,
-            progress: bool = True) -> Analysis:
+            drop_incomplete_last: bool = False, progress: bool = True) -> Analysis:
     """Analyse a DEM trajectory and judge every registered model against it.
 
     Parameters
@@ -278,6 +278,10 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         step n use the tilt of step n − 1 (docs/guide/lammps.md); sskt's built-in engine writes the offset its
         forces used (0). Needs a sheared box, Δt (``dt``, the log's timestep or the case's) and the frames'
         steps. γ̇ is the rate analysed (from the box tilt or given; with ``profile="fit"`` the box tilt's).
+    drop_incomplete_last : analyse the complete frames of a file that ends inside its last frame (a run killed
+        while writing it): that frame is left out, and the summary's ``input.incomplete_last_frame`` and
+        ``input.frames_note`` say so. False (default): such a file is refused. A frame cut short anywhere else
+        is refused either way.
     progress : show a progress bar (bytes read).
     """
     from tqdm import tqdm
@@ -294,6 +298,8 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         raise ParameterError(f"tolerance = {tolerance!r} is out of range: must be in (0, 10)")
     if dt is not None:
         positive("dt", dt, "[s]")
+    if not isinstance(drop_incomplete_last, bool):
+        raise ParameterError(f"drop_incomplete_last = {drop_incomplete_last!r} must be True or False")
     if isinstance(tilt_lag, bool) or not isinstance(tilt_lag, (int, np.integer)) or tilt_lag < 0:
         raise ParameterError(f"tilt_lag = {tilt_lag!r} is out of range: must be a whole number of steps >= 0 (1 for "
                              "a LAMMPS fix deform dump, 0 for the tilt as written)")
@@ -325,20 +331,28 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         done[0] = pos
 
     fmt = detect_format(trajectory) if fmt is None else fmt
-    frames = read_frames(trajectory, fmt, progress=tick)
+    incomplete: list[IncompleteFrame] = []
+    frames = read_frames(trajectory, fmt, progress=tick,
+                         on_incomplete=incomplete.append if drop_incomplete_last else None)
     try:
         state = _Loop(law, case_obj, log_facts, units, scales, dt, rate_given, profile, stress_columns, int(tilt_lag),
                       fmt)
         prev = None
-        for frame in frames:
-            if prev is not None:
-                state.add(prev, nxt=frame)
-            prev = frame
+        try:
+            for frame in frames:
+                if prev is not None:
+                    state.add(prev, nxt=frame)
+                prev = frame
+        except IncompleteFrame as exc:
+            raise IncompleteFrame(f"{exc}; drop_incomplete_last=True (--drop-incomplete-last) analyses the "
+                                  "complete frames before it") from None
         if prev is None:
-            raise TrajectoryError(f"{trajectory}: no frames")
+            raise TrajectoryError(f"{trajectory}: no frames" + (
+                f" but an incomplete one ({incomplete[0]})" if incomplete else ""))
         state.add(prev, nxt=None)
     finally:
         bar.close()
+    state.incomplete = str(incomplete[0]) if incomplete else None
     return state.finish(trajectory, out, t_from, t_to, tolerance)
 
 
@@ -376,6 +390,7 @@ class _Loop:
         self.units = None
         self.rates: list[float] = []
         self.box_rates: list[float] = []
+        self.incomplete: str | None = None  # the incomplete last frame left out (drop_incomplete_last)
 
     def _setup(self, frame, p) -> None:
         where = frame.where()
@@ -715,6 +730,11 @@ class _Loop:
                     "averages to reach") +
                 "; widen the window or give a longer run (closer frames add nothing once they are correlated)")
         summary["stderr_check"] = check
+        if self.incomplete is not None:
+            summary["input"]["incomplete_last_frame"] = self.incomplete
+            summary["input"]["frames_note"] = (
+                f"{len(self.rows)} complete frames read; the last frame of the file is incomplete and left out "
+                f"({self.incomplete})")
         if self.poly > 0.01:
             summary["input"]["note"] = (f"polydisperse ({100 * self.poly:.1f} % spread of d): the models are for "
                                         "monodisperse spheres of the mean diameter")

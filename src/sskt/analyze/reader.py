@@ -19,7 +19,10 @@ Formats
 
 Every box must be periodic and in LAMMPS' restricted triclinic form: a = (L_x, 0, 0),
 b = (xy, L_y, 0), c = (xz, yz, L_z). A bad file raises :class:`TrajectoryError` naming the file,
-the frame (counted from 0) and what is wrong.
+the frame (counted from 0) and what is wrong. A file that ends inside a frame (a run killed while
+writing it, a copy cut short) raises :class:`IncompleteFrame`, a TrajectoryError, or, where the reader is
+given ``on_incomplete``, ends after the complete frames before it. A step (``ITEM: TIMESTEP``,
+``Step=``) must be an integer >= 0, as LAMMPS' steps are.
 """
 
 from __future__ import annotations
@@ -37,7 +40,8 @@ import numpy as np
 
 from .._validate import ParameterError
 
-__all__ = ["Frame", "TrajectoryError", "detect_format", "read_frames", "read_lammps_dump", "read_xyz"]
+__all__ = ["Frame", "IncompleteFrame", "TrajectoryError", "detect_format", "read_frames", "read_lammps_dump",
+           "read_xyz"]
 
 #: Extended-XYZ scalar properties read whatever their case (``Radius``, ``Mass`` as well as ``radius``, ``mass``).
 XYZ_SCALARS = ("id", "radius", "diameter", "mass")
@@ -49,6 +53,10 @@ XYZ_VECTORS = {"pos": ("x", "y", "z"), "velo": ("vx", "vy", "vz"), "vel": ("vx",
 
 class TrajectoryError(ParameterError):
     """A trajectory file cannot be read as it stands; the message names the file, frame and problem."""
+
+
+class IncompleteFrame(TrajectoryError):
+    """The file ends inside a frame: the frame's header or atom lines are cut short (its last frame)."""
 
 
 @dataclass
@@ -115,18 +123,27 @@ class _Lines:
     def __init__(self, fh):
         self.fh, self.no = fh, 0
         self._raw = getattr(fh, "fileobj", None)  # a GzipFile's compressed stream
+        self.last = b"\n"  # the last line read
 
     def readline(self) -> bytes:
         line = self.fh.readline()
         if not self.no and line.startswith(BOM):  # a UTF-8 byte-order mark before the first line
             line = line[len(BOM):]
         self.no += bool(line)
+        if line:
+            self.last = line
         return line
 
     def take(self, n: int) -> list[bytes]:
         lines = list(itertools.islice(self.fh, n))
         self.no += len(lines)
+        if lines:
+            self.last = lines[-1]
         return lines
+
+    def cut(self) -> bool:
+        """Whether the file ends in the middle of the last line read (no line end, nothing after it)."""
+        return not self.last.endswith(b"\n") and not self.fh.readline()
 
     def tell(self) -> int:
         """Bytes of the file (compressed bytes for a .gz) read so far."""
@@ -161,19 +178,22 @@ def detect_format(path: str | Path) -> str:
                           f"file (first line the atom count); first line is {first[:60].decode(errors='replace')!r}")
 
 
-def read_frames(path: str | Path, fmt: str | None = None, progress=None) -> Iterator[Frame]:
+def read_frames(path: str | Path, fmt: str | None = None, progress=None, on_incomplete=None) -> Iterator[Frame]:
     """Frames of ``path`` one at a time (``fmt``: "lammps", "xyz" or None to detect).
 
     ``progress``, if given, is called with the number of bytes read so far after each frame.
+    ``on_incomplete``, if given, is called with the :class:`IncompleteFrame` of a last frame that the file
+    ends inside, and the frames end with the complete ones before it; without it that frame raises the error.
+    An incomplete frame followed by another (atom lines fewer than announced) is an error either way.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"trajectory {path} does not exist")
     fmt = detect_format(path) if fmt is None else fmt
     if fmt == "lammps":
-        return read_lammps_dump(path, progress)
+        return read_lammps_dump(path, progress, on_incomplete)
     if fmt == "xyz":
-        return read_xyz(path, progress)
+        return read_xyz(path, progress, on_incomplete)
     raise ParameterError(f"format = {fmt!r} is unknown: use 'lammps' or 'xyz'")
 
 
@@ -182,7 +202,7 @@ def _atoms(fh: _Lines, n: int, ncols: int, usecols, where: str) -> np.ndarray:
     lines = fh.take(n)
     first = fh.no - len(lines) + 1  # line number of the first atom line
     if not lines:  # the file ends after the header (numpy would warn of an empty input)
-        raise TrajectoryError(f"{where}: truncated frame, 0 of {n} atom lines before the end of the file")
+        raise IncompleteFrame(f"{where}: truncated frame, 0 of {n} atom lines before the end of the file")
     try:
         a = np.loadtxt(lines, dtype=np.float64, usecols=usecols, ndmin=2, comments=None)
     except ValueError:
@@ -204,22 +224,25 @@ def _atoms(fh: _Lines, n: int, ncols: int, usecols, where: str) -> np.ndarray:
         raise TrajectoryError(f"{where}: lines {first}-{first + len(lines) - 1}: the atom lines cannot be read as "
                               f"{ncols} numbers each") from None
     if a.shape[0] < n:
-        raise TrajectoryError(f"{where}: truncated frame, {a.shape[0]} of {n} atom lines before the end of the file")
+        raise IncompleteFrame(f"{where}: truncated frame, {a.shape[0]} of {n} atom lines before the end of the file")
     if n and not lines[-1].endswith(b"\n"):
-        raise TrajectoryError(f"{where}: truncated frame, the last atom line has no line end (the file was cut)")
+        raise IncompleteFrame(f"{where}: truncated frame, the last atom line has no line end (the file was cut)")
     return a
 
 
 def _header_line(fh, where: str, what: str) -> str:
     line = fh.readline()
     if not line:
-        raise TrajectoryError(f"{where}: truncated frame, the file ends before {what}")
+        raise IncompleteFrame(f"{where}: truncated frame, the file ends before {what}")
     return line.decode(errors="replace").strip()
 
 
-def _frames(path: Path, progress, parse, starts_frame) -> Iterator[Frame]:
+def _frames(path: Path, progress, parse, starts_frame, on_incomplete=None) -> Iterator[Frame]:
     """Frames of ``path``: ``parse(fh, first_line, index, path)`` reads one frame after its first line;
-    ``starts_frame(line)`` tells whether a line can be a frame's first (else it follows a frame's atoms)."""
+    ``starts_frame(line)`` tells whether a line can be a frame's first (else it follows a frame's atoms).
+
+    A frame the file ends inside (:class:`IncompleteFrame`; any error of a frame whose last line read is cut
+    off by the end of the file) goes to ``on_incomplete`` and ends the frames, or is raised without it."""
     index = 0
     frame = None
     with _open(path) as raw:
@@ -234,8 +257,27 @@ def _frames(path: Path, progress, parse, starts_frame) -> Iterator[Frame]:
                 if frame is not None and not starts_frame(line):
                     raise TrajectoryError(f"{frame.where()}: more atom lines than the {frame.n} announced (line "
                                           f"{fh.no}: {line.decode(errors='replace').strip()[:60]!r})")
-                frame = parse(fh, line, index, path)
-            except _GZIP_ERRORS as exc:  # a .gz cut short or corrupt after its start
+                try:
+                    frame = parse(fh, line, index, path)
+                except IncompleteFrame:
+                    raise
+                except TrajectoryError as exc:
+                    if not fh.cut():
+                        raise
+                    raise IncompleteFrame(f"{exc} (the file ends inside this line)") from None
+            except EOFError as exc:  # a .gz cut short
+                err = IncompleteFrame(f"{path}, frame {index}: truncated frame, the gzip data ends before the frame "
+                                      f"does ({exc})")
+                if on_incomplete is None:
+                    raise err from None
+                on_incomplete(err)
+                return
+            except IncompleteFrame as err:
+                if on_incomplete is None:
+                    raise
+                on_incomplete(err)
+                return
+            except _GZIP_ERRORS as exc:  # a .gz corrupt after its start
                 raise TrajectoryError(f"{path}, frame {index}: the gzip data cannot be read on ({exc})") from None
             yield frame
             if progress is not None:
@@ -243,7 +285,7 @@ def _frames(path: Path, progress, parse, starts_frame) -> Iterator[Frame]:
             index += 1
 
 
-def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
+def read_lammps_dump(path: str | Path, progress=None, on_incomplete=None) -> Iterator[Frame]:
     """Frames of a LAMMPS text dump (module docstring)."""
     units: list[str | None] = [None]  # ITEM: UNITS comes with the first frame only
 
@@ -256,7 +298,8 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
                 raise TrajectoryError(f"{where}: expected an 'ITEM:' line, got {item[:60]!r}")
             key = item[5:].strip()
             if key.startswith("TIMESTEP"):
-                step = _int(_header_line(fh, where, "the time step"), where, "ITEM: TIMESTEP")
+                step = _step(_int(_header_line(fh, where, "the time step"), where, "ITEM: TIMESTEP"), where,
+                             "ITEM: TIMESTEP")
                 where = f"{path}, frame {index} (step {step})"
             elif key.startswith("TIME"):
                 time = _float(_header_line(fh, where, "the time"), where, "ITEM: TIME")
@@ -274,7 +317,7 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
                 _header_line(fh, where, f"the value of ITEM: {key}")
             line = fh.readline()
             if not line:
-                raise TrajectoryError(f"{where}: truncated frame, the file ends inside the header")
+                raise IncompleteFrame(f"{where}: truncated frame, the file ends inside the header")
         if n is None:
             raise TrajectoryError(f"{where}: no 'ITEM: NUMBER OF ATOMS' before 'ITEM: ATOMS'")
         _count(n, where, "ITEM: NUMBER OF ATOMS")
@@ -291,7 +334,7 @@ def read_lammps_dump(path: str | Path, progress=None) -> Iterator[Frame]:
         return Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=hi - lo, tilt=tilt, columns=cols,
                      path=str(path), units=units[0])
 
-    return _frames(Path(path), progress, parse, lambda line: line.startswith(b"ITEM:"))
+    return _frames(Path(path), progress, parse, lambda line: line.startswith(b"ITEM:"), on_incomplete)
 
 
 def _count(n: int, where: str, what: str) -> None:
@@ -306,6 +349,14 @@ def _unique(names: list[str], where: str, what: str) -> None:
     dup = next((c for k, c in enumerate(names) if c in names[:k]), None)
     if dup is not None:
         raise TrajectoryError(f"{where}: {what} names the column {dup!r} twice ({' '.join(names)})")
+
+
+def _step(step: int, where: str, what: str) -> int:
+    """Refuse a negative time step: LAMMPS counts steps from 0 up (``reset_timestep`` takes N >= 0)."""
+    if step < 0:
+        raise TrajectoryError(f"{where}: {what} is {step}: a time step must be an integer >= 0 (LAMMPS counts steps "
+                              "from 0)")
+    return step
 
 
 def _int(text: str, where: str, what: str) -> int:
@@ -412,7 +463,7 @@ def _xyz_properties(spec: str, where: str) -> tuple[list[str], list[int], int]:
     return names, usecols, col
 
 
-def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
+def read_xyz(path: str | Path, progress=None, on_incomplete=None) -> Iterator[Frame]:
     """Frames of an extended XYZ file (module docstring)."""
 
     def parse(fh, line, index, path) -> Frame:
@@ -421,13 +472,13 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         _count(n, where, "the atom count (line 1 of the frame)")
         comment = fh.readline()
         if not comment:
-            raise TrajectoryError(f"{where}: truncated frame, the file ends before the comment line")
+            raise IncompleteFrame(f"{where}: truncated frame, the file ends before the comment line")
         info = _parse_xyz_comment(comment.decode(errors="replace"), where)
         step = None
         if "step" in info:
             if not info["step"].lstrip("-").isdigit():
                 raise TrajectoryError(f"{where}: Step= must be an integer time step, got {info['step']!r}")
-            step = int(info["step"])
+            step = _step(int(info["step"]), where, "Step=")
         if step is not None:
             where = f"{path}, frame {index} (step {step})"
         if "lattice" not in info:
@@ -471,7 +522,7 @@ def read_xyz(path: str | Path, progress=None) -> Iterator[Frame]:
         return Frame(index=index, step=step, time=time, n=n, lo=lo, lengths=lengths, tilt=tilt, columns=cols,
                      path=str(path), note=note)
 
-    return _frames(Path(path), progress, parse, lambda line: _XYZ_COUNT.fullmatch(line) is not None)
+    return _frames(Path(path), progress, parse, lambda line: _XYZ_COUNT.fullmatch(line) is not None, on_incomplete)
 
 
 def _is_number(word: str) -> bool:
