@@ -1129,3 +1129,82 @@ def test_a_negative_time_step_is_refused(tmp_path, name, text):
     p = _write(tmp_path / name, text)
     with pytest.raises(TrajectoryError, match=r"is -(1000|5): a time step must be an integer >= 0"):
         list(read_frames(p))
+
+
+def test_frames_unevenly_spaced_in_time_are_refused_naming_where_the_spacing_changes(tmp_path, capsys):
+    """Steps 0, 1000, 2000, 5000, 20000: block averages (and MSER) weigh every frame alike, so the window is
+    refused, naming the frames where the spacing changes and the longest evenly spaced stretch; a window given
+    over evenly spaced frames is analysed."""
+    p = _write(tmp_path / "u.dump", "".join(_frame(s, 3) for s in (0, 1000, 2000, 5000, 20000)))
+    with pytest.raises(TrajectoryError, match=r"not evenly spaced in time: the spacing changes at frame 2 \(step 2000, "
+                                              r"t = 0.2 s\): 0.1 s before, 0.3 s after; frame 3 \(step 5000.*"
+                                              r"--t-from 0\.0 --t-to 0\.2 \(3 frames\)"):
+        analyze(p, material=LAW, dt=1e-4, progress=False)
+    with pytest.raises(TrajectoryError, match=r"the frames of the window 0.2 s <= t <= 2 s are not evenly spaced"):
+        analyze(p, material=LAW, dt=1e-4, t_from=0.15, progress=False)
+    ana = analyze(p, material=LAW, dt=1e-4, t_from=0.0, t_to=0.2, progress=False)
+    assert ana.summary["window"]["n_samples"] == 3
+    assert main(["analyze", str(p), "--out", str(tmp_path / "o"), "--material", "k=1e3,e=0.9,mu=0,rho=2500",
+                 "--dt", "1e-4", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("sskt: error:") and "--t-from" in err[0]
+
+
+def test_a_slow_drift_of_the_frame_spacing_is_refused_and_printed_times_within_the_tolerance_are_not(tmp_path):
+    """Spacing that grows by 0.3 % a frame (fix dt/reset) adds up past 1 %; times printed to 6 digits, which
+    scatter the spacing by less, pass."""
+    times, dtf = [0.0], 1e-3
+    for _ in range(30):
+        times.append(times[-1] + dtf)
+        dtf *= 1.003
+    text = "".join(_frame(k, 3).replace("ITEM: TIMESTEP", f"ITEM: TIME\n{tk:.12g}\nITEM: TIMESTEP")
+                   for k, tk in enumerate(times))
+    with pytest.raises(TrajectoryError, match="not evenly spaced in time"):
+        analyze(_write(tmp_path / "drift.dump", text), material=LAW, progress=False)
+    text = "".join(_frame(k, 3).replace("ITEM: TIMESTEP", f"ITEM: TIME\n{0.3 + k / 3e3:.6g}\nITEM: TIMESTEP")
+                   for k in range(30))
+    ana = analyze(_write(tmp_path / "printed.dump", text), material=LAW, progress=False)
+    assert ana.summary["input"]["frames"] == 30
+
+
+def _two_run_log(path, first="timestep 1e-5", second="timestep 5e-6", between=""):
+    return _write(path, f"units si\n{first}\nrun 2000\nStep Temp\n0 1\n1000 1\n2000 1\nLoop time of 1\n{between}"
+                        f"{second}\nrun 2000\nStep Temp\n2000 1\n3000 2\n4000 2\nLoop time of 1\n")
+
+
+def test_each_timestep_command_of_a_log_sets_the_times_of_the_steps_after_it(tmp_path):
+    """timestep 1e-5 for steps 0-2000, then 5e-6 for 2000-4000: the frames' times are LAMMPS' elapsed times
+    (0.02 s at step 2000, 0.03 s at step 4000), and the log's rows are averaged over the window by them."""
+    p = _write(tmp_path / "d.dump", "".join(_frame(s, 3) for s in (0, 1000, 2000, 2500, 3000, 3500, 4000)))
+    log = _two_run_log(tmp_path / "log.lammps")
+    ana = analyze(p, material=LAW, log=log, t_from=0.02, progress=False)
+    assert np.allclose(ana.series["t"], [0.0, 0.01, 0.02, 0.0225, 0.025, 0.0275, 0.03], rtol=1e-12, atol=0)
+    assert ana.summary["window"]["n_samples"] == 5
+    lt = ana.summary["log_thermo"]
+    assert lt["rows"] == 3 and lt["mean"]["Temp"] == pytest.approx(5 / 3)
+    with pytest.raises(TrajectoryError, match=r"spacing changes at frame 2 \(step 2000, t = 0.02 s\): 0.01 s before, "
+                                              r"0.0025 s after"):
+        analyze(p, material=LAW, log=log, progress=False)
+
+
+def test_a_log_that_changes_the_timestep_and_resets_the_step_counter_is_refused(tmp_path):
+    p = _write(tmp_path / "d.dump", "".join(_frame(s, 3) for s in (0, 1000, 2000)))
+    log = _two_run_log(tmp_path / "log.lammps", between="reset_timestep 0\n")
+    with pytest.raises(ParameterError, match=r"changes the time step between runs \(timestep 1e-05, 5e-06\) and "
+                                             r"resets the step counter.*dump_modify"):
+        analyze(p, material=LAW, log=log, progress=False)
+    same = _two_run_log(tmp_path / "same.lammps", second="timestep 1e-5", between="reset_timestep 0\n")
+    assert analyze(p, material=LAW, log=same, progress=False).series["t"][-1] == pytest.approx(0.02)
+
+
+def test_frames_before_a_log_s_first_timestep_command_have_no_known_time(tmp_path):
+    """A run before the first timestep command used a time step the log does not give (LAMMPS' default, or a
+    restart file's): its frames are refused, the later ones timed from that command on."""
+    log = _two_run_log(tmp_path / "log.lammps", first="")
+    with pytest.raises(TrajectoryError, match=r"frame 0 \(step 0\): the LAMMPS log's first timestep command comes "
+                                              r"after a run, at step 2000"):
+        analyze(_write(tmp_path / "a.dump", "".join(_frame(s, 3) for s in (0, 1000, 2000))), material=LAW, log=log,
+                progress=False)
+    late = analyze(_write(tmp_path / "b.dump", "".join(_frame(s, 3) for s in (2000, 3000, 4000))), material=LAW,
+                   log=log, progress=False)
+    assert np.allclose(late.series["t"], [2000 * 5e-6, 3000 * 5e-6, 4000 * 5e-6], rtol=1e-12, atol=0)

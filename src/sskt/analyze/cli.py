@@ -48,7 +48,7 @@ def parse_material(text: str | None) -> dict:
               help="a case file instead of --material (its box, N, time step and shear rate are used and checked)")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True, help="output folder")
 @click.option("--log", "log_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="LAMMPS log: its units, timestep and thermo table")
+              help="LAMMPS log: its units, timestep commands (each from the step it is issued at) and thermo tables")
 @click.option("--format", "fmt", type=click.Choice(["lammps", "xyz"]), default=None, help="default: detected")
 @click.option("--dt", type=FLOAT, default=None, help="time step [s] (when the frames carry steps but no time)")
 @click.option("--shear-rate", type=FLOAT, default=None,

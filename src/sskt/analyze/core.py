@@ -6,6 +6,12 @@ contact events or the statement why there are none, the shear facts, the inputs 
 ``comparison.csv`` / ``comparison.md`` / ``comparison.png`` / ``comparison.json`` (every registered
 model at the measured state, :mod:`sskt.analyze.compare`).
 
+Frames evenly spaced in time: the block averages and the MSER detection weigh every frame alike, so the
+frames of the window (every frame, for a detected window) must be evenly spaced to :data:`SPACING_RTOL`
+of their spacing, or are refused naming where the spacing changes (:func:`even_stretches`). A frame's
+time is its own (``ITEM: TIME``, ``Time=``), or its step's under the time step (``dt``, the case's, or the
+LAMMPS log's ``timestep`` commands, each from the step it was issued at, :class:`StepClock`).
+
 Steady window: t_from ≤ t ≤ t_to as given, or detected by the MSER rule (White 1997): the start d
 minimising the variance of the remaining mean of T_k, Σ_{i≥d}(x_i − x̄_d)²/(n − d)², over batches of
 :data:`MSER_BATCH` frames and d in the first half of the series; when the minimum lies at the end of
@@ -51,6 +57,9 @@ BOX_RTOL = 1e-9
 RATE_RTOL = 1e-2
 #: Relative tolerance of a given density against the file's masses and radii (their printed digits).
 RHO_RTOL = 1e-3
+#: Relative tolerance of the frames' spacing in time: block averages and the MSER detection weigh every frame
+#: alike, which holds for frames evenly spaced (to this fraction of the spacing).
+SPACING_RTOL = 1e-2
 #: Relative tolerance of a given diameter against the file's mean diameter (its printed digits: ``%g`` keeps 6).
 D_RTOL = 1e-3
 CONTACT_LAW = ("k", "e", "mu")
@@ -127,6 +136,30 @@ def correlation_time(x: np.ndarray, c: float = SOKAL_C) -> tuple[float, bool]:
     return max(tau, 0.5), False
 
 
+def even_stretches(t: np.ndarray, rtol: float = SPACING_RTOL) -> list[tuple[int, int]]:
+    """The stretches (first, last frame index) of frames at times ``t`` [s] evenly spaced to ``rtol``.
+
+    A stretch keeps the spacing of its first interval: a frame whose next interval differs from it by more
+    than ``rtol`` of it starts the next stretch (a slow drift of the spacing too, once it adds up to that).
+
+    Examples
+    --------
+    >>> even_stretches(np.array([0.0, 1.0, 2.0, 5.0, 8.0, 11.0]))
+    [(0, 2), (2, 5)]
+    """
+    t = np.asarray(t, dtype=float)
+    if t.size < 3:
+        return [(0, max(t.size - 1, 0))]
+    d = np.diff(t)
+    out, first, ref = [], 0, d[0]
+    for i in range(1, d.size):
+        if abs(d[i] - ref) > rtol * ref:
+            out.append((first, i))
+            first, ref = i, d[i]
+    out.append((first, t.size - 1))
+    return out
+
+
 def stderr_check(series, cols, sel) -> dict:
     """Effectively independent frames n/(2 τ_int) of each column in the window, and the columns whose
     block-averaged standard errors are lower bounds (fewer than :data:`N_EFF_MIN`, or a correlation that
@@ -176,12 +209,63 @@ def _units(units: str, scales: dict | None, file_units: str | None, where: str) 
     return Units(*vals)
 
 
+class StepClock:
+    """The time [s] of a step of a run whose time step changes between its runs.
+
+    ``pieces``: (s_k, Δt_k [s]), Δt_k from step s_k on (s_0 None: from the start). The time of step s in
+    piece k is t_k + (s − s_k) Δt_k, with t_0 = s_0 Δt_0 (one Δt gives t = s Δt) and t_{k+1} = t_k +
+    (s_{k+1} − s_k) Δt_k: LAMMPS' elapsed time, which a ``timestep`` command between runs changes the rate of
+    from then on. A step before s_0 (s_0 not None) ran with a time step that is not known.
+
+    Examples
+    --------
+    >>> StepClock([(None, 1e-3), (1000, 5e-4)]).time(3000)
+    2.0
+    """
+
+    def __init__(self, pieces):
+        self.pieces = list(pieces)
+        s0, dt0 = self.pieces[0]
+        self.starts = [s0 if s0 is not None else 0] + [s for s, _ in self.pieces[1:]]
+        self.dts = [dt for _, dt in self.pieces]
+        self.t0 = [self.starts[0] * dt0]
+        for k in range(1, len(self.pieces)):
+            self.t0.append(self.t0[-1] + (self.starts[k] - self.starts[k - 1]) * self.dts[k - 1])
+        self.open_start = s0 is None
+
+    @property
+    def single(self) -> float | None:
+        """Δt [s] where one time step holds for every step, else None."""
+        return self.dts[0] if len(self.dts) == 1 else None
+
+    def known(self, step) -> bool:
+        return self.open_start or step >= self.starts[0]
+
+    def time(self, step: int) -> float:
+        """The time [s] of ``step`` (NaN before the first piece of a clock whose start is a step)."""
+        if not self.known(step):
+            return math.nan
+        k = max(0, int(np.searchsorted(self.starts, step, side="right")) - 1)
+        return self.t0[k] + (step - self.starts[k]) * self.dts[k]
+
+    def times(self, steps: np.ndarray) -> np.ndarray:
+        return np.array([self.time(float(s)) for s in np.asarray(steps)], dtype=float)
+
+
 def _log_facts(path: Path) -> dict:
-    """``units`` and ``timestep`` commands echoed in a LAMMPS log, and its thermo table."""
-    facts: dict = {"thermo": read_log_thermo(path)}
+    """``units``, ``timestep`` and ``reset_timestep`` commands echoed in a LAMMPS log, and its thermo tables.
+
+    ``timesteps``: (step, value) of each ``timestep`` command, the step the run was at when it was issued
+    (the last thermo row before it: LAMMPS prints the last step of every run; None before the first row),
+    a value equal to the one before left out. ``reset_timestep``: whether the log resets the step counter.
+    """
+    facts: dict = {"thermo": read_log_thermo(path), "timesteps": [], "reset_timestep": False}
+    step_col, ncols, step = None, 0, None
     with open(path, encoding="utf-8-sig", errors="replace") as fh:
         for line in fh:
             w = line.split()
+            if not w:
+                continue
             if len(w) >= 2 and w[0] == "units":
                 facts["units"] = w[1]
             elif len(w) >= 2 and w[0] == "dimension" and w[1] == "2":
@@ -189,10 +273,30 @@ def _log_facts(path: Path) -> dict:
                                       "three-dimensional gases of spheres only")
             elif len(w) >= 2 and w[0] == "timestep":
                 try:
-                    facts["timestep"] = float(w[1])
-                except ValueError:
-                    pass
+                    value = float(w[1])
+                except ValueError:  # the line as written, before LAMMPS substitutes its variables
+                    continue
+                ts = facts["timesteps"]
+                if not ts or ts[-1][1] != value:
+                    ts.append((step, value))
+                facts["timestep"] = value
+            elif w[0] == "reset_timestep":
+                facts["reset_timestep"] = True
+            elif "Step" in w and not any(_is_number(x) for x in w):
+                step_col, ncols = w.index("Step"), len(w)
+            elif step_col is not None and w[0] == "Loop":
+                step_col = None
+            elif step_col is not None and len(w) == ncols and _is_number(w[step_col]):
+                step = float(w[step_col])
     return facts
+
+
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
 
 
 def _real(name: str, value) -> None:
@@ -258,14 +362,17 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
         against the trajectory; its Δt and shear rate are used).
     out : folder for the files (module docstring); none if omitted.
     fmt : "lammps", "xyz" or None (detected).
-    log : LAMMPS log (its ``units`` and ``timestep`` commands and thermo table are read).
+    log : LAMMPS log (its ``units`` and ``timestep`` commands and thermo tables are read; each ``timestep``
+        command sets Δt from the step it was issued at on, :class:`StepClock`; a log that also resets the step
+        counter while Δt changes is refused).
     dt : time step [s] of the run (needed when the frames carry steps but no time).
     shear_rate : γ̇ [1/s] of the streaming profile u_x = γ̇ (y − L_y/2) (default: the case's, else from the box);
         negative for a box whose tilt decreases. Checked against the box tilt's rate of change (refused where it
         differs, and for a box whose tilt stays 0).
     profile : "box" (γ̇ from the rate of change of the box tilt xy, 0 for a fixed box), or "fit"
         (the least-squares slope of v_x(y) in each frame). Ignored when γ̇ is given.
-    t_from, t_to : steady window [s] (default: detected, module docstring).
+    t_from, t_to : steady window [s] (default: detected, module docstring); its frames must be evenly spaced in
+        time (:data:`SPACING_RTOL`).
     units : the file's units, "si" (default), "cgs", "micro", "nano" or "lj" with ``scales``
         ``{"length": [m], "mass": [kg], "time": [s]}``.
     stress_columns : prefix of per-atom stress columns (``c_s`` reads ``c_s[1]`` .. ``c_s[6]``,
@@ -384,12 +491,14 @@ class _Loop:
         self.tilt_lag, self.fmt = tilt_lag, fmt
         self.sskt_columns = False  # the peculiar-velocity columns sskt's built-in engine writes under shear
         self.rows: list[dict] = []
+        self.steps: list[int | None] = []  # each frame's step (None: not in the file)
         self.profiles: list[np.ndarray] = []
         self.first = None
         self.events = None
         self.units = None
         self.rates: list[float] = []
         self.box_rates: list[float] = []
+        self.clock = StepClock([(None, dt)]) if dt is not None else None  # a step's time
         self.incomplete: str | None = None  # the incomplete last frame left out (drop_incomplete_last)
 
     def _setup(self, frame, p) -> None:
@@ -419,13 +528,21 @@ class _Loop:
             if np.any(np.abs(p.box / L - 1.0) > 1e-6):
                 raise TrajectoryError(f"{where}: box {p.box.tolist()} m does not match the case's box edge {L:.9g} m "
                                       f"(n_particles = {c.system.n_particles}, phi = {c.system.phi:g})")
-        if self.dt is None and "timestep" in self.log_facts:
-            ts = self.log_facts["timestep"]
-            if not (ts > 0 and math.isfinite(ts)):
-                raise ParameterError(f"the LAMMPS log's timestep = {ts!r} is out of range: must be a finite number > 0 "
-                                     "(or give dt [s])")
-            self.dt = ts * self.units.time
-        if self.tilt_lag and self.dt is None:
+        if self.dt is None and self.log_facts.get("timesteps"):
+            pieces = self.log_facts["timesteps"]
+            for _, ts in pieces:
+                if not (ts > 0 and math.isfinite(ts)):
+                    raise ParameterError(f"the LAMMPS log's timestep = {ts!r} is out of range: must be a finite number "
+                                         "> 0 (or give dt [s])")
+            if len(pieces) > 1 and self.log_facts.get("reset_timestep"):
+                said = ", ".join(f"{ts:g}" for _, ts in pieces)
+                raise ParameterError(
+                    f"the LAMMPS log changes the time step between runs (timestep {said}) and resets the step counter "
+                    "(reset_timestep): a frame's step does not tell its time; dump the frames' times (dump_modify ... "
+                    "time yes, ITEM: TIME), or give dt [s] (--dt) if one time step holds for every frame")
+            self.clock = StepClock([(s, ts * self.units.time) for s, ts in pieces])
+            self.dt = self.clock.single
+        if self.tilt_lag and self.clock is None:
             raise ParameterError(f"tilt_lag = {self.tilt_lag} needs the time step: give dt [s] (--dt), the LAMMPS log "
                                  "with its timestep command (--log) or a case file (--case)")
         self.sskt_columns = "vx_pec" in frame.columns or "peculiar_velo[1]" in frame.columns
@@ -433,8 +550,13 @@ class _Loop:
     def _time(self, frame) -> float:
         if frame.time is not None:
             return float(frame.time) * self.units.time
-        if frame.step is not None and self.dt is not None:
-            return frame.step * self.dt
+        if frame.step is not None and self.clock is not None:
+            if not self.clock.known(frame.step):
+                s0 = self.clock.starts[0]
+                raise TrajectoryError(f"{frame.where()}: the LAMMPS log's first timestep command comes after a run, at "
+                                      f"step {s0:.0f}: the steps before it ran with a time step the log does not give; "
+                                      "give dt [s] (--dt), or dump the frames' times (dump_modify ... time yes)")
+            return self.clock.time(frame.step)
         if frame.step is None:
             raise TrajectoryError(f"{frame.where()}: the frame has neither a time nor a time step (Time= or Step= on "
                                   "an extended XYZ comment line, ITEM: TIME or ITEM: TIMESTEP in a LAMMPS dump): "
@@ -478,7 +600,10 @@ class _Loop:
         if self.rate_source == "fitted":  # the offset moves at the box tilt's rate, not at the profile's slope
             brate = self._box_rate(frame, nxt, p, rate)
             rate = rate if brate is None else brate
-        p.shift_offset(steps * rate * float(p.box[1]) * self.dt)
+        n, lo = int(frame.step), int(frame.step) - steps
+        # the Δt of those steps summed (the first time step's before the log gives one)
+        lag = self.clock.time(n) - self.clock.time(lo) if self.clock.known(lo) else steps * self.clock.dts[0]
+        p.shift_offset(rate * float(p.box[1]) * lag)
 
     def _check_given_rate(self, frame, nxt, p, rate: float) -> None:
         """Refuse a given shear rate [1/s] that the box tilt's change between frames does not show."""
@@ -557,6 +682,7 @@ class _Loop:
                              frictional=mat.mu > 0, d=mat.d, rho=mat.rho,
                              clip_attractive=bool(self.law.get("clip_attractive", False)), m_eff=mat.m_eff)
         row["t"] = t
+        self.steps.append(frame.step)
         if abs(rate) > 0:
             row["strain"] = rate * t
             if row.get("T_k") is not None:
@@ -584,8 +710,11 @@ class _Loop:
         """
         timed = []
         for th in self.log_facts.get("thermo", []):
-            if self.dt is not None:  # exact, where the printed Time is rounded
-                timed.append((th, th["Step"] * self.dt))
+            if self.clock is not None:  # exact, where the printed Time is rounded
+                t = self.clock.times(th["Step"])
+                known = np.isfinite(t)  # rows before the log's first timestep command have no known time
+                if known.any():
+                    timed.append(({c: a[known] for c, a in th.items()}, t[known]))
             elif "Time" in th:
                 timed.append((th, th["Time"] * self.units.time))
         if not timed:
@@ -593,7 +722,7 @@ class _Loop:
         eps = 1e-9 * max(abs(t_to), abs(t_from))
         span = [f"steps {th['Step'][0]:.0f}-{th['Step'][-1]:.0f} (t = {t[0]:.6g} to {t[-1]:.6g} s)" for th, t in timed]
         window = f"the window {t_from:.6g} s <= t <= {t_to:.6g} s"
-        if self.dt is not None:
+        if self.clock is not None and self.clock.single is not None:
             window += f" (steps {t_from / self.dt:.0f}-{t_to / self.dt:.0f})"
         used = [(th, (t >= t_from - eps) & (t <= t_to + eps)) for th, t in timed]
         used = [(th, sel) for th, sel in used if sel.any()]
@@ -630,6 +759,34 @@ class _Loop:
                 f"rows of nan or inf in {said} are left out of those columns' means")
         return out
 
+    def _check_spacing(self, trajectory, t: np.ndarray, sel: np.ndarray, detected: bool) -> None:
+        """Refuse frames of the window (``sel``; every frame for a detected window, which MSER scans) that are
+        not evenly spaced in time (:data:`SPACING_RTOL`), naming the frames where the spacing changes."""
+        idx = np.nonzero(sel)[0]
+        parts = even_stretches(t[idx])
+        if len(parts) == 1:
+            return
+
+        def at(k: int) -> str:
+            step = self.steps[k]
+            return f"frame {k} (" + (f"step {step}, " if step is not None else "") + f"t = {t[k]:.6g} s)"
+
+        changes = [idx[first] for first, _ in parts[1:]]
+        said = "; ".join(f"{at(k)}: {t[k] - t[k - 1]:.6g} s before, {t[k + 1] - t[k]:.6g} s after"
+                         for k in changes[:3])
+        more = f" and {len(changes) - 3} more" if len(changes) > 3 else ""
+        first, last = max(parts, key=lambda p: p[1] - p[0])
+        a, b = idx[first], idx[last]
+        what = ("the frames" if detected else
+                f"the frames of the window {float(t[idx[0]]):.6g} s <= t <= {float(t[idx[-1]]):.6g} s")
+        uses = ("the block averages and the steady-window detection (MSER) weigh every frame alike"
+                if detected else "the block averages weigh every frame alike")
+        raise TrajectoryError(
+            f"{trajectory}: {what} are not evenly spaced in time: the spacing changes at {said}{more}; {uses}, which "
+            f"needs frames evenly spaced (to {100 * SPACING_RTOL:g} %): give a window of evenly spaced frames with "
+            f"t_from and t_to (--t-from, --t-to), e.g. the longest, --t-from {float(t[a])!r} --t-to {float(t[b])!r} "
+            f"({b - a + 1} frames)")
+
     def finish(self, trajectory, out, t_from, t_to, tolerance) -> Analysis:
         from .compare import compare_models, write_comparison
 
@@ -646,6 +803,7 @@ class _Loop:
                                   f"{t[k - 1]:.6g} s)")
         detected = t_from is None and t_to is None
         if detected:
+            self._check_spacing(trajectory, t, np.ones(t.size, dtype=bool), detected)
             start, steady = mser_start(series["T_k"])
             t_from = float(t[start])
             t_to = float(t[-1])
@@ -657,6 +815,8 @@ class _Loop:
         if not sel.any():
             raise ParameterError(f"the window {t_from:g} s <= t <= {t_to:g} s holds no frame (frames span "
                                  f"{t[0]:g} to {t[-1]:g} s)")
+        if not detected:
+            self._check_spacing(trajectory, t, sel, detected)
         mean, stderr = {}, {}
         for c in cols:
             if c == "t":
