@@ -422,6 +422,26 @@ def _gas_of_temperatures(path, temps, L=0.01, n=200, seed=11):
                         for k, T in enumerate(temps)])
 
 
+def test_a_short_stationary_record_is_steady_unless_t_k_trends(tmp_path):
+    """21 frames of a gas at one temperature (its T_k scatters by the 200 particles' sampling, ~6 %): MSER
+    finds no start in the first half of this one, which is no trend; a gas cooling to a ninth over as many
+    frames is one."""
+    flat = analyze(_gas_of_temperatures(tmp_path / "s.dump", [1e-4] * 21, seed=1), material=LAW,
+                   progress=False).summary["window"]
+    assert mser_start(_measured_T_k(tmp_path / "s.dump")) == (10, False)  # MSER alone: no start
+    assert flat["steady"] is True and flat["trend"]["significant"] is False
+    assert flat["chosen"].startswith("second half") and "no significant trend" in flat["note"]
+    assert flat["t_from"] == pytest.approx(0.010)
+    cool = analyze(_gas_of_temperatures(tmp_path / "c.dump", [1e-4 / (1 + 0.1 * k) ** 2 for k in range(21)], seed=1),
+                   material=LAW, progress=False).summary["window"]
+    assert cool["steady"] is False and cool["trend"]["significant"] is True
+    assert cool["chosen"] == "not detected (MSER on T_k)" and "T_k trends over the whole record" in cool["note"]
+
+
+def _measured_T_k(path):
+    return analyze(path, material=LAW, t_from=0.0, progress=False).series["T_k"]
+
+
 def test_frames_correlated_over_the_window_say_their_standard_errors_can_be_low(tmp_path, capsys):
     """T_k that wanders as x_{k+1} = 0.95 x_k + noise (τ_int ≈ 20 frames) over 40 frames: the block average
     reaches blocks of 4 frames only and its error bar is low. The summary and the command line name the

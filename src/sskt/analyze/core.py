@@ -15,7 +15,13 @@ LAMMPS log's ``timestep`` commands, each from the step it was issued at, :class:
 Steady window: t_from ≤ t ≤ t_to as given, or detected by the MSER rule (White 1997): the start d
 minimising the variance of the remaining mean of T_k, Σ_{i≥d}(x_i − x̄_d)²/(n − d)², over batches of
 :data:`MSER_BATCH` frames and d in the first half of the series; when the minimum lies at the end of
-that range the series is flagged ``steady = false`` (a trend over the whole record, e.g. a cooling gas).
+that range, MSER has found no start, and the record is flagged ``steady = false`` (a trend over the whole
+record, e.g. a cooling gas) only if the least-squares slope of T_k over the frames differs from zero at
+95 % (:func:`trend_test`). On a short record MSER alone finds no start for many stationary series: of
+21 frames, 39 % when they are uncorrelated and 47 % when correlated as x_{k+1} = 0.8 x_k + noise; with
+the slope test 2 % and 26 %, while a decay to a ninth of the first value, five times the noise, is
+flagged as often as by MSER alone. Without a significant trend the record is taken as steady and its
+second half averaged.
 
 Standard errors: block averages (Flyvbjerg–Petersen, as a built-in run's summary), which halve the
 series down to 8 blocks. Frames correlated over a time comparable to the window cannot be blocked
@@ -104,6 +110,40 @@ def mser_start(x: np.ndarray, batch: int = MSER_BATCH) -> tuple[int, bool]:
         if stat < best:
             best, dbest = stat, d
     return dbest * batch, dbest < half
+
+
+def trend_test(x: np.ndarray) -> dict:
+    """Whether ``x`` trends: the least-squares slope of ``x`` against the sample index, as Student's
+    t = slope / standard error, significant beyond the two-sided 95 % quantile. The standard error is
+    that of independent residuals times √(2 τ_int), τ_int the integrated autocorrelation time of the
+    residuals (:func:`correlation_time`), with n/(2 τ_int) − 2 degrees of freedom (at least 1), so that a
+    stationary series correlated from sample to sample is not taken for a trend as often as it would be
+    otherwise. Needs 3 samples or more (``significant`` None otherwise).
+
+    Examples
+    --------
+    >>> trend_test(np.arange(20.0) + np.tile([0.0, 1.0], 10))["significant"]
+    True
+    >>> trend_test(np.tile([1.0, 2.0, 2.0, 1.0], 5))["significant"]
+    False
+    """
+    from scipy import stats
+
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    out = {"t": math.nan, "critical": math.nan, "tau_int": math.nan, "significant": None}
+    if n < 3 or not np.all(np.isfinite(x)):
+        return out
+    k = np.arange(n, dtype=float) - 0.5 * (n - 1)
+    kk = float(np.dot(k, k))
+    slope = float(np.dot(k, x - x.mean())) / kk
+    resid = x - x.mean() - slope * k
+    tau, _ = correlation_time(resid)
+    se = math.sqrt(float(np.dot(resid, resid)) / (n - 2) / kk * 2.0 * tau)
+    crit = float(stats.t.ppf(0.975, max(n / (2.0 * tau) - 2.0, 1.0)))
+    t = slope / se if se > 0 else (0.0 if slope == 0 else math.copysign(math.inf, slope))
+    out.update(t=t, critical=crit, tau_int=tau, significant=bool(abs(t) > crit))
+    return out
 
 
 def correlation_time(x: np.ndarray, c: float = SOKAL_C) -> tuple[float, bool]:
@@ -806,10 +846,15 @@ class _Loop:
         if detected:
             self._check_spacing(trajectory, t, np.ones(t.size, dtype=bool), detected)
             start, steady = mser_start(series["T_k"])
+            mser_found = steady
+            trend = None
+            if not steady and len(t) >= 4 * MSER_BATCH:
+                trend = trend_test(series["T_k"])
+                steady = not trend["significant"]
             t_from = float(t[start])
             t_to = float(t[-1])
         else:
-            steady = None
+            steady = mser_found = trend = None
             t_from = float(t[0]) if t_from is None else float(t_from)
             t_to = float(t[-1]) if t_to is None else float(t_to)
         sel = (t >= t_from) & (t <= t_to)
@@ -828,9 +873,11 @@ class _Loop:
         rate = float(np.mean(np.asarray(self.rates)[sel]))
         summary: dict = {
             "window": {"t_from": t_from, "t_to": t_to, "n_samples": int(sel.sum()),
-                       "chosen": ("given" if not detected else "detected (MSER on T_k)" if steady
+                       "chosen": ("given" if not detected else "detected (MSER on T_k)" if mser_found
+                                  else "second half (MSER on T_k found no start; no significant trend)" if steady
                                   else "not detected (MSER on T_k)"),
-                       **({"steady": steady} if detected else {})},
+                       **({"steady": steady} if detected else {}),
+                       **({"trend": trend} if detected and trend is not None else {})},
             "mean": mean, "stderr": stderr,
             "events": self.events.summary(sel),
             "reference": {"t_c": mat.contact_time, "H": mat.H, "H_exact": mat.H_exact},
@@ -863,8 +910,15 @@ class _Loop:
             summary["window"]["note"] = (f"{len(t)} frames are too few to detect a steady state (at least "
                                          f"{4 * MSER_BATCH}): the whole record is averaged")
         elif detected and not steady:
-            summary["window"]["note"] = ("no steady state detected: T_k trends over the whole record; the means are "
-                                         "over the second half and the model comparison holds at the mean state only")
+            summary["window"]["note"] = (
+                f"no steady state detected: T_k trends over the whole record (its slope over the frames: t = "
+                f"{trend['t']:.3g}, beyond +-{trend['critical']:.3g} at 95 %); the means are over the second half "
+                "and the model comparison holds at the mean state only")
+        elif detected and not mser_found:
+            summary["window"]["note"] = (
+                f"MSER on T_k found no steady start in the first half of the record, but T_k shows no significant "
+                f"trend (its slope over the frames: t = {trend['t']:.3g}, within +-{trend['critical']:.3g} at "
+                "95 %): taken as steady, the means are over the second half")
         if rate != 0 and sel.sum() >= 2:
             sign = 1.0 if rate > 0 else -1.0  # the linearity test is written for gdot > 0
             prof = profile_test(sign * np.array(self.profiles)[sel], abs(rate), float(self.box[1]))
