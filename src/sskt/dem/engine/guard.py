@@ -183,11 +183,13 @@ def check_arrays(state, what: str = "initial state") -> None:
     from .partition import HIST_FIELDS
 
     n = state.n
-    for name in ("v_half", "force", "omega", "omega_half", "torque"):
+    if np.shape(state.x) != (n, 3):
+        raise ParameterError(f"{what}: x has shape {np.shape(state.x)}, not (N, 3) (one row per particle)")
+    for name in ("v", "v_half", "force", "omega", "omega_half", "torque"):
         arr = getattr(state, name, None)
         if arr is not None and np.shape(arr) != (n, 3):
             raise ParameterError(f"{what}: {name} has shape {np.shape(arr)}, not ({n}, 3) (one row per particle)")
-    for name in ("ids", "n_touching"):
+    for name in ("radius", "mass", "ids", "n_touching"):
         arr = getattr(state, name)
         if np.shape(arr) != (n,):
             raise ParameterError(f"{what}: {name} has shape {np.shape(arr)}, not ({n},) (one entry per particle)")

@@ -14,6 +14,7 @@ has them resumes bit-identically. ``n_touching[i]`` is the number of contacts of
 
 from __future__ import annotations
 
+import math
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -70,23 +71,50 @@ class State:
     torque: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        self.x = np.ascontiguousarray(self.x, dtype=np.float64).reshape(-1, 3)
+        # every field as the engine takes it (float64 or integer, C order, one row per particle); a field
+        # that cannot be is refused by name (a ParameterError, a ValueError) before any kernel sees it
+        self.x = _floats("x", self.x, unit="m")
+        if self.x.ndim != 2 or self.x.shape[1] != 3:
+            raise _error(f"State: x has shape {self.x.shape}, not (N, 3) (one row of x, y, z [m] per particle)")
         n = self.x.shape[0]
-        self.v = np.ascontiguousarray(self.v, dtype=np.float64).reshape(n, 3)
-        self.radius = np.ascontiguousarray(np.broadcast_to(self.radius, (n,)), dtype=np.float64)
-        self.mass = np.ascontiguousarray(np.broadcast_to(self.mass, (n,)), dtype=np.float64)
-        self.box = np.ascontiguousarray(np.broadcast_to(self.box, (3,)), dtype=np.float64)
-        if self.ids is None:
-            self.ids = np.arange(n, dtype=np.int64)
-        self.ids = np.ascontiguousarray(self.ids, dtype=np.int64)
-        if self.n_touching is None:
-            self.n_touching = np.zeros(n, dtype=np.int32)
-        self.contacts_ij = np.ascontiguousarray(self.contacts_ij, dtype=np.int64).reshape(-1, 2)
-        hist = np.ascontiguousarray(self.contacts_hist, dtype=np.float64)
-        m = self.contacts_ij.shape[0]
-        self.contacts_hist = hist.reshape(m, -1) if hist.size else np.zeros((m, HIST_FIELDS))
-        if np.any(self.radius <= 0) or np.any(self.mass <= 0) or np.any(self.box <= 0):
-            raise ValueError("State: radius, mass and box must be > 0")
+        self.v = _rows("v", self.v, n, "m/s")
+        self.radius = _per_particle("radius", self.radius, n, "m")
+        self.mass = _per_particle("mass", self.mass, n, "kg")
+        self.box = _floats("box", self.box, unit="m")
+        if self.box.shape not in ((), (3,)):
+            raise _error(f"State: box has shape {self.box.shape}, not (3,) (the edges L_x, L_y, L_z [m]) or one number")
+        self.box = np.ascontiguousarray(np.broadcast_to(self.box, (3,)))
+        for name, arr, unit in (("radius", self.radius, "m"), ("mass", self.mass, "kg"), ("box", self.box, "m")):
+            bad = arr <= 0.0
+            if bad.any():
+                i = int(np.argmax(bad))
+                where = f"entry {i}" if name == "box" else f"particle {i}"
+                raise _error(f"State: {name} of {where} is {float(arr[i]):g} {unit}: every {name} must be > 0 {unit}")
+        self.t = _number("t", self.t)
+        self.step = _whole("step", self.step)
+        self.ids = np.arange(n, dtype=np.int64) if self.ids is None else _integers("ids", self.ids, np.int64)
+        self.n_touching = (np.zeros(n, dtype=np.int32) if self.n_touching is None
+                           else _integers("n_touching", self.n_touching, np.int32))
+        ij = _integers("contacts_ij", self.contacts_ij, np.int64)
+        if ij.size == 0:
+            ij = ij.reshape(0, 2)
+        if ij.ndim != 2 or ij.shape[1] != 2:
+            raise _error(f"State: contacts_ij has shape {ij.shape}, not (M, 2) (one row (i, j) per contact)")
+        self.contacts_ij = ij
+        m = ij.shape[0]
+        hist = _floats("contacts_hist", self.contacts_hist)
+        if hist.size == 0:  # contacts given without a history start with a zero one
+            hist = np.zeros((m, HIST_FIELDS)) if hist.ndim != 2 or hist.shape[0] != m else hist
+        elif hist.ndim != 2 and m and hist.size % m == 0:
+            hist = hist.reshape(m, -1)
+        if hist.ndim != 2 or hist.shape[0] != m:
+            raise _error(f"State: contacts_hist has shape {hist.shape}, not ({m}, >= {HIST_FIELDS}) "
+                         "(one row per contact of contacts_ij)")
+        self.contacts_hist = hist
+        for name, unit in (("v_half", "m/s"), ("force", "N"), ("omega", "rad/s"), ("omega_half", "rad/s"),
+                           ("torque", "N m")):
+            if getattr(self, name) is not None:
+                setattr(self, name, _rows(name, getattr(self, name), n, unit))
 
     @property
     def n(self) -> int:
@@ -170,3 +198,73 @@ class State:
             if "x" not in z and "state.x" in z:
                 return cls.from_arrays({k[6:]: z[k] for k in z.files if k.startswith("state.")})
             return cls.from_arrays(z)
+
+
+def _error(msg: str):
+    from ..._validate import ParameterError
+
+    return ParameterError(msg)
+
+
+def _floats(name: str, value, unit: str = "") -> np.ndarray:
+    """``value`` as a C-ordered float64 array (a copy only where its dtype or order differs); booleans,
+    complex numbers, strings and None are refused by name."""
+    if value is None:
+        raise _error(f"State: {name} is required ({name} [{unit}])" if unit else f"State: {name} is required")
+    raw = value if isinstance(value, np.ndarray) else np.asarray(value)
+    if raw.dtype.kind not in "fiu":
+        if raw.dtype.kind == "O":
+            try:
+                raw = raw.astype(np.float64)
+            except (TypeError, ValueError):
+                raw = None
+        if raw is None or raw.dtype.kind not in "fiu":
+            kind = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "strings"}.get(
+                getattr(raw, "dtype", np.dtype("O")).kind, "not numbers")
+            raise _error(f"State: {name} must be real numbers{f' [{unit}]' if unit else ''}, got {kind} "
+                         f"({type(value).__name__})")
+    return np.asarray(raw, dtype=np.float64, order="C")  # (ascontiguousarray would make a 0-d array 1-d)
+
+
+def _rows(name: str, value, n: int, unit: str) -> np.ndarray:
+    """An (n, 3) float64 array of ``value``, or a ParameterError naming ``name`` and the shape it has."""
+    arr = _floats(name, value, unit)
+    if arr.shape != (n, 3):
+        raise _error(f"State: {name} has shape {arr.shape}, not ({n}, 3) (one row [{unit}] per particle of x)")
+    return arr
+
+
+def _per_particle(name: str, value, n: int, unit: str) -> np.ndarray:
+    """An (n,) float64 array of ``value`` (one number for every particle, or one each)."""
+    arr = _floats(name, value, unit)
+    if arr.shape not in ((), (n,), (1,)):
+        raise _error(f"State: {name} has shape {arr.shape}, not ({n},) (one entry [{unit}] per particle of x) "
+                     "or one number")
+    return np.ascontiguousarray(np.broadcast_to(arr, (n,)))
+
+
+def _integers(name: str, value, dtype) -> np.ndarray:
+    """``value`` as a C-ordered integer array; fractional numbers are refused (not truncated)."""
+    arr = _floats(name, value) if not (isinstance(value, np.ndarray) and value.dtype.kind in "iu") else value
+    if arr.dtype.kind == "f":
+        bad = ~(np.isfinite(arr) & (arr == np.round(arr)))
+        if bad.any():
+            raise _error(f"State: {name} must be whole numbers, got {float(arr.flat[int(np.argmax(bad))])!r}")
+    return np.ascontiguousarray(arr, dtype=dtype)
+
+
+def _number(name: str, value) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        if not (isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu"):
+            raise _error(f"State: {name} = {value!r} must be a number [s]")
+    return float(value)
+
+
+def _whole(name: str, value) -> int:
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu":
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise _error(f"State: {name} = {value!r} must be a whole number of steps >= 0")
+    if isinstance(value, (float, np.floating)) and not (math.isfinite(value) and float(value).is_integer()):
+        raise _error(f"State: {name} = {value!r} must be a whole number of steps >= 0")
+    return int(value)

@@ -38,6 +38,7 @@ the resolved case back so that a run records exactly what it simulated.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -69,6 +70,13 @@ class _Section(BaseModel):
     # strict: a TOML boolean is not a number and a string is not a number or an integer (no coercion);
     # no inf/nan anywhere
     model_config = ConfigDict(extra="forbid", validate_assignment=True, strict=True, allow_inf_nan=False)
+
+    def __setattr__(self, name, value):
+        # a key set in Python (case.run.duration = ...): refused as in a case file, naming [section] key
+        try:
+            super().__setattr__(name, value)
+        except ValidationError as err:
+            raise ParameterError(_format_errors(err, "case", _section_name(type(self)))) from None
 
 
 class MaterialSection(_Section):
@@ -137,7 +145,13 @@ class NeighborSection(_Section):
 
 
 class Case(_Section):
-    """A validated DEM case; every field is filled in (see module docstring)."""
+    """A validated DEM case; every field is filled in (see module docstring).
+
+    Make one with :func:`case_from_dict` (the sections as dicts, with the keys of a case file) or
+    :func:`load_case`: a problem is a :class:`ParameterError` naming ``[section] key`` and its range. A key
+    set afterwards (``case.run.duration = 0.1``) is checked alone, at once; :func:`sskt.dem.run` checks the
+    case as a whole again before it starts.
+    """
 
     material: MaterialSection
     system: SystemSection
@@ -333,10 +347,33 @@ def _toml(value) -> str:
     return repr(value)
 
 
-def _format_errors(err: ValidationError, source: str) -> str:
+def _section_name(model) -> str | None:
+    """The name of the case's section whose model is ``model`` (None for the Case itself)."""
+    for name, info in Case.model_fields.items():
+        if info.annotation is model:
+            return name
+    return None
+
+
+def _missing_section(section) -> str:
+    """What a case without ``[section]`` lacks: the section, and the keys it must hold."""
+    info = Case.model_fields.get(str(section))
+    fields = getattr(getattr(info, "annotation", None), "model_fields", {})
+    keys = [k for k, f in fields.items() if f.is_required()]
+    if section == "material":  # the stiffness is one of two optional keys
+        keys.append("k (or k_star under shear)")
+    if not keys:
+        return "the section is missing"
+    listed = keys[0] if len(keys) == 1 else ", ".join(keys[:-1]) + " and " + keys[-1]
+    return f"the section is missing: {listed} {'is' if len(keys) == 1 else 'are'} required"
+
+
+def _format_errors(err: ValidationError, source: str, section: str | None = None) -> str:
     lines = []
     for item in err.errors():
         loc = item.get("loc", ())
+        if section is not None:  # the error of one section's model: its keys are that section's
+            loc = (section, *loc)
         if len(loc) >= 2:
             where = f"[{loc[0]}] {'.'.join(str(p) for p in loc[1:])}"
             desc = _describe(loc[0], loc[1])
@@ -354,8 +391,12 @@ def _format_errors(err: ValidationError, source: str) -> str:
             msg = f"is out of range: must be in {_range(loc[0], loc[1])}"
         if item.get("type") == "extra_forbidden":
             msg = "unknown key"
+        elif item.get("type") == "missing" and len(loc) == 1:  # a whole section: what it must hold
+            where, msg = f"[{loc[0]}]", _missing_section(loc[0])
         elif item.get("type") == "missing":
             msg = "required key is missing"
+        elif kind == "model_type" and len(loc) == 1:
+            msg = "must be a table of keys ([section] with key = value lines)"
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
         inp = item.get("input")
@@ -410,7 +451,19 @@ def case_from_dict(data: dict[str, Any], source: str = "case") -> Case:
     return case
 
 
+def check_case(case: Case, source: str = "case") -> None:
+    """Validate a :class:`Case` as a whole again: setting one key of a section (``case.run.dt_per_contact =
+    ...``) checks that key alone, not what it must agree with (the box, the time step, the window).
+    Raises :class:`ParameterError` as :func:`case_from_dict` does."""
+    try:
+        Case.model_validate(case.model_dump())
+    except ValidationError as err:
+        raise ParameterError(_format_errors(err, source)) from None
+
+
 def load_case(path: str | Path) -> Case:
     """Read and validate a TOML case file; see the module docstring for its sections."""
+    if not isinstance(path, (str, os.PathLike)) or (isinstance(path, str) and not path.strip()):
+        raise ParameterError(f"case file = {path!r} must be the path of a TOML case file")
     path = Path(path)
     return case_from_dict(read_toml(path, "case file"), source=str(path))

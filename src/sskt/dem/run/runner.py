@@ -23,9 +23,11 @@ the uninterrupted one bit for bit (the engine's sums do not depend on the thread
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
 import math
+import os
 import platform
 import time
 import warnings
@@ -40,7 +42,7 @@ from ..engine.engine import HIST_BINS_PER_TC, HIST_NBINS, set_threads
 from ..engine.guard import check_state
 from ..engine.state import State
 from . import checkpoint as ckpt
-from .case import Case, load_case
+from .case import Case, check_case, load_case
 from .columns import columns_for
 from .common import Result, drive, finish_summary, frame_text, summarize
 from .files import AppendFile, FolderLock, os_error, truncate, write_atomic
@@ -204,6 +206,26 @@ def _finished_summary(out: Path, n_total: int) -> dict | None:
     return summary if done else None
 
 
+def _short(value) -> str:
+    """``value`` for a one-line message: its repr, or an array's shape and dtype."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape} and dtype {value.dtype}"
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def given_state(state) -> State | None:
+    """A given initial ``state`` checked afresh: a :class:`State` whose fields were set after it was made
+    (``state.v = ...``) is rebuilt, so that every array has the dtype (float64) and shape the engine takes
+    or is refused by name, before any kernel reads it. The caller's arrays are never written to."""
+    if state is None:
+        return None
+    if not isinstance(state, State):
+        raise ParameterError(f"state = {_short(state)} ({type(state).__name__}) must be a sskt.dem.State, e.g. "
+                             "State(x=..., v=..., radius=..., mass=..., box=...) or the state of an earlier Result")
+    return dataclasses.replace(state)
+
+
 def run(case: Case | str | Path | None, *, state: State | None = None, out: str | Path | None = None,
         progress: bool = True, resume: str | Path | None = None, backend: str = "builtin",
         threads: int | None = None, stop_after_steps: int | None = None,
@@ -255,8 +277,17 @@ def run(case: Case | str | Path | None, *, state: State | None = None, out: str 
                 raise ParameterError(f"resume {resume}: the case given is not the case of that run: "
                                      f"{'; '.join(diff[:4])}{more}")
         case = recorded
-    elif not isinstance(case, Case):
+    elif isinstance(case, Case):
+        check_case(case)
+    elif isinstance(case, (str, os.PathLike)):
         case = load_case(case)
+    else:
+        raise ParameterError(f"case = {_short(case)} ({type(case).__name__}) must be a Case (sskt.dem.load_case, "
+                             "sskt.dem.case_from_dict) or the path of a TOML case file")
+    if stop_after_steps is not None and (isinstance(stop_after_steps, bool)
+                                         or not isinstance(stop_after_steps, (int, np.integer)) or stop_after_steps < 0):
+        raise ParameterError(f"stop_after_steps = {stop_after_steps!r}: must be a whole number of steps >= 0")
+    state = given_state(state)
     packing = packing_grid_bytes(case.system.n_particles, case.system.phi) if state is None and resume is None else 0
     check_run(case, confirm=confirm, state=state, backend=backend, packing_bytes=packing)  # length, memory, a state
     if backend not in ("builtin", "lammps"):
