@@ -59,17 +59,19 @@ def _load_config(path: str, command: click.Command) -> dict:
         else:
             flat[key] = value
     keys: dict[str, str] = {}  # option flag without "--", "_" for "-", lower case → parameter name
+    spelled: list[str] = []  # the same keys as a config file writes them (T_k0, k_values)
     params = {p.name: p for p in command.params}
     for p in command.params:
         if isinstance(p, click.Option) and p.name != "config":
             for opt in p.opts:
                 if opt.startswith("--"):
                     keys[opt[2:].replace("-", "_").lower()] = p.name
+                    spelled.append(opt[2:].replace("-", "_"))
     out = {}
     for key, value in flat.items():
         name = keys.get(key.replace("-", "_").lower())
         if name is None:
-            allowed = ", ".join(sorted(keys))
+            allowed = ", ".join(sorted(spelled, key=str.lower))
             raise click.BadParameter(f"unknown key {key!r} in {path}; allowed keys: {allowed}", param_hint="--config")
         if isinstance(value, dict):
             raise click.BadParameter(f"key {key!r} in {path} must be a value, not a table", param_hint="--config")
