@@ -23,6 +23,7 @@ their standard errors can be low (a note says so).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
@@ -218,6 +219,9 @@ def _resolve_material(material, case) -> tuple[dict, object]:
         return law, case
     if isinstance(material, Material):
         return {**material.as_dict(), "clip_attractive": False}, None
+    if material is not None and not isinstance(material, dict):
+        raise ParameterError(f"material = {material!r} must be a dict of k [N/m], e [-], mu [-] (and d [m], rho "
+                             "[kg/m^3]) or an sskt.Material")
     law = dict(material or {})
     unknown = set(law) - {"d", "rho", "k", "e", "mu", "clip_attractive"}
     if unknown:
@@ -282,7 +286,11 @@ def analyze(trajectory: str | Path, *, material: dict | Material | None = None, 
     """
     from tqdm import tqdm
 
+    if not isinstance(trajectory, (str, os.PathLike)) or (isinstance(trajectory, str) and not trajectory.strip()):
+        raise ParameterError(f"trajectory = {trajectory!r} must be the path of a LAMMPS text dump or an extended XYZ file")
     trajectory = Path(trajectory)
+    if trajectory.is_dir():
+        raise ParameterError(f"trajectory {trajectory} is a folder, not a trajectory file")
     for name, value in (("tolerance", tolerance), ("dt", dt), ("shear_rate", shear_rate), ("t_from", t_from),
                         ("t_to", t_to)):
         _real(name, value)

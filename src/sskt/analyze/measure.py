@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validate import positive
 from ..dem.engine import quantity as qs
 from ..dem.engine import specialize
 from ..dem.engine.contact import ContactParams, pair_damping
@@ -51,6 +52,10 @@ class Units:
     length: float = 1.0
     mass: float = 1.0
     time: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, unit in (("length", "m"), ("mass", "kg"), ("time", "s")):  # frozen: set through object
+            object.__setattr__(self, name, positive(f"Units: {name}", getattr(self, name), unit, scalar=True))
 
     @property
     def velocity(self) -> float:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import gzip
 import itertools
+import os
 import re
 import shlex
 import zlib
@@ -166,7 +167,11 @@ def read_frames(path: str | Path, fmt: str | None = None, progress=None) -> Iter
 
     ``progress``, if given, is called with the number of bytes read so far after each frame.
     """
+    if not isinstance(path, (str, os.PathLike)) or (isinstance(path, str) and not path.strip()):
+        raise ParameterError(f"path = {path!r} must be the path of a LAMMPS text dump or an extended XYZ file")
     path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"trajectory {path} is a folder, not a trajectory file")
     if not path.is_file():
         raise FileNotFoundError(f"trajectory {path} does not exist")
     fmt = detect_format(path) if fmt is None else fmt
