@@ -34,6 +34,7 @@ import numpy as np
 
 from .. import provenance
 from .._jsonable import jsonable
+from .._validate import ParameterError
 
 SIZES = ("tiny", "quick", "full")
 
@@ -231,13 +232,13 @@ class Context:
     undeclared: list = field(default_factory=list)  # tags of runs asked for but not given to prefetch
 
     def __post_init__(self):
+        if not isinstance(self.size, str) or self.size not in SIZES:  # before any folder is made
+            raise ParameterError(f"size = {self.size!r} is unknown: choose one of {', '.join(SIZES)}")
         self.out = Path(self.out)
         self.out.mkdir(parents=True, exist_ok=True)
         if self.cache is None:
             self.cache = self.out.parent / "_dem"
         self.cache = Path(self.cache)
-        if self.size not in SIZES:
-            raise ValueError(f"size {self.size!r} is unknown: choose one of {', '.join(SIZES)}")
 
     def pick(self, **by_size):
         """The value for this run size: ``ctx.pick(tiny=.., quick=.., full=..)`` (tiny falls back to quick)."""

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import time
 import traceback
 from pathlib import Path
 from typing import Callable
 
 from .. import provenance
-from .core import RECIPES, RESULT_KEYS, Context, prefetch, write_json
+from .._validate import ParameterError, writable_folder
+from .core import RECIPES, RESULT_KEYS, SIZES, Context, prefetch, write_json
 
 
 def _load_all() -> None:
@@ -35,14 +37,33 @@ OPTIONS = {"g0": ("torquato", "chialvo-sundaresan")}
 
 
 def check_options(options: dict | None) -> dict:
-    """``options`` with every key and value checked against :data:`OPTIONS` (ValueError naming it)."""
+    """``options`` with every key and value checked against :data:`OPTIONS` (ParameterError naming it)."""
+    if options is not None and not isinstance(options, dict):
+        raise ParameterError(f"options = {options!r} must be a dict, e.g. {{'g0': 'torquato'}}")
     options = dict(options or {})
     for k, v in options.items():
         if k not in OPTIONS:
-            raise ValueError(f"option {k!r} is unknown: choose one of {', '.join(OPTIONS)}")
+            raise ParameterError(f"option {k!r} is unknown: choose one of {', '.join(OPTIONS)}")
         if v not in OPTIONS[k]:
-            raise ValueError(f"option {k} = {v!r} is not allowed: choose one of {', '.join(OPTIONS[k])}")
+            raise ParameterError(f"option {k} = {v!r} is not allowed: choose one of {', '.join(OPTIONS[k])}")
     return options
+
+
+def _check_call(out, size: str, jobs) -> Path:
+    """Refuse a size, a ``jobs`` or an output folder that cannot work before any folder is made or any DEM
+    run is started (ParameterError naming it); returns ``out`` as a Path, created."""
+    if not isinstance(size, str) or size not in SIZES:
+        raise ParameterError(f"size = {size!r} is unknown: choose one of {', '.join(SIZES)}")
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ParameterError(f"jobs = {jobs!r}: must be a whole number >= 1 (DEM runs side by side)")
+    if out is None or not isinstance(out, (str, os.PathLike)):
+        raise ParameterError(f"out = {out!r} must be the path of a folder")
+    return writable_folder(out, option="out")
+
+
+def _check_recipe(rid) -> None:
+    if rid not in RECIPES:
+        raise ParameterError(f"recipe {rid!r} is unknown: choose one of {', '.join(recipe_ids())} or 'all'")
 
 
 @functools.lru_cache(maxsize=1)
@@ -85,9 +106,8 @@ def run_recipe(rid: str, out: str | Path, size: str = "quick", *, force: bool = 
     """
     options = check_options(options)
     _load_all()
-    if rid not in RECIPES:
-        raise ValueError(f"recipe {rid!r} is unknown: choose one of {', '.join(RECIPES)} or 'all'")
-    out = Path(out)
+    _check_recipe(rid)
+    out = _check_call(out, size, jobs)
     path = result_path(out, rid)
     old = None if force else _finished(out, rid, size, options)
     if old is not None:
@@ -137,8 +157,11 @@ def run_all(out: str | Path, size: str = "quick", *, force: bool = False, only: 
 
     _load_all()
     options = check_options(options)
+    ids = [only] if isinstance(only, str) else list(only or recipe_ids())
+    for rid in ids:  # all of them before the first DEM run
+        _check_recipe(rid)
+    out = _check_call(out, size, jobs)
     t0 = time.perf_counter()
-    ids = list(only or recipe_ids())
     runs, listed = [], 0
     for rid in ids:
         rec = RECIPES.get(rid)
