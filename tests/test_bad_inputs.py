@@ -1180,3 +1180,239 @@ def test_analyze_of_a_file_that_is_not_a_trajectory_is_one_line_without_a_progre
     rc, _, err = run_main(argv, capsys)
     assert_one_line(rc, err, 2, ["g.dump", "first line"])
     assert "%|" not in err
+
+
+# ---------------------------------------------------------------------------- the DEM, analyze and reproduce APIs
+def _small_case():
+    from sskt.dem import case_from_dict
+
+    return case_from_dict(_set(_set(BASE, "system.n_particles", 64), "system.phi", 0.13))
+
+
+def _set_field(name, value):
+    """A valid state with ``name`` set to ``value`` after it was made (a dataclass field, checked by run())."""
+    state = _state()
+    setattr(state, name, value(state) if callable(value) else value)
+    return state
+
+
+def _assigned(section, key, value):
+    case = _small_case()
+    setattr(getattr(case, section), key, value)
+    return case
+
+
+def _dem_api_rows() -> list[tuple[str, object, list[str]]]:
+    from sskt.dem import State, load_case, run
+
+    st = _state()
+    fields = dict(x=st.x, v=st.v, radius=st.radius, mass=st.mass, box=st.box)
+    make = lambda **kw: State(**{**fields, **kw})  # noqa: E731
+    go = lambda case=None, **kw: run(_small_case() if case is None else case, progress=False, **kw)  # noqa: E731
+    return [
+        ("run case None", lambda: run(None, progress=False), ["case = None", "Case", "path"]),
+        ("run case int", lambda: run(5, progress=False), ["case = 5", "Case"]),
+        ("run case dict", lambda: run({"material": {}}, progress=False), ["case", "dict", "case_from_dict"]),
+        ("load_case None", lambda: load_case(None), ["case file = None", "path"]),
+        ("load_case empty", lambda: load_case(""), ["case file = ''", "path"]),
+        ("state a dict", lambda: go(state={"x": 1}), ["state", "dict", "sskt.dem.State"]),
+        ("state an array", lambda: go(state=np.zeros((64, 3))), ["state", "ndarray", "sskt.dem.State"]),
+        ("stop_after_steps -1", lambda: go(stop_after_steps=-1), ["stop_after_steps = -1", ">= 0"]),
+        ("stop_after_steps text", lambda: go(stop_after_steps="a"), ["stop_after_steps = 'a'", "whole number"]),
+        ("State x (N, 2)", lambda: make(x=st.x[:, :2]), ["x has shape (64, 2)", "(N, 3)"]),
+        ("State x flat", lambda: make(x=st.x.ravel()), ["x has shape (192,)", "(N, 3)"]),
+        ("State v of 10 rows", lambda: make(v=st.v[:10]), ["v has shape (10, 3)", "(64, 3)"]),
+        ("State radius of 10", lambda: make(radius=st.radius[:10]), ["radius has shape (10,)", "(64,)"]),
+        ("State box of 2", lambda: make(box=st.box[:2]), ["box has shape (2,)", "(3,)"]),
+        ("State radius 0", lambda: make(radius=0.0), ["radius of particle 0 is 0 m", "> 0"]),
+        ("State mass -1", lambda: make(mass=np.where(np.arange(64) == 7, -1.0, st.mass)),
+         ["mass of particle 7 is -1 kg", "> 0"]),
+        ("State v complex", lambda: make(v=st.v + 1j), ["v must be real numbers", "complex"]),
+        ("State x text", lambda: make(x=np.full((64, 3), "a")), ["x must be real numbers", "strings"]),
+        ("State x None", lambda: make(x=None), ["x is required"]),
+        ("State step 1.5", lambda: make(step=1.5), ["step = 1.5", "whole number"]),
+        ("State t text", lambda: make(t="0"), ["t = '0'", "number"]),
+        ("State ids fractional", lambda: make(ids=np.arange(64) + 0.5), ["ids", "whole numbers"]),
+        ("State contacts_hist of another length", lambda: make(contacts_ij=[[0, 1]], contacts_hist=np.zeros((2, 2))),
+         ["contacts_hist has shape (2, 2)", "(1, "]),
+        # fields set after the state was made reach run(), which checks them as the constructor does
+        ("set v of 10 rows", lambda: go(state=_set_field("v", lambda s: s.v[:10].copy())), ["v has shape (10, 3)"]),
+        ("set radius of 10", lambda: go(state=_set_field("radius", lambda s: s.radius[:10].copy())),
+         ["radius has shape (10,)"]),
+        ("set mass 0", lambda: go(state=_set_field("mass", np.zeros(64))), ["mass of particle 0 is 0 kg"]),
+        ("set box text", lambda: go(state=_set_field("box", "big")), ["box must be real numbers"]),
+        # a key set on a section is checked with what it must agree with when the case runs
+        ("set [run] dt_per_contact 1.5", lambda: go(case=_assigned("run", "dt_per_contact", 1.5)),
+         ["[run] dt_per_contact = 1.5", "too coarse"]),
+        ("set [system] n_particles 2", lambda: go(case=_assigned("system", "n_particles", 2)),
+         ["[system] n_particles = 2", "n_particles >="]),
+        ("set [system] n_particles -3", lambda: _assigned("system", "n_particles", -3),
+         ["[system] n_particles", "out of range", "[2, 5e+07]", "got -3"]),
+        ("set [material] e 2", lambda: _assigned("material", "e", 2.0), ["[material] e", "(0, 1]"]),
+    ]
+
+
+DEM_API_ROWS = _dem_api_rows()
+
+
+@pytest.mark.parametrize("name,call,words", DEM_API_ROWS, ids=[r[0] for r in DEM_API_ROWS])
+def test_the_dem_api_refuses_bad_values_by_name(name, call, words):
+    """sskt.dem's run, load_case, State and Case: a one-line ParameterError naming the field and what it must
+    be, never an AttributeError, a NumPy reshape or broadcast error, a pydantic report or a silent truncation."""
+    from sskt import ParameterError
+
+    with pytest.raises(ParameterError) as info:
+        call()
+    msg = str(info.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w.lower() in msg.lower(), f"{w!r} not in: {msg}"
+
+
+SET_AFTER_ROWS = [  # a per-particle array of the wrong length set on a made state reached the kernels
+    ("v of 32 rows", "state.v = state.v[:32].copy()", ["v has shape (32, 3)", "(64, 3)"]),
+    ("v of 96 rows", "state.v = np.zeros((96, 3))", ["v has shape (96, 3)", "(64, 3)"]),
+    ("radius of 32", "state.radius = state.radius[:32].copy()", ["radius has shape (32,)", "(64,)"]),
+    ("mass of 32", "state.mass = state.mass[:32].copy()", ["mass has shape (32,)", "(64,)"]),
+]
+
+
+@pytest.mark.parametrize("name,spoil,words", SET_AFTER_ROWS, ids=[r[0] for r in SET_AFTER_ROWS])
+def test_a_state_array_of_the_wrong_length_set_after_it_was_made_is_refused_not_a_crash(name, spoil, words):
+    """In a subprocess: the kernels indexing past such an array corrupted the heap and killed the process."""
+    script = f"""
+import sys, warnings; sys.path.insert(0, {str(Path(__file__).parent)!r})
+warnings.simplefilter("ignore")
+import numpy as np
+from test_bad_inputs import _small_case, _state
+from sskt import ParameterError
+from sskt.dem import run
+state = _state()
+{spoil}
+try:
+    run(_small_case(), state=state, progress=False)
+    print("RAN")
+except ParameterError as exc:
+    print("REFUSED", exc)
+"""
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.startswith("REFUSED"), p.stdout + p.stderr[-2000:]
+    for w in words:
+        assert w in p.stdout, p.stdout
+
+
+def test_a_given_state_is_run_in_float64_and_the_callers_arrays_are_left_alone():
+    """Arrays of another dtype or order, set on a state after it was made, run as their float64 values
+    (the same steps, bit for bit, as the state made from float64 arrays), and the caller's arrays, read-only
+    or not, are not written to."""
+    from sskt.dem import State, run
+
+    case = _small_case()
+    ref = _state()
+    x32, v32 = ref.x.astype(np.float32), ref.v.astype(np.float32)
+    exact = State(x=x32.astype(np.float64), v=v32.astype(np.float64), radius=ref.radius, mass=ref.mass, box=ref.box)
+    r0 = run(case, state=exact, progress=False)
+    odd = _state()
+    odd.x, odd.v = x32, np.asfortranarray(v32)
+    odd.radius = 5e-4  # one number for every particle
+    for arr in (x32, odd.v):
+        arr.flags.writeable = False
+    before = (x32.copy(), v32.copy())
+    r1 = run(case, state=odd, progress=False)
+    assert r1.state.x.dtype == np.float64 and r1.state.v.dtype == np.float64
+    assert np.array_equal(r1.state.x, r0.state.x) and np.array_equal(r1.state.v, r0.state.v)
+    assert np.array_equal(r1.series["T_k"], r0.series["T_k"])
+    assert np.array_equal(x32, before[0]) and np.array_equal(odd.v, before[1])
+    assert odd.x is x32  # the caller's state keeps what it was given
+
+
+def test_the_result_summary_is_what_summary_json_holds(tmp_path):
+    import json
+
+    from sskt.dem import run
+
+    r = run(_small_case(), out=tmp_path / "o", progress=False)
+    on_disk = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert json.loads(json.dumps(r.summary, default=float)) == on_disk
+    assert on_disk["units"]["columns"]["T_k"] == "m^2/s^2"
+
+
+def test_a_case_file_without_a_section_names_the_keys_it_must_hold(tmp_path, capsys):
+    data = {k: v for k, v in BASE.items() if k != "system"}
+    rc, out, err = run_main(["dem", "run", str(write_case(tmp_path / "c.toml", data)), "--out",
+                             str(tmp_path / "o"), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, ["[system]", "n_particles and phi are required"])
+    rc, out, err = run_main(["dem", "run", str(write_case(tmp_path / "m.toml", {k: v for k, v in BASE.items()
+                                                                               if k != "material"})),
+                             "--out", str(tmp_path / "o"), "--quiet"], capsys)
+    assert_one_line(rc, err, 2, ["[material]", "d, rho, e and k (or k_star under shear) are required"])
+
+
+@pytest.mark.parametrize("cmd,base,keys", [
+    ("cooling", COOLING, ["T_k0", "J", "k_values", "tau_max"]),
+    ("regime-map", REGIME, ["H", "k_star_min", "n_k_star"]),
+    ("shear", SHEAR_CMD, ["k_star", "g0_f", "phi_point"]),
+])
+def test_an_unknown_config_key_is_told_the_keys_as_a_config_file_spells_them(tmp_path, capsys, cmd, base, keys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("bogus = 1\n")
+    rc, out, err = run_main([cmd, "--config", str(cfg), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line(rc, err, 2, ["unknown key 'bogus'", "allowed keys"])
+    listed = err.split("allowed keys:")[1].replace(",", " ").split()
+    for k in keys:
+        assert k in listed, err
+
+
+def _analyze_reproduce_rows(tmp: Path) -> list[tuple[str, object, list[str]]]:
+    from sskt.analyze import Units, analyze, read_frames
+    from sskt.reproduce import Context, run_all, run_recipe
+
+    def never(*a, **k):
+        raise AssertionError("a DEM run started")
+
+    mat = {"k": 1e3, "e": 0.9, "mu": 0.0, "rho": 2500.0}
+    (tmp / "a_file").write_text("x")
+    return [
+        ("analyze trajectory None", lambda: analyze(None, material=mat, progress=False), ["trajectory = None", "path"]),
+        ("analyze trajectory a folder", lambda: analyze(tmp, material=mat, progress=False), ["is a folder"]),
+        ("analyze material a list", lambda: analyze(tmp / "a_file", material=[1, 2], progress=False),
+         ["material = [1, 2]", "dict", "k [N/m]"]),
+        ("read_frames None", lambda: list(read_frames(None)), ["path = None"]),
+        ("read_frames a folder", lambda: list(read_frames(tmp)), ["is a folder"]),
+        ("Units length -1", lambda: Units(length=-1.0), ["length = -1", "> 0 m"]),
+        ("Units time text", lambda: Units(time="s"), ["time", "number"]),
+        ("run_recipe size huge", lambda: run_recipe("fig1", tmp / "r1", size="huge", engine=never),
+         ["size = 'huge'", "tiny, quick, full"]),
+        ("run_recipe out a file", lambda: run_recipe("fig1", tmp / "a_file", engine=never), ["a_file", "a file"]),
+        ("run_recipe out None", lambda: run_recipe("fig1", None, engine=never), ["out = None"]),
+        ("run_recipe options a list", lambda: run_recipe("fig1", tmp / "r2", options=["g0"], engine=never),
+         ["options = ['g0']", "dict"]),
+        ("run_recipe jobs -1", lambda: run_recipe("table2", tmp / "r3", size="tiny", jobs=-1, engine=never),
+         ["jobs = -1", ">= 1"]),
+        ("run_recipe jobs 1.5", lambda: run_recipe("table2", tmp / "r3", size="tiny", jobs=1.5, engine=never),
+         ["jobs = 1.5", ">= 1"]),
+        ("run_all an unknown id among others", lambda: run_all(tmp / "r4", "tiny", only=["fig9", "bogus"], engine=never),
+         ["recipe 'bogus' is unknown"]),
+        ("run_all size x", lambda: run_all(tmp / "r5", "x", engine=never), ["size = 'x'"]),
+        ("Context size x", lambda: Context(out=tmp / "r6", size="x"), ["size = 'x'"]),
+    ]
+
+
+@pytest.mark.parametrize("row", range(16))
+def test_analyze_and_reproduce_refuse_bad_arguments_by_name_before_any_work(tmp_path, row):
+    """A ParameterError naming the argument, before any folder is made (a refused size or id leaves none)
+    or any DEM run started (run_all checks every id first, not after the DEM runs of the others)."""
+    from sskt import ParameterError
+
+    rows = _analyze_reproduce_rows(tmp_path)
+    assert len(rows) == 16
+    name, call, words = rows[row]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    with pytest.raises(ParameterError) as info:
+        call()
+    msg = str(info.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w.lower() in msg.lower(), f"{name}: {w!r} not in: {msg}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == before, name
