@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import gzip
 import itertools
+import os
 import re
 import shlex
 import zlib
@@ -186,7 +187,11 @@ def read_frames(path: str | Path, fmt: str | None = None, progress=None, on_inco
     ends inside, and the frames end with the complete ones before it; without it that frame raises the error.
     An incomplete frame followed by another (atom lines fewer than announced) is an error either way.
     """
+    if not isinstance(path, (str, os.PathLike)) or (isinstance(path, str) and not path.strip()):
+        raise ParameterError(f"path = {path!r} must be the path of a LAMMPS text dump or an extended XYZ file")
     path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"trajectory {path} is a folder, not a trajectory file")
     if not path.is_file():
         raise FileNotFoundError(f"trajectory {path} does not exist")
     fmt = detect_format(path) if fmt is None else fmt
