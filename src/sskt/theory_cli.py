@@ -9,6 +9,7 @@ import click
 import numpy as np
 
 from . import _validate as v
+from ._atomic import atomic_open, save_figure_atomic, write_atomic
 from .theory.material import Material
 from .theory.models import MODELS, TABLE1, model
 from .theory.rdf import PHI_FREEZE, RDFS
@@ -174,12 +175,12 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results, 
     params["models"] = list(built)
     params["units"] = {"phi": "-", "T_k": "m^2/s^2", "shear_rate": "1/s", "tc_over_tf": "-",
                        "ratios (f_over_f_KT, T_e_over_T_k, p_over_p_classical)": "-"}
-    with open(out / "predict.csv", "w", newline="") as fh:
+    with atomic_open(out / "predict.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["quantity", "unit"] + list(results))
         for key, label, unit in QUANTITIES:
             w.writerow([label, unit] + [repr(results[n][key]) for n in results])
-    (out / "predict.json").write_text(json.dumps({"parameters": params, "results": results}, indent=2))
+    write_atomic(out / "predict.json", json.dumps({"parameters": params, "results": results}, indent=2))
 
     x = any_model.tc_over_tf(phi, T_sweep)
     cols = {"tc_over_tf": x, "T_k": T_sweep}
@@ -190,7 +191,7 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results, 
     p_kt = classical.pressure(phi, T_sweep)
     for n, m in built.items():
         cols[f"p_over_p_classical[{n}]"] = m.pressure(phi, T_sweep) / p_kt
-    with open(out / "predict_sweep.csv", "w", newline="") as fh:
+    with atomic_open(out / "predict_sweep.csv", "w", newline="") as fh:
         fh.write("# " + json.dumps(params) + "\n")
         w = csv.writer(fh)
         w.writerow(list(cols))
@@ -211,5 +212,7 @@ def write_prediction(out: Path, material, built, phi, T_k, shear_rate, results, 
         ax.grid(alpha=0.3)
     axes[0].legend(frameon=False)
     fig.suptitle(f"phi = {phi:g}, e = {material.e:g}, k = {material.k:g} N/m, d = {material.d:g} m (dotted: given T_k)")
-    fig.savefig(out / "predict_sweep.png", dpi=130)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, out / "predict_sweep.png", dpi=130)
+    finally:
+        plt.close(fig)

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from .._atomic import write_atomic
 from ..theory.models import MODELS, model
 from ..reproduce.core import FAILS, HOLDS, UNTESTED, pm, write_csv
 
@@ -107,7 +108,7 @@ def write_comparison(out, rows: list[dict], header: dict) -> list[str]:
           "The DEM is the judge: every model is evaluated at the measured φ, T_k and shear rate; nothing is tuned",
           "toward the theory. DEM values are window means ± standard errors (block averages); a model's error is that",
           "of T_k propagated.", "", *(f"- {k}: {v}" for k, v in header.items()), "", comparison_text(rows), ""]
-    (out / "comparison.md").write_text("\n".join(md))
+    write_atomic(out / "comparison.md", "\n".join(md))
     # model/DEM is plotted: a quantity measured as 0 has no ratio (its rows' notes say so)
     plotted = [r for r in rows if math.isfinite(r["dem"]) and r["dem"] != 0.0 and math.isfinite(r["model_value"])]
     quantities = [q for q in QUANTITIES if any(r["quantity"] == q for r in plotted)]

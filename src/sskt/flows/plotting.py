@@ -2,7 +2,8 @@
 its parameters beside it (``<stem>.png``, ``<stem>.csv``, ``<stem>.json``).
 
 The figure functions take solver results and return the matplotlib figure and the CSV columns;
-:func:`write_figure` writes the three files.
+:func:`write_figure` writes the three files, each atomically (:mod:`sskt._atomic`): an interrupted
+or failed write leaves the previous file, never a part of one.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import atomic_open, save_figure_atomic, write_atomic
 from .._jsonable import jsonable
 
 
@@ -31,7 +33,7 @@ def write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
     n = {a.size for a in arrays}
     if len(n) != 1:
         raise ValueError(f"CSV columns differ in length: {sorted(n)}")
-    with open(path, "w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(list(columns))
         for row in zip(*arrays):
@@ -44,10 +46,12 @@ def write_figure(out: Path, stem: str, fig, columns: dict[str, np.ndarray], para
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / f"{stem}.png", out / f"{stem}.csv", out / f"{stem}.json"]
-    fig.savefig(paths[0], dpi=130)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, paths[0], dpi=130)
+    finally:
+        plt.close(fig)
     write_csv(paths[1], columns)
-    paths[2].write_text(json.dumps(jsonable(params), indent=2) + "\n")
+    write_atomic(paths[2], json.dumps(jsonable(params), indent=2) + "\n")
     return paths
 
 

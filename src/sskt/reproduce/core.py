@@ -33,6 +33,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import provenance
+from .._atomic import atomic_open, save_figure_atomic, write_atomic
 from .._jsonable import jsonable
 
 SIZES = ("tiny", "quick", "full")
@@ -264,7 +265,7 @@ class Context:
             self.undeclared.append(tag)
         case = case_from_dict(case_dict, source=tag)
         (self.out / "cases").mkdir(exist_ok=True)
-        (self.out / "cases" / f"{tag}.toml").write_text(case.to_toml())
+        write_atomic(self.out / "cases" / f"{tag}.toml", case.to_toml())
         if not _is_cached(folder, self.log):
             meta = run_into_cache(case_dict, tag, folder, backend, engine=self.engine, progress=self.progress)
             self.log(_run_line(meta))
@@ -369,11 +370,11 @@ def run_into_cache(case_dict: dict, tag: str, folder: str | Path, backend: str =
     wall = time.perf_counter() - t0
     data = _series_to_arrays(result.series)
     folder.mkdir(parents=True, exist_ok=True)
-    _atomic_savez(folder / "series.npz", data)
+    write_atomic(folder / "series.npz", writer=lambda fh: np.savez_compressed(fh, **data))
     meta = {"wall_s": wall, "n_particles": case.system.n_particles, "n_steps": case.n_steps, "tag": tag,
             "backend": backend, "case_hash": provenance.case_hash(case), "sskt": provenance.sskt_version()}
-    _atomic_write(folder / "case.toml", case.to_toml())
-    _atomic_write(folder / "meta.json", json.dumps(meta))
+    write_atomic(folder / "case.toml", case.to_toml())
+    write_atomic(folder / "meta.json", json.dumps(meta))
     return meta
 
 
@@ -474,18 +475,6 @@ def prefetch(runs: list[tuple[dict, str]], cache: Path, *, jobs: int | None = No
     return state["wall"]
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-
-
-def _atomic_savez(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez_compressed(tmp, **data)
-    tmp.replace(path)
-
-
 @functools.lru_cache(maxsize=1)
 def _engine_version() -> str:
     """First 12 hex digits of the DEM package's source digest (:func:`sskt.dem._numba_cache.source_digest`)."""
@@ -496,12 +485,12 @@ def _engine_version() -> str:
 
 # ---------------------------------------------------------------------------------------- output
 def write_csv(path: Path, columns: dict[str, Any], header: dict[str, Any] | None = None) -> Path:
-    """CSV of equal-length columns, the parameters first as ``# key = value`` lines."""
+    """CSV of equal-length columns, the parameters first as ``# key = value`` lines (written atomically)."""
     path = Path(path)
     names = list(columns)
     cols = [np.atleast_1d(np.asarray(columns[n], dtype=object)) for n in names]
     n = max((len(c) for c in cols), default=0)
-    with path.open("w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         for k, v in (header or {}).items():
             fh.write(f"# {k} = {v}\n")
         w = csv.writer(fh)
@@ -519,7 +508,7 @@ def _cell(x):
 
 def write_json(path: Path, data: dict) -> Path:
     """Write ``data`` as indented JSON (NaN and infinities as null), atomically."""
-    _atomic_write(Path(path), json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
+    write_atomic(Path(path), json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
     return Path(path)
 
 
@@ -535,11 +524,14 @@ def figure(ncols: int = 1, nrows: int = 1, size=(5.2, 4.0)):
 
 
 def save_figure(fig, path: Path) -> str:
+    """Write ``fig`` to ``path`` (atomically, in the format of its suffix), close it; returns the file's name."""
     import matplotlib.pyplot as plt
 
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return Path(path).name
 
 

@@ -17,7 +17,8 @@ from pathlib import Path
 import jinja2
 
 from .. import provenance
-from .core import RECIPES, VERDICTS, _atomic_write, fnum, pm, write_json
+from .._atomic import write_atomic
+from .core import RECIPES, VERDICTS, fnum, pm, write_json
 from .stats import ERROR_KINDS
 
 #: CSS class of each verdict in the HTML report
@@ -151,7 +152,7 @@ def write_report(out, results: dict | None = None, *, size: str = "quick", wall_
     out = Path(out)
     results = results or _load_results(out)
     ctx = report_context(out, results, size=size, wall_s=wall_s)
-    _atomic_write(out / "report.html", render("report.html.j2", ctx))
-    _atomic_write(out / "report.md", render("report.md.j2", ctx))
+    write_atomic(out / "report.html", render("report.html.j2", ctx))
+    write_atomic(out / "report.md", render("report.md.j2", ctx))
     write_json(out / "report.json", {k: v for k, v in ctx.items() if k not in ("provenance_json",)})
     return out / "report.html", out / "report.md"

@@ -146,11 +146,11 @@ class State:
         )
 
     def save(self, path: str | Path) -> None:
-        """Write the state (all fields, exact bits) to an ``.npz`` file."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, **self.arrays())
-        tmp.replace(path)
+        """Write the state (all fields, exact bits) to an ``.npz`` file, atomically (:mod:`sskt._atomic`)."""
+        from ..._atomic import write_atomic
+
+        arrays = self.arrays()
+        write_atomic(Path(path), writer=lambda fh: np.savez(fh, **arrays))
 
     @classmethod
     def load(cls, path: str | Path) -> "State":

@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from ..engine.friction import FrictionParams
+from ..._atomic import atomic_open, write_atomic
 from ..._validate import ParameterError
 from ..run.case import Case
 from ..run.trajectory import trajectory_name
@@ -245,7 +246,7 @@ def write_data(path: str | Path, case: Case, state) -> Path:
         v = v.copy()
         v[:, 0] += 0.5 * case.flow.shear_rate * box[1]
     ids = np.asarray(getattr(state, "ids", None) if getattr(state, "ids", None) is not None else np.arange(n)) + 1
-    with open(path, "w") as fh:
+    with atomic_open(path, "w") as fh:
         # the title line (LAMMPS skips it) keeps where the run starts, for collect's times and window
         t0, step0 = start_of(state)
         fh.write(f"LAMMPS data file written by sskt (atom_style sphere, SI units; t = {t0:.17g} s, step {step0})\n\n")
@@ -422,7 +423,7 @@ def write_deck(
                       f"run 0 start 0 stop {n_steps} post no"]
         lines += ["", "# the final state, read back by sskt", f"write_data {FINAL_DATA_FILE} nocoeff"]
     path = folder / DECK_FILE
-    path.write_text("\n".join(lines) + "\n")
+    write_atomic(path, "\n".join(lines) + "\n")
     return path
 
 
@@ -508,5 +509,5 @@ export OMP_NUM_THREADS=1
 srun {exe} -in {DECK_FILE} -log log.lammps -screen none -nocite
 """
     path = folder / "run.slurm"
-    path.write_text(text)
+    write_atomic(path, text)
     return path

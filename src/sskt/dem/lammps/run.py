@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy
 import numpy as np
 
+from ..._atomic import atomic_open, write_atomic
 from ..._validate import ParameterError, RunError
 from ..run.case import Case
 from . import deck as _deck
@@ -309,8 +310,9 @@ def write_series_csv(path: str | Path, series: dict[str, np.ndarray]) -> Path:
         c for c in series if c not in _parse.CONTRACT_ORDER and c != "step"
     ]
     data = np.column_stack([np.asarray(series[c], dtype=float) for c in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names) + "\n" + units_line(names), comments="",
-               fmt="%.10g")
+    with atomic_open(path, "wb") as fh:
+        np.savetxt(fh, data, delimiter=",", header=",".join(names) + "\n" + units_line(names), comments="",
+                   fmt="%.10g")
     return Path(path)
 
 
@@ -368,7 +370,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     deck_path = _deck.write_deck(folder, case, state, n_steps=n_steps, sample_every_steps=every,
                                  lammps_version=version)
     if write:
-        (folder / "case.toml").write_text(case.to_toml())
+        write_atomic(folder / "case.toml", case.to_toml())
     series_file = folder / _deck.SERIES_FILE
     for stale in (series_file, folder / _deck.FINAL_SERIES_FILE, folder / _deck.FINAL_DATA_FILE):
         stale.unlink(missing_ok=True)
@@ -407,7 +409,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     summary = summarize(series, case, extra=facts, t0=t0)
     if write:
         write_series_csv(folder / "series.csv", series)
-        (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        write_atomic(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
     return LammpsRun(series=series, summary=summary, folder=folder, wall_s=wall, loop_s=loop_s,
                      events=rows, facts=facts)
 
@@ -490,8 +492,8 @@ def _result(case: Case, folder: Path, r: LammpsRun, *, t0: float, step0: int, tr
     if write:
         series.to_csv(folder / "series.csv")
         write_json(folder / "summary.json", summary)
-        (folder / "case.resolved.toml").write_text(case.to_toml())
-        (folder / "run.log").write_text("\n".join(log) + "\n")
+        write_atomic(folder / "case.resolved.toml", case.to_toml())
+        write_atomic(folder / "run.log", "\n".join(log) + "\n")
     return Result(series=series, summary=summary, state=final_state, case=case, log=log)
 
 
@@ -544,7 +546,7 @@ def prepare(case: Case, out: str | Path, *, state=None, np: int = 1, slurm: bool
     for note in _springs_left_behind(case, state):
         warnings.warn(note, stacklevel=2)
     _deck.write_deck(folder, case, state, lammps_version=lammps_version)
-    (folder / "case.resolved.toml").write_text(case.to_toml())
+    write_atomic(folder / "case.resolved.toml", case.to_toml())
     if slurm:
         _deck.write_slurm(folder, np=np, walltime=walltime, job_name=folder.name)
     return folder

@@ -1,20 +1,22 @@
 """Safe output files of a run: atomic replacement, appended logs that survive a crash, and the
 lock that keeps two runs out of one folder.
 
-* :func:`write_atomic` writes a temporary file beside the target, flushes and fsyncs it, renames
-  it over the target and fsyncs the folder: a reader (or a resumed run) sees the old file or the
-  new one, never a part. On an OS error (full disk, permissions) the temporary file is removed and
-  :class:`OutputError` names the path.
+* :func:`write_atomic` (from :mod:`sskt._atomic`, shared by every writer of sskt) writes a temporary
+  file beside the target, flushes and fsyncs it, renames it over the target and fsyncs the folder: a
+  reader (or a resumed run) sees the old file or the new one, never a part. On an OS error (full
+  disk, permissions) or an interruption the temporary file is removed and :class:`OutputError`
+  names the path.
 * :class:`AppendFile` appends whole records (a series row, a trajectory frame) with one unbuffered
   write each; if a write fails, the file is cut back to its last complete record, so what was
   already written stays intact.
 * :class:`FolderLock` holds an exclusive ``flock`` on ``<folder>/.sskt.lock`` (with the holder's
   pid in it) for as long as a run writes there. The kernel drops the lock when the process dies,
-  so a lock file left by a killed run does not block the next one.
+  so a lock file left by a killed run does not block the next one; whoever takes the lock removes
+  the temporary files that a killed writer left in the folder.
 
-Every completed write, fsync and rename passes through :func:`io_point`, a no-op unless the test
-hook ``SSKT_TEST_IO`` is set (see there): that is how the tests kill a run deterministically
-between any two file operations.
+Every completed write, fsync and rename passes through :func:`io_point` (also from
+:mod:`sskt._atomic`), a no-op unless the test hook ``SSKT_TEST_IO`` is set (see there): that is how
+the tests kill a run deterministically between any two file operations.
 """
 
 from __future__ import annotations
@@ -22,100 +24,18 @@ from __future__ import annotations
 import errno
 import fcntl
 import os
-import signal
 from pathlib import Path
 
+from ..._atomic import (TMP_SUFFIX, OutputError, _counts, fsync_dir, io_point, os_error,  # noqa: F401
+                        remove_stale_temporaries, write_atomic)
 from ..._validate import RunError
 
 #: Name of the lock file inside an output folder.
 LOCK_NAME = ".sskt.lock"
-#: Suffix of the temporary files of :func:`write_atomic`.
-TMP_SUFFIX = ".tmp"
-
-_counts: dict[str, int] = {}
-
-
-class OutputError(RunError):
-    """An output file could not be written (full disk, permissions); the message names the path."""
 
 
 class FolderBusy(RunError):
     """Another live run holds the output folder."""
-
-
-def os_error(path, exc: OSError) -> OutputError:
-    """One line naming the path and the OS's reason."""
-    return OutputError(f"cannot write {path}: {exc.strerror or exc}")
-
-
-def io_point(label: str) -> None:
-    """Test hook, called after each completed file operation of a run (``label`` says which).
-
-    ``SSKT_TEST_IO`` unset: nothing. Otherwise a comma-separated list of actions:
-    ``trace=FILE`` appends each label to FILE; ``kill=LABEL#K`` sends SIGKILL to this process at the
-    K-th ``LABEL`` (``kill=#K``: at the K-th operation of any kind); ``fail=LABEL#K`` raises the OS
-    error of a full disk there instead.
-    """
-    spec = os.environ.get("SSKT_TEST_IO")
-    if not spec:
-        return
-    _counts[label] = _counts.get(label, 0) + 1
-    _counts[""] = _counts.get("", 0) + 1
-    for item in spec.split(","):
-        action, _, arg = item.partition("=")
-        if action == "trace":
-            with open(arg, "a") as fh:
-                fh.write(label + "\n")
-            continue
-        want, _, k = arg.partition("#")
-        if _counts.get(want, 0) == int(k or 1) and (want == "" or want == label):
-            if action == "kill":
-                os.kill(os.getpid(), signal.SIGKILL)
-            elif action == "fail":
-                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-
-
-def fsync_dir(folder: Path) -> None:
-    """Make the folder's entries (renames, new files) durable; a no-op where folders cannot be opened."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def write_atomic(path: Path, data: bytes | str, *, label: str | None = None, writer=None) -> None:
-    """Replace ``path`` by ``data`` (or by what ``writer(fh)`` writes) atomically and durably.
-
-    A previous version of the file is replaced in one rename; on an OS error the temporary file is
-    removed and :class:`OutputError` names ``path``.
-    """
-    path = Path(path)
-    label = label or path.name
-    tmp = path.with_name(path.name + TMP_SUFFIX)
-    try:
-        try:
-            with open(tmp, "wb") as fh:
-                if writer is not None:
-                    writer(fh)
-                else:
-                    fh.write(data.encode() if isinstance(data, str) else data)
-                fh.flush()
-                os.fsync(fh.fileno())
-            io_point(label + ":written")
-            os.replace(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-        io_point(label + ":replaced")
-        fsync_dir(path.parent)
-    except OSError as exc:
-        raise os_error(path, exc) from None
 
 
 class AppendFile:
@@ -209,6 +129,7 @@ class FolderLock:
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
         self.fd = fd
+        remove_stale_temporaries(self.folder)
 
     def _holder(self) -> str | None:
         try:

@@ -36,7 +36,6 @@ import csv
 import hashlib
 import itertools
 import json
-import os
 import re
 import time
 import tomllib
@@ -47,6 +46,7 @@ from typing import Any, Callable, Literal
 import click
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from ..._atomic import atomic_open
 from ..._jsonable import jsonable
 from ..._validate import ParameterError, read_toml, writable_folder
 from .case import Case, case_from_dict
@@ -320,12 +320,10 @@ def _write_table(path: Path, points: list[SweepPoint], status: dict[str, dict]) 
         for k in r:
             if k not in cols:
                 cols.append(k)
-    tmp = path.with_suffix(".csv.tmp")
-    with open(tmp, "w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, restval="")
         w.writeheader()
         w.writerows(rows)
-    os.replace(tmp, path)
     _write_meta(path.with_suffix(".json"), points, status, cols)
 
 
