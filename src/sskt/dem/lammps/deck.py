@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from ..engine.friction import FrictionParams
+from ..._atomic import atomic_open, write_atomic
 from ..._validate import ParameterError
 from ..run.case import Case
 from ..run.trajectory import trajectory_name
@@ -256,7 +257,7 @@ def write_data(path: str | Path, case: Case, state, *, given: bool = False) -> P
         v = v.copy()
         v[:, 0] += 0.5 * case.flow.shear_rate * box[1]
     ids = np.asarray(getattr(state, "ids", None) if getattr(state, "ids", None) is not None else np.arange(n)) + 1
-    with open(path, "w") as fh:
+    with atomic_open(path, "w") as fh:
         # the title line (LAMMPS skips it) keeps where the run starts, for collect's times and window
         t0, step0 = start_of(state)
         mark = ", given state" if given else ""
@@ -437,7 +438,7 @@ def write_deck(
                       f"run 0 start 0 stop {n_steps} post no"]
         lines += ["", "# the final state, read back by sskt", f"write_data {FINAL_DATA_FILE} nocoeff"]
     path = folder / DECK_FILE
-    path.write_text("\n".join(lines) + "\n")
+    write_atomic(path, "\n".join(lines) + "\n")
     return path
 
 
@@ -525,5 +526,5 @@ export OMP_NUM_THREADS=1
 srun {exe} -in {DECK_FILE} -log log.lammps -screen none -nocite
 """
     path = folder / "run.slurm"
-    path.write_text(text)
+    write_atomic(path, text)
     return path
