@@ -138,6 +138,46 @@ def test_a_series_changed_before_the_checkpoint_is_rebuilt_on_resume(tmp_path):
     assert len(full.series) > 4
 
 
+def _damage_a_digit(path, lo, hi):
+    """Change one digit of ``path`` between byte offsets lo and hi (the frames keep their layout)."""
+    data = bytearray(path.read_bytes())
+    k = next(i for i in range((lo + hi) // 2, hi) if chr(data[i]).isdigit())
+    data[k] = ord("1") if data[k] != ord("1") else ord("2")
+    path.write_bytes(bytes(data))
+
+
+def test_a_trajectory_changed_before_a_checkpoint_is_not_carried_on_from(tmp_path):
+    """The checkpoints hold the CRC-32 of the trajectory they end: frames damaged after the previous
+    checkpoint's end make the run resume from that one and write them again (the uninterrupted run's
+    trajectory, byte for byte); frames damaged before it leave no checkpoint to resume from, and the
+    refusal says what to do; without the file the run resumes with a warning."""
+    from sskt.dem.run import checkpoint as ckpt
+    from sskt.dem.run.checkpoint import CheckpointError
+
+    case = case_from_dict({**BASE, "output": {"checkpoint_every": 0.001, "trajectory_every": 0.0005}})
+    run(case, out=tmp_path / "full", progress=False)
+    expected = (tmp_path / "full" / "trajectory.dump").read_bytes()
+    ends = {}
+    for tag in ("tail", "head"):
+        part = tmp_path / tag
+        run(case, out=part, progress=False, stop_after_steps=1560)
+        ends = {name: ckpt._read(part / name, None, None).meta["trajectory_bytes"]
+                for name in (ckpt.CURRENT, ckpt.PREVIOUS)}
+        assert 0 < ends[ckpt.PREVIOUS] < ends[ckpt.CURRENT]
+    _damage_a_digit(tmp_path / "tail" / "trajectory.dump", ends[ckpt.PREVIOUS], ends[ckpt.CURRENT])
+    with pytest.warns(UserWarning, match="not the frames the run had written"):
+        run(None, resume=tmp_path / "tail", progress=False)
+    assert (tmp_path / "tail" / "trajectory.dump").read_bytes() == expected
+
+    _damage_a_digit(tmp_path / "head" / "trajectory.dump", 0, ends[ckpt.PREVIOUS])
+    with pytest.raises(CheckpointError, match="move the file aside to resume without the frames"):
+        run(None, resume=tmp_path / "head", progress=False)
+    (tmp_path / "head" / "trajectory.dump").rename(tmp_path / "damaged.dump")
+    with pytest.warns(UserWarning, match="frames up to step 1280 are missing"):
+        res = run(None, resume=tmp_path / "head", progress=False)
+    assert np.array_equal(res.state.x, State.load(tmp_path / "full" / "checkpoint.npz").x)
+
+
 def test_resumed_run_prunes_its_list_as_the_uninterrupted_one(tmp_path):
     """Stiff frictional particles, lists that last long enough to be pruned: the checkpoint keeps the
     pruning's state, so the resumed run prunes when the uninterrupted one does (the same counts in the

@@ -24,6 +24,7 @@ from __future__ import annotations
 import errno
 import fcntl
 import os
+import zlib
 from pathlib import Path
 
 from ..._atomic import (TMP_SUFFIX, OutputError, _counts, fsync_dir, io_point, os_error,  # noqa: F401
@@ -38,23 +39,46 @@ class FolderBusy(RunError):
     """Another live run holds the output folder."""
 
 
+def file_crc32(path: Path, size: int | None = None) -> int:
+    """CRC-32 (:func:`zlib.crc32`) of the first ``size`` bytes of ``path`` (all of it by default), read in
+    pieces of 4 MiB."""
+    crc = 0
+    left = size
+    try:
+        with open(path, "rb") as fh:
+            while left is None or left > 0:
+                piece = fh.read(1 << 22 if left is None else min(1 << 22, left))
+                if not piece:
+                    break
+                crc = zlib.crc32(piece, crc)
+                if left is not None:
+                    left -= len(piece)
+    except OSError as exc:
+        raise os_error(path, exc) from None
+    return crc
+
+
 class AppendFile:
     """A file written in whole records; each :meth:`write` is complete on disk or not there at all.
 
     ``fresh=True`` starts the file with ``header`` (written atomically); otherwise the file is
-    opened for appending (it must exist).
+    opened for appending (it must exist). ``crc`` is the running CRC-32 of everything the file holds
+    (a checkpoint keeps it, so that a resume can tell the file is still what the run wrote): given for a
+    file whose content is known, else computed from the file.
     """
 
-    def __init__(self, path: Path, *, label: str, fresh: bool, header: str = ""):
+    def __init__(self, path: Path, *, label: str, fresh: bool, header: str = "", crc: int | None = None):
         self.path = Path(path)
         self.label = label
         if fresh:
             write_atomic(self.path, header, label=label + ".header")
+            crc = zlib.crc32(header.encode())
         try:
             self.fh = open(self.path, "ab", buffering=0)
             self.size = os.fstat(self.fh.fileno()).st_size
         except OSError as exc:
             raise os_error(self.path, exc) from None
+        self.crc = file_crc32(self.path) if crc is None else crc
 
     def write(self, text: str) -> None:
         """Append one record (on failure the file is cut back to the previous record)."""
@@ -71,6 +95,7 @@ class AppendFile:
                 pass
             raise os_error(self.path, exc) from None
         self.size += len(data)
+        self.crc = zlib.crc32(data, self.crc)
 
     def sync(self) -> None:
         """fsync the file (called before a checkpoint that refers to what it holds)."""

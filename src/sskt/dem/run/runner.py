@@ -45,7 +45,7 @@ from . import checkpoint as ckpt
 from .case import Case, check_case, load_case
 from .columns import columns_for
 from .common import Result, drive, finish_summary, frame_text, summarize
-from .files import AppendFile, FolderLock, os_error, truncate, write_atomic
+from .files import AppendFile, FolderLock, file_crc32, os_error, truncate, write_atomic
 from .init import initial_state, packing_grid_bytes
 from .io import Series, write_json
 from .limits import check_run
@@ -104,7 +104,8 @@ def _open_trajectory(out: Path, case: Case, ck, log, source: Path | None = None)
             truncate(path, int(size), "trajectory")
         else:
             write_atomic(path, _head(origin, int(size)), label="trajectory.copied")
-        return AppendFile(path, label="trajectory", fresh=False)
+        # its first size bytes were checked against the checkpoint's CRC (_check_trajectory_end), where it has one
+        return AppendFile(path, label="trajectory", fresh=False, crc=ck.meta.get("trajectory_crc32"))
     msg = f"{origin} is shorter than at the checkpoint: frames up to step {ck.step} are missing from {path}"
     if origin.is_file():  # what it holds, cut back to its last whole frame (a part of one would end it for readers)
         whole = whole_frames(_head(origin, origin.stat().st_size), case.output.trajectory_format, ck.state.n)
@@ -139,9 +140,9 @@ def _check_run_data(case: Case, columns, extra_keys):
                                *("col_" + c for c in columns)) if k not in a]
         if missing or "series_bytes" not in m:
             raise ckpt.CheckpointError(f"{ck.path} lacks {', '.join(missing) or 'series_bytes'} (another kind of run?)")
-        sizes = {k: m.get(k) for k in ("n_samples", "series_bytes", "trajectory_bytes")}
+        sizes = {k: m.get(k) for k in ("n_samples", "series_bytes", "trajectory_bytes", "trajectory_crc32")}
         if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
-                   for k, v in sizes.items() if v is not None or k != "trajectory_bytes"):
+                   for k, v in sizes.items() if v is not None or k not in ("trajectory_bytes", "trajectory_crc32")):
             raise ckpt.CheckpointError(f"{ck.path}: its header's counts are not whole numbers >= 0 "
                                        f"({', '.join(f'{k} = {v!r}' for k, v in sizes.items())})")
         _check_trajectory_end(ck, case)
@@ -171,7 +172,12 @@ def _check_run_data(case: Case, columns, extra_keys):
 
 def _check_trajectory_end(ck, case: Case) -> None:
     """Refuse a checkpoint whose trajectory_bytes do not fall at the end of a frame of the trajectory beside
-    it (where that is as long): cut back there, the trajectory would lose frames and end in a part of one."""
+    it (where that is as long): cut back there, the trajectory would lose frames and end in a part of one.
+    Refuse it too where the trajectory's first trajectory_bytes are not what the run had written when it
+    checkpointed (their CRC-32 differs from the checkpoint's ``trajectory_crc32``): frames changed or
+    damaged since, which the run would carry on from as if they were its own. A damage after the previous
+    checkpoint's end leaves that one to resume from (:func:`sskt.dem.run.checkpoint.load`), and the run
+    writes the frames after it again."""
     size = ck.meta.get("trajectory_bytes")
     path = ck.path.parent / trajectory_name(case.output.trajectory_format)
     if size is None or not path.is_file() or path.stat().st_size < size:
@@ -187,6 +193,13 @@ def _check_trajectory_end(ck, case: Case) -> None:
     if before != b"\n" or (after and after != start[:len(after)]):
         raise ckpt.CheckpointError(f"{ck.path}: its trajectory_bytes = {size} do not fall at the end of a frame "
                                    f"of {path}")
+    crc = ck.meta.get("trajectory_crc32")
+    got = file_crc32(path, size) if crc is not None else None
+    if got is not None and got != crc:
+        raise ckpt.CheckpointError(
+            f"{ck.path}: the first {size} bytes of {path} are not the frames the run had written when it "
+            f"checkpointed (CRC-32 {got:08x}, the checkpoint's {crc:08x}): changed or damaged "
+            "since; restore them, or move the file aside to resume without the frames before the checkpoint")
 
 
 def _remove(path: Path) -> None:
@@ -464,7 +477,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
             meta = {"case_hash": case_hash, "case": case_identity, "start_step": start_step, "start_t": start_t,
                     "given_state": given,
                     "n_samples": len(series), "series_bytes": series_file.size,
-                    "trajectory_bytes": traj_file.size if traj_file is not None else None}
+                    "trajectory_bytes": traj_file.size if traj_file is not None else None,
+                    "trajectory_crc32": traj_file.crc if traj_file is not None else None}
             ckpt.save(out, stp.state(), arrays, meta)
 
         if ck is None:
