@@ -305,7 +305,7 @@ def test_a_run_and_its_collected_deck_name_the_same_lammps_version(tmp_path):
 
 
 @pytest.mark.lammps
-def test_cli_runs_a_case_on_lammps_with_two_ranks(tmp_path):
+def test_cli_runs_a_case_on_lammps_with_two_ranks(tmp_path, capsys):
     """`sskt dem run CASE --backend lammps --np 2` writes the built-in engine's files."""
     need_lammps(2)
     import json
@@ -322,6 +322,10 @@ def test_cli_runs_a_case_on_lammps_with_two_ranks(tmp_path):
     header = (out / "series.csv").read_text().split("\n")[0].split(",")
     assert "collision_rate" not in header and header[:3] == ["t", "T_k", "T_e"]
     assert main(["dem", "run", str(tmp_path / "case.toml"), "--np", "2"]) == 2  # --np needs --backend lammps
+    capsys.readouterr()
+    assert main(["dem", "run", str(tmp_path / "case.toml"), "--backend", "lammps", "--np", "2", "--track-contacts",
+                 "--out", str(tmp_path / "tracked")]) == 2
+    assert "--track-contacts (track_contacts) needs a one-rank run (--np 1)" in capsys.readouterr().err
 
 
 @pytest.mark.lammps

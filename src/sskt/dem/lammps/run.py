@@ -90,7 +90,8 @@ def preflight(case: Case, state=None, *, np: int = 1, track_contacts: bool = Fal
     if via == "auto":
         via = "module" if (np == 1 and info.module) else "executable"
     if track_contacts and (via != "module" or np != 1):
-        raise ParameterError("track_contacts needs a one-rank run (--np 1) through the LAMMPS Python module")
+        raise ParameterError("--track-contacts (track_contacts) needs a one-rank run (--np 1) through the LAMMPS "
+                             "Python module")
     _deck.check_case(case)
     if state is not None:
         _deck.check_state(case, state)
