@@ -481,6 +481,18 @@ def test_an_unknown_config_key_is_answered_with_the_keys_as_the_options_spell_th
     assert "t_k0," not in allowed and "j," not in allowed, err
 
 
+def test_a_config_key_given_twice_is_refused_not_resolved_to_the_last(tmp_path, capsys):
+    """The same option at the top level and under a table (or as two spellings of one key) is ambiguous:
+    refused, naming both places."""
+    for text, words in (("e = 0.9\n[material]\ne = 0.8\n", ["'e' at the top level", "'e' in [material]"]),
+                        ("T_k0 = 1e-3\nt_k0 = 2e-3\n", ["'T_k0' at the top level", "'t_k0' at the top level"])):
+        f = tmp_path / "config.toml"
+        f.write_text(text)
+        rc, out, err = run_main(["cooling", "--config", str(f)] + COOLING[1:] + ["--out", str(tmp_path / "o")], capsys)
+        assert_one_line(rc, err, 2, ["given twice", *words])
+        assert not (tmp_path / "o").exists()
+
+
 # ---------------------------------------------------------------------------- where the output goes
 WRITERS = {
     "predict --out": PREDICT + ["--out", "{o}"],

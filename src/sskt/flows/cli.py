@@ -51,13 +51,13 @@ def _config_value(path: str, key: str, value, param: click.Parameter):
 
 def _load_config(path: str, command: click.Command) -> dict:
     data = v.read_toml(path, "config file")
-    flat: dict = {}
+    flat: list = []  # (key, value, where)
     for key, value in data.items():
         if isinstance(value, dict):  # one level of grouping, e.g. [material]
             for k2, v2 in value.items():
-                flat[k2] = v2
+                flat.append((k2, v2, f"[{key}]"))
         else:
-            flat[key] = value
+            flat.append((key, value, "the top level"))
     keys: dict[str, str] = {}  # option flag without "--", "_" for "-", lower case → parameter name
     shown: list[str] = []  # the same keys as the options spell them (T_k0, J), for the message
     params = {p.name: p for p in command.params}
@@ -68,11 +68,17 @@ def _load_config(path: str, command: click.Command) -> dict:
                     keys[opt[2:].replace("-", "_").lower()] = p.name
                     shown.append(opt[2:].replace("-", "_"))
     out = {}
-    for key, value in flat.items():
+    seen: dict[str, str] = {}  # parameter name → where its key was
+    for key, value, where in flat:
         name = keys.get(key.replace("-", "_").lower())
         if name is None:
             allowed = ", ".join(sorted(shown, key=str.lower))
             raise click.BadParameter(f"unknown key {key!r} in {path}; allowed keys: {allowed}", param_hint="--config")
+        here = f"{key!r} at {where}" if where == "the top level" else f"{key!r} in {where}"
+        if name in seen:
+            raise click.BadParameter(f"one option is given twice in {path}, as {seen[name]} and as {here}: give it "
+                                     "once", param_hint="--config")
+        seen[name] = here
         if isinstance(value, dict):
             raise click.BadParameter(f"key {key!r} in {path} must be a value, not a table", param_hint="--config")
         value = _config_value(path, key, value, params[name])
