@@ -587,6 +587,77 @@ def test_fused_steps_equal_unfused_steps_polydisperse_and_clipped():
     _fused_and_plain(st, params, case.dt)
 
 
+def _few_particle_state(n, phi, T, rate, seed=3):
+    """A packing of n spheres of diameter D at φ with Maxwellian velocities of T_k = T [m²/s²], plus the
+    streaming velocity of shear rate ``rate`` [1/s]."""
+    from sskt.dem.engine.lees_edwards import streaming_velocity
+    from sskt.dem.run.init import maxwellian, random_packing
+
+    x, box = random_packing(n, phi, seed=seed, d=D)
+    mass = np.full(n, RHO * math.pi / 6.0 * D**3)
+    v = maxwellian(n, T, mass, np.random.default_rng([seed, 3]))
+    v[:, 0] += streaming_velocity(x[:, 1], rate, box)
+    return State(x=x, v=v, radius=0.5 * D, mass=mass, box=box)
+
+
+@pytest.mark.parametrize("n, phi, gamma_dt, ncell", [(8, 0.3, 3e-3, 1), (30, 0.3, 3e-3, 3), (250, 0.55, 0.0, 5)])
+def test_few_particles_and_degenerate_cell_grids_keep_every_invariant(n, phi, gamma_dt, ncell):
+    """The invariants at the smallest grids: a brute-force list (a box under 3 cells wide: one chunk of one
+    "plane"), 3 cells per side (one chunk) and 5 (two chunks of 2 and 3 planes), frictional, sheared at a
+    strain of 3·10⁻³ per step from an image offset just below L_x (it wraps through 0 within the run) or
+    periodic and dense: 1 and 2 threads, fused and unfused steps, the pruned and the whole list give the
+    same run bit for bit."""
+    import numba
+
+    from sskt.dem.engine.friction import FrictionParams
+
+    mat = Material(d=D, rho=RHO, k=K, e=0.7, mu=0.5)
+    dt = mat.contact_time / 50.0
+    rate = gamma_dt / dt
+    st = _few_particle_state(n, phi, 1e-2 if rate == 0.0 else (0.3 * rate * D) ** 2, rate)
+    if rate:
+        st.t = (1.0 - 1e-3) * float(st.box[0]) / (rate * float(st.box[1]))  # δ(t) = 0.999 L_x
+    out = []
+    try:
+        for threads, fuse, prune_steps in ((1, True, PRUNE_STEPS), (min(2, numba.config.NUMBA_NUM_THREADS), True, PRUNE_STEPS),
+                                           (1, False, PRUNE_STEPS), (1, True, 0)):
+            set_threads(threads)
+            eng = Engine(st, ContactParams.from_material(mat), dt, 0.1 * D, shear_rate=rate,
+                         friction=FrictionParams.from_material(mat))
+            eng.fuse_steps = fuse
+            eng.prune_steps = prune_steps
+            eng.advance(1500)
+            o = np.argsort(eng.ids)
+            out.append((eng.x[o], eng.velocities()[o], eng.spins()[o], eng.take_events(), eng.take_dissipation(),
+                        eng.net_crossings, eng.n_rebuilds))
+    finally:
+        set_threads(None)
+    assert int(eng.ncell[0]) == ncell and eng.use_cells == (ncell >= 3)
+    ref = out[0]
+    assert ref[3][0] > 0 and ref[6] > 3 and np.abs(ref[2]).max() > 0  # contacts, list builds, spins
+    for other in out[1:]:
+        for a, b in zip(ref, other):
+            assert np.array_equal(a, b)
+
+
+def test_the_skin_changes_a_run_by_round_off_only():
+    """Skins of 0.1 d and 0.5 d give other cell grids, particle orders and list builds, hence another order
+    of each particle's force sum: the same contacts, and positions and velocities equal to round-off."""
+    mat = Material(d=D, rho=RHO, k=K, e=0.9)
+    st = _few_particle_state(1000, 0.3, 2e-2, 0.0)
+    runs = []
+    for skin in (0.1 * D, 0.5 * D):
+        eng = Engine(st, ContactParams.from_material(mat), mat.contact_time / 50.0, skin)
+        eng.advance(2000)
+        o = np.argsort(eng.ids)
+        runs.append((eng, eng.x[o], eng.velocities()[o], eng.take_events()))
+    (a, xa, va, ea), (b, xb, vb, eb) = runs
+    assert not np.array_equal(a.ncell, b.ncell) and a.n_rebuilds != b.n_rebuilds
+    assert ea[0] > 100 and np.array_equal(ea[:3], eb[:3])  # contacts begun, ended, binary
+    assert np.abs(xa - xb).max() < 1e-12 * D
+    assert np.abs(va - vb).max() < 1e-12 * math.sqrt(2e-2)
+
+
 def test_identities_and_small_tc_limits():
     """e = 1, φ = 0.3, t_c/t_f = 0.05: T_e/T_k → H t_c/t_f and contacts/particle → t_c/t_f within 5 %."""
     # 40 t_f after 4 t_f of equilibration: the expected ratio is ~0.966 (conventions §11: the
