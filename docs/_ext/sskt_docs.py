@@ -137,11 +137,14 @@ class AutoModules(SphinxDirective):
 
     The list is read from the installed package when the site is built, so a module that is added,
     moved or renamed is documented without editing the page. Option ``:brief:`` names modules shown
-    by their docstring only (command-line modules, whose commands are on the command-line page).
+    by their docstring only (command-line modules, whose commands are on the command-line page);
+    ``:data:`` names the constants documented with the package itself (the public names it defines
+    rather than imports from its modules).
     """
 
     required_arguments = 1
     option_spec = {"brief": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()],
+                   "data": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()],
                    "skip": lambda arg: [a.strip() for a in (arg or "").split(",") if a.strip()],
                    "underline": lambda arg: (arg or "-").strip()[:1]}
 
@@ -162,6 +165,9 @@ class AutoModules(SphinxDirective):
             if name == package or name in brief:
                 lines.append("   :no-members:")
             lines.append("")
+            if name == package:
+                for member in self.options.get("data", []):
+                    lines += [f".. autodata:: {package}.{member}", ""]
         container = nodes.section()
         nested_parse_with_titles(self.state, StringList(lines, source=package), container)
         return container.children

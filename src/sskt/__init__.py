@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import importlib
 
+#: The version of the installed package.
 __version__ = "0.1.0"
 
 # public name -> (module, attribute in it; None: the module itself)

@@ -37,6 +37,8 @@ from .._atomic import atomic_open, save_figure_atomic, write_atomic
 from .._jsonable import jsonable
 from .._validate import ParameterError
 
+#: the sizes a recipe runs at (``Context.size``): "quick" (``--quick``), "full" (the paper's sizes,
+#: ``--full``) and "tiny", smaller than quick, for the tests
 SIZES = ("tiny", "quick", "full")
 
 #: columns of the DEM series (the engine's contract), SI units
@@ -56,6 +58,9 @@ from .stats import (  # noqa: F401  (re-exported: the recipes' vocabulary)
 # ---------------------------------------------------------------------------------------- registry
 @dataclass(frozen=True)
 class Recipe:
+    """A registered recipe: its id and title, the function that makes its result, the recipes whose
+    ``result.json`` it reads (``needs``) and the DEM runs it makes (``runs``)."""
+
     id: str
     title: str
     func: Callable[["Context"], dict]
@@ -63,6 +68,8 @@ class Recipe:
     runs: Callable[["Context"], list[tuple[dict, str]]] | None = None  # its DEM runs: (case dict, tag)
 
 
+#: recipe id -> :class:`Recipe`, filled as the recipe modules are imported (:func:`recipe`);
+#: :func:`~sskt.reproduce.runner.recipe_ids` imports them all
 RECIPES: dict[str, Recipe] = {}
 
 

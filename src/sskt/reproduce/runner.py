@@ -24,6 +24,7 @@ ORDER = ("fig1", "fig2a", "fig2b", "fig3", "fig4", "fig5", "table2", "fig6", "fi
 
 
 def recipe_ids() -> list[str]:
+    """Every registered recipe id, in the order of `all` (:data:`~sskt.reproduce.runner.ORDER`), the recipe modules imported."""
     _load_all()
     return [r for r in ORDER if r in RECIPES] + [r for r in RECIPES if r not in ORDER]
 
