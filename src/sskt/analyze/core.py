@@ -13,12 +13,12 @@ time is its own (``ITEM: TIME``, ``Time=``), or its step's under the time step (
 LAMMPS log's ``timestep`` commands, each from the step it was issued at, :class:`StepClock`).
 
 Steady window: t_from ≤ t ≤ t_to as given, or detected by the MSER rule (White 1997): the start d
-minimising the variance of the remaining mean of T_k, Σ_{i≥d}(x_i − x̄_d)²/(n − d)², over batches of
+minimising the variance of the remaining mean of T_k, :math:`\\sum_{i \\ge d} (x_i - \\bar x_d)^2/(n - d)^2`, over batches of
 :data:`MSER_BATCH` frames and d in the first half of the series; when the minimum lies at the end of
 that range, MSER has found no start, and the record is flagged ``steady = false`` (a trend over the whole
 record, e.g. a cooling gas) only if the least-squares slope of T_k over the frames differs from zero at
 95 % (:func:`trend_test`). On a short record MSER alone finds no start for many stationary series: of
-21 frames, 39 % when they are uncorrelated and 47 % when correlated as x_{k+1} = 0.8 x_k + noise; with
+21 frames, 39 % when they are uncorrelated and 47 % when correlated as :math:`x_{k+1} = 0.8 x_k` + noise; with
 the slope test 2 % and 26 %, while a decay to a ninth of the first value, five times the noise, is
 flagged as often as by MSER alone. Without a significant trend the record is taken as steady and its
 second half averaged.
@@ -26,7 +26,7 @@ second half averaged.
 Standard errors: block averages (Flyvbjerg–Petersen, as a built-in run's summary), which halve the
 series down to 8 blocks. Frames correlated over a time comparable to the window cannot be blocked
 that far: the error bar then comes out low (for T_k correlated from frame to frame as
-x_{i+1} = 0.9 x_i + noise, 40 frames give a median 0.37 of the true standard error). Each column's
+:math:`x_{i+1} = 0.9 x_i` + noise, 40 frames give a median 0.37 of the true standard error). Each column's
 integrated autocorrelation time τ_int [frames] is estimated (:func:`correlation_time`) and the columns with fewer
 than :data:`N_EFF_MIN` effectively independent frames n/(2 τ_int) are named in ``stderr_check``:
 their standard errors can be low (a note says so).
@@ -150,7 +150,7 @@ def trend_test(x: np.ndarray) -> dict:
 def correlation_time(x: np.ndarray, c: float = SOKAL_C) -> tuple[float, bool]:
     """Integrated autocorrelation time τ_int [samples] of ``x`` and whether its estimate is closed.
 
-    τ_int = 1/2 + Σ_{t=1}^{W} ρ(t), with ρ the sample autocorrelation and W the first lag with
+    :math:`τ_{int} = 1/2 + \\sum_{t=1}^{W} ρ(t)`, with ρ the sample autocorrelation and W the first lag with
     W ≥ c τ_int(W) (Sokal's self-consistent window); ``False`` where no such lag lies inside the
     series (the correlation outlasts it). The standard error of the mean of n samples is
     σ √(2 τ_int / n): n/(2 τ_int) samples are effectively independent. At least 1/2 (uncorrelated);
@@ -254,8 +254,8 @@ class StepClock:
     """The time [s] of a step of a run whose time step changes between its runs.
 
     ``pieces``: (s_k, Δt_k [s]), Δt_k from step s_k on (s_0 None: from the start). The time of step s in
-    piece k is t_k + (s − s_k) Δt_k, with t_0 = s_0 Δt_0 (one Δt gives t = s Δt) and t_{k+1} = t_k +
-    (s_{k+1} − s_k) Δt_k: LAMMPS' elapsed time, which a ``timestep`` command between runs changes the rate of
+    piece k is t_k + (s − s_k) Δt_k, with t_0 = s_0 Δt_0 (one Δt gives t = s Δt) and
+    :math:`t_{k+1} = t_k + (s_{k+1} - s_k) Δt_k`: LAMMPS' elapsed time, which a ``timestep`` command between runs changes the rate of
     from then on. A step before s_0 (s_0 not None) ran with a time step that is not known.
 
     Examples

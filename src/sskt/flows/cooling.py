@@ -14,7 +14,7 @@ conventions §5 restores it, and this module follows the conventions page.
 
 Every model of :data:`sskt.theory.models.MODELS` is integrated by the same code: classical KT gives
 Haff's law, Berzi–Jenkins its reduced dissipation, "extended" Berzi–Jenkins and SSKT add the
-elastic heat capacity. The solver integrates u = θ^{-1/2} (θ = T_k/T_k0), for which Haff's law is
+elastic heat capacity. The solver integrates :math:`u = θ^{-1/2}` (θ = T_k/T_k0), for which Haff's law is
 the straight line u = 1 + τ/2 and every model has du/dτ = R/2 with 0 < R ≤ 1 (R the model's
 dissipation relative to Haff's, divided by dT_g/dT_k): the problem is smooth, not stiff, and
 θ > 0 by construction.
@@ -59,8 +59,8 @@ def rescaled_time_rate(model: KineticModel, phi: float, T_k0: float) -> float:
 def cooling_tau_limit(T_k0: float) -> float:
     """Largest rescaled time τ [-] to which :func:`homogeneous_cooling` integrates from T_k0 [m^2/s^2].
 
-    The solver evaluates θ^{3/2} T_k0 (θ = T_k/T_k0); it must stay a normal float64, and θ ≥ 1e-200.
-    Every model cools no faster than Haff's law θ = (1 + τ/2)^{-2} (its dissipation relative to
+    The solver evaluates :math:`θ^{3/2} T_{k0}` (θ = T_k/T_k0); it must stay a normal float64, and θ ≥ 1e-200.
+    Every model cools no faster than Haff's law :math:`θ = (1 + τ/2)^{-2}` (its dissipation relative to
     Haff's is R ≤ 1), so the τ at which Haff's θ reaches that floor bounds them all.
 
     Examples
@@ -73,7 +73,7 @@ def cooling_tau_limit(T_k0: float) -> float:
 
 
 def haff_theta(tau):
-    """Haff's law in rescaled time, θ = T_k/T_k0 = (1 + τ/2)^{-2} [-] (conventions §5).
+    """Haff's law in rescaled time, θ = T_k/T_k0 = :math:`(1 + τ/2)^{-2}` [-] (conventions §5).
 
     .. math:: \\theta(\\tau) = \\left(1 + \\tau/2\\right)^{-2}
 
@@ -118,7 +118,7 @@ def sskt_cooling_time(theta, phi, kappa0, H):
         T_k/T_k0, in (0, 1].
     phi : float [-]
     kappa0 : float [-]
-        Initial t_c/t_f = K T_k0^{1/2}.
+        Initial :math:`t_c/t_f = K T_{k0}^{1/2}`.
     H : float [-]
         Elastic-energy factor.
 
@@ -230,8 +230,9 @@ def homogeneous_cooling(
               = -\\Gamma(\\phi, T_k)
 
     (conventions §5: the printed equation lacks the minus sign). For SSKT this is
-    (3/2)(1 + ½KHT_k^{1/2}) dT_k/dt = −(12/(d√π))φg0(1−e²)T_k^{3/2}/[1 + (1−φ)KT_k^{1/2}];
-    for classical KT it is Haff's law θ = (1 + τ/2)^{-2}.
+    :math:`\\tfrac32 (1 + \\tfrac12 K H T_k^{1/2})\\, dT_k/dt
+    = -\\frac{12}{d\\sqrt{\\pi}} \\phi g_0 (1-e^2) T_k^{3/2} / [1 + (1-\\phi) K T_k^{1/2}]`;
+    for classical KT it is Haff's law :math:`θ = (1 + τ/2)^{-2}`.
 
     Parameters
     ----------
@@ -250,7 +251,7 @@ def homogeneous_cooling(
     method : str
         :func:`scipy.integrate.solve_ivp` method (default DOP853; Radau, LSODA, BDF, RK45).
     rtol : float [-]
-        Relative tolerance on u = θ^{-1/2}, in [2.2e-14, 0.01) (default 1e-12).
+        Relative tolerance on :math:`u = θ^{-1/2}`, in [2.2e-14, 0.01) (default 1e-12).
     **model_kwargs
         With a name: ``rdf`` (default ``"carnahan-starling"``, the paper's choice for cooling),
         ``rdf_params``, ``J``, ``H``, ...

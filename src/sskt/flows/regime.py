@@ -185,7 +185,7 @@ def regime_map(
         Friction coefficient (≥ 0).
     e : float [-]
         Particle normal restitution, 0 < e < 1 (or e = 1 with μ > 0). This e — not e_eff — goes
-        into H, t_c (ln² e) and J; e_eff = e − (3/2)μe^{−3μ} only into the dissipation.
+        into H, t_c (ln² e) and J; :math:`e_{eff} = e - \\tfrac32 μ e^{-3μ}` only into the dissipation.
     phi : array [-]
         Solid fractions, 0 < φ < φ_c.
     k_star : array [-]

@@ -39,7 +39,7 @@ def ell_paper(model: KineticModel, phi, g0_f: float | None = None):
 
     .. math:: \\ell = \\max\\Big[\\frac{2(1-e)}{15}\\,(g_0 - g_{0,f}) + 1,\\; 1\\Big]
 
-    with g_{0,f} = g0(φ_f = 0.49) of the *model's own* g0 (5.691627 for Carnahan–Starling and
+    with :math:`g_{0,f} = g_0(φ_f = 0.49)` of the *model's own* g0 (5.691627 for Carnahan–Starling and
     Torquato, conventions §7), unless ``g0_f`` is given.
 
     Examples
@@ -81,7 +81,7 @@ def ell_jenkins2007(model: KineticModel, phi, g0_f=None):
     inelastic spheres", Granular Matter 10, 47–52, 2007). It is the one coded
     in SedFoam's extended kinetic theory (Chauchat et al., Geosci. Model Dev. 10, 4367, 2017,
     ``kineticTheoryModel.C``, "extended kinetic theory Jenkins (2007)"), written as
-    ½[30(1−e)φ²/Ĵ]^{1/3}(φg0)^{2/9}. There Ĵ is printed as 1 + π(1+e)(3e−1)/D with
+    :math:`\\tfrac12 [30(1-e) φ^2/\\hat J]^{1/3} (φ g_0)^{2/9}`. There Ĵ is printed as 1 + π(1+e)(3e−1)/D with
     D = 1 − (1−e)²/4 − 5(1−e²)/24; its own earlier variant (kept there as a comment) uses
     Ĵ(e = 1) = 1 + π/12 = J∞(1), which needs π(1+e)(3e−1)/(48D), i.e. Ĵ = 2J∞/(1+e). This
     module uses that normalisation, so 30(1−e)/Ĵ = 15(1−e²)/J∞. It is an option, not the

@@ -174,7 +174,7 @@ def _write(ctx, fname, blocks, header):
 
 
 def _write_haff(ctx, fname, tau):
-    """The classical-KT line the figure draws, Haff's law T_k/T_k0 = (1 + τ/2)^−2 on its grid of τ."""
+    """The classical-KT line the figure draws, Haff's law T_k/T_k0 = (1 + τ/2)⁻² on its grid of τ."""
     write_csv(ctx.out / fname, {"tau": tau, "theta_classical_haff": (1 + tau / 2) ** -2},
               {"curve": "Haff's law, T_k/T_k0 = (1 + tau/2)^-2 (classical KT, conventions §5)", "phi": PHI, "e": E})
 

@@ -78,7 +78,8 @@ def contact_time_bj(d, rho, k):
 
     Returns
     -------
-    t_c,BJ : float [s]   (about 0.11 of the LSD contact time at e = 0.7: conventions §6)
+    t_c,BJ : float [s]
+        About 0.11 of the LSD contact time at e = 0.7 (conventions §6).
 
     Examples
     --------

@@ -214,7 +214,7 @@ class KineticModel:
         return self._out(tau * self._ratio(phi, g0, T_k))
 
     def dissipation(self, phi, T_k):
-        """Dissipation rate Γ = 12/(d√π) ρ φ² g0 (1−e²) T_k^{3/2} × f/f_KT [W/m^3] (Table 1)."""
+        """Dissipation rate Γ = 12/(d√π) ρ φ² g0 (1−e²) :math:`T_k^{3/2}` × f/f_KT [W/m^3] (Table 1)."""
         phi, g0, T_k = self._state(phi, T_k)
         m = self.material
         return self._out(c.dissipation_rate(m.d, m.rho, phi, g0, m.e, T_k) * self._ratio(phi, g0, T_k))
@@ -273,7 +273,7 @@ class BerziJenkins(KineticModel):
     """Berzi & Jenkins (2015) soft-sphere extension (Table 1, second column).
 
     Collisional pressure, shear stress and dissipation are multiplied by
-    f/f_KT = 1/(1 + t_c,BJ/t_f,BJ), with the fitted duration t_c,BJ = (d/5)(ρπd/(4k))^{1/2} and the
+    f/f_KT = 1/(1 + t_c,BJ/t_f,BJ), with the fitted duration :math:`t_{c,BJ} = (d/5)(ρπd/(4k))^{1/2}` and the
     Enskog t_f,BJ⁻¹ = (24/d) φ g0 √(T_k/π) (conventions §6). T_e = 0.
 
     Parameters
@@ -302,7 +302,7 @@ class BerziJenkins(KineticModel):
 
     @property
     def contact_time_bj(self) -> float:
-        """Berzi & Jenkins' fitted contact duration (d/5)(ρπd/(4k))^{1/2} [s]."""
+        """Berzi & Jenkins' fitted contact duration :math:`(d/5)(ρπd/(4k))^{1/2}` [s]."""
         m = self.material
         return float(c.contact_time_bj(m.d, m.rho, m.k))
 
@@ -395,7 +395,7 @@ class SSKT(KineticModel):
         return self.material.H if self.H_form == "paper" else self.material.H_exact
 
     def K(self, phi):
-        """K = (12/d) φ g0 √π (k/m_eff − η_n²/(4m_eff²))^{-1/2} [s/m], so t_c/t_f = K T_k^{1/2} (Table 1)."""
+        """K = (12/d) φ g0 √π :math:`(k/m_{eff} - η_n^2/(4 m_{eff}^2))^{-1/2}` [s/m], so t_c/t_f = :math:`K T_k^{1/2}` (Table 1)."""
         m = self.material
         phi = np.asarray(phi, dtype=np.float64)
         g0 = self._g0_checked(phi)

@@ -130,7 +130,7 @@ def haff_rate(material, phi: float, T_k0: float, g0: float | None = None) -> flo
 
     .. math:: \\frac{d\\tau}{dt} = \\frac{8}{d}(1-e^2)\\,\\phi\\, g_0 \\sqrt{T_{k0}/\\pi}
 
-    A hard-sphere gas then cools as T_k = T_k0 (1 + τ/2)^{-2} (Haff's law, conventions §5). Zero at
+    A hard-sphere gas then cools as T_k = T_k0 (1 + τ/2)⁻² (Haff's law, conventions §5). Zero at
     e = 1 (no cooling).
 
     Parameters

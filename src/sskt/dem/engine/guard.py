@@ -111,7 +111,7 @@ MANY_CONTACTS = (f"where a particle has many contacts ({math.sqrt(NETWORK_FACTOR
 
 def resolves(w: float, d: float) -> bool:
     """Whether the step integrates a contact of pair rates ω Δt = ``w``, (η/m) Δt = ``d`` [-] stably also
-    where a particle has many contacts: at √:data:`NETWORK_FACTOR` times the frequency and
+    where a particle has many contacts: at the square root of :data:`NETWORK_FACTOR` times the frequency and
     :data:`NETWORK_FACTOR` times the damping rate (:func:`step_is_stable`)."""
     return step_is_stable(math.sqrt(NETWORK_FACTOR) * w, NETWORK_FACTOR * d)
 

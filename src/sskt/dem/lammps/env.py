@@ -131,7 +131,7 @@ def find_executable() -> Path | None:
 
 
 def find_mpirun(exe: Path | None = None) -> Path | None:
-    """``mpirun``: $SSKT_MPIRUN, the one beside this Python (mpich wheel) for the wheel's binary, or PATH."""
+    """``mpirun``: ``$SSKT_MPIRUN``, the one beside this Python (mpich wheel) for the wheel's binary, or PATH."""
     env = os.environ.get("SSKT_MPIRUN")
     if env:
         return Path(env)

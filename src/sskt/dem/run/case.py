@@ -62,7 +62,7 @@ def _integral(value):
     return value
 
 
-#: An integer key: an int or an integral float, never a boolean or a string.
+# An integer key: an int or an integral float, never a boolean or a string.
 Int = Annotated[int, BeforeValidator(_integral)]
 
 

@@ -1,7 +1,7 @@
 """Initial states: a disordered, non-overlapping packing at any φ ≤ 0.62 and Maxwellian velocities.
 
 Packing ("soft-repulsion compression then relaxation"): N points are placed uniformly at random
-in the box (seeded), and the harmonic overlap energy U = Σ_{i<j} ½(σ − r_ij)² of spheres of a
+in the box (seeded), and the harmonic overlap energy :math:`U = \\sum_{i<j} \\tfrac12 (σ - r_{ij})^2` of spheres of a
 slightly enlarged diameter σ = d(1 + δ) is minimised with FIRE (Bitzek et al. 2006) while σ grows
 in stages up to the target. Below jamming (φ_J ≈ 0.64 for such quenches) the minimum has U = 0, so
 the relaxed packing has no overlaps at the true diameter d. Random sequential addition cannot reach
