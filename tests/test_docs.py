@@ -9,7 +9,10 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+import zlib
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -94,12 +97,24 @@ def test_case_table_is_generated_from_the_schema():
     assert rows[("neighbor", "skin")][4] == "``0.1``"
 
 
-def test_site_builds_with_warnings_as_errors(tmp_path):
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    """The site built once for this file's tests: (the sphinx-build process, its html folder)."""
+    out = tmp_path_factory.mktemp("site")
     cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
-           "-d", str(tmp_path / "doctrees"), str(DOCS), str(tmp_path / "html")]
+           "-d", str(out / "doctrees"), str(DOCS), str(out / "html")]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    return proc, out / "html"
+
+
+def _built(site) -> Path:
+    proc, html = site
     assert proc.returncode == 0, f"sphinx-build failed:\n{proc.stdout}\n{proc.stderr}"
-    html = tmp_path / "html"
+    return html
+
+
+def test_site_builds_with_warnings_as_errors(site):
+    html = _built(site)
     assert (html / "conventions.html").is_file() and (html / "api" / "theory.html").is_file()
     cases = (html / "guide" / "cases.html").read_text(encoding="utf-8")
     assert "dt_per_contact" in cases and "kg/m^3" in cases  # the generated table is on the page
@@ -111,6 +126,100 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
     missing = [c for c in commands if f'id="sskt-{c.replace(" ", "-")}"' not in cli]
     assert not missing, f"the command-line page lacks the commands {missing}"
     assert "instead of --material" in cli and "\u2013material" not in cli  # an option name stays as typed
+
+
+# What a reader must not see as text on a page: a role that did not parse (":ref:`x`", ":data:"), a
+# backtick, TeX that was not marked as math ("$x$", "\\frac", "T_k^{1/2}", "g_{0,f}"), and autodoc's
+# "alias of" for a type alias documented as a constant.
+_RAW_MARKUP = re.compile(
+    r":(?:func|class|meth|mod|attr|data|exc|obj|ref|doc|math|term|numref|eq|any|py:\w+):"
+    r"|`|\$|\\[A-Za-z]+|\^\{|_\{|\balias of\b")
+_GENERATED = {"genindex.html", "search.html", "py-modindex.html"}
+
+
+def _page_text(path: Path) -> str:
+    """The words of a built page as a reader sees them: its article without math, code and signatures."""
+    from bs4 import BeautifulSoup  # a dependency of the furo theme
+
+    soup = BeautifulSoup(path.read_text(encoding="utf-8"), "html.parser")
+    article = soup.find("article") or soup.body
+    for tag in article.select("script, style, .math, pre, code, .highlight, .sig, .headerlink"):
+        tag.decompose()
+    return " ".join(article.get_text(" ").split())
+
+
+def raw_markup(html: Path) -> list[str]:
+    """``page: …context…`` for every piece of unrendered markup in the built site ``html``."""
+    bad = []
+    for path in sorted(html.rglob("*.html")):
+        if path.name in _GENERATED or "_sources" in path.parts:
+            continue
+        text = _page_text(path)
+        bad += [f"{path.relative_to(html)}: ...{text[max(0, m.start() - 60):m.end() + 40]}..."
+                for m in _RAW_MARKUP.finditer(text)]
+    return bad
+
+
+def test_pages_show_no_unrendered_markup(site):
+    """Every role, every literal and every formula of the guides, the conventions page and the
+    docstrings is rendered: none is left on a page as its source text."""
+    bad = raw_markup(_built(site))
+    assert not bad, "markup shown as text (write math as $..$ in pages, :math:`..` in docstrings):\n" + "\n".join(bad)
+
+
+def documented_objects(html: Path) -> set[str]:
+    """The Python objects the built site documents (its objects.inv)."""
+    raw = (html / "objects.inv").read_bytes()
+    body = zlib.decompress(raw.split(b"\n", 4)[4]).decode("utf-8")
+    return {m.group(1) for m in re.finditer(r"^(\S+) py:\w+ ", body, re.M)}
+
+
+PUBLIC_MODULES = ("sskt", "sskt.dem", "sskt.analyze", "sskt.reproduce", "sskt.flows")
+
+
+def undocumented_public_names(html: Path) -> list[str]:
+    """The names of the public modules' ``__all__`` that no entry of the site documents (an entry
+    counts where it documents the same object, under the module that defines it)."""
+    import importlib
+
+    documented = documented_objects(html)
+    by_name: dict[str, list[str]] = {}
+    for full in documented:
+        by_name.setdefault(full.rpartition(".")[2], []).append(full)
+
+    def lookup(full):
+        mod, _, attr = full.rpartition(".")
+        for i in range(mod.count(".") + 1, 0, -1):
+            head = ".".join(mod.split(".")[:i])
+            try:
+                obj = importlib.import_module(head)
+            except ImportError:
+                continue
+            try:
+                for part in mod.split(".")[i:] + [attr]:
+                    obj = getattr(obj, part)
+            except AttributeError:
+                return None
+            return obj
+        return None
+
+    missing = []
+    for modname in PUBLIC_MODULES:
+        module = importlib.import_module(modname)
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if f"{modname}.{name}" in documented:
+                continue
+            if not any(lookup(full) is obj for full in by_name.get(name, [])):
+                missing.append(f"{modname}.{name}")
+    return missing
+
+
+def test_every_public_name_is_documented(site):
+    """Each name in ``__all__`` of sskt, sskt.dem, sskt.analyze, sskt.reproduce and sskt.flows has an
+    entry on the API pages (a name without a docstring or doc comment has none)."""
+    missing = undocumented_public_names(_built(site))
+    assert not missing, f"public names without an entry on the API pages: {missing}"
 
 
 def test_dem_guide_lists_every_series_column():
