@@ -1178,6 +1178,18 @@ def _api_rows() -> list[tuple[str, object, list[str]]]:
     ]
 
 
+def assert_refused_by_name(call, words, name=""):
+    """``call()`` raises a one-line ParameterError whose message holds every one of ``words`` (any case)."""
+    from sskt import ParameterError
+
+    with pytest.raises(ParameterError) as info:
+        call()
+    msg = str(info.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w.lower() in msg.lower(), f"{name}: {w!r} not in: {msg}"
+
+
 API_ROWS = _api_rows()
 
 
@@ -1185,16 +1197,9 @@ API_ROWS = _api_rows()
 def test_the_python_api_refuses_bad_values_by_name(name, call, words):
     """A ParameterError (a ValueError) that names the parameter, in one line, with no NumPy warning on the
     way: not a TypeError, an IndexError, a SciPy root-finder error, an OverflowError or a silent NaN."""
-    from sskt import ParameterError
-
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        with pytest.raises(ParameterError) as info:
-            call()
-    msg = str(info.value)
-    assert "\n" not in msg
-    for w in words:
-        assert w.lower() in msg.lower(), f"{w!r} not in: {msg}"
+        assert_refused_by_name(call, words)
 
 
 @pytest.mark.parametrize("argv,folder", [
@@ -1308,14 +1313,7 @@ DEM_API_ROWS = _dem_api_rows()
 def test_the_dem_api_refuses_bad_values_by_name(name, call, words):
     """sskt.dem's run, load_case, State and Case: a one-line ParameterError naming the field and what it must
     be, never an AttributeError, a NumPy reshape or broadcast error, a pydantic report or a silent truncation."""
-    from sskt import ParameterError
-
-    with pytest.raises(ParameterError) as info:
-        call()
-    msg = str(info.value)
-    assert "\n" not in msg
-    for w in words:
-        assert w.lower() in msg.lower(), f"{w!r} not in: {msg}"
+    assert_refused_by_name(call, words)
 
 
 SET_AFTER_ROWS = [  # a per-particle array of the wrong length set on a made state reached the kernels
@@ -1452,16 +1450,9 @@ def _analyze_reproduce_rows(tmp: Path) -> list[tuple[str, object, list[str]]]:
 def test_analyze_and_reproduce_refuse_bad_arguments_by_name_before_any_work(tmp_path, row):
     """A ParameterError naming the argument, before any folder is made (a refused size or id leaves none)
     or any DEM run started (run_all checks every id first, not after the DEM runs of the others)."""
-    from sskt import ParameterError
-
     rows = _analyze_reproduce_rows(tmp_path)
     assert len(rows) == 16
     name, call, words = rows[row]
     before = sorted(p.name for p in tmp_path.iterdir())
-    with pytest.raises(ParameterError) as info:
-        call()
-    msg = str(info.value)
-    assert "\n" not in msg
-    for w in words:
-        assert w.lower() in msg.lower(), f"{name}: {w!r} not in: {msg}"
+    assert_refused_by_name(call, words, name)
     assert sorted(p.name for p in tmp_path.iterdir()) == before, name

@@ -52,7 +52,7 @@ from ..provenance import KEY as PROVENANCE_KEY
 from ..provenance import provenance
 from .events import ContactEvents
 from .measure import Units, fitted_shear_rate, frame_arrays, measure
-from .reader import IncompleteFrame, TrajectoryError, detect_format, read_frames, read_log_thermo
+from .reader import IncompleteFrame, TrajectoryError, _is_number, detect_format, read_frames, read_log_thermo
 
 #: Frames per batch of the MSER window detection.
 MSER_BATCH = 5
@@ -330,14 +330,6 @@ def _log_facts(path: Path) -> dict:
             elif step_col is not None and len(w) == ncols and _is_number(w[step_col]):
                 step = float(w[step_col])
     return facts
-
-
-def _is_number(word: str) -> bool:
-    try:
-        float(word)
-    except ValueError:
-        return False
-    return True
 
 
 def _real(name: str, value) -> None:
