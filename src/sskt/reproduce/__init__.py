@@ -8,9 +8,9 @@ Each recipe folder holds its PNG, the CSV of every plotted point, the resolved D
 """
 
 from .core import RECIPES, RESULT_KEYS, SIZES, Context
-from .runner import recipe_ids, run_all, run_recipe
+from .runner import ORDER, recipe_ids, run_all, run_recipe
 
 #: The recipe ids, in the order ``sskt reproduce all`` runs them (the paper's, "corrected" last).
-RECIPE_IDS = ("fig1", "fig2a", "fig2b", "fig3", "fig4", "fig5", "table2", "fig6", "fig7", "fig8", "fig9", "h-exact", "corrected")
+RECIPE_IDS = ORDER
 
 __all__ = ["RECIPES", "RECIPE_IDS", "RESULT_KEYS", "SIZES", "Context", "recipe_ids", "run_all", "run_recipe"]
