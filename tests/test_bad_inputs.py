@@ -695,7 +695,7 @@ def test_the_memory_estimate_is_about_what_the_engine_holds(data):
     assert eng.memory_bytes() < est < 2.5 * eng.memory_bytes()
 
 
-def test_the_memory_estimate_of_a_run_from_a_given_state_counts_the_state_s_particles(monkeypatch):
+def test_the_memory_estimate_of_a_run_from_a_given_state_counts_the_state_s_particles(monkeypatch, tmp_path):
     """A given state of more particles than the case's n_particles (in its own box) is estimated, and refused,
     with its own N: the memory check does not pass it on the case's smaller count."""
     from sskt._validate import ParameterError
@@ -717,6 +717,13 @@ def test_the_memory_estimate_of_a_run_from_a_given_state_counts_the_state_s_part
     monkeypatch.setattr(limits, "available_memory", lambda: 2 * own)
     with pytest.raises(ParameterError, match=f"the given state's N = {n}"):
         dem_run(case, state=st, progress=False)
+    # a run of that state resumed: the check is of the checkpoint's particles, not the case's
+    monkeypatch.undo()
+    often = case_from_dict(_set(_set(BASE, "system.n_particles", 8), "output.checkpoint_every", 1e-9))
+    dem_run(often, state=st, out=tmp_path / "r", progress=False, stop_after_steps=st.step + 2 * often.sample_every_steps)
+    monkeypatch.setattr(limits, "available_memory", lambda: 2 * own)
+    with pytest.raises(ParameterError, match=f"the checkpoint's state's N = {n}"):
+        dem_run(None, resume=tmp_path / "r", progress=False)
 
 
 # ---------------------------------------------------------------------------- given states (Python)

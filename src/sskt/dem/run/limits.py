@@ -325,15 +325,21 @@ def check_run(case, *, confirm: bool = False, state=None, backend: str = "builti
                                      f"{mat.m_eff:.4g} kg): {problem} ([run] dt_per_contact = "
                                      f"{case.run.dt_per_contact:g} must be at least {n_min:.4g} for it)")
     if backend == "builtin":
-        grid = packing_bytes
-        need = memory_estimate(case, state) + grid
-        have = available_memory()
-        if have is not None and need > have:
-            packing = (f"; the initial packing's cell grid alone {_gib(grid)}, ∝ n_particles/phi at [system] phi = "
-                       f"{case.system.phi:g}" if grid > 0.5 * need else "")
-            who = (f"the given state's N = {len(np.asarray(state.x))}" if state is not None else
-                   f"[system] n_particles = {case.system.n_particles}")
-            raise ParameterError(
-                f"the run needs about {_gib(need)} of memory ({who}, "
-                f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples{packing}) but {_gib(have)} are "
-                "available: use fewer particles, a denser gas or sample less often")
+        check_memory(case, state, packing_bytes)
+
+
+def check_memory(case, state=None, packing_bytes: int = 0, what: str = "the given state") -> None:
+    """Refuse a built-in run whose :func:`memory_estimate` (of ``state``, ``what``, or of the case's
+    particles) plus ``packing_bytes`` exceeds the memory available; raises ParameterError."""
+    grid = packing_bytes
+    need = memory_estimate(case, state) + grid
+    have = available_memory()
+    if have is not None and need > have:
+        packing = (f"; the initial packing's cell grid alone {_gib(grid)}, ∝ n_particles/phi at [system] phi = "
+                   f"{case.system.phi:g}" if grid > 0.5 * need else "")
+        who = (f"{what}'s N = {len(np.asarray(state.x))}" if state is not None else
+               f"[system] n_particles = {case.system.n_particles}")
+        raise ParameterError(
+            f"the run needs about {_gib(need)} of memory ({who}, "
+            f"{case.n_steps // max(1, case.sample_every_steps) + 1} samples{packing}) but {_gib(have)} are "
+            "available: use fewer particles, a denser gas or sample less often")

@@ -48,7 +48,7 @@ from .common import Result, drive, finish_summary, frame_text, summarize
 from .files import AppendFile, FolderLock, file_crc32, os_error, truncate, write_atomic
 from .init import initial_state, packing_grid_bytes
 from .io import Series, write_json
-from .limits import check_run
+from .limits import check_memory, check_run
 from .sheared import PeriodicAdditions, ShearAdditions
 from .stepper import Stepper, extended
 from .trajectory import trajectory_name, whole_frames
@@ -361,6 +361,8 @@ def _run(case: Case, state: State | None, out: Path | None, resume: Path | None,
                        expect_case=case_identity)
         start_step, start_t = int(ck.meta.get("start_step", 0)), float(ck.meta.get("start_t", 0.0))
         given = bool(ck.meta.get("given_state", False))
+        if given:  # its particles are not the case's: the memory check before the run was of the case's
+            check_memory(case, ck.state, what="the checkpoint's state")
     n_total = start_step + case.n_steps
     if resume is not None:
         done = _finished_summary(out, n_total) if ck.step >= n_total and out is not None and not elsewhere else None
