@@ -361,21 +361,213 @@ def _sheared_case(tmp_path, **over):
     return make_case(**d)
 
 
-@pytest.mark.parametrize("what", ["mass", "radius"])
-def test_unequal_spheres_are_refused_before_any_file(tmp_path, what):
+def test_unequal_spheres_get_the_per_pair_damping_and_a_group_per_size(tmp_path):
+    """Spheres other than the case's: pair_style granular with damping coeff_restitution (every pair the
+    material's e, as the built-in engine's pair_damping_scale), one atom type per radius, and the
+    contact sums of every group of one or two sizes."""
+    case = make_case(system__n_particles=8, system__phi=0.01, material__mu=0.3)
+    st = lattice_state(case)
+    st.radius = st.radius.copy()
+    st.radius[1::2] *= 2.0
+    st.mass = st.mass * (2 * st.radius / case.material.d) ** 3
+    deck = write_deck(tmp_path / "deck", case, st).read_text()
+    mat = case.material_obj()
+    assert (f"pair_coeff * * hooke {mat.k!r} {mat.e!r} tangential linear_history {2 / 7 * mat.k!r} 0.5 0.3 "
+            "damping coeff_restitution\n") in deck
+    for group in ("size1 type 1", "size2 type 2", "size1_2 type 1 2"):
+        assert f"group {group}\n" in deck
+    assert "c_rsum_size1_2 c_rmean_size1_2 file" in deck and "compute spin all reduce sum v_Iwx v_Iwy v_Iwz" in deck
+    data = (tmp_path / "deck" / "data.lammps").read_text()
+    assert "\n2 atom types\n" in data
+    block = data.split("Atoms # sphere\n\n")[1].split("\n\n")[0]
+    atoms = np.array([[float(x) for x in line.split()] for line in block.splitlines()])
+    assert np.array_equal(atoms[:, 1], np.where(atoms[:, 2] > 1.5 * case.material.d, 2, 1))
+
+
+def test_a_state_of_too_many_radii_or_a_massless_sphere_is_refused_before_any_file(tmp_path):
     from sskt._validate import ParameterError
+    from sskt.dem.lammps.deck import MAX_RADII
 
     case = make_case(system__n_particles=8, system__phi=0.01)
     st = lattice_state(case)
-    if what == "mass":
-        st.mass = st.mass.copy()
-        st.mass[0] *= 3.0
-    else:
-        st.radius = st.radius.copy()
-        st.radius[1] *= 1.4
-    with pytest.raises(ParameterError, match=f"{what} .*identical spheres"):
+    st.radius = st.radius * (1 + 0.05 * np.arange(8))
+    with pytest.raises(ParameterError, match=f"8 distinct radii .* at most {MAX_RADII} distinct radii"):
+        write_deck(tmp_path / "deck", case, st)
+    st = lattice_state(case)
+    st.mass = st.mass.copy()
+    st.mass[3] = 0.0
+    with pytest.raises(ParameterError, match="particle 3 has mass 0 kg"):
         write_deck(tmp_path / "deck", case, st)
     assert not (tmp_path / "deck").exists()
+
+
+def _two_unequal(case, V, b):
+    """Spheres of diameters d and 2d (equal density) approaching along x at relative speed V, impact
+    parameter b (r_1 + r_2), their surfaces 0.1 d apart along x."""
+    from sskt.dem.engine.state import State
+
+    d, L = case.material.d, case.box_length
+    r = np.array([d / 2, d])
+    mass = case.material_obj().mass * (2 * r / d) ** 3
+    s = r.sum()
+    dy = b * s
+    dx = math.sqrt(s * s - dy * dy) + 0.1 * d
+    x = np.array([[L / 2 - dx / 2, L / 2 - dy / 2, L / 2], [L / 2 + dx / 2, L / 2 + dy / 2, L / 2]])
+    v = np.array([[V / 2, 0.0, 0.0], [-V / 2, 0.0, 0.0]])
+    return State(x=x, v=v, radius=r, mass=mass, box=np.full(3, L))
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("mu, b", [(0.0, 0.0), (0.5, 0.3), (0.1, 0.5)])
+def test_collision_of_unequal_spheres_same_on_both_engines(mu, b):
+    """Diameters d and 2d (masses m and 8m, reduced mass 8m/9), e = 0.8: the restitution along the line of
+    centres is e (head-on) and the contact lasts the pair's t_c = √(m_ij (π² + ln²e)/k) (4/3 of the material pair's)
+    on both engines; final velocities within 1 % of V and spins within 3 % of V/d of each other; the
+    series' contacts, E_el and T_e (Σξ² from each pair's radii) within 2 % of the peak.
+    Measured: head-on, e_meas 0.7979 (built-in) and 0.7972 (LAMMPS), 67 steps in contact on both; oblique
+    (μ = 0.5, b = 0.3; μ = 0.1, b = 0.5): velocities within 6e-4 V, spins within 2e-3 V/d; E_el within 0.6 %
+    of its peak (the identical-sphere collision differs as much: LAMMPS' half-step dashpot velocity)."""
+    need_lammps()
+    from sskt.dem.run import runner as dem
+    from sskt.dem.lammps import run as lammps_run
+
+    V, d = 0.1, 1e-3
+    t_c = make_case().material_obj().contact_time
+    case = make_case(material__e=0.8, material__mu=mu, system__n_particles=2, system__phi=0.01,
+                     run__duration=6 * t_c + 0.3 * d / V, run__sample_every_steps=1)
+    state = _two_unequal(case, V, b)
+    rb = dem.run(case, state=state, progress=False)
+    rl = lammps_run(case, state=state)
+    fb, fl = rb.state.sorted_by_id(), rl.state.sorted_by_id()
+    assert np.abs(fb.v[0, 0] - V / 2) > 0.1 * V  # they did collide
+    assert np.max(np.abs(fb.v - fl.v)) <= 0.01 * V
+    if mu > 0:
+        assert np.max(np.abs(fb.omega - fl.omega)) <= 0.03 * V / d
+    m_ij = state.mass[0] * state.mass[1] / state.mass.sum()
+    mat = case.material_obj()
+    t_pair = math.sqrt(m_ij * (math.pi**2 + math.log(mat.e) ** 2) / mat.k)
+    n_unit = np.diff(state.x, axis=0)[0] / np.linalg.norm(np.diff(state.x, axis=0)[0])
+    for r in (rb, rl):
+        f = r.state.sorted_by_id()
+        steps = int(np.sum(np.asarray(r.series["n_contacts"]) > 0))
+        assert steps * case.dt == pytest.approx(t_pair, abs=1.01 * case.dt)
+        if b == 0:
+            assert (f.v[1] - f.v[0]) @ n_unit / V == pytest.approx(mat.e, rel=0.015)
+    for q in ("n_contacts", "E_el", "T_e"):
+        sb, sl = np.asarray(rb.series[q], float), np.asarray(rl.series[q], float)
+        assert len(sb) == len(sl)
+        assert np.max(np.abs(sb - sl)) <= 0.02 * np.max(sb), q
+        assert np.max(sb) > 0
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("clip", [False, True])
+def test_a_collision_of_two_spheres_larger_than_the_case_s_same_on_both_engines(clip):
+    """Two spheres of diameter 2d (mass 8m each, the case's are d and m) head-on, e = 0.5: one size, so
+    one group, on the per-pair deck: contact for the pair's t_c (√8 times the material pair's, 141 steps)
+    and restitution within 1.5 % of each other on both engines; its E_el peak within 2 %. Measured
+    unclipped: restitution 0.5019 (built-in) and 0.4995 (LAMMPS), 141 steps on both, E_el peaks 0.6 % apart;
+    clipped (limit_damping): 0.5502 and 0.5496, 141 and 140 steps."""
+    need_lammps()
+    from sskt.dem.engine.state import State
+    from sskt.dem.run import runner as dem
+    from sskt.dem.lammps import run as lammps_run
+
+    V, d = 0.1, 1e-3
+    t_c = make_case(material__e=0.5).material_obj().contact_time
+    case = make_case(material__e=0.5, system__n_particles=2, system__phi=0.01, contact__clip_attractive=clip,
+                     run__duration=4 * t_c + 0.3 * d / V, run__sample_every_steps=1)
+    L = case.box_length
+    x = np.array([[L / 2 - 1.05 * d, L / 2, L / 2], [L / 2 + 1.05 * d, L / 2, L / 2]])
+    state = State(x=x, v=np.array([[V / 2, 0, 0], [-V / 2, 0, 0]]), radius=np.full(2, d),
+                  mass=np.full(2, 8 * case.material_obj().mass), box=np.full(3, L))
+    out = []
+    for res in (dem.run(case, state=state, progress=False), lammps_run(case, state=state)):
+        f = res.state.sorted_by_id()
+        out.append(((f.v[1, 0] - f.v[0, 0]) / V, int(np.sum(np.asarray(res.series["n_contacts"]) > 0)),
+                    float(np.max(res.series["E_el"]))))
+    (e_b, n_b, el_b), (e_l, n_l, el_l) = out
+    assert e_b == pytest.approx(e_l, rel=0.015) and abs(n_b - n_l) <= 1 and el_l == pytest.approx(el_b, rel=0.02)
+    if not clip:  # the pair of reduced mass 4m: √8 times the material pair's t_c
+        assert n_l * case.dt == pytest.approx(math.sqrt(8) * case.material_obj().contact_time, abs=1.01 * case.dt)
+        assert e_l == pytest.approx(0.5, rel=0.015)
+
+
+def _bidisperse_gas(seed, n=400, phi=0.2, T0=1e-2):
+    """Equal numbers of spheres of diameters d and 2d (one density) placed at random without overlap at
+    solid fraction φ, Maxwellian velocities at T_k = T0 (equipartition: ⟨m v²⟩ the same for both)."""
+    from sskt.dem.engine.state import State
+
+    d = 1e-3
+    r = np.where(np.arange(n) % 2 == 0, d / 2, d)
+    L = (np.sum(4 / 3 * np.pi * r**3) / phi) ** (1 / 3)
+    rng = np.random.default_rng(seed)
+    x = np.zeros((n, 3))
+    for i in range(n):
+        while True:
+            p = rng.uniform(0, L, 3)
+            dx = x[:i] - p
+            dx -= L * np.rint(dx / L)
+            if np.all(np.sum(dx**2, axis=1) > (r[:i] + r[i]) ** 2):
+                break
+        x[i] = p
+    mass = 2500.0 * np.pi / 6 * (2 * r) ** 3
+    v = rng.standard_normal((n, 3)) / np.sqrt(mass / mass.mean())[:, None]
+    v -= (mass[:, None] * v).sum(axis=0) / mass.sum()
+    v *= math.sqrt(T0 / (np.sum(mass[:, None] * v**2) / (3 * mass.sum())))
+    return State(x=x, v=v, radius=r, mass=mass, box=np.full(3, L))
+
+
+@pytest.mark.lammps
+def test_a_bidisperse_frictional_gas_cools_the_same_on_both_engines():
+    """N = 400 (diameters d and 2d), φ = 0.2, e = 0.9, μ = 0.3, cooling from T_k = 0.01 m²/s² for 0.05 s
+    (T_k falls to about a fifth) from one state: the block means (5 blocks) of T_k, T_e, p and T_r agree within
+    4 √2 σ, σ the relative spread of the built-in engine's block means over 3 replicas from other states
+    (the crosscheck's rule, tests/test_lammps_crosscheck.py)."""
+    need_lammps()
+    from sskt.dem.run import runner as dem
+    from sskt.dem.lammps import run as lammps_run
+
+    case = make_case(material__e=0.9, material__mu=0.3, system__n_particles=400, system__phi=0.2,
+                     run__duration=0.05, run__sample_every_steps=20)
+    quantities = ("T_k", "T_e", "p", "T_r")
+
+    def blocks(series):
+        return {q: np.array([np.mean(b) for b in np.array_split(np.asarray(series[q], float)[1:], 5)])
+                for q in quantities}
+
+    state = _bidisperse_gas(1)
+    rb = blocks(dem.run(case, state=state, progress=False).series)
+    rl = blocks(lammps_run(case, state=state).series)
+    reps = [blocks(dem.run(case, state=_bidisperse_gas(s), progress=False).series) for s in (2, 3, 4)]
+    for q in quantities:
+        spread = np.array([r[q] for r in reps])
+        sigma = math.sqrt(np.mean((spread.std(axis=0, ddof=1) / spread.mean(axis=0)) ** 2))
+        rel = np.abs(rb[q] - rl[q]) / np.abs(rb[q])
+        assert np.all(rel <= 4 * math.sqrt(2) * sigma), f"{q}: {rel} vs sigma {sigma:.3g}"
+        assert np.all(rb[q] > 0)
+
+
+@pytest.mark.lammps
+def test_a_prepared_folder_of_unequal_spheres_collects_the_series_of_the_module_run(tmp_path):
+    """`sskt dem deck` + `mpirun -np 2 lmp` + `collect` of a bidisperse frictional state: collect takes the
+    radii and Σ I from the folder's data file and gives the module run's contacts, E_el, T_e and T_r."""
+    need_lammps(2)
+    from sskt.dem.lammps import collect, prepare
+    from sskt.dem.lammps import run as lammps_run
+    from sskt.dem.lammps.run import _run_executable
+
+    case = make_case(material__e=0.9, material__mu=0.3, system__n_particles=400, system__phi=0.2,
+                     run__duration=4e-3, run__sample_every_steps=50)
+    state = _bidisperse_gas(7)
+    folder = prepare(case, tmp_path / "job", state=state, np=2)
+    _run_executable(folder, 2)
+    cut = collect(folder).series
+    mod = lammps_run(case, state=state).series
+    assert np.asarray(mod["n_contacts"])[1:].max() > 0 and np.asarray(mod["T_r"])[-1] > 0
+    for q in ("n_contacts", "E_el", "T_e", "T_k", "T_r"):
+        np.testing.assert_allclose(np.asarray(cut[q], float), np.asarray(mod[q], float), rtol=1e-6,
+                                   atol=1e-9 * np.max(np.abs(np.asarray(mod[q], float))), err_msg=q)
 
 
 def test_a_sheared_state_at_t_gets_the_box_tilt_of_its_image_offset(tmp_path):

@@ -12,6 +12,14 @@ Physics mapping (also written into every generated deck as comments):
   clip the attractive dashpot force in ``gran/hooke``, like sskt's default, so the restitution is
   exactly e and the contact lasts exactly t_c. With ``[contact] clip_attractive = true`` the deck uses
   ``pair_style granular`` (``hooke`` normal model with absolute damping η_n, ``limit_damping``).
+* Spheres other than the case's (unequal radii or masses, at most :data:`MAX_RADII` distinct radii):
+  ``pair_style granular`` with ``hooke k e ... damping coeff_restitution``, which gives a pair of
+  reduced mass m_ij the dashpot η_n = 2 β √(m_ij k), β = |ln e|/√(π² + ln²e): the material pair's
+  damping ratio, restitution e and contact duration √(m_ij (π² + ln²e)/k), as the built-in engine's
+  pairs (:func:`sskt.dem.engine.contact.pair_damping_scale`); friction ``tangential linear_history k_t
+  η_t/η_n μ`` (η_t of each pair in the same ratio to its η_n). Each radius gets an atom type and a group;
+  Σ r and mean r of the pairs in contact in every group of one and of two sizes give the contacts and
+  Σ ξ² of every pair of sizes, with its contact distance r_a + r_b; the mean spin is Σ I ω / Σ I.
 * Friction (μ > 0): ``gran/hooke/history`` with ``Kt = kt_over_kn · k`` (default 2/7 k),
   ``gamma_t = etat_over_etan · η_n / m_eff`` (default ½), ``xmu = μ``, tangential damping on. LAMMPS
   caps the *total* tangential force (spring + dashpot) at μ|F_n| and rescales the stored tangential
@@ -33,7 +41,7 @@ Physics mapping (also written into every generated deck as comments):
   tensor Σ m c c / V (``compute pressure T ke``), the contact (pair virial) tensor Σ r F / V
   (``compute pressure NULL pair``), and from ``compute pair/local dist cutoff radius`` (the pairs in
   contact) the sums Σ r, Σ r² and the mean r, from which sskt gets the number of contacts and
-  Σ ξ² = N_c d² − 2 d Σ r + Σ r² (monodisperse); the rotational energy ½ Σ I ω²
+  Σ ξ² = N_c d² − 2 d Σ r + Σ r² (the case's spheres); the rotational energy ½ Σ I ω²
   (``compute erotate/sphere``) and the mean spin (``compute reduce ave`` of ω).
 """
 
@@ -89,10 +97,25 @@ class ContactParameters:
     eta_t: float  # [kg/s]
     mu: float  # [-]
     m_eff: float  # [kg]
+    #: e [-] where every pair gets the damping ratio of the material's pair (``damping coeff_restitution``,
+    #: spheres of unequal masses); None: the absolute η_n, η_t above
+    restitution: float | None = None
+    clip: bool = False  # ``limit_damping``: no attractive normal force
 
     def pair_commands(self) -> list[str]:
         """The ``pair_style``/``pair_coeff`` lines."""
         g = _num
+        if self.pair_style == "granular" and self.restitution is not None:
+            tangential = (
+                f"tangential linear_history {g(self.kt)} {g(self.eta_t / self.eta_n if self.eta_n else 0.0)} {g(self.mu)}"
+                if self.mu > 0
+                else "tangential linear_nohistory 0.0 0.0"
+            )
+            return [
+                "pair_style granular",
+                f"pair_coeff * * hooke {g(self.kn)} {g(self.restitution)} {tangential} damping coeff_restitution"
+                + (" limit_damping" if self.clip else ""),
+            ]
         if self.pair_style == "granular":
             tangential = (
                 f"tangential linear_history {g(self.kt)} {g(self.eta_t / self.eta_n if self.eta_n else 0.0)} {g(self.mu)}"
@@ -108,8 +131,13 @@ class ContactParameters:
         return [f"pair_style gran/hooke {g(self.kn)} 0.0 {g(self.gamma_n)} 0.0 0.0 0", "pair_coeff * *"]
 
 
-def contact_parameters(case: Case) -> ContactParameters:
+def contact_parameters(case: Case, *, per_pair: bool = False) -> ContactParameters:
     """Convert sskt's (k, e, μ) contact law to LAMMPS' granular coefficients (module docstring).
+
+    ``per_pair`` (spheres other than the case's): ``pair_style granular`` with ``hooke k e ... damping
+    coeff_restitution``, whose pair of reduced mass m_ij gets η_n = 2 β √(m_ij k) with β = |ln e|/√(π² + ln²e)
+    and η_t = (η_t/η_n) η_n (``linear_history``'s x_γ,t): the built-in engine's per-pair damping
+    (:func:`sskt.dem.engine.contact.pair_damping_scale`). The other fields keep the material's pair's values.
 
     Examples
     --------
@@ -127,7 +155,7 @@ def contact_parameters(case: Case) -> ContactParameters:
     tangential = FrictionParams.from_material(mat, case.contact.kt_over_kn, case.contact.etat_over_etan)
     eta_t = tangential.eta_t
     kt = tangential.k_t
-    if case.contact.clip_attractive:
+    if case.contact.clip_attractive or per_pair:
         style = "granular"
     elif mat.mu > 0:
         style = "gran/hooke/history"
@@ -143,30 +171,69 @@ def contact_parameters(case: Case) -> ContactParameters:
         eta_t=eta_t,
         mu=mat.mu,
         m_eff=m_eff,
+        restitution=mat.e if per_pair else None,
+        clip=bool(case.contact.clip_attractive),
     )
 
 
-def check_state(case: Case, state) -> None:
-    """Refuse a state whose spheres are not all the case's (diameter d, mass ρπd³/6); raises ParameterError.
+#: the most distinct radii a LAMMPS deck measures Σξ² for: it sums the contact distances of every pair
+#: of sizes in its own group of atoms, K(K+1)/2 ``compute pair/local`` for K radii
+MAX_RADII = 4
 
-    The deck maps one k and η_n onto LAMMPS' per-unit-mass coefficients (γ_n = η_n/m_eff with
-    m_eff = m/2) and derives Σξ² from the contact distances with one diameter: both hold for
-    identical spheres only, so other spheres would run with the wrong restitution and elastic energy.
-    """
-    mat = case.material_obj()
+
+def _radius_mass(state) -> tuple[np.ndarray, np.ndarray]:
     n = len(np.asarray(state.x))
     radius = np.broadcast_to(np.asarray(state.radius, dtype=float), (n,))
     mass = np.broadcast_to(np.asarray(state.mass, dtype=float), (n,))
-    for name, values, want, unit in (("radius", radius, 0.5 * mat.d, "m"), ("mass", mass, mat.mass, "kg")):
-        bad = np.abs(values - want) > 1e-9 * want
+    return radius, mass
+
+
+def identical(case: Case, state) -> bool:
+    """Whether every sphere of ``state`` is the case's (diameter d, mass ρπd³/6, to 1e-9 relative)."""
+    mat = case.material_obj()
+    radius, mass = _radius_mass(state)
+    return bool(np.all(np.abs(radius - 0.5 * mat.d) <= 1e-9 * 0.5 * mat.d)
+                and np.all(np.abs(mass - mat.mass) <= 1e-9 * mat.mass))
+
+
+def radius_species(case: Case, state) -> tuple[float, ...] | None:
+    """The distinct radii [m] of a state of unequal spheres, ascending (atom type i + 1 has the i-th);
+    None for a state of the case's identical spheres (:func:`identical`)."""
+    if state is None or identical(case, state):
+        return None
+    return tuple(float(r) for r in np.unique(_radius_mass(state)[0]))
+
+
+def size_pairs(n_radii: int) -> list[tuple[int, ...]]:
+    """The atom groups (tuples of 0-based size indices) whose in-contact distances a deck of unequal
+    spheres sums: each size alone, then each two sizes together, in that order (:mod:`.parse`
+    recovers the pairs of two sizes by subtracting the sizes alone)."""
+    return [(a,) for a in range(n_radii)] + [(a, b) for a in range(n_radii) for b in range(a + 1, n_radii)]
+
+
+def check_state(case: Case, state) -> None:
+    """Refuse a state a deck cannot measure: spheres of more than :data:`MAX_RADII` distinct radii, or of
+    non-positive radius or mass; raises ParameterError.
+
+    Spheres other than the case's run on ``pair_style granular`` with ``damping coeff_restitution``
+    (every pair restitutes the material's e, as the built-in engine's pairs,
+    :func:`sskt.dem.engine.contact.pair_damping_scale`); the deck gets Σξ² from the contact distances of
+    every pair of sizes, which needs a group of atoms per size.
+    """
+    radius, mass = _radius_mass(state)
+    for name, values, unit in (("radius", radius, "m"), ("mass", mass, "kg")):
+        bad = ~(values > 0) | ~np.isfinite(values)
         if bad.any():
             i = int(np.argmax(bad))
-            raise ParameterError(
-                f"given state: particle {i} has {name} {values[i]:.6g} {unit}, not the case's {want:.6g} {unit} "
-                f"(range of {name}s {values.min():.6g} to {values.max():.6g} {unit}): the LAMMPS backend runs "
-                "identical spheres only (the deck maps one k and eta_n to LAMMPS' per-unit-mass coefficients "
-                "gamma_n = eta_n/m_eff with m_eff = m/2, and Sum xi^2 assumes one diameter); run such a state "
-                "on the built-in engine")
+            raise ParameterError(f"given state: particle {i} has {name} {values[i]:.6g} {unit}; a sphere's {name} "
+                                 "must be finite and > 0")
+    species = radius_species(case, state)
+    if species is not None and len(species) > MAX_RADII:
+        raise ParameterError(
+            f"given state: its spheres have {len(species)} distinct radii ({min(species):.6g} to {max(species):.6g} m): "
+            f"the LAMMPS backend runs spheres of at most {MAX_RADII} distinct radii (its deck measures the elastic "
+            "energy Sum xi^2 from the contact distances of each pair of sizes, one atom group per size); run such a "
+            "state on the built-in engine")
 
 
 def check_trajectory_format(case: Case) -> None:
@@ -233,7 +300,8 @@ def write_data(path: str | Path, case: Case, state, *, given: bool = False) -> P
     reports the state's own N, φ and initial T_k as the built-in engine does.
 
     Atom IDs are 1 + the state's particle ids (``state.ids``, default the index), so per-particle
-    results map back one to one. Under shear the
+    results map back one to one. Spheres other than the case's get atom type i + 1 for the i-th of their
+    distinct radii (:func:`radius_species`; the deck's groups per size), the case's spheres type 1. Under shear the
     state's velocities are lab-frame velocities in sskt's convention (streaming profile
     u_x = γ̇ (y − L_y/2), zero mean momentum, :mod:`sskt.dem.engine.lees_edwards`); LAMMPS' ``fix deform ...
     remap v`` and ``compute temp/deform`` assume u_x = γ̇ y, so the file gets v + ½ γ̇ L_y ê_x (a
@@ -263,18 +331,25 @@ def write_data(path: str | Path, case: Case, state, *, given: bool = False) -> P
         mark = ", given state" if given else ""
         fh.write(f"LAMMPS data file written by sskt (atom_style sphere, SI units; t = {t0:.17g} s, step {step0}{mark})"
                  "\n\n")
-        fh.write(f"{n} atoms\n1 atom types\n\n")
+        species = radius_species(case, state)
+        types = np.ones(n) if species is None else 1 + np.searchsorted(np.asarray(species), radius)
+        fh.write(f"{n} atoms\n{1 if species is None else len(species)} atom types\n\n")
         for lo_hi, length in zip(("xlo xhi", "ylo yhi", "zlo zhi"), box):
             fh.write(f"0.0 {length:.17g} {lo_hi}\n")
         if shear:
             fh.write(f"{tilt(case, state):.17g} 0.0 0.0 xy xz yz\n")
         fh.write("\nAtoms # sphere\n\n")
-        atoms = np.column_stack([ids, np.ones(n), diameter, density, x])
+        atoms = np.column_stack([ids, types, diameter, density, x])
         np.savetxt(fh, atoms, fmt=["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
         fh.write("\nVelocities\n\n")
         vel = np.column_stack([ids, v, omega])
         np.savetxt(fh, vel, fmt=["%d"] + ["%.17g"] * 6)
     return path
+
+
+def _gname(group: tuple[int, ...]) -> str:
+    """The LAMMPS group of atom types 1 + ``group`` (:func:`size_pairs`)."""
+    return "size" + "_".join(str(a + 1) for a in group)
 
 
 def write_deck(
@@ -319,7 +394,8 @@ def write_deck(
     if write_data_file:
         write_data(folder / data_file, case, state, given=given)
     mat = case.material_obj()
-    p = contact_parameters(case)
+    species = radius_species(case, state)
+    p = contact_parameters(case, per_pair=species is not None)
     n_steps = case.n_steps if n_steps is None else int(n_steps)
     every = case.sample_every_steps if sample_every_steps is None else int(sample_every_steps)
     thermo = every if thermo_every is None else int(thermo_every)
@@ -329,11 +405,39 @@ def write_deck(
     g = _num
     inputs_local = " inputs local" if (lammps_version is None or lammps_version >= INPUTS_LOCAL_SINCE) else ""
     values = "c_Tp c_pkin[*] c_pcol[*] c_rsum c_r2sum c_rmean c_erot c_spin[*]"
+    groups = size_pairs(len(species)) if species is not None else []
+    values += "".join(f" c_rsum_{_gname(gr)} c_rmean_{_gname(gr)}" for gr in groups)
 
     lines = [
         "# LAMMPS input deck written by sskt from a resolved case (see sskt.dem.lammps.deck).",
         "#",
         "# Physics mapping:",
+    ]
+    if species is not None:
+        radius, mass = _radius_mass(state)
+        lines += [
+            f"#   unequal spheres: {len(species)} radi{'us' if len(species) == 1 else 'i'} "
+            f"({', '.join(g(r) for r in species)} m, atom types 1 to {len(species)}), masses {g(float(mass.min()))} "
+            f"to {g(float(mass.max()))} kg, N = {n},",
+            f"#   periodic {'triclinic ' if shear else ''}cube L = {g(_box(case, state)[0])} m (phi = {state_phi(case, state):.10g}), no gravity.",
+            "#   Linear spring-dashpot normal contact (conventions §1), every pair with the material's damping ratio:",
+            f"#     k = {g(mat.k)} N/m, e = {g(mat.e)}; a pair of reduced mass m_ij = m_i m_j/(m_i + m_j) gets",
+            "#     eta_n = 2 sqrt(m_ij k) |ln e|/sqrt(pi^2 + ln^2 e), restitution e, contact time sqrt(m_ij (pi^2 + ln^2 e)/k)",
+            "#     (the built-in engine's pair_damping_scale): pair_style granular, hooke k e, damping coeff_restitution.",
+            "#   The dashpot force is not clipped (restitution exactly e)"
+            if not case.contact.clip_attractive
+            else "#   clip_attractive: limit_damping (no attractive normal force).",
+        ]
+        if p.mu > 0:
+            lines += [
+                f"#   Friction mu = {g(p.mu)}: linear_history Kt = {g(case.contact.kt_over_kn)} k = {g(p.kt)} N/m, "
+                f"eta_t = {g(case.contact.etat_over_etan)} eta_n of the pair,",
+                "#   Coulomb cap on the total tangential force (spring + dashpot) at mu |F_n| (LAMMPS' convention).",
+            ]
+        else:
+            lines.append("#   Frictionless: tangential linear_nohistory 0 0 (no tangential force).")
+    else:
+        lines += [
         f"#   monodisperse spheres d = {g(mat.d)} m, rho = {g(mat.rho)} kg/m^3, m = {g(mat.mass)} kg, N = {n},",
         f"#   periodic {'triclinic ' if shear else ''}cube L = {g(_box(case, state)[0])} m (phi = {state_phi(case, state):.10g}), no gravity.",
         "#   Linear spring-dashpot normal contact (conventions §1):",
@@ -344,14 +448,14 @@ def write_deck(
         "#   The dashpot force is not clipped (restitution exactly e, contact time exactly t_c)"
         if not case.contact.clip_attractive
         else "#   clip_attractive: pair_style granular, absolute damping eta_n, limit_damping (no attractive normal force).",
-    ]
-    if p.mu > 0:
-        lines += [
-            f"#   Friction mu = {g(p.mu)}: Kt = {g(case.contact.kt_over_kn)} k = {g(p.kt)} N/m, gamma_t = {g(case.contact.etat_over_etan)} gamma_n = {g(p.gamma_t)} 1/s,",
-            "#   Coulomb cap on the total tangential force (spring + dashpot) at mu |F_n| (LAMMPS' convention).",
         ]
-    else:
-        lines.append("#   Frictionless: Kt, gamma_t and xmu are zero (no tangential force).")
+        if p.mu > 0:
+            lines += [
+                f"#   Friction mu = {g(p.mu)}: Kt = {g(case.contact.kt_over_kn)} k = {g(p.kt)} N/m, gamma_t = {g(case.contact.etat_over_etan)} gamma_n = {g(p.gamma_t)} 1/s,",
+                "#   Coulomb cap on the total tangential force (spring + dashpot) at mu |F_n| (LAMMPS' convention).",
+            ]
+        else:
+            lines.append("#   Frictionless: Kt, gamma_t and xmu are zero (no tangential force).")
     lines += [
         f"#   Time step dt = t_c/{g(case.run.dt_per_contact)} = {g(case.dt)} s; velocity Verlet (fix nve/sphere).",
         f"#   Neighbour skin {g(case.neighbor.skin)} d = {g(skin)} m, binned, checked every step.",
@@ -398,8 +502,30 @@ def write_deck(
             f"compute rmean all reduce ave c_contacts{inputs_local}",
             "# rotational kinetic energy sum(I w^2)/2 and the mean spin (identical spheres: the I-weighted mean)",
             "compute erot all erotate/sphere",
-            "compute omega all property/atom omegax omegay omegaz",
-            "compute spin all reduce ave c_omega[1] c_omega[2] c_omega[3]",
+        ]
+        if species is None:
+            lines += [
+                "compute omega all property/atom omegax omegay omegaz",
+                "compute spin all reduce ave c_omega[1] c_omega[2] c_omega[3]",
+            ]
+        else:
+            lines += [
+                "# unequal spheres: sum(I w) with I = 2/5 m r^2 (sskt divides by sum I for the I-weighted mean spin)",
+                "compute omega all property/atom omegax omegay omegaz",
+                *(f"variable Iw{c} atom 0.4*mass*radius*radius*c_omega[{i}]" for i, c in enumerate("xyz", 1)),
+                "compute spin all reduce sum v_Iwx v_Iwy v_Iwz",
+                "# unequal spheres: one group per size and per two sizes; the sums of r and mean r over the pairs",
+                "# in contact in each give the contacts and sum r of every pair of sizes (contact distance r_i + r_j)",
+            ]
+            for gr in groups:
+                name = _gname(gr)
+                lines += [
+                    f"group {name} type {' '.join(str(a + 1) for a in gr)}",
+                    f"compute contacts_{name} {name} pair/local dist cutoff radius",
+                    f"compute rsum_{name} all reduce sum c_contacts_{name}{inputs_local}",
+                    f"compute rmean_{name} all reduce ave c_contacts_{name}{inputs_local}",
+                ]
+        lines += [
             f"fix series all ave/time {every} 1 {every} {values} file {series_file} format ' %.17g'",
         ]
     if case.trajectory_every_steps:

@@ -11,6 +11,9 @@ M = Σ m, V the box volume and (monodisperse) d the diameter:
     N_c = Σr / \\bar r, \\quad Σξ^2 = N_c d^2 - 2dΣr + Σr^2, \\quad
     E_{el} = \\tfrac12 k Σξ^2, \\quad T_e = 2E_{el}/M, \\quad T_g = T_k + T_e/3,
 
+(spheres of unequal radii: Σξ² summed over each pair of sizes with its contact distance r_a + r_b,
+:func:`series_from_lammps`'s ``radii``),
+
 p_kin = tr P^kin/3, p_col = tr P^col/3, p = p_kin + p_col and τ_xy = −(P^kin_xy + P^col_xy)
 (the shear stress, positive when it resists u_x = γ̇ y with γ̇ > 0). Sheared or frictional runs also
 get strain γ̇t, coordination 2N_c/N, τ_xy/p, E_rot = ½ΣIω² (columns 17–20: E_rot and the mean spin
@@ -53,8 +56,15 @@ def read_ave_time(path: str | Path) -> np.ndarray:
 
 def series_from_lammps(raw: np.ndarray, *, dt: float, t0: float, step0: int, volume: float,
                        total_mass: float, n_particles: int, d: float, k: float, rho: float | None = None,
-                       shear_rate: float = 0.0, extended: bool = False) -> dict[str, np.ndarray]:
+                       shear_rate: float = 0.0, extended: bool = False, radii=None,
+                       inertia_total: float | None = None) -> dict[str, np.ndarray]:
     """The series columns (SI) from the deck's ave/time rows (module docstring).
+
+    ``radii`` (a deck of spheres other than the case's, :func:`sskt.dem.lammps.deck.radius_species`):
+    the distinct radii [m] of atom types 1, 2, ...; the rows then end with (Σr, mean r) of the pairs in
+    contact in each group of :func:`sskt.dem.lammps.deck.size_pairs`, and Σξ² = Σ over pairs of sizes
+    (a, b) of N_ab D_ab² − 2 D_ab Σr_ab, plus Σr², with D_ab = r_a + r_b. Their spin columns are Σ I ω,
+    divided by ``inertia_total`` = Σ I [kg m²] for the I-weighted mean spin.
 
     ``extended`` (a sheared or frictional case) adds the shear columns that follow from these rows:
     strain, coordination, tau_over_p, E_rot, T_r, omega_z (decks that measure spins) and, under shear
@@ -64,8 +74,26 @@ def series_from_lammps(raw: np.ndarray, *, dt: float, t0: float, step0: int, vol
     pc = raw[:, 8:14]
     rsum, r2sum, rmean = raw[:, 14], raw[:, 15], raw[:, 16]
     tr_k = pk[:, 0] + pk[:, 1] + pk[:, 2]
-    n_c = np.where(rmean > 0, np.rint(rsum / np.where(rmean > 0, rmean, 1.0)), 0.0)
-    xi2 = np.maximum(n_c * d * d - 2.0 * d * rsum + r2sum, 0.0)
+
+    def count(total, mean):
+        return np.where(mean > 0, np.rint(total / np.where(mean > 0, mean, 1.0)), 0.0)
+
+    n_c = count(rsum, rmean)
+    if radii is None:
+        xi2 = np.maximum(n_c * d * d - 2.0 * d * rsum + r2sum, 0.0)
+    else:
+        from .deck import size_pairs
+
+        groups = size_pairs(len(radii))
+        col = {gr: (raw[:, 21 + 2 * i], count(raw[:, 21 + 2 * i], raw[:, 22 + 2 * i])) for i, gr in enumerate(groups)}
+        xi2 = r2sum.copy()
+        for gr, (s_r, n_r) in col.items():
+            if len(gr) == 2:  # the pairs of two sizes: the group of both minus each alone
+                s_r = s_r - col[gr[:1]][0] - col[gr[1:]][0]
+                n_r = n_r - col[gr[:1]][1] - col[gr[1:]][1]
+            dist = radii[gr[0]] + radii[gr[-1]]
+            xi2 += n_r * dist * dist - 2.0 * dist * s_r
+        xi2 = np.maximum(xi2, 0.0)
     E_kin = 0.5 * volume * tr_k
     T_k = volume * tr_k / (3.0 * total_mass)
     E_el = 0.5 * k * xi2
@@ -95,6 +123,9 @@ def series_from_lammps(raw: np.ndarray, *, dt: float, t0: float, step0: int, vol
         if raw.shape[1] >= 21:  # E_rot and the mean spin (identical spheres, I = m d²/10 each)
             e_rot, spin = raw[:, 17], raw[:, 18:21]
             inertia = 0.1 * total_mass * d * d
+            if radii is not None:  # the deck's Σ I ω
+                inertia = float(inertia_total)
+                spin = spin / inertia
             s["E_rot"] = e_rot
             s["T_r"] = (2.0 * e_rot - inertia * np.einsum("ij,ij->i", spin, spin)) / (3.0 * total_mass)
             s["omega_z"] = spin[:, 2]

@@ -85,7 +85,7 @@ def check_available(np_ranks: int = 1, *, workers: int = 1, what: str = "--np"):
 def preflight(case: Case, state=None, *, np: int = 1, track_contacts: bool = False, via: str = "auto"):
     """Every refusal of a LAMMPS run that needs no file: LAMMPS available for ``np`` ranks on the CPUs
     there are, contact tracking on one rank through the module, the trajectory format, the number of steps, a
-    given state of identical spheres. Raises ParameterError; returns the LAMMPS found."""
+    given state of at most :data:`sskt.dem.lammps.deck.MAX_RADII` distinct radii. Raises ParameterError; returns the LAMMPS found."""
     info = check_available(np)
     if via == "auto":
         via = "module" if (np == 1 and info.module) else "executable"
@@ -294,6 +294,18 @@ def _shear_args(case: Case) -> dict:
     return {"rho": case.material.rho, "shear_rate": rate, "extended": bool(extended(case))}
 
 
+def _size_args(case: Case, radius, mass) -> dict:
+    """What :func:`sskt.dem.lammps.parse.series_from_lammps` needs for a deck of spheres other than the
+    case's (their distinct radii and Σ I = Σ (2/5) m r²); nothing for the case's identical spheres."""
+    from types import SimpleNamespace
+
+    radius, mass = numpy.asarray(radius, dtype=float), numpy.asarray(mass, dtype=float)
+    species = _deck.radius_species(case, SimpleNamespace(x=radius, radius=radius, mass=mass))
+    if species is None:
+        return {}
+    return {"radii": species, "inertia_total": float(numpy.sum(0.4 * mass * radius**2))}
+
+
 def _read_series(folder: Path) -> np.ndarray:
     """The deck's ave/time rows, with the last step's sample where it was written separately."""
     raw = _parse.read_ave_time(folder / _deck.SERIES_FILE)
@@ -392,6 +404,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     series = _parse.series_from_lammps(
         raw, dt=case.dt, t0=t0, step0=0, volume=float(numpy.prod(box)),
         total_mass=float(mass.sum()), n_particles=n, d=case.material.d, k=case.k, **_shear_args(case),
+        **_size_args(case, numpy.broadcast_to(_asarray(state.radius), (n,)), mass),
     )
     rows = numpy.zeros((len(series["t"]), 5))
     if events.get("collision_rate"):
@@ -588,7 +601,8 @@ def collect(folder: str | Path):
     n = len(init["x"])
     series = _parse.series_from_lammps(raw, dt=case.dt, t0=init["t"], step0=0, volume=float(numpy.prod(init["box"])),
                                        total_mass=float(init["mass"].sum()), n_particles=n,
-                                       d=case.material.d, k=case.k, **_shear_args(case))
+                                       d=case.material.d, k=case.k, **_shear_args(case),
+                                       **_size_args(case, init["radius"], init["mass"]))
     loop_s = sum(x[0] for x in loops)
     facts = {"np": _parse.log_ranks(log), "via": "collect", "wall_s": None, "loop_s": loop_s, "n_steps": case.n_steps,
              "n_particles": n, "lammps_version": _parse.log_version(log), "contact_events": False,
