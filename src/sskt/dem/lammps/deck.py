@@ -105,23 +105,19 @@ class ContactParameters:
     def pair_commands(self) -> list[str]:
         """The ``pair_style``/``pair_coeff`` lines."""
         g = _num
-        if self.pair_style == "granular" and self.restitution is not None:
-            tangential = (
-                f"tangential linear_history {g(self.kt)} {g(self.eta_t / self.eta_n if self.eta_n else 0.0)} {g(self.mu)}"
-                if self.mu > 0
-                else "tangential linear_nohistory 0.0 0.0"
-            )
-            return [
-                "pair_style granular",
-                f"pair_coeff * * hooke {g(self.kn)} {g(self.restitution)} {tangential} damping coeff_restitution"
-                + (" limit_damping" if self.clip else ""),
-            ]
         if self.pair_style == "granular":
             tangential = (
                 f"tangential linear_history {g(self.kt)} {g(self.eta_t / self.eta_n if self.eta_n else 0.0)} {g(self.mu)}"
                 if self.mu > 0
                 else "tangential linear_nohistory 0.0 0.0"
             )
+        if self.pair_style == "granular" and self.restitution is not None:
+            return [
+                "pair_style granular",
+                f"pair_coeff * * hooke {g(self.kn)} {g(self.restitution)} {tangential} damping coeff_restitution"
+                + (" limit_damping" if self.clip else ""),
+            ]
+        if self.pair_style == "granular":
             return [
                 "pair_style granular",
                 f"pair_coeff * * hooke {g(self.kn)} {g(self.eta_n)} {tangential} damping velocity limit_damping",
