@@ -141,6 +141,12 @@ def _how_it_ended(proc) -> str:
     if proc is not None:
         proc.join(timeout=STOP_GRACE_S)
         code = proc.exitcode
+        # the executor's own thread may reap the process at the same moment (both waitpid it; the one that
+        # loses gets no status and leaves the exit code unknown until the winner has stored it): ask again
+        deadline = time.monotonic() + 1.0
+        while code is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+            code = proc.exitcode
     if code is not None and code < 0:
         try:
             name = signal.Signals(-code).name
