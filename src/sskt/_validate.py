@@ -49,6 +49,14 @@ def _scalar(value) -> float | None:
     return None
 
 
+def is_number(value) -> bool:
+    """Whether ``value`` is one real number: a Python or NumPy integer or float, or a 0-d array of one
+    (booleans are not)."""
+    if isinstance(value, np.ndarray):
+        return value.ndim == 0 and value.dtype.kind in "fiu"
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 def _as_array(value) -> np.ndarray:
     """What :func:`_as_float_array` returns for a value :func:`_scalar` accepted."""
     return value if type(value) is np.ndarray else np.asarray(value, dtype=np.float64)

@@ -42,7 +42,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .._validate import ParameterError, magnitude, positive
+from .._validate import ParameterError, is_number, magnitude, positive
 from ..dem.run.io import EXTRA_COLUMNS, SERIES_COLUMNS, Series, write_json
 from ..dem.engine.quantity import block_average
 from ..dem.run.columns import SHEAR_COLUMNS
@@ -265,12 +265,12 @@ class StepClock:
     """
 
     def __init__(self, pieces):
-        self.pieces = list(pieces)
-        s0, dt0 = self.pieces[0]
-        self.starts = [s0 if s0 is not None else 0] + [s for s, _ in self.pieces[1:]]
-        self.dts = [dt for _, dt in self.pieces]
+        pieces = list(pieces)
+        s0, dt0 = pieces[0]
+        self.starts = [s0 if s0 is not None else 0] + [s for s, _ in pieces[1:]]
+        self.dts = [dt for _, dt in pieces]
         self.t0 = [self.starts[0] * dt0]
-        for k in range(1, len(self.pieces)):
+        for k in range(1, len(pieces)):
             self.t0.append(self.t0[-1] + (self.starts[k] - self.starts[k - 1]) * self.dts[k - 1])
         self.open_start = s0 is None
 
@@ -334,9 +334,7 @@ def _log_facts(path: Path) -> dict:
 
 def _real(name: str, value) -> None:
     """Refuse a ``value`` given for the number ``name`` that is not one real number (None passes)."""
-    if value is None or (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)):
-        return
-    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu":
+    if value is None or is_number(value):
         return
     raise ParameterError(f"{name} = {value!r} must be a number")
 

@@ -254,17 +254,19 @@ def _integers(name: str, value, dtype) -> np.ndarray:
 
 
 def _number(name: str, value) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        if not (isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu"):
-            raise _error(f"State: {name} = {value!r} must be a number [s]")
+    from ..._validate import is_number
+
+    if not is_number(value):
+        raise _error(f"State: {name} = {value!r} must be a number [s]")
     return float(value)
 
 
 def _whole(name: str, value) -> int:
-    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu":
+    from ..._validate import is_number
+
+    if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise _error(f"State: {name} = {value!r} must be a whole number of steps >= 0")
-    if isinstance(value, (float, np.floating)) and not (math.isfinite(value) and float(value).is_integer()):
+    if not is_number(value) or (isinstance(value, (float, np.floating))
+                                and not (math.isfinite(value) and float(value).is_integer())):
         raise _error(f"State: {name} = {value!r} must be a whole number of steps >= 0")
     return int(value)

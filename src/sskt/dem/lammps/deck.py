@@ -283,8 +283,7 @@ def _box(case: Case, state) -> np.ndarray:
 
 def state_phi(case: Case, state) -> float:
     """The solid fraction of ``state``: Σ (4/3) π r_i³ over its box volume [-]."""
-    n = len(np.asarray(state.x))
-    radius = np.broadcast_to(np.asarray(state.radius, dtype=float), (n,))
+    radius = _radius_mass(state)[0]
     return float(np.sum(4.0 / 3.0 * np.pi * radius**3) / np.prod(_box(case, state)))
 
 
@@ -308,8 +307,7 @@ def write_data(path: str | Path, case: Case, state, *, given: bool = False) -> P
     x = np.asarray(state.x, dtype=float)
     v = np.asarray(state.v, dtype=float)
     n = len(x)
-    radius = np.broadcast_to(np.asarray(state.radius, dtype=float), (n,))
-    mass = np.broadcast_to(np.asarray(state.mass, dtype=float), (n,))
+    radius, mass = _radius_mass(state)
     diameter = 2.0 * radius
     density = mass / (math.pi / 6.0 * diameter**3)
     omega = np.asarray(getattr(state, "omega", None) if hasattr(state, "omega") else np.zeros((n, 3)), dtype=float)

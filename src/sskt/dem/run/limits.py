@@ -231,9 +231,7 @@ def memory_estimate(case, state=None) -> int:
     phi = case.system.phi
     box = np.full(3, case.box_length)
     if state is not None:
-        n, box = len(np.asarray(state.x)), np.asarray(state.box, dtype=float)
-        radius = np.broadcast_to(np.asarray(state.radius, dtype=float), (n,))
-        phi = float(np.sum(4.0 / 3.0 * np.pi * radius**3) / np.prod(box))
+        n, box, phi = state.n, np.asarray(state.box, dtype=float), state.phi
     cut = 1.0 + case.neighbor.skin  # list cutoff in diameters
     ncell, _ = cell_counts(box, cut * case.material.d, n)
     grid = 8.0 * (float(np.prod(ncell.astype(np.float64))) + 1.0)  # the engine's cell_start
@@ -337,7 +335,7 @@ def check_memory(case, state=None, packing_bytes: int = 0, what: str = "the give
     if have is not None and need > have:
         packing = (f"; the initial packing's cell grid alone {_gib(grid)}, ∝ n_particles/phi at [system] phi = "
                    f"{case.system.phi:g}" if grid > 0.5 * need else "")
-        who = (f"{what}'s N = {len(np.asarray(state.x))}" if state is not None else
+        who = (f"{what}'s N = {state.n}" if state is not None else
                f"[system] n_particles = {case.system.n_particles}")
         raise ParameterError(
             f"the run needs about {_gib(need)} of memory ({who}, "
