@@ -270,16 +270,11 @@ def _frames(path: Path, progress, parse, starts_frame, on_incomplete=None) -> It
                     if not fh.cut():
                         raise
                     raise IncompleteFrame(f"{exc} (the file ends inside this line)") from None
-            except EOFError as exc:  # a .gz cut short
-                err = IncompleteFrame(f"{path}, frame {index}: truncated frame, the gzip data ends before the frame "
-                                      f"does ({exc})")
+            except (IncompleteFrame, EOFError) as exc:  # EOFError: a .gz cut short
+                err = exc if isinstance(exc, IncompleteFrame) else IncompleteFrame(
+                    f"{path}, frame {index}: truncated frame, the gzip data ends before the frame does ({exc})")
                 if on_incomplete is None:
                     raise err from None
-                on_incomplete(err)
-                return
-            except IncompleteFrame as err:
-                if on_incomplete is None:
-                    raise
                 on_incomplete(err)
                 return
             except _GZIP_ERRORS as exc:  # a .gz corrupt after its start
