@@ -27,6 +27,7 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy
 import numpy as np
@@ -294,15 +295,14 @@ def _shear_args(case: Case) -> dict:
     return {"rho": case.material.rho, "shear_rate": rate, "extended": bool(extended(case))}
 
 
-def _size_args(case: Case, radius, mass) -> dict:
+def _size_args(case: Case, state) -> dict:
     """What :func:`sskt.dem.lammps.parse.series_from_lammps` needs for a deck of spheres other than the
-    case's (their distinct radii and Σ I = Σ (2/5) m r²); nothing for the case's identical spheres."""
-    from types import SimpleNamespace
-
-    radius, mass = numpy.asarray(radius, dtype=float), numpy.asarray(mass, dtype=float)
-    species = _deck.radius_species(case, SimpleNamespace(x=radius, radius=radius, mass=mass))
+    case's (their distinct radii and Σ I = Σ (2/5) m r²); nothing for the case's identical spheres.
+    ``state``: the run's initial state (``x``, ``radius``, ``mass``)."""
+    species = _deck.radius_species(case, state)
     if species is None:
         return {}
+    radius, mass = _deck._radius_mass(state)
     return {"radii": species, "inertia_total": float(numpy.sum(0.4 * mass * radius**2))}
 
 
@@ -404,7 +404,7 @@ def run_case(case: Case, state=None, *, out: str | Path | None = None, np: int =
     series = _parse.series_from_lammps(
         raw, dt=case.dt, t0=t0, step0=0, volume=float(numpy.prod(box)),
         total_mass=float(mass.sum()), n_particles=n, d=case.material.d, k=case.k, **_shear_args(case),
-        **_size_args(case, numpy.broadcast_to(_asarray(state.radius), (n,)), mass),
+        **_size_args(case, state),
     )
     rows = numpy.zeros((len(series["t"]), 5))
     if events.get("collision_rate"):
@@ -598,18 +598,17 @@ def collect(folder: str | Path):
         raise RunError(f"{folder}: the LAMMPS run there is not finished ({'; '.join(missing)}): run it to its end "
                        f"(mpirun -np N lmp -in {_deck.DECK_FILE} in that folder), then collect it")
     init = _deck.read_data(folder / _deck.DATA_FILE, case)
+    start = SimpleNamespace(**init)  # the run's initial state
     n = len(init["x"])
     series = _parse.series_from_lammps(raw, dt=case.dt, t0=init["t"], step0=0, volume=float(numpy.prod(init["box"])),
                                        total_mass=float(init["mass"].sum()), n_particles=n,
                                        d=case.material.d, k=case.k, **_shear_args(case),
-                                       **_size_args(case, init["radius"], init["mass"]))
+                                       **_size_args(case, start))
     loop_s = sum(x[0] for x in loops)
     facts = {"np": _parse.log_ranks(log), "via": "collect", "wall_s": None, "loop_s": loop_s, "n_steps": case.n_steps,
              "n_particles": n, "lammps_version": _parse.log_version(log), "contact_events": False,
              "pps": n * case.n_steps / loop_s if loop_s else None}
     r = LammpsRun(series=series, summary={}, folder=folder, loop_s=loop_s,
                   events=numpy.zeros((len(series["t"]), 5)), facts=facts)
-    from types import SimpleNamespace
-
-    given = SimpleNamespace(**init) if init["given"] or n != case.system.n_particles else None
+    given = start if init["given"] or n != case.system.n_particles else None
     return _result(case, folder, r, t0=init["t"], step0=init["step"], track_contacts=False, write=True, given=given)
