@@ -63,6 +63,9 @@ def _as_array(value) -> np.ndarray:
 
 
 def _as_float_array(name: str, value) -> np.ndarray:
+    x = _scalar(value)
+    if x is not None and math.isfinite(x):  # one finite float64: the common case, without the array checks
+        return _as_array(value)
     # None and booleans convert to float64 silently (None as nan, True as 1): refuse them by name
     if value is None or isinstance(value, (bool, np.bool_)):
         raise ParameterError(f"{name} must be a number, got {value!r}")

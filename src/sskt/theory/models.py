@@ -25,6 +25,7 @@ Options the paper implies but does not print (each off by default):
 from __future__ import annotations
 
 import inspect
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -89,6 +90,8 @@ class KineticModel:
     def _g0_checked(self, phi) -> np.ndarray:
         """g0(φ) as float64; a callable g0 that returns anything but finite positive numbers is refused."""
         g0 = np.asarray(self._g0(phi), dtype=np.float64)
+        if g0.ndim == 0 and 0.0 < float(g0) < math.inf:  # one good value: without the array checks
+            return g0
         if not np.all(np.isfinite(g0) & (g0 > 0.0)):
             bad = ~(np.isfinite(g0) & (g0 > 0.0))
             k = int(np.flatnonzero(bad)[0])
